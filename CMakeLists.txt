@@ -1,0 +1,88 @@
+cmake_minimum_required(VERSION 3.20)
+project(tpgmm VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Task-parameterized Gaussian mixture models with incremental learning")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TPGMM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(TPGMM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(TPGMM_BUILD_PYTHON "Build the pybind11 module for /usr/bin/python3" ON)
+option(TPGMM_WERROR "Treat warnings as errors on the project's own targets" ON)
+set(TPGMM_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(CLI11 REQUIRED)
+
+function(tpgmm_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  if(TPGMM_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(TPGMM_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=${TPGMM_SANITIZE} -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=${TPGMM_SANITIZE})
+  endif()
+endfunction()
+
+add_library(tpgmm
+  src/error.cpp
+  src/frame.cpp
+  src/demonstration.cpp
+  src/model.cpp
+  src/local_data.cpp
+  src/init.cpp
+  src/em.cpp
+  src/fit.cpp
+  src/reproduce.cpp
+  src/evaluate.cpp
+  src/skill.cpp
+  src/io.cpp
+)
+add_library(tpgmm::tpgmm ALIAS tpgmm)
+target_include_directories(tpgmm PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(tpgmm PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json NLopt::nlopt)
+target_compile_features(tpgmm PUBLIC cxx_std_20)
+set_target_properties(tpgmm PROPERTIES EXPORT_NAME tpgmm VERSION ${PROJECT_VERSION})
+tpgmm_warnings(tpgmm)
+
+add_executable(tpgmm_cli apps/tpgmm.cpp)
+set_target_properties(tpgmm_cli PROPERTIES OUTPUT_NAME tpgmm)
+target_link_libraries(tpgmm_cli PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json)
+tpgmm_warnings(tpgmm_cli)
+
+install(TARGETS tpgmm EXPORT tpgmmTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS tpgmm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/tpgmm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT tpgmmTargets NAMESPACE tpgmm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tpgmm)
+configure_package_config_file(cmake/tpgmmConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/tpgmmConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tpgmm)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tpgmmConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tpgmmConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/tpgmmConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tpgmm)
+
+if(TPGMM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TPGMM_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,252 @@
+// The `tpgmm` command-line tool: fit, reproduce, evaluate, info (DESIGN.md's contract).
+// Exit codes: 0 success, 2 bad usage or bad input (one line on stderr), 1 anything else.
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tpgmm/error.hpp"
+#include "tpgmm/evaluate.hpp"
+#include "tpgmm/fit.hpp"
+#include "tpgmm/io.hpp"
+#include "tpgmm/reproduce.hpp"
+#include "tpgmm/skill.hpp"
+
+namespace {
+
+using json = nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::string fmt(double v, int digits = 6) {
+  std::ostringstream s;
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
+// Demonstrations must match the skill they are reproduced or evaluated with.
+void check_compatible(const tpgmm::Skill& skill, const std::vector<tpgmm::Demonstration>& demos,
+                      const std::string& skill_path, const std::string& demos_path) {
+  const auto& d = demos.front();
+  if (d.dim() != skill.model.dim()) {
+    throw tpgmm::InvalidInput(demos_path + ": dim " + std::to_string(d.dim()) +
+                              " does not match the skill's dim " +
+                              std::to_string(skill.model.dim()) + " (" + skill_path + ")");
+  }
+  if (d.frame_count() != skill.model.frames()) {
+    throw tpgmm::InvalidInput(demos_path + ": " + std::to_string(d.frame_count()) +
+                              " frames do not match the skill's " +
+                              std::to_string(skill.model.frames()) + " (" + skill_path + ")");
+  }
+}
+
+struct FitArgs {
+  std::string demos, out, init = "time";
+  long K = 0;
+  double reg = 1e-4, tol = 1e-5;
+  int max_iter = 100, min_iter = 5;
+  std::uint64_t seed = 1;
+  bool open_last_bin = false, quiet = false;
+};
+
+int run_fit(const FitArgs& a) {
+  const auto t0 = Clock::now();
+  const auto demos = tpgmm::read_demonstrations(a.demos);
+  tpgmm::FitOptions o;
+  o.K = a.K;
+  o.reg = a.reg;
+  o.tol = a.tol;
+  o.max_iter = a.max_iter;
+  o.min_iter = a.min_iter;
+  o.init.method = a.init == "kmeans" ? tpgmm::InitMethod::KMeans : tpgmm::InitMethod::TimeBased;
+  o.init.seed = a.seed;
+  o.init.close_last_bin = !a.open_last_bin;
+  tpgmm::Skill skill;
+  try {
+    skill = tpgmm::fit_skill(demos, o);
+  } catch (const tpgmm::InvalidInput& e) {
+    throw tpgmm::InvalidInput(a.demos + ": " + e.what());
+  }
+  tpgmm::write_skill(a.out, skill);
+  if (!a.quiet) {
+    std::cout << "fit: " << demos.size() << " demos, " << skill.memory.sample_count
+              << " samples, K=" << a.K << ", " << skill.model.frames() << " frames, dim "
+              << skill.model.dim() << ": " << skill.fit.iterations << " iterations ("
+              << tpgmm::to_string(skill.fit.stop) << "), mean loglik " << fmt(skill.fit.loglik)
+              << ", " << fmt(ms_since(t0), 3) << " ms -> " << a.out << "\n";
+  }
+  return 0;
+}
+
+struct ReproArgs {
+  std::string skill, demos, out, format = "table";
+  int smooth = 1;
+};
+
+int run_reproduce(const ReproArgs& a) {
+  const auto skill = tpgmm::read_skill(a.skill);
+  const auto demos = tpgmm::read_demonstrations(a.demos);
+  check_compatible(skill, demos, a.skill, a.demos);
+  tpgmm::ReproduceOptions o;
+  o.smooth = a.smooth;
+  std::vector<std::string> names;
+  std::vector<tpgmm::Trajectory> trajs;
+  for (const auto& d : demos) {
+    names.push_back(d.name);
+    trajs.push_back(tpgmm::reproduce(skill.model, d.frames, d.t, o));
+  }
+  tpgmm::write_trajectories(a.out, names, trajs);
+  std::cout << "reproduce: " << trajs.size() << " trajectories -> " << a.out << "\n";
+  return 0;
+}
+
+int run_evaluate(const ReproArgs& a) {
+  const auto skill = tpgmm::read_skill(a.skill);
+  const auto demos = tpgmm::read_demonstrations(a.demos);
+  check_compatible(skill, demos, a.skill, a.demos);
+  const auto errors = tpgmm::evaluate(skill.model, demos, a.smooth);
+  const double mean = tpgmm::mean_error(errors);
+  if (a.format == "json") {
+    json list = json::array();
+    for (const auto& e : errors) list.push_back({{"name", e.name}, {"error", e.error}});
+    json root = {{"metric", "eq. 17: mean Euclidean distance (1/T) sum_k ||y(k) - xi_d(k)||"},
+                 {"smooth", a.smooth},
+                 {"demos", std::move(list)},
+                 {"mean_error", mean}};
+    std::cout << root.dump(1) << "\n";
+  } else {
+    std::cout << "| demo | T | error (eq. 17, mean Euclidean distance) |\n|---|---:|---:|\n";
+    for (std::size_t k = 0; k < errors.size(); ++k) {
+      std::cout << "| " << errors[k].name << " | " << demos[k].samples() << " | "
+                << fmt(errors[k].error) << " |\n";
+    }
+    std::cout << "| mean | | " << fmt(mean) << " |\n";
+  }
+  return 0;
+}
+
+int run_info(const std::string& path, const std::string& format) {
+  const auto s = tpgmm::read_skill(path);
+  if (format == "json") {
+    json names = json::array();
+    for (const auto& d : s.memory.demos) names.push_back(d.name);
+    json ops = json::array();
+    for (const auto& h : s.history) ops.push_back(h.op);
+    json root = {{"K", s.model.components()},
+                 {"frames", s.model.frames()},
+                 {"dim", s.model.dim()},
+                 {"iterations", s.fit.iterations},
+                 {"converged", s.fit.converged},
+                 {"stop", tpgmm::to_string(s.fit.stop)},
+                 {"loglik", s.fit.loglik},
+                 {"reg", s.fit.reg},
+                 {"sample_count", s.memory.sample_count},
+                 {"memory_demos", s.memory.demos.size()},
+                 {"memory_demo_names", std::move(names)},
+                 {"history", std::move(ops)}};
+    std::cout << root.dump(1) << "\n";
+  } else {
+    std::cout << "| field | value |\n|---|---|\n"
+              << "| K | " << s.model.components() << " |\n"
+              << "| frames | " << s.model.frames() << " |\n"
+              << "| dim | " << s.model.dim() << " |\n"
+              << "| iterations | " << s.fit.iterations << " |\n"
+              << "| converged | " << (s.fit.converged ? "yes" : "no") << " (" << tpgmm::to_string(s.fit.stop) << ") |\n"
+              << "| loglik (mean per sample) | " << fmt(s.fit.loglik) << " |\n"
+              << "| reg | " << s.fit.reg << " |\n"
+              << "| sample_count | " << s.memory.sample_count << " |\n"
+              << "| memory_demos | " << s.memory.demos.size() << " |\n";
+    std::string ops;
+    for (const auto& h : s.history) ops += (ops.empty() ? "" : ", ") + h.op;
+    std::cout << "| history | " << ops << " |\n";
+    std::cout << "| priors |";
+    for (Eigen::Index i = 0; i < s.model.components(); ++i) std::cout << " " << fmt(s.model.priors()[i], 4);
+    std::cout << " |\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "tpgmm: task-parameterized Gaussian mixture models (TP-GMM) that learn a skill from\n"
+      "demonstrations and reproduce it for new task parameters (frames).\n\n"
+      "  tpgmm fit demos.json -k 3 -o skill.json       learn a skill\n"
+      "  tpgmm evaluate skill.json demos.json          eq. 17 error per demonstration\n"
+      "  tpgmm reproduce skill.json demos.json -o t.json   trajectories for each demo's frames\n"
+      "  tpgmm info skill.json                         what a skill holds\n\n"
+      "File formats: docs/FORMATS.md. Exit codes: 0 ok, 2 bad usage or input, 1 other errors."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "tpgmm 0.1.0");
+
+  FitArgs fa;
+  auto* fit = app.add_subcommand("fit", "Learn a TP-GMM from demonstrations (time-based or k-means init, tensor EM)");
+  fit->add_option("DEMOS", fa.demos, "demonstrations file (tpgmm.demonstrations JSON)")->required();
+  fit->add_option("-k,--components", fa.K, "number of Gaussian components K")->required()->check(CLI::PositiveNumber);
+  fit->add_option("--reg", fa.reg, "regularisation added to every covariance in each M-step")->capture_default_str()->check(CLI::NonNegativeNumber);
+  fit->add_option("--init", fa.init, "initialisation: time (equal time bins) or kmeans (seeded)")->capture_default_str()->check(CLI::IsMember({"time", "kmeans"}));
+  fit->add_option("--max-iter", fa.max_iter, "maximum EM iterations (the reference's rule stops at max-iter - 1)")->capture_default_str()->check(CLI::PositiveNumber);
+  fit->add_option("--min-iter", fa.min_iter, "EM iterations before the stopping test applies")->capture_default_str()->check(CLI::NonNegativeNumber);
+  fit->add_option("--tol", fa.tol, "stop when the mean log-likelihood gains less than this")->capture_default_str()->check(CLI::NonNegativeNumber);
+  fit->add_option("--seed", fa.seed, "seed of the k-means initialisation")->capture_default_str();
+  fit->add_flag("--open-last-bin", fa.open_last_bin, "time init as pbdlib: samples at t_max in no bin");
+  fit->add_option("-o,--output", fa.out, "skill file to write (atomically)")->required();
+  fit->add_flag("-q,--quiet", fa.quiet, "print nothing on success");
+
+  ReproArgs ra;
+  auto* repro = app.add_subcommand("reproduce", "Reproduce one trajectory (mean and covariance) per demonstration's frames and times");
+  repro->add_option("SKILL", ra.skill, "skill file")->required();
+  repro->add_option("DEMOS", ra.demos, "demonstrations whose frames and time samples to use")->required();
+  repro->add_option("--smooth", ra.smooth, "moving-average window on the mean (1 = none; the paper uses 2)")->capture_default_str()->check(CLI::PositiveNumber);
+  repro->add_option("-o,--output", ra.out, "trajectories file to write (tpgmm.trajectories JSON)")->required();
+
+  ReproArgs ea;
+  auto* eval = app.add_subcommand("evaluate", "Eq. 17 error (mean Euclidean distance) of each demonstration's reproduction");
+  eval->add_option("SKILL", ea.skill, "skill file")->required();
+  eval->add_option("DEMOS", ea.demos, "demonstrations to reproduce and compare with")->required();
+  eval->add_option("--smooth", ea.smooth, "moving-average window on the reproduction (1 = none)")->capture_default_str()->check(CLI::PositiveNumber);
+  eval->add_option("--format", ea.format, "output: table (Markdown) or json")->capture_default_str()->check(CLI::IsMember({"table", "json"}));
+
+  std::string info_path, info_format = "table";
+  auto* info = app.add_subcommand("info", "Show what a skill holds: K, frames, dim, fit report, memory, history");
+  info->add_option("SKILL", info_path, "skill file")->required();
+  info->add_option("--format", info_format, "output: table (Markdown) or json")->capture_default_str()->check(CLI::IsMember({"table", "json"}));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "tpgmm: " << e.what() << " (see tpgmm --help)\n";
+    return 2;
+  }
+
+  try {
+    if (*fit) return run_fit(fa);
+    if (*repro) return run_reproduce(ra);
+    if (*eval) return run_evaluate(ea);
+    if (*info) return run_info(info_path, info_format);
+  } catch (const tpgmm::InvalidInput& e) {
+    std::cerr << "tpgmm: error: " << e.what() << "\n";
+    return 2;
+  } catch (const tpgmm::NumericalError& e) {
+    std::cerr << "tpgmm: numerical error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "tpgmm: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

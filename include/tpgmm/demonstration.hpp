@@ -1,0 +1,30 @@
+#pragma once
+// A demonstration: T samples [t_n, y_n] with the task parameters under which it was shown.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "tpgmm/frame.hpp"
+
+namespace tpgmm {
+
+struct Demonstration {
+  std::string name;
+  Eigen::VectorXd t;      ///< T, strictly increasing
+  Eigen::MatrixXd y;      ///< T × D, one sample per row
+  TaskParameters frames;  ///< P tracks, each constant or T samples
+
+  Eigen::Index samples() const { return t.size(); }
+  Eigen::Index dim() const { return y.cols(); }
+  Eigen::Index frame_count() const { return static_cast<Eigen::Index>(frames.size()); }
+};
+
+/// Checks one demonstration against the expected spatial dimension D and frame count P:
+/// at least one sample, t finite and strictly increasing, y (T × D) finite, frames valid.
+void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::Index P);
+
+/// Checks a set: not empty, every demonstration valid with the first one's D and P, names unique.
+void validate_demonstrations(const std::vector<Demonstration>& demos);
+
+}  // namespace tpgmm

@@ -1,0 +1,83 @@
+#pragma once
+// Learning a TP-GMM from demonstrations: initialisation and the tensor EM (paper §3).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "tpgmm/demonstration.hpp"
+#include "tpgmm/local_data.hpp"
+#include "tpgmm/model.hpp"
+
+namespace tpgmm {
+
+enum class InitMethod {
+  TimeBased,  ///< K equal-width time bins ("data time-division", pbdlib init_tensorGMM_timeBased)
+  KMeans,     ///< seeded k-means++ then Lloyd iterations on the stacked local data
+};
+
+struct InitOptions {
+  InitMethod method = InitMethod::TimeBased;
+  double reg = 1e-4;  ///< added to every initial covariance (the reference hard-codes 1e-4)
+  /// Time-based: put the sample(s) at t_max into the last bin. The reference (pbdlib) leaves them
+  /// out of every bin; false reproduces that exactly.
+  bool close_last_bin = true;
+  std::uint64_t seed = 1;  ///< k-means seed: same seed, same model, bit for bit
+  int kmeans_max_iter = 100;
+};
+
+/// Time-based initialisation over the stacked data: per bin, mean and covariance (normalised by
+/// n - 1) in each frame + reg·I, priors by bin count. An empty or single-sample bin is an error.
+Model init_time_based(const LocalData& data, Eigen::Index K, const InitOptions& options = {});
+/// k-means initialisation on the concatenated P(1+D) local vectors (deterministic for a seed).
+Model init_kmeans(const LocalData& data, Eigen::Index K, const InitOptions& options = {});
+Model initialise(const LocalData& data, Eigen::Index K, const InitOptions& options);
+
+struct FitOptions {
+  Eigen::Index K = 3;
+  double reg = 1e-4;  ///< added to every covariance in each M-step (pbdlib's diagRegFact)
+  int min_iter = 5;   ///< the reference's nbMinSteps
+  int max_iter = 100; ///< the reference's nbMaxSteps (its rule makes at most max_iter - 1 steps)
+  double tol = 1e-5;  ///< stop when the mean log-likelihood improves by less than this
+  InitOptions init;
+  /// Throws InvalidInput naming the bad option.
+  void validate() const;
+};
+
+enum class StopReason { Converged, LogLikDecreased, MaxIterations };
+const char* to_string(StopReason reason);
+
+/// What the EM did. loglik_trace[n] is the mean log-likelihood per sample of the model before the
+/// (n+1)-th M-step (the reference's LL vector); loglik is that of the returned model.
+struct FitReport {
+  int iterations = 0;
+  bool converged = false;
+  StopReason stop = StopReason::MaxIterations;
+  double loglik = 0.0;
+  std::vector<double> loglik_trace;
+  double reg = 0.0;
+  std::string message;
+};
+
+struct FitResult {
+  Model model;
+  FitReport report;
+};
+
+/// Tensor EM from `initial` (paper §3; pbdlib EM_tensorGMM), computed in the log domain:
+/// E-step h[n,i] ∝ pi_i prod_j N(X_j[n] | mu(j,i), sigma(j,i)); M-step priors, weighted means and
+/// covariances per frame + reg·I. Stop rule of the reference: after step n > min_iter, stop when
+/// LL(n) - LL(n-1) < tol (a decrease also stops) or n == max_iter - 1.
+FitResult em(const LocalData& data, const Model& initial, const FitOptions& options);
+
+/// Validates the demonstrations, builds the local data, initialises and runs the EM.
+FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options);
+
+/// Mean log-likelihood per sample, (1/N) sum_n log sum_i pi_i prod_j N(X_j[n] | ...).
+double mean_log_likelihood(const LocalData& data, const Model& model);
+
+/// Responsibilities h (K × N) of the model for the data (E-step, eq. 15); returns the mean
+/// log-likelihood per sample.
+double responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h);
+
+}  // namespace tpgmm

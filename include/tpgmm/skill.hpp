@@ -1,0 +1,62 @@
+#pragma once
+// A skill: the model, what was remembered instead of the trajectories, and its history.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "tpgmm/demonstration.hpp"
+#include "tpgmm/fit.hpp"
+#include "tpgmm/model.hpp"
+
+namespace tpgmm {
+
+/// What the incremental techniques keep of an earlier demonstration instead of its trajectory
+/// (paper §4.1-4.2): its name, time samples and task parameters.
+struct RememberedDemo {
+  std::string name;
+  Eigen::VectorXd t;      ///< T
+  TaskParameters frames;  ///< P tracks
+  bool operator==(const RememberedDemo& other) const;
+};
+
+struct Memory {
+  Eigen::Index sample_count = 0;  ///< N, the samples the model was estimated from (§4.3, eq. 14)
+  std::vector<RememberedDemo> demos;
+  bool operator==(const Memory& other) const;
+};
+
+using OptionValue = std::variant<bool, std::int64_t, double, std::string>;
+
+/// One operation in the life of a skill ("fit", "add"), with the demonstrations it used and the
+/// options it ran with.
+struct HistoryEntry {
+  std::string op;
+  std::vector<std::string> demos;
+  std::vector<std::pair<std::string, OptionValue>> options;
+  bool operator==(const HistoryEntry& other) const;
+};
+
+struct Skill {
+  Model model;
+  FitReport fit;  ///< the report of the last estimation that produced the model
+  Memory memory;
+  std::vector<HistoryEntry> history;
+};
+
+/// The memory of a set of demonstrations: names, times, frames, and the sample count.
+Memory remember(const std::vector<Demonstration>& demos);
+
+/// Fits demonstrations and returns the skill with its memory and a "fit" history entry.
+Skill fit_skill(const std::vector<Demonstration>& demos, const FitOptions& options);
+
+/// The options of a fit, as recorded in history.
+std::vector<std::pair<std::string, OptionValue>> describe(const FitOptions& options);
+
+/// Checks the model and that the memory is consistent with it (D, P, positive sample count).
+void validate_skill(const Skill& skill, const std::string& where);
+
+}  // namespace tpgmm

@@ -1,0 +1,51 @@
+#include "tpgmm/demonstration.hpp"
+
+#include <cmath>
+#include <set>
+
+#include "tpgmm/error.hpp"
+
+namespace tpgmm {
+
+void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::Index P) {
+  const std::string where = "demo '" + demo.name + "'";
+  const Eigen::Index T = demo.t.size();
+  if (T == 0) throw InvalidInput(where + ": has no samples");
+  if (demo.y.rows() != T || demo.y.cols() != dim) {
+    throw InvalidInput(where + ": y is " + shape_text(demo.y.rows(), demo.y.cols()) +
+                       ", expected " + shape_text(T, dim) + " (T x dim)");
+  }
+  for (Eigen::Index k = 0; k < T; ++k) {
+    if (!std::isfinite(demo.t[k])) {
+      throw InvalidInput(where + ": t[" + std::to_string(k) + "] is not finite");
+    }
+    if (k > 0 && !(demo.t[k] > demo.t[k - 1])) {
+      throw InvalidInput(where + ": time not increasing at sample " + std::to_string(k) + " (" +
+                         std::to_string(demo.t[k - 1]) + " then " + std::to_string(demo.t[k]) +
+                         ")");
+    }
+  }
+  for (Eigen::Index k = 0; k < T; ++k) {
+    if (!demo.y.row(k).allFinite()) {
+      throw InvalidInput(where + ": y[" + std::to_string(k) + "] has a non-finite value");
+    }
+  }
+  validate_task_parameters(demo.frames, dim, P, T, where);
+}
+
+void validate_demonstrations(const std::vector<Demonstration>& demos) {
+  if (demos.empty()) throw InvalidInput("no demonstrations: the list is empty");
+  const Eigen::Index dim = demos.front().dim();
+  const Eigen::Index P = demos.front().frame_count();
+  if (dim < 1) throw InvalidInput("demo '" + demos.front().name + "': dim must be at least 1");
+  if (P < 1) throw InvalidInput("demo '" + demos.front().name + "': needs at least one frame");
+  std::set<std::string> names;
+  for (const auto& d : demos) {
+    validate_demonstration(d, dim, P);
+    if (!names.insert(d.name).second) {
+      throw InvalidInput("demo '" + d.name + "': name used twice");
+    }
+  }
+}
+
+}  // namespace tpgmm

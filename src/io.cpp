@@ -1,0 +1,548 @@
+// JSON formats of DESIGN.md. Every reader checks types, shapes, finiteness and ranges and names the
+// file, the demonstration or frame and the field in its message.
+
+#include "tpgmm/io.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tpgmm/error.hpp"
+
+namespace tpgmm {
+
+using json = nlohmann::ordered_json;
+
+namespace {
+
+// ---- reading helpers --------------------------------------------------------------------------
+
+[[noreturn]] void fail(const std::string& where, const std::string& problem) {
+  throw InvalidInput(where + ": " + problem);
+}
+
+const char* type_name(const json& j) {
+  if (j.is_null()) return "null";
+  if (j.is_boolean()) return "a boolean";
+  if (j.is_number()) return "a number";
+  if (j.is_string()) return "a string";
+  if (j.is_array()) return "an array";
+  return "an object";
+}
+
+const json& field(const json& obj, const char* name, const std::string& where) {
+  if (!obj.is_object()) fail(where, std::string("expected an object, got ") + type_name(obj));
+  const auto it = obj.find(name);
+  if (it == obj.end()) fail(where, std::string("missing field '") + name + "'");
+  return *it;
+}
+
+double number(const json& j, const std::string& where) {
+  if (!j.is_number()) fail(where, std::string("expected a number, got ") + type_name(j));
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) fail(where, "is not a finite number");
+  return v;
+}
+
+std::int64_t integer(const json& j, const std::string& where) {
+  if (!j.is_number_integer()) fail(where, std::string("expected an integer, got ") + type_name(j));
+  return j.get<std::int64_t>();
+}
+
+const json& array(const json& j, const std::string& where) {
+  if (!j.is_array()) fail(where, std::string("expected an array, got ") + type_name(j));
+  return j;
+}
+
+Eigen::VectorXd vector(const json& j, Eigen::Index expected, const std::string& where) {
+  array(j, where);
+  const auto n = static_cast<Eigen::Index>(j.size());
+  if (expected >= 0 && n != expected) {
+    fail(where, "has " + std::to_string(n) + " entries, expected " + std::to_string(expected));
+  }
+  Eigen::VectorXd v(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    v[k] = number(j[static_cast<std::size_t>(k)], where + "[" + std::to_string(k) + "]");
+  }
+  return v;
+}
+
+// A matrix stored as a list of rows.
+Eigen::MatrixXd matrix(const json& j, Eigen::Index rows, Eigen::Index cols,
+                       const std::string& where) {
+  array(j, where);
+  const auto r = static_cast<Eigen::Index>(j.size());
+  if (rows >= 0 && r != rows) {
+    fail(where, "has " + std::to_string(r) + " rows, expected " + std::to_string(rows));
+  }
+  Eigen::MatrixXd m(r, cols >= 0 ? cols : (r > 0 && j[0].is_array() ? static_cast<Eigen::Index>(j[0].size()) : 0));
+  for (Eigen::Index k = 0; k < r; ++k) {
+    const std::string rw = where + "[" + std::to_string(k) + "]";
+    m.row(k) = vector(j[static_cast<std::size_t>(k)], m.cols(), rw).transpose();
+  }
+  return m;
+}
+
+std::string clean_parse_message(const std::string& what) {
+  // nlohmann's messages start with "[json.exception.parse_error.101] "; the rest is the useful part.
+  const auto pos = what.find("] ");
+  return pos == std::string::npos ? what : what.substr(pos + 2);
+}
+
+json parse_json(const std::string& text, const std::string& source) {
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InvalidInput(source + ": not valid JSON (truncated or malformed; NaN and Infinity are "
+                                "not JSON numbers): " + clean_parse_message(e.what()));
+  }
+}
+
+void check_header(const json& root, const std::string& format, int version,
+                  const std::string& source) {
+  if (!root.is_object()) fail(source, std::string("expected a JSON object, got ") + type_name(root));
+  const json& f = field(root, "format", source);
+  if (!f.is_string()) fail(source + ": format", std::string("expected a string, got ") + type_name(f));
+  if (f.get<std::string>() != format) {
+    fail(source, "unknown format '" + f.get<std::string>() + "' (expected '" + format + "')");
+  }
+  const std::int64_t v = integer(field(root, "version", source), source + ": version");
+  if (v > version) {
+    fail(source, "format version " + std::to_string(v) + " is newer than this tpgmm reads (" +
+                     std::to_string(version) + "); upgrade tpgmm");
+  }
+  if (v < 1) fail(source + ": version", "must be at least 1 (got " + std::to_string(v) + ")");
+}
+
+// A frame track: {"A": D×D, "b": D} (constant) or {"A": [T of D×D], "b": [T of D]} (per sample).
+FrameTrack frame_track(const json& j, Eigen::Index D, const std::string& where) {
+  const json& A = field(j, "A", where);
+  const json& b = field(j, "b", where);
+  array(A, where + ": A");
+  array(b, where + ": b");
+  const bool per_sample = !A.empty() && A[0].is_array() && !A[0].empty() && A[0][0].is_array();
+  FrameTrack track;
+  if (!per_sample) {
+    track.samples.push_back({matrix(A, D, D, where + ": A"), vector(b, D, where + ": b")});
+    return track;
+  }
+  if (A.size() != b.size()) {
+    fail(where, "per-sample frames: A has " + std::to_string(A.size()) + " samples, b has " +
+                    std::to_string(b.size()));
+  }
+  for (std::size_t k = 0; k < A.size(); ++k) {
+    const std::string sw = where + " sample " + std::to_string(k + 1);
+    track.samples.push_back({matrix(A[k], D, D, sw + ": A"), vector(b[k], D, sw + ": b")});
+  }
+  return track;
+}
+
+TaskParameters task_parameters(const json& j, Eigen::Index D, Eigen::Index P,
+                               const std::string& where) {
+  array(j, where + ": frames");
+  if (static_cast<Eigen::Index>(j.size()) != P) {
+    fail(where, "has " + std::to_string(j.size()) + " frames, expected " + std::to_string(P));
+  }
+  TaskParameters tp;
+  for (std::size_t f = 0; f < j.size(); ++f) {
+    tp.push_back(frame_track(j[f], D, where + " frame " + std::to_string(f + 1)));
+  }
+  return tp;
+}
+
+std::string demo_where(const std::string& source, const json& d, std::size_t index) {
+  if (d.is_object()) {
+    const auto it = d.find("name");
+    if (it != d.end() && it->is_string()) return source + ": demo '" + it->get<std::string>() + "'";
+  }
+  return source + ": demo " + std::to_string(index + 1);
+}
+
+// Uniform time grids are stored as {"t0", "t1", "T"} when this reconstruction gives back every
+// sample bit for bit; otherwise as the full list.
+double grid_sample(double t0, double t1, Eigen::Index T, Eigen::Index k) {
+  return T == 1 ? t0 : t0 + (t1 - t0) * static_cast<double>(k) / static_cast<double>(T - 1);
+}
+
+bool is_uniform_grid(const Eigen::VectorXd& t) {
+  const Eigen::Index T = t.size();
+  if (T < 2) return false;
+  for (Eigen::Index k = 0; k < T; ++k) {
+    if (grid_sample(t[0], t[T - 1], T, k) != t[k]) return false;
+  }
+  return true;
+}
+
+Eigen::VectorXd time_samples(const json& j, const std::string& where) {
+  if (j.is_object()) {
+    const double t0 = number(field(j, "t0", where), where + ".t0");
+    const double t1 = number(field(j, "t1", where), where + ".t1");
+    const std::int64_t T = integer(field(j, "T", where), where + ".T");
+    if (T < 1 || T > 100000000) fail(where + ".T", "must be between 1 and 1e8 (got " + std::to_string(T) + ")");
+    if (T > 1 && !(t1 > t0)) fail(where, "t1 must be larger than t0");
+    Eigen::VectorXd t(T);
+    for (Eigen::Index k = 0; k < T; ++k) t[k] = grid_sample(t0, t1, T, k);
+    return t;
+  }
+  return vector(j, -1, where);
+}
+
+// ---- writing helpers --------------------------------------------------------------------------
+
+json to_json(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index k = 0; k < v.size(); ++k) a.push_back(v[k]);
+  return a;
+}
+
+json to_json(const Eigen::MatrixXd& m) {
+  json a = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    json row = json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    a.push_back(std::move(row));
+  }
+  return a;
+}
+
+json to_json(const TaskParameters& frames) {
+  json out = json::array();
+  for (const auto& track : frames) {
+    if (track.is_constant()) {
+      out.push_back({{"A", to_json(track.samples[0].A)}, {"b", to_json(track.samples[0].b)}});
+    } else {
+      json A = json::array(), b = json::array();
+      for (const auto& f : track.samples) {
+        A.push_back(to_json(f.A));
+        b.push_back(to_json(f.b));
+      }
+      out.push_back({{"A", std::move(A)}, {"b", std::move(b)}});
+    }
+  }
+  return out;
+}
+
+json model_to_json(const Model& m) {
+  json mu = json::array(), sigma = json::array();
+  for (Eigen::Index j = 0; j < m.frames(); ++j) {
+    json mj = json::array(), sj = json::array();
+    for (Eigen::Index i = 0; i < m.components(); ++i) {
+      mj.push_back(to_json(m.mu(j, i)));
+      sj.push_back(to_json(m.sigma(j, i)));
+    }
+    mu.push_back(std::move(mj));
+    sigma.push_back(std::move(sj));
+  }
+  return {{"priors", to_json(m.priors())}, {"mu", std::move(mu)}, {"sigma", std::move(sigma)}};
+}
+
+json option_to_json(const OptionValue& v) {
+  return std::visit([](const auto& x) { return json(x); }, v);
+}
+
+}  // namespace
+
+// ---- files ------------------------------------------------------------------------------------
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidInput(path + ": cannot open for reading (" + std::strerror(errno) + ")");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  static std::atomic<unsigned> counter{0};
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." +
+                          std::to_string(counter.fetch_add(1));
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw InvalidInput(path + ": cannot write (" + std::string(std::strerror(errno)) + ")");
+  }
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) ::fchmod(fd, st.st_mode & 07777);  // keep the old mode
+  const char* p = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string err = std::strerror(errno);
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error(path + ": write failed (" + err + "); the old file is unchanged");
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(path + ": flush failed (" + err + "); the old file is unchanged");
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(path + ": rename failed (" + err + "); the old file is unchanged");
+  }
+  // Make the rename itself durable.
+  const auto slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+// ---- demonstrations ---------------------------------------------------------------------------
+
+std::vector<Demonstration> parse_demonstrations(const std::string& text, const std::string& source) {
+  const json root = parse_json(text, source);
+  check_header(root, "tpgmm.demonstrations", kDemonstrationsVersion, source);
+  const std::int64_t D = integer(field(root, "dim", source), source + ": dim");
+  const std::int64_t P = integer(field(root, "frames", source), source + ": frames");
+  if (D < 1 || D > 1000) fail(source + ": dim", "must be between 1 and 1000 (got " + std::to_string(D) + ")");
+  if (P < 1 || P > 1000) fail(source + ": frames", "must be between 1 and 1000 (got " + std::to_string(P) + ")");
+  const json& list = array(field(root, "demos", source), source + ": demos");
+  if (list.empty()) fail(source, "no demonstrations: 'demos' is empty");
+  std::vector<Demonstration> demos;
+  for (std::size_t m = 0; m < list.size(); ++m) {
+    const json& d = list[m];
+    const std::string where = demo_where(source, d, m);
+    Demonstration demo;
+    const json& name = field(d, "name", where);
+    if (!name.is_string()) fail(where + ": name", std::string("expected a string, got ") + type_name(name));
+    demo.name = name.get<std::string>();
+    demo.t = vector(field(d, "t", where), -1, where + ": t");
+    demo.y = matrix(field(d, "y", where), demo.t.size(), D, where + ": y");
+    demo.frames = task_parameters(field(d, "frames", where), D, P, where);
+    try {
+      validate_demonstration(demo, D, P);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(source + ": " + e.what());
+    }
+    demos.push_back(std::move(demo));
+  }
+  try {
+    validate_demonstrations(demos);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(source + ": " + e.what());
+  }
+  return demos;
+}
+
+std::vector<Demonstration> read_demonstrations(const std::string& path) {
+  return parse_demonstrations(read_text_file(path), path);
+}
+
+std::string demonstrations_to_json(const std::vector<Demonstration>& demos) {
+  validate_demonstrations(demos);
+  json list = json::array();
+  for (const auto& d : demos) {
+    list.push_back({{"name", d.name}, {"t", to_json(d.t)}, {"y", to_json(d.y)},
+                    {"frames", to_json(d.frames)}});
+  }
+  json root = {{"format", "tpgmm.demonstrations"},
+               {"version", kDemonstrationsVersion},
+               {"dim", demos.front().dim()},
+               {"frames", demos.front().frame_count()},
+               {"demos", std::move(list)}};
+  return root.dump(1) + "\n";
+}
+
+void write_demonstrations(const std::string& path, const std::vector<Demonstration>& demos) {
+  write_file_atomic(path, demonstrations_to_json(demos));
+}
+
+// ---- skills -----------------------------------------------------------------------------------
+
+namespace {
+
+Model parse_model(const json& j, const std::string& where) {
+  const Eigen::VectorXd priors = vector(field(j, "priors", where), -1, where + ".priors");
+  const auto K = priors.size();
+  if (K < 1) fail(where + ".priors", "is empty");
+  const json& mu = array(field(j, "mu", where), where + ".mu");
+  const json& sigma = array(field(j, "sigma", where), where + ".sigma");
+  const auto P = static_cast<Eigen::Index>(mu.size());
+  if (P < 1) fail(where + ".mu", "is empty");
+  if (static_cast<Eigen::Index>(sigma.size()) != P) {
+    fail(where + ".sigma", "has " + std::to_string(sigma.size()) + " frames, mu has " + std::to_string(P));
+  }
+  const json& first = array(mu[0], where + ".mu[0]");
+  if (first.empty() || !first[0].is_array() || first[0].size() < 2) {
+    fail(where + ".mu[0][0]", "expected an array of 1+dim numbers");
+  }
+  const auto var = static_cast<Eigen::Index>(first[0].size());
+  Model m(K, P, var - 1);
+  m.priors() = priors;
+  for (Eigen::Index jf = 0; jf < P; ++jf) {
+    const std::string mw = where + ".mu[" + std::to_string(jf) + "]";
+    const std::string sw = where + ".sigma[" + std::to_string(jf) + "]";
+    const json& mj = array(mu[static_cast<std::size_t>(jf)], mw);
+    const json& sj = array(sigma[static_cast<std::size_t>(jf)], sw);
+    if (static_cast<Eigen::Index>(mj.size()) != K) fail(mw, "has " + std::to_string(mj.size()) + " components, priors has " + std::to_string(K));
+    if (static_cast<Eigen::Index>(sj.size()) != K) fail(sw, "has " + std::to_string(sj.size()) + " components, priors has " + std::to_string(K));
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const auto ii = static_cast<std::size_t>(i);
+      m.mu(jf, i) = vector(mj[ii], var, mw + "[" + std::to_string(i) + "]");
+      m.sigma(jf, i) = matrix(sj[ii], var, var, sw + "[" + std::to_string(i) + "]");
+    }
+  }
+  m.validate(where);
+  return m;
+}
+
+FitReport parse_fit(const json& j, const std::string& where) {
+  FitReport r;
+  const std::int64_t it = integer(field(j, "iterations", where), where + ".iterations");
+  if (it < 0) fail(where + ".iterations", "must be >= 0");
+  r.iterations = static_cast<int>(it);
+  const json& c = field(j, "converged", where);
+  if (!c.is_boolean()) fail(where + ".converged", std::string("expected a boolean, got ") + type_name(c));
+  r.converged = c.get<bool>();
+  r.loglik = number(field(j, "loglik", where), where + ".loglik");
+  const Eigen::VectorXd trace = vector(field(j, "loglik_trace", where), -1, where + ".loglik_trace");
+  r.loglik_trace.assign(trace.data(), trace.data() + trace.size());
+  r.reg = number(field(j, "reg", where), where + ".reg");
+  if (r.reg < 0) fail(where + ".reg", "must be >= 0");
+  r.stop = r.converged ? StopReason::Converged : StopReason::MaxIterations;
+  if (const auto s = j.find("stop"); s != j.end() && s->is_string()) {
+    const std::string v = s->get<std::string>();
+    if (v == "loglik decreased") r.stop = StopReason::LogLikDecreased;
+    else if (v == "converged") r.stop = StopReason::Converged;
+    else if (v == "max iterations") r.stop = StopReason::MaxIterations;
+    else fail(where + ".stop", "unknown value '" + v + "'");
+  }
+  if (const auto s = j.find("message"); s != j.end() && s->is_string()) r.message = s->get<std::string>();
+  return r;
+}
+
+}  // namespace
+
+Skill parse_skill(const std::string& text, const std::string& source) {
+  const json root = parse_json(text, source);
+  check_header(root, "tpgmm.skill", kSkillVersion, source);
+  Skill s;
+  s.model = parse_model(field(root, "model", source), source + ": model");
+  s.fit = parse_fit(field(root, "fit", source), source + ": fit");
+  const std::string mw = source + ": memory";
+  const json& mem = field(root, "memory", source);
+  s.memory.sample_count = integer(field(mem, "sample_count", mw), mw + ".sample_count");
+  if (s.memory.sample_count < 1) fail(mw + ".sample_count", "must be positive (got " + std::to_string(s.memory.sample_count) + ")");
+  const json& md = array(field(mem, "demos", mw), mw + ".demos");
+  for (std::size_t m = 0; m < md.size(); ++m) {
+    const json& d = md[m];
+    const std::string dw = source + ": memory " + demo_where("", d, m).substr(2);
+    RememberedDemo r;
+    const json& name = field(d, "name", dw);
+    if (!name.is_string()) fail(dw + ": name", "expected a string");
+    r.name = name.get<std::string>();
+    r.t = time_samples(field(d, "t", dw), dw + ": t");
+    r.frames = task_parameters(field(d, "frames", dw), s.model.dim(), s.model.frames(), dw);
+    s.memory.demos.push_back(std::move(r));
+  }
+  const json& hist = array(field(root, "history", source), source + ": history");
+  for (std::size_t h = 0; h < hist.size(); ++h) {
+    const std::string hw = source + ": history[" + std::to_string(h) + "]";
+    HistoryEntry e;
+    const json& op = field(hist[h], "op", hw);
+    if (!op.is_string()) fail(hw + ".op", "expected a string");
+    e.op = op.get<std::string>();
+    if (const auto it = hist[h].find("demos"); it != hist[h].end()) {
+      array(*it, hw + ".demos");
+      for (const auto& n : *it) {
+        if (!n.is_string()) fail(hw + ".demos", "expected strings");
+        e.demos.push_back(n.get<std::string>());
+      }
+    }
+    if (const auto it = hist[h].find("options"); it != hist[h].end()) {
+      if (!it->is_object()) fail(hw + ".options", "expected an object");
+      for (const auto& [k, v] : it->items()) {
+        if (v.is_boolean()) e.options.emplace_back(k, v.get<bool>());
+        else if (v.is_number_integer()) e.options.emplace_back(k, v.get<std::int64_t>());
+        else if (v.is_number()) e.options.emplace_back(k, v.get<double>());
+        else if (v.is_string()) e.options.emplace_back(k, v.get<std::string>());
+        else e.options.emplace_back(k, v.dump());
+      }
+    }
+    s.history.push_back(std::move(e));
+  }
+  validate_skill(s, source);
+  return s;
+}
+
+Skill read_skill(const std::string& path) { return parse_skill(read_text_file(path), path); }
+
+std::string skill_to_json(const Skill& s) {
+  validate_skill(s, "skill to write");
+  json fit = {{"iterations", s.fit.iterations},
+              {"converged", s.fit.converged},
+              {"stop", to_string(s.fit.stop)},
+              {"loglik", s.fit.loglik},
+              {"loglik_trace", s.fit.loglik_trace},
+              {"reg", s.fit.reg}};
+  if (!s.fit.message.empty()) fit["message"] = s.fit.message;
+  json demos = json::array();
+  for (const auto& d : s.memory.demos) {
+    json t = is_uniform_grid(d.t) ? json{{"t0", d.t[0]}, {"t1", d.t[d.t.size() - 1]}, {"T", d.t.size()}}
+                                  : to_json(d.t);
+    demos.push_back({{"name", d.name}, {"t", std::move(t)}, {"frames", to_json(d.frames)}});
+  }
+  json history = json::array();
+  for (const auto& h : s.history) {
+    json options = json::object();
+    for (const auto& [k, v] : h.options) options[k] = option_to_json(v);
+    history.push_back({{"op", h.op}, {"demos", h.demos}, {"options", std::move(options)}});
+  }
+  json root = {{"format", "tpgmm.skill"},
+               {"version", kSkillVersion},
+               {"model", model_to_json(s.model)},
+               {"fit", std::move(fit)},
+               {"memory", {{"sample_count", s.memory.sample_count}, {"demos", std::move(demos)}}},
+               {"history", std::move(history)}};
+  return root.dump(1) + "\n";
+}
+
+void write_skill(const std::string& path, const Skill& skill) {
+  write_file_atomic(path, skill_to_json(skill));
+}
+
+// ---- trajectories -----------------------------------------------------------------------------
+
+std::string trajectories_to_json(const std::vector<std::string>& names,
+                                 const std::vector<Trajectory>& trajectories) {
+  if (names.size() != trajectories.size()) {
+    throw InvalidInput("trajectories: " + std::to_string(names.size()) + " names for " +
+                       std::to_string(trajectories.size()) + " trajectories");
+  }
+  json list = json::array();
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const auto& tr = trajectories[k];
+    json sig = json::array();
+    for (const auto& s : tr.sigma) sig.push_back(to_json(s));
+    list.push_back({{"name", names[k]}, {"t", to_json(tr.t)}, {"mean", to_json(tr.mean)},
+                    {"sigma", std::move(sig)}});
+  }
+  json root = {{"format", "tpgmm.trajectories"},
+               {"version", kTrajectoriesVersion},
+               {"trajectories", std::move(list)}};
+  return root.dump(1) + "\n";
+}
+
+void write_trajectories(const std::string& path, const std::vector<std::string>& names,
+                        const std::vector<Trajectory>& trajectories) {
+  write_file_atomic(path, trajectories_to_json(names, trajectories));
+}
+
+}  // namespace tpgmm

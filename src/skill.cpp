@@ -1,0 +1,75 @@
+#include "tpgmm/skill.hpp"
+
+#include <cmath>
+
+#include "tpgmm/error.hpp"
+
+namespace tpgmm {
+
+bool RememberedDemo::operator==(const RememberedDemo& o) const {
+  return name == o.name && t.size() == o.t.size() && t == o.t && frames == o.frames;
+}
+
+bool Memory::operator==(const Memory& o) const {
+  return sample_count == o.sample_count && demos == o.demos;
+}
+
+bool HistoryEntry::operator==(const HistoryEntry& o) const {
+  return op == o.op && demos == o.demos && options == o.options;
+}
+
+Memory remember(const std::vector<Demonstration>& demos) {
+  Memory m;
+  for (const auto& d : demos) {
+    m.sample_count += d.samples();
+    m.demos.push_back({d.name, d.t, d.frames});
+  }
+  return m;
+}
+
+std::vector<std::pair<std::string, OptionValue>> describe(const FitOptions& o) {
+  return {{"K", static_cast<std::int64_t>(o.K)},
+          {"reg", o.reg},
+          {"init", std::string(o.init.method == InitMethod::TimeBased ? "time" : "kmeans")},
+          {"close_last_bin", o.init.close_last_bin},
+          {"seed", static_cast<std::int64_t>(o.init.seed)},
+          {"min_iter", static_cast<std::int64_t>(o.min_iter)},
+          {"max_iter", static_cast<std::int64_t>(o.max_iter)},
+          {"tol", o.tol}};
+}
+
+Skill fit_skill(const std::vector<Demonstration>& demos, const FitOptions& options) {
+  FitResult r = fit(demos, options);
+  Skill s;
+  s.model = std::move(r.model);
+  s.fit = std::move(r.report);
+  s.memory = remember(demos);
+  HistoryEntry h;
+  h.op = "fit";
+  for (const auto& d : demos) h.demos.push_back(d.name);
+  h.options = describe(options);
+  s.history.push_back(std::move(h));
+  return s;
+}
+
+void validate_skill(const Skill& skill, const std::string& where) {
+  skill.model.validate(where + ": model");
+  if (skill.memory.sample_count < 1) {
+    throw InvalidInput(where + ": memory.sample_count must be positive (got " +
+                       std::to_string(skill.memory.sample_count) + ")");
+  }
+  for (std::size_t m = 0; m < skill.memory.demos.size(); ++m) {
+    const auto& d = skill.memory.demos[m];
+    const std::string dw = where + ": memory demo '" + d.name + "'";
+    if (d.t.size() == 0) throw InvalidInput(dw + ": has no time samples");
+    for (Eigen::Index k = 0; k < d.t.size(); ++k) {
+      if (!std::isfinite(d.t[k])) throw InvalidInput(dw + ": t[" + std::to_string(k) + "] is not finite");
+      if (k > 0 && !(d.t[k] > d.t[k - 1])) {
+        throw InvalidInput(dw + ": time not increasing at sample " + std::to_string(k));
+      }
+    }
+    validate_task_parameters(d.frames, skill.model.dim(), skill.model.frames(), d.t.size(), dw);
+  }
+}
+
+}  // namespace tpgmm
