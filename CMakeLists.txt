@@ -48,6 +48,7 @@ add_library(tpgmm
   src/evaluate.cpp
   src/skill.cpp
   src/io.cpp
+  src/incremental.cpp
 )
 add_library(tpgmm::tpgmm ALIAS tpgmm)
 target_include_directories(tpgmm PUBLIC

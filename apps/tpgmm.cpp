@@ -11,6 +11,7 @@
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/fit.hpp"
+#include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
 #include "tpgmm/skill.hpp"
@@ -81,6 +82,64 @@ int run_fit(const FitArgs& a) {
               << skill.model.dim() << ": " << skill.fit.iterations << " iterations ("
               << tpgmm::to_string(skill.fit.stop) << "), mean loglik " << fmt(skill.fit.loglik)
               << ", " << fmt(ms_since(t0), 3) << " ms -> " << a.out << "\n";
+  }
+  return 0;
+}
+
+struct AddArgs {
+  std::string skill, demos, out, method, optimizer = "bobyqa";
+  double f1 = 0.5, w0 = 0.45;
+  int smooth = 2, max_evals = 20000;
+  bool quiet = false;
+};
+
+int run_add(const AddArgs& a) {
+  const auto skill = tpgmm::read_skill(a.skill);
+  const auto demos = tpgmm::read_demonstrations(a.demos);
+  tpgmm::AddResult r;
+  try {
+    if (a.method == "generative") {
+      tpgmm::GenerativeOptions o;
+      o.smooth = a.smooth;
+      r = tpgmm::add_generative(skill, demos, o);
+    } else if (a.method == "addition") {
+      tpgmm::ModelAdditionOptions o;
+      o.f1 = a.f1;
+      o.w0 = a.w0;
+      o.optimizer = tpgmm::optimizer_from_string(a.optimizer);
+      o.max_evaluations = a.max_evals;
+      if (!a.quiet) {
+        o.progress = [](int evals, double best, double s) {
+          std::cerr << "add: model addition: " << evals << " evaluations, eq. 13 = " << fmt(best)
+                    << ", " << fmt(s, 3) << " s\n";
+        };
+      }
+      r = tpgmm::add_by_model_addition(skill, demos, o);
+    } else {
+      r = tpgmm::add_by_direct_update(skill, demos, {});
+    }
+  } catch (const tpgmm::InvalidInput& e) {
+    throw tpgmm::InvalidInput(a.demos + ": " + e.what());
+  }
+  tpgmm::write_skill(a.out, r.skill);  // atomic: -o may name the input skill
+  if (!a.quiet) {
+    std::cout << "add: method " << r.report.method << ", " << r.report.demos_added
+              << " demonstration(s) added (";
+    for (std::size_t k = 0; k < demos.size(); ++k) std::cout << (k ? ", " : "") << demos[k].name;
+    std::cout << "), " << fmt(r.report.seconds * 1e3, 4) << " ms; ";
+    if (r.report.method == "addition") {
+      std::cout << "eq. 13 objective " << fmt(r.report.objective_before) << " -> "
+                << fmt(r.report.objective_after) << " in " << r.report.evaluations
+                << " evaluations (" << (r.report.converged ? "converged" : "budget reached, best point returned") << ")";
+    } else {
+      std::cout << "EM " << r.report.em.iterations << " iterations (" << tpgmm::to_string(r.report.em.stop)
+                << "), mean loglik " << fmt(r.report.em.loglik);
+    }
+    std::cout << "; memory " << r.skill.memory.demos.size() << " demos, " << r.skill.memory.sample_count
+              << " samples -> " << a.out << "\n";
+    if (r.report.method == "addition" && !r.report.converged) {
+      std::cerr << "add: warning: " << r.report.message << "\n";
+    }
   }
   return 0;
 }
@@ -180,6 +239,7 @@ int main(int argc, char** argv) {
       "tpgmm: task-parameterized Gaussian mixture models (TP-GMM) that learn a skill from\n"
       "demonstrations and reproduce it for new task parameters (frames).\n\n"
       "  tpgmm fit demos.json -k 3 -o skill.json       learn a skill\n"
+      "  tpgmm add skill.json new.json --method addition -o skill.json   add demonstrations\n"
       "  tpgmm evaluate skill.json demos.json          eq. 17 error per demonstration\n"
       "  tpgmm reproduce skill.json demos.json -o t.json   trajectories for each demo's frames\n"
       "  tpgmm info skill.json                         what a skill holds\n\n"
@@ -200,6 +260,22 @@ int main(int argc, char** argv) {
   fit->add_flag("--open-last-bin", fa.open_last_bin, "time init as pbdlib: samples at t_max in no bin");
   fit->add_option("-o,--output", fa.out, "skill file to write (atomically)")->required();
   fit->add_flag("-q,--quiet", fa.quiet, "print nothing on success");
+
+  AddArgs aa;
+  auto* add = app.add_subcommand("add", "Add demonstrations to a skill without its old trajectories (paper §4)");
+  add->add_option("SKILL", aa.skill, "skill file to extend (never modified unless -o names it; then replaced atomically)")->required();
+  add->add_option("NEW", aa.demos, "new demonstrations (tpgmm.demonstrations JSON)")->required();
+  add->add_option("--method", aa.method,
+                  "generative: replay remembered demos + refit (§4.1); addition: fit new, concatenate, "
+                  "simplify by optimising the mixing matrix (§4.2); direct: EM merging stored statistics (§4.3)")
+      ->required()->check(CLI::IsMember({"generative", "addition", "direct"}));
+  add->add_option("--smooth", aa.smooth, "generative: moving-average window of the replayed trajectories")->capture_default_str()->check(CLI::PositiveNumber);
+  add->add_option("--f1", aa.f1, "addition: weight of the existing model in the concatenation (eq. 6)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  add->add_option("--w0", aa.w0, "addition: initial mixing matrix w0 [I; I] (eq. 12)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  add->add_option("--optimizer", aa.optimizer, "addition: neldermead (the paper's), sbplx, bobyqa or lbfgs")->capture_default_str()->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
+  add->add_option("--max-evals", aa.max_evals, "addition: evaluation budget of eq. 13")->capture_default_str()->check(CLI::PositiveNumber);
+  add->add_option("-o,--output", aa.out, "skill file to write (atomically)")->required();
+  add->add_flag("-q,--quiet", aa.quiet, "print nothing on success");
 
   ReproArgs ra;
   auto* repro = app.add_subcommand("reproduce", "Reproduce one trajectory (mean and covariance) per demonstration's frames and times");
@@ -229,12 +305,19 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // CLI11 reports a mistyped subcommand only as "A subcommand is required": name it.
+    if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
+      std::cerr << "tpgmm: unknown subcommand '" << argv[1]
+                << "' (expected fit, reproduce, evaluate or info; see tpgmm --help)\n";
+      return 2;
+    }
     std::cerr << "tpgmm: " << e.what() << " (see tpgmm --help)\n";
     return 2;
   }
 
   try {
     if (*fit) return run_fit(fa);
+    if (*add) return run_add(aa);
     if (*repro) return run_reproduce(ra);
     if (*eval) return run_evaluate(ea);
     if (*info) return run_info(info_path, info_format);

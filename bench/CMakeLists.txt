@@ -1,1 +1,5 @@
-
+find_package(benchmark REQUIRED)
+add_executable(bench_core bench_core.cpp)
+target_link_libraries(bench_core PRIVATE tpgmm benchmark::benchmark)
+target_compile_definitions(bench_core PRIVATE TPGMM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+tpgmm_warnings(bench_core)

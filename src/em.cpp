@@ -7,31 +7,39 @@
 
 #include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
+#include "em_loop.hpp"
 
 namespace tpgmm {
 
 namespace {
 
-// Buffers reused across iterations so the loop does not allocate.
+// Buffers reused across iterations so the loop does not allocate. Samples run down the rows:
+// every pass over the N samples works on contiguous, vectorisable columns.
 struct Workspace {
-  Eigen::MatrixXd logp;      // K × N: log pi_i + sum_j log N(X_j[n] | mu(j,i), sigma(j,i))
-  Eigen::MatrixXd diff;      // (1+D) × N
-  Eigen::RowVectorXd colmax, colsum;
-  Eigen::RowVectorXd g;      // N, normalised responsibilities of one component
+  Eigen::MatrixXd logp;    // N × K: log pi_i + sum_j log N(X_j[n] | mu(j,i), sigma(j,i))
+  Eigen::MatrixXd I, Linv;  // (1+D) × (1+D): identity, L^{-1} of one component
+  Eigen::VectorXd c;        // 1+D: L^{-1} mu, the whitened mean
+  Eigen::VectorXd z;        // N: one whitened coordinate of every sample
+  Eigen::VectorXd colmax;  // N
+  Eigen::VectorXd colsum;  // N
+  Eigen::VectorXd g;       // N, normalised responsibilities of one component
+  Eigen::MatrixXd diff;    // N × (1+D), samples about one component's mean
   Workspace(Eigen::Index K, Eigen::Index var, Eigen::Index N)
-      : logp(K, N), diff(var, N), colmax(N), colsum(N), g(N) {}
+      : logp(N, K), I(Eigen::MatrixXd::Identity(var, var)), Linv(var, var), c(var), z(N),
+        colmax(N), colsum(N), g(N), diff(N, var) {}
 };
 
-// E-step: h (K × N) responsibilities by log-sum-exp; returns the mean log-likelihood per sample.
+// E-step: h (N × K) responsibilities by log-sum-exp; returns the mean log-likelihood per sample.
 double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::MatrixXd& h) {
   const Eigen::Index K = model.components();
   const Eigen::Index var = data.D + 1;
   const double log_2pi = std::log(2.0 * std::numbers::pi);
-  for (Eigen::Index i = 0; i < K; ++i) {
-    auto row = ws.logp.row(i);
-    row.setConstant(std::log(model.priors()[i]));
-    for (Eigen::Index j = 0; j < data.P; ++j) {
-      // One Cholesky factor per component and frame per iteration, applied to all N samples.
+  for (Eigen::Index i = 0; i < K; ++i) ws.logp.col(i).setConstant(std::log(model.priors()[i]));
+  for (Eigen::Index j = 0; j < data.P; ++j) {
+    const auto& X = data.X[static_cast<std::size_t>(j)];
+    for (Eigen::Index i = 0; i < K; ++i) {
+      // One Cholesky factor per component and frame per iteration, then the Mahalanobis term
+      // ||L^{-1}(x - mu)||^2 of all N samples in vectorised passes over contiguous columns.
       const Eigen::LLT<Eigen::MatrixXd> llt(model.sigma(j, i));
       if (llt.info() != Eigen::Success) {
         throw NumericalError("EM: covariance of component " + std::to_string(i + 1) +
@@ -39,19 +47,30 @@ double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::M
                              " is not positive definite (increase reg)");
       }
       const double half_logdet = llt.matrixLLT().diagonal().array().log().sum();
-      ws.diff.noalias() = data.X[static_cast<std::size_t>(j)].colwise() - model.mu(j, i);
-      llt.matrixL().solveInPlace(ws.diff);
-      row.array() -= 0.5 * ws.diff.colwise().squaredNorm().array() +
-                     (half_logdet + 0.5 * static_cast<double>(var) * log_2pi);
+      ws.Linv = llt.matrixL().solve(ws.I);
+      ws.c.noalias() = ws.Linv * model.mu(j, i);
+      auto lp = ws.logp.col(i).array();
+      lp -= half_logdet + 0.5 * static_cast<double>(var) * log_2pi;
+      for (Eigen::Index r = 0; r < var; ++r) {
+        auto z = ws.z.array();
+        z = ws.Linv(r, 0) * X.col(0).array() - ws.c[r];
+        for (Eigen::Index q = 1; q <= r; ++q) z += ws.Linv(r, q) * X.col(q).array();
+        lp -= 0.5 * z.square();
+      }
     }
   }
-  ws.colmax = ws.logp.colwise().maxCoeff();
+  // Log-sum-exp over the components of each sample.
+  ws.colmax = ws.logp.col(0);
+  for (Eigen::Index i = 1; i < K; ++i) ws.colmax = ws.colmax.cwiseMax(ws.logp.col(i));
   if (!ws.colmax.allFinite()) {
     throw NumericalError("EM: a sample has zero likelihood under every component");
   }
-  h = (ws.logp.rowwise() - ws.colmax).array().exp();
-  ws.colsum = h.colwise().sum();
-  h.array().rowwise() /= ws.colsum.array();
+  ws.colsum.setZero();
+  for (Eigen::Index i = 0; i < K; ++i) {
+    h.col(i).array() = (ws.logp.col(i) - ws.colmax).array().exp();
+    ws.colsum += h.col(i);
+  }
+  for (Eigen::Index i = 0; i < K; ++i) h.col(i).array() /= ws.colsum.array();
   return (ws.colmax.array() + ws.colsum.array().log()).sum() / static_cast<double>(data.N);
 }
 
@@ -59,25 +78,31 @@ double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::M
 void m_step(const LocalData& data, const Eigen::MatrixXd& h, double reg, Workspace& ws,
             Model& model) {
   const Eigen::Index K = model.components();
+  const Eigen::Index var = data.D + 1;
   const double N = static_cast<double>(data.N);
   for (Eigen::Index i = 0; i < K; ++i) {
-    const double w = h.row(i).sum();
+    const double w = h.col(i).sum();
     if (!(w > 0.0)) {
       throw NumericalError("EM: component " + std::to_string(i + 1) +
                            " has no responsibility left (use fewer components)");
     }
     model.priors()[i] = w / N;
-    ws.g = h.row(i) / w;
+    ws.g = h.col(i) / w;
     for (Eigen::Index j = 0; j < data.P; ++j) {
       const auto& X = data.X[static_cast<std::size_t>(j)];
       Eigen::VectorXd& mu = model.mu(j, i);
-      mu.noalias() = X * ws.g.transpose();
-      ws.diff.noalias() = X.colwise() - mu;
+      mu.noalias() = X.transpose() * ws.g;
+      ws.diff.noalias() = X.rowwise() - mu.transpose();
+      // Weighted scatter about the new mean, one vectorised pass per entry of the upper triangle.
       Eigen::MatrixXd& sigma = model.sigma(j, i);
-      sigma.noalias() = (ws.diff.array().rowwise() * ws.g.array()).matrix() * ws.diff.transpose();
-      // Exactly symmetric (the product above is symmetric only up to rounding).
-      sigma = 0.5 * (sigma + sigma.transpose()).eval();
-      sigma.diagonal().array() += reg;
+      for (Eigen::Index a = 0; a < var; ++a) {
+        for (Eigen::Index b = a; b < var; ++b) {
+          const double s = (ws.diff.col(a).array() * ws.diff.col(b).array() * ws.g.array()).sum();
+          sigma(a, b) = s;
+          sigma(b, a) = s;
+        }
+        sigma(a, a) += reg;
+      }
     }
   }
 }
@@ -98,7 +123,7 @@ const char* to_string(StopReason reason) {
 
 double responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h) {
   Workspace ws(model.components(), data.D + 1, data.N);
-  h.resize(model.components(), data.N);
+  h.resize(data.N, model.components());
   return e_step(data, model, ws, h);
 }
 
@@ -115,37 +140,14 @@ FitResult em(const LocalData& data, const Model& initial, const FitOptions& opti
                        std::to_string(data.P) + " and " + std::to_string(data.D));
   }
   FitResult result{initial, {}};
-  FitReport& rep = result.report;
-  rep.reg = options.reg;
   Workspace ws(initial.components(), data.D + 1, data.N);
-  Eigen::MatrixXd h(initial.components(), data.N);
-  bool stopped = false;
-  int n = 0;
-  for (n = 1; n <= options.max_iter; ++n) {
+  Eigen::MatrixXd h(data.N, initial.components());
+  result.report = detail::iterate(options, [&] {
     const double ll = e_step(data, result.model, ws, h);
     m_step(data, h, options.reg, ws, result.model);
-    rep.loglik_trace.push_back(ll);
-    // The reference's rule, with its 1-based step count n.
-    if (n > options.min_iter) {
-      const double gain = ll - rep.loglik_trace[rep.loglik_trace.size() - 2];
-      if (gain < options.tol) {
-        rep.stop = gain < 0.0 ? StopReason::LogLikDecreased : StopReason::Converged;
-        stopped = true;
-        break;
-      }
-      if (n == options.max_iter - 1) {
-        rep.stop = StopReason::MaxIterations;
-        stopped = true;
-        break;
-      }
-    }
-  }
-  rep.iterations = stopped ? n : options.max_iter;
-  if (!stopped) rep.stop = StopReason::MaxIterations;
-  rep.converged = rep.stop != StopReason::MaxIterations;
-  rep.loglik = e_step(data, result.model, ws, h);
-  rep.message = std::string(to_string(rep.stop)) + " after " + std::to_string(rep.iterations) +
-                " iterations";
+    return ll;
+  });
+  result.report.loglik = e_step(data, result.model, ws, h);
   return result;
 }
 

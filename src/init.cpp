@@ -22,7 +22,7 @@ void set_component(const LocalData& data, const std::vector<Eigen::Index>& membe
     const auto& X = data.X[static_cast<std::size_t>(j)];
     Eigen::MatrixXd sub(var, static_cast<Eigen::Index>(members.size()));
     for (std::size_t c = 0; c < members.size(); ++c) {
-      sub.col(static_cast<Eigen::Index>(c)) = X.col(members[c]);
+      sub.col(static_cast<Eigen::Index>(c)) = X.row(members[c]).transpose();
     }
     const Eigen::VectorXd mean = sub.rowwise().sum() / n;
     const Eigen::MatrixXd centered = sub.colwise() - mean;
@@ -101,7 +101,9 @@ Model init_kmeans(const LocalData& data, Eigen::Index K, const InitOptions& opti
   const Eigen::Index var = data.D + 1;
   const Eigen::Index dim = var * data.P;
   Eigen::MatrixXd Z(dim, data.N);  // the flattened tensor, one sample per column
-  for (Eigen::Index j = 0; j < data.P; ++j) Z.middleRows(j * var, var) = data.X[static_cast<std::size_t>(j)];
+  for (Eigen::Index j = 0; j < data.P; ++j) {
+    Z.middleRows(j * var, var) = data.X[static_cast<std::size_t>(j)].transpose();
+  }
 
   // k-means++ seeding.
   SplitMix64 rng{options.seed};

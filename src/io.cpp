@@ -97,12 +97,105 @@ std::string clean_parse_message(const std::string& what) {
   return pos == std::string::npos ? what : what.substr(pos + 2);
 }
 
+// Where a parse stopped, in the words of the other messages ("demo 'demo02' frame 2: b[0]",
+// "model.sigma[1][2]"): a SAX pass that tracks the path. Run only after a parse has failed.
+class ErrorLocator : public nlohmann::json_sax<json> {
+ public:
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t& s) override {
+    if (!levels_.empty() && !levels_.back().array && levels_.back().key == "name") {
+      levels_.back().name = s;
+    }
+    return value();
+  }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override { return push(false); }
+  bool key(string_t& k) override {
+    levels_.back().key = k;
+    return true;
+  }
+  bool end_object() override { return pop(); }
+  bool start_array(std::size_t) override { return push(true); }
+  bool end_array() override { return pop(); }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::json::exception&) override {
+    location_ = describe();
+    return false;
+  }
+  const std::string& location() const { return location_; }
+
+ private:
+  struct Level {
+    bool array = false;
+    std::size_t index = 0;  // arrays: the element being read
+    std::string key;        // objects: the field being read
+    std::string name;       // objects: the value of "name", once read
+  };
+  bool push(bool array) {
+    levels_.push_back({array, 0, {}, {}});
+    return true;
+  }
+  bool pop() {
+    levels_.pop_back();
+    return value();
+  }
+  bool value() {
+    if (!levels_.empty() && levels_.back().array) ++levels_.back().index;
+    return true;
+  }
+  // (Appends only: GCC 12 warns falsely (-Wrestrict) on "literal" + temporary std::string.)
+  std::string describe() const {
+    std::string out;
+    bool labelled = false, in_demo = false;
+    for (std::size_t k = 0; k < levels_.size(); ++k) {
+      const Level& l = levels_[k];
+      if (l.array) {
+        out.append("[").append(std::to_string(l.index)).append("]");
+        continue;
+      }
+      if (l.key.empty()) break;
+      const bool demo = l.key == "demos", frame = in_demo && l.key == "frames";
+      if ((demo || frame) && k + 1 < levels_.size() && levels_[k + 1].array) {
+        const Level& list = levels_[++k];
+        const std::string name = k + 1 < levels_.size() ? levels_[k + 1].name : "";
+        if (!out.empty()) out.append(" ");
+        if (frame) {
+          out.append("frame ").append(std::to_string(list.index + 1));
+        } else if (name.empty()) {
+          out.append("demo ").append(std::to_string(list.index + 1));
+        } else {
+          out.append("demo '").append(name).append("'");
+        }
+        in_demo = in_demo || demo;
+        labelled = true;
+        continue;
+      }
+      if (!out.empty()) out.append(labelled ? ": " : ".");
+      out.append(l.key);
+      labelled = false;
+    }
+    return out;
+  }
+  std::vector<Level> levels_;
+  std::string location_;
+};
+
 json parse_json(const std::string& text, const std::string& source) {
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InvalidInput(source + ": not valid JSON (truncated or malformed; NaN and Infinity are "
-                                "not JSON numbers): " + clean_parse_message(e.what()));
+  } catch (const json::exception& e) {
+    ErrorLocator locator;
+    json::sax_parse(text, &locator);
+    const std::string at =
+        locator.location().empty() ? source : source + ": " + locator.location();
+    if (e.id == 406) {  // a number literal outside the double range, e.g. 1e999
+      throw InvalidInput(at + ": is not a finite number (" + clean_parse_message(e.what()) + ")");
+    }
+    throw InvalidInput(at + ": not valid JSON (truncated or malformed; NaN and Infinity are " +
+                       "not JSON numbers): " + clean_parse_message(e.what()));
   }
 }
 

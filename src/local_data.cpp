@@ -11,7 +11,7 @@ LocalData to_local(const std::vector<Demonstration>& demos) {
   data.P = demos.front().frame_count();
   for (const auto& d : demos) data.N += d.samples();
   const Eigen::Index var = data.D + 1;
-  data.X.assign(static_cast<std::size_t>(data.P), Eigen::MatrixXd(var, data.N));
+  data.X.assign(static_cast<std::size_t>(data.P), Eigen::MatrixXd(data.N, var));
   data.t.resize(data.N);
 
   Eigen::Index offset = 0;
@@ -20,18 +20,18 @@ LocalData to_local(const std::vector<Demonstration>& demos) {
     data.t.segment(offset, T) = d.t;
     for (Eigen::Index j = 0; j < data.P; ++j) {
       auto& X = data.X[static_cast<std::size_t>(j)];
-      X.row(0).segment(offset, T) = d.t.transpose();
+      X.col(0).segment(offset, T) = d.t;
       const auto& track = d.frames[static_cast<std::size_t>(j)];
-      auto block = X.block(1, offset, data.D, T);
+      auto block = X.block(offset, 1, T, data.D);
       if (track.is_constant()) {
         // One factorisation per constant frame; X = A^{-1} (y - b), solved, not inverted.
         const Frame& f = track.samples.front();
         const Eigen::PartialPivLU<Eigen::MatrixXd> lu(f.A);
-        block = lu.solve((d.y.transpose().colwise() - f.b));
+        block = lu.solve(d.y.transpose().colwise() - f.b).transpose();
       } else {
         for (Eigen::Index k = 0; k < T; ++k) {
           const Frame& f = track.at(k);
-          block.col(k) = f.A.partialPivLu().solve(d.y.row(k).transpose() - f.b);
+          block.row(k) = f.A.partialPivLu().solve(d.y.row(k).transpose() - f.b).transpose();
         }
       }
     }

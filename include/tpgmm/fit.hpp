@@ -76,7 +76,7 @@ FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options
 /// Mean log-likelihood per sample, (1/N) sum_n log sum_i pi_i prod_j N(X_j[n] | ...).
 double mean_log_likelihood(const LocalData& data, const Model& model);
 
-/// Responsibilities h (K × N) of the model for the data (E-step, eq. 15); returns the mean
+/// Responsibilities h (N × K, one sample per row) of the model for the data (E-step, eq. 15); returns the mean
 /// log-likelihood per sample.
 double responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h);
 

@@ -8,12 +8,13 @@
 
 namespace tpgmm {
 
-/// Local coordinates of N stacked samples in each of P frames. X[j] is (1+D) × N, one sample per
-/// column (time in row 0, never transformed), so the EM works on contiguous columns.
+/// Local coordinates of N stacked samples in each of P frames. X[j] is N × (1+D), one sample per
+/// row (time in column 0, never transformed); each variable is a contiguous column, which is what
+/// the EM's vectorised passes over the samples want.
 /// Built once per fit: the frame solves are not repeated per iteration.
 struct LocalData {
   Eigen::Index P = 0, D = 0, N = 0;
-  std::vector<Eigen::MatrixXd> X;  ///< P matrices, (1+D) × N
+  std::vector<Eigen::MatrixXd> X;  ///< P matrices, N × (1+D)
   Eigen::VectorXd t;               ///< N, the time of each stacked sample
 };
 

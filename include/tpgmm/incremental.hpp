@@ -1,0 +1,106 @@
+#pragma once
+// Adding demonstrations to an existing skill without its old trajectories (paper §4): generative
+// (§4.1), model addition (§4.2) and direct update (§4.3). Each takes a skill and new
+// demonstrations and returns a new skill whose memory and history are extended; the input skill is
+// never changed. Batch re-estimation (fit_skill on old + new) is the reference they are judged by.
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tpgmm/demonstration.hpp"
+#include "tpgmm/skill.hpp"
+
+namespace tpgmm {
+
+/// What an addition did, for printing and for the experiments' tables.
+struct AddReport {
+  std::string method;       ///< "generative", "addition" or "direct"
+  int demos_added = 0;
+  double seconds = 0.0;     ///< wall time of the whole addition
+  // EM-based techniques (generative, direct): the report of the final EM.
+  FitReport em;
+  // Model addition: eq. 13 at w0 and at the optimum, evaluations, whether the optimiser stopped by
+  // its tolerances (false: the evaluation budget ran out; the best point found is returned).
+  double objective_before = 0.0;
+  double objective_after = 0.0;
+  int evaluations = 0;
+  bool converged = true;
+  std::string message;
+};
+
+struct AddResult {
+  Skill skill;
+  AddReport report;
+};
+
+/// §4.1: replay every remembered demonstration from the current model with its own frames and
+/// time samples (GMR, then the moving average), append the new ones (eq. 3), time-based init on
+/// the union, tensor EM. Needs memory.demos.
+struct GenerativeOptions {
+  int smooth = 2;                ///< moving-average window of the replayed trajectories (paper: 2)
+  std::optional<double> reg;     ///< EM regularisation; default: the skill's
+  FitOptions em;                 ///< stopping rule and init of the refit (K is the skill's)
+  void validate() const;
+};
+AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                         const GenerativeOptions& options = {});
+
+enum class Optimizer {
+  NelderMead,  ///< NLopt LN_NELDERMEAD, the paper's choice (fminsearchcon)
+  Sbplx,       ///< NLopt LN_SBPLX (Subplex, Nelder-Mead on subspaces)
+  Bobyqa,      ///< NLopt LN_BOBYQA (quadratic models, derivative-free)
+  Lbfgs,       ///< NLopt LD_LBFGS with a forward finite-difference gradient
+};
+const char* to_string(Optimizer o);
+Optimizer optimizer_from_string(const std::string& name);  ///< throws InvalidInput
+
+/// Progress of a long model addition: evaluations so far, best eq. 13 value, seconds elapsed.
+using AdditionProgress = std::function<void(int evaluations, double best, double seconds)>;
+
+/// §4.2: fit a K-component model on the new demonstrations, concatenate it with the existing one
+/// with weights f1·alpha, (1 - f1)·alpha' (eq. 6), and simplify back to K components by a mixing
+/// matrix w ((K1+K2) × K) through moment matching (eq. 7-9). w >= 0 by bounds; the priors are
+/// normalised to sum to one, so the constraints hold by construction. w starts at w0 [I; I]
+/// (eq. 12) and minimises eq. 13, the squared error between the targets (the existing model's
+/// reproductions of the remembered demonstrations and the new demonstrations themselves) and the
+/// simplified model's reproductions with the same frames. Needs memory.demos.
+struct ModelAdditionOptions {
+  double f1 = 0.5;                      ///< weight of the existing model (paper: 0.5)
+  double w0 = 0.45;                     ///< initial mixing matrix w0 [I; I] (eq. 12)
+  Optimizer optimizer = Optimizer::Bobyqa;
+  int max_evaluations = 20000;          ///< budget; when it runs out the best point is returned
+  double ftol_rel = 1e-8;               ///< stop when eq. 13 changes by less than this (relative)
+  double xtol_rel = 1e-6;
+  std::optional<double> reg;            ///< EM regularisation of the new-demonstration model
+  FitOptions em;                        ///< the new-demonstration model's EM (K is the skill's)
+  AdditionProgress progress;            ///< called about twice a second after the first second
+  void validate() const;
+};
+AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                                const ModelAdditionOptions& options = {});
+
+/// §4.3: E_i = N pi_i (eq. 14) from the stored sample count; time-based init on the new data;
+/// then EM on the new data only: E-step eq. 15 with the current estimate, M-step eq. 16 merging
+/// the old statistics (E_i, old means and covariances moved to the updated mean) with the new,
+/// + reg·I, until the new data's log-likelihood stops improving (the reference's rule).
+/// Needs memory.sample_count only.
+struct DirectUpdateOptions {
+  std::optional<double> reg;  ///< default: the skill's
+  FitOptions em;              ///< min_iter, max_iter, tol, init of the update (K is the skill's)
+  void validate() const;
+};
+AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                               const DirectUpdateOptions& options = {});
+
+/// Batch re-estimate for comparison: fit on the old and new trajectories together (it needs the
+/// old trajectories, so it is an evaluation reference, not a product path).
+AddResult batch_refit(const std::vector<Demonstration>& old_demos,
+                      const std::vector<Demonstration>& new_demos, const FitOptions& options);
+
+/// Eq. 13 for a model: sum over demonstrations m of (1/T_m) sum_k ||y_m(k) - y^s_m(k)||^2, with
+/// y^s the model's reproduction for the demonstration's frames and times (no smoothing).
+double eq13_objective(const Model& model, const std::vector<Demonstration>& targets);
+
+}  // namespace tpgmm
