@@ -37,7 +37,9 @@ FitReport iterate(const FitOptions& options, Step&& step) {
   }
   rep.iterations = stopped ? n : options.max_iter;
   if (!stopped) rep.stop = StopReason::MaxIterations;
-  rep.converged = rep.stop != StopReason::MaxIterations;
+  // A decrease also ends the loop (the reference's rule), but it is not convergence: it is
+  // reported as its own stop reason and converged stays false.
+  rep.converged = rep.stop == StopReason::Converged;
   rep.message = std::string(to_string(rep.stop)) + " after " + std::to_string(rep.iterations) +
                 " iterations";
   return rep;

@@ -36,7 +36,7 @@ void validate_frame(const Frame& f, Eigen::Index dim, const std::string& where) 
   const double rcond = lu.rcond();
   if (!(rcond > 1e-12)) {
     throw InvalidInput(where + ": A is singular (reciprocal condition number " +
-                       std::to_string(rcond) + ")");
+                       number_text(rcond) + ")");
   }
 }
 

@@ -189,8 +189,7 @@ json parse_json(const std::string& text, const std::string& source) {
   } catch (const json::exception& e) {
     ErrorLocator locator;
     json::sax_parse(text, &locator);
-    const std::string at =
-        locator.location().empty() ? source : source + ": " + locator.location();
+    const std::string at = locator.location().empty() ? source : source + ": " + locator.location();
     if (e.id == 406) {  // a number literal outside the double range, e.g. 1e999
       throw InvalidInput(at + ": is not a finite number (" + clean_parse_message(e.what()) + ")");
     }

@@ -52,12 +52,12 @@ void Model::validate(const std::string& where) const {
   for (Eigen::Index i = 0; i < K_; ++i) {
     if (priors_[i] < 0.0 || priors_[i] > 1.0) {
       throw InvalidInput(where + ": priors[" + std::to_string(i) + "] = " +
-                         std::to_string(priors_[i]) + " is outside [0, 1]");
+                         number_text(priors_[i]) + " is outside [0, 1]");
     }
   }
   const double sum = priors_.sum();
   if (std::abs(sum - 1.0) > 1e-9) {
-    throw InvalidInput(where + ": priors sum to " + std::to_string(sum) + ", expected 1");
+    throw InvalidInput(where + ": priors sum to " + number_text(sum) + ", expected 1");
   }
   for (Eigen::Index j = 0; j < P_; ++j) {
     for (Eigen::Index i = 0; i < K_; ++i) {

@@ -163,13 +163,43 @@ Trajectory reproduce(const Model& model, const TaskParameters& frames,
   if (!t.allFinite()) throw InvalidInput("reproduction: a time sample is not finite");
   Trajectory out;
   out.t = t;
-  Eigen::MatrixXd mean_cols(D, T);  // one sample per column while filling
   if (options.covariance) out.sigma.assign(static_cast<std::size_t>(T), Eigen::MatrixXd(D, D));
   bool all_constant = true;
   for (const auto& f : frames) all_constant = all_constant && f.is_constant();
 
-  Reproducer r(model);
   std::vector<Frame> at(frames.size());
+  if (all_constant && !options.covariance) {
+    // Mean only, constant frames: the GMR of all T samples at once, in vectorised passes over
+    // time (the hot path of evaluation and of the model-addition objective).
+    for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(0);
+    const auto products = product_of_gaussians(model, at);
+    const Eigen::Index K = model.components();
+    Eigen::MatrixXd logw(T, K);
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const Gaussian& g = products[static_cast<std::size_t>(i)];
+      const double var_t = g.sigma(0, 0);
+      logw.col(i).array() = std::log(model.priors()[i]) -
+                            0.5 * std::log(2.0 * std::numbers::pi * var_t) -
+                            0.5 * (t.array() - g.mu[0]).square() / var_t;
+    }
+    const Eigen::VectorXd mx = logw.rowwise().maxCoeff();
+    logw = (logw.colwise() - mx).array().exp();
+    const Eigen::VectorXd total = logw.rowwise().sum();
+    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(T, D);
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const Gaussian& g = products[static_cast<std::size_t>(i)];
+      const Eigen::ArrayXd h = logw.col(i).array() / total.array();
+      const Eigen::ArrayXd dt = t.array() - g.mu[0];
+      for (Eigen::Index d = 0; d < D; ++d) {
+        // h_i(t) (mu_y + Sigma_yt / Sigma_tt (t - mu_t)), per output dimension.
+        mean.col(d).array() += h * (g.mu[1 + d] + g.sigma(1 + d, 0) / g.sigma(0, 0) * dt);
+      }
+    }
+    out.mean = moving_average(mean, options.smooth);
+    return out;
+  }
+  Eigen::MatrixXd mean_cols(D, T);  // one sample per column while filling
+  Reproducer r(model);
   for (Eigen::Index k = 0; k < T; ++k) {
     if (k == 0 || !all_constant) {
       for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(k);

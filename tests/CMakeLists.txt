@@ -6,9 +6,6 @@ set(TPGMM_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 
 # One executable per area; each links the library and reads the shared data directly.
 function(tpgmm_test name)
-  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
-    return()  # TEMP while files are being written
-  endif()
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE tpgmm GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE
@@ -22,3 +19,4 @@ endfunction()
 tpgmm_test(test_golden)
 tpgmm_test(test_properties)
 tpgmm_test(test_bad_input)
+tpgmm_test(test_incremental)

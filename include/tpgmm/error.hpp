@@ -23,4 +23,7 @@ class NumericalError : public std::runtime_error {
 /// "A is 3×2, expected 2×2" style shape text.
 std::string shape_text(long rows, long cols);
 
+/// A number for messages, with enough digits (10 significant) to tell close values apart.
+std::string number_text(double v);
+
 }  // namespace tpgmm

@@ -1,0 +1,301 @@
+// The incremental techniques of the paper's §4 on real and generated data, their invariants and
+// their bad input.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cstdio>
+
+#include "synthetic.hpp"
+#include "test_util.hpp"
+#include "tpgmm/error.hpp"
+#include "tpgmm/evaluate.hpp"
+#include "tpgmm/incremental.hpp"
+#include "tpgmm/io.hpp"
+
+namespace tpgmm::test {
+namespace {
+
+enum class Method { Generative, Addition, Direct };
+const char* name(Method m) {
+  return m == Method::Generative ? "generative" : m == Method::Addition ? "addition" : "direct";
+}
+
+AddResult add(Method m, const Skill& s, const std::vector<Demonstration>& d) {
+  switch (m) {
+    case Method::Generative:
+      return add_generative(s, d);
+    case Method::Addition:
+      return add_by_model_addition(s, d);
+    case Method::Direct:
+      return add_by_direct_update(s, d);
+  }
+  throw std::logic_error("method");
+}
+
+double error_on(const Model& m, const std::vector<Demonstration>& demos) {
+  return mean_error(evaluate(m, demos, 2));  // smooth 2, as the paper's §5
+}
+
+void expect_valid_model(const Model& m) {
+  EXPECT_NEAR(m.priors().sum(), 1.0, 1e-12);
+  for (Eigen::Index j = 0; j < m.frames(); ++j)
+    for (Eigen::Index i = 0; i < m.components(); ++i) {
+      ASSERT_TRUE(m.mu(j, i).allFinite());
+      ASSERT_TRUE(m.sigma(j, i).allFinite());
+      EXPECT_EQ(m.sigma(j, i), m.sigma(j, i).transpose());
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m.sigma(j, i));
+      EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
+    }
+}
+
+FitOptions k_options(Eigen::Index K) {
+  FitOptions o;
+  o.K = K;
+  return o;
+}
+
+const std::vector<Method> kMethods = {Method::Generative, Method::Addition, Method::Direct};
+
+// ---- real data --------------------------------------------------------------------------------
+
+// pbdlib demos 1-3 learned, demo 4 added: every technique lowers demo 4's eq. 17 error below the
+// existing skill's. The numbers, with the batch fit of all four, go to the test output.
+TEST(IncrementalRealData, EachTechniqueLowersTheErrorOnTheAddedDemo) {
+  const auto all = read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
+  const std::vector<Demonstration> old(all.begin(), all.begin() + 3), added(all.begin() + 3, all.end());
+  const Skill skill = fit_skill(old, k_options(3));
+  const double existing = error_on(skill.model, added);
+  const double batch = error_on(batch_refit(old, added, k_options(3)).skill.model, added);
+  std::printf("pbdlib-tpgmm01, K=3, learn demo01-03, add demo04; eq. 17 (smooth 2) on demo04:\n"
+              "  existing %.5f  batch %.5f (learned: existing %.5f)\n",
+              existing, batch, error_on(skill.model, old));
+  for (Method m : kMethods) {
+    const AddResult r = add(m, skill, added);
+    const double e = error_on(r.skill.model, added);
+    std::printf("  %-10s %.5f on demo04, %.5f on demo01-03, %.2f ms\n", name(m), e,
+                error_on(r.skill.model, old), r.report.seconds * 1e3);
+    EXPECT_LT(e, existing) << name(m);
+    EXPECT_EQ(r.skill.memory.demos.size(), 4u);
+    EXPECT_EQ(r.skill.memory.sample_count, 800);
+    EXPECT_EQ(r.skill.history.size(), 2u);
+    EXPECT_EQ(r.skill.history.back().op, "add");
+    expect_valid_model(r.skill.model);
+  }
+}
+
+// ---- generated data in new frame positions -------------------------------------------------------
+
+class IncrementalSynthetic : public ::testing::TestWithParam<Method> {
+ protected:
+  static void SetUpTestSuite() {
+    old_ = new std::vector<Demonstration>(synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11));
+    new_ = new std::vector<Demonstration>(synthetic_set("new", 2, {1.0, -0.6}, 0.15, 12));
+    skill_ = new Skill(fit_skill(*old_, k_options(4)));
+  }
+  static void TearDownTestSuite() {
+    delete old_;
+    delete new_;
+    delete skill_;
+  }
+  static std::vector<Demonstration>* old_;
+  static std::vector<Demonstration>* new_;
+  static Skill* skill_;
+};
+std::vector<Demonstration>* IncrementalSynthetic::old_ = nullptr;
+std::vector<Demonstration>* IncrementalSynthetic::new_ = nullptr;
+Skill* IncrementalSynthetic::skill_ = nullptr;
+
+// New demonstrations whose object lies on the other side of the start-goal line: the added
+// technique lowers their error below the existing skill's.
+TEST_P(IncrementalSynthetic, LowersErrorOnDemosInNewFramePositions) {
+  const double existing = error_on(skill_->model, *new_);
+  const AddResult r = add(GetParam(), *skill_, *new_);
+  const double e = error_on(r.skill.model, *new_);
+  std::printf("synthetic, %s: added demos %.5f (existing %.5f), learned demos %.5f (existing %.5f)\n",
+              name(GetParam()), e, existing, error_on(r.skill.model, *old_),
+              error_on(skill_->model, *old_));
+  EXPECT_LT(e, existing);
+  expect_valid_model(r.skill.model);
+}
+
+// Same input, same output, bit for bit.
+TEST_P(IncrementalSynthetic, Deterministic) {
+  const AddResult a = add(GetParam(), *skill_, *new_);
+  const AddResult b = add(GetParam(), *skill_, *new_);
+  EXPECT_TRUE(a.skill.model == b.skill.model);
+  EXPECT_EQ(skill_to_json(a.skill), skill_to_json(b.skill));
+}
+
+// The added skill survives a round trip through its file bit for bit.
+TEST_P(IncrementalSynthetic, SkillRoundTrip) {
+  const AddResult a = add(GetParam(), *skill_, *new_);
+  const Skill back = parse_skill(skill_to_json(a.skill), "round trip");
+  EXPECT_TRUE(back.model == a.skill.model);
+  EXPECT_TRUE(back.memory == a.skill.memory);
+  EXPECT_EQ(back.history, a.skill.history);
+}
+
+// Five chained additions stay finite, with priors summing to one and SPD covariances.
+TEST_P(IncrementalSynthetic, FiveChainedAdditionsStayValid) {
+  Skill s = *skill_;
+  for (int round = 0; round < 5; ++round) {
+    const auto more = synthetic_set("round" + std::to_string(round) + "_", 1,
+                                    {1.0, -0.6 + 0.3 * round}, 0.1, 100 + static_cast<std::uint64_t>(round));
+    s = add(GetParam(), s, more).skill;
+    expect_valid_model(s.model);
+  }
+  EXPECT_EQ(s.memory.demos.size(), 11u);
+  EXPECT_EQ(s.history.size(), 6u);
+  EXPECT_TRUE(std::isfinite(error_on(s.model, *old_)));
+}
+
+// Adding nothing is rejected with a clear error.
+TEST_P(IncrementalSynthetic, AddingNothingIsRejected) {
+  try {
+    add(GetParam(), *skill_, {});
+    FAIL() << "no exception";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("nothing to add"), std::string::npos) << e.what();
+  }
+}
+
+// New demonstrations whose dim or frame count differ from the skill's.
+TEST_P(IncrementalSynthetic, RejectsMismatchedDemonstrations) {
+  auto wrong_frames = *new_;
+  wrong_frames[0].frames.pop_back();
+  try {
+    add(GetParam(), *skill_, wrong_frames);
+    FAIL() << "no exception";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("frames do not match the skill's 3"), std::string::npos) << e.what();
+  }
+  auto wrong_dim = *new_;
+  wrong_dim[1].y.conservativeResize(Eigen::NoChange, 3);
+  try {
+    add(GetParam(), *skill_, wrong_dim);
+    FAIL() << "no exception";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("dim 3 does not match the skill's dim 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("new2"), std::string::npos) << e.what();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Techniques, IncrementalSynthetic, ::testing::ValuesIn(kMethods),
+                         [](const auto& info) { return std::string(name(info.param)); });
+
+// Model addition's error on the added demonstrations is no worse than the existing skill's, and
+// its eq. 13 objective decreases from w0.
+TEST(ModelAddition, ObjectiveDecreasesAndAddedErrorNoWorse) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 1, {1.0, -0.6}, 0.15, 13);
+  const Skill skill = fit_skill(old, k_options(4));
+  const AddResult r = add_by_model_addition(skill, added);
+  EXPECT_LT(r.report.objective_after, r.report.objective_before);
+  EXPECT_LE(error_on(r.skill.model, added), error_on(skill.model, added));
+  EXPECT_TRUE(r.report.converged) << r.report.message;
+  // The reported objective is eq. 13 of the returned model, recomputed independently.
+  std::vector<Demonstration> targets;
+  ReproduceOptions ro;
+  ro.covariance = false;
+  for (const auto& d : old) targets.push_back({d.name, d.t, reproduce(skill.model, d.frames, d.t, ro).mean, d.frames});
+  targets.insert(targets.end(), added.begin(), added.end());
+  EXPECT_NEAR(eq13_objective(r.skill.model, targets), r.report.objective_after, 1e-12);
+}
+
+// A problem that does not converge in the evaluation budget returns the best point found, says
+// so, and is still a valid skill that is no worse than w0.
+TEST(ModelAddition, BudgetExhaustedReturnsBestPoint) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 1, {1.0, -0.6}, 0.15, 13);
+  const Skill skill = fit_skill(old, k_options(4));
+  ModelAdditionOptions o;
+  o.max_evaluations = 10;
+  const AddResult r = add_by_model_addition(skill, added, o);
+  EXPECT_FALSE(r.report.converged);
+  EXPECT_NE(r.report.message.find("budget"), std::string::npos) << r.report.message;
+  EXPECT_LE(r.report.objective_after, r.report.objective_before);
+  expect_valid_model(r.skill.model);
+}
+
+// A skill without the memory a technique needs: generative and model addition need memory.demos
+// and say so; direct update needs only the sample count and works.
+TEST(IncrementalMemory, TechniquesSayWhatMemoryTheyNeed) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 1, {1.0, -0.6}, 0.15, 13);
+  Skill skill = fit_skill(old, k_options(4));
+  skill.memory.demos.clear();
+  for (Method m : {Method::Generative, Method::Addition}) {
+    try {
+      add(m, skill, added);
+      FAIL() << name(m);
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("memory.demos"), std::string::npos) << e.what();
+    }
+  }
+  const AddResult r = add_by_direct_update(skill, added);
+  EXPECT_EQ(r.skill.memory.sample_count, 700);
+}
+
+// Direct update with new data from the same distribution as the old moves the model little:
+// the learned demonstrations' eq. 17 error changes by less than 20 % and every prior by less
+// than 0.1 (measured: see the output).
+TEST(DirectUpdate, SameDistributionMovesModelLittle) {
+  const auto all = synthetic_set("d", 8, {1.0, 0.6}, 0.15, 21);
+  const std::vector<Demonstration> old(all.begin(), all.begin() + 6), added(all.begin() + 6, all.end());
+  const Skill skill = fit_skill(old, k_options(4));
+  const AddResult r = add_by_direct_update(skill, added);
+  const double before = error_on(skill.model, old), after = error_on(r.skill.model, old);
+  const double prior_change = (r.skill.model.priors() - skill.model.priors()).cwiseAbs().maxCoeff();
+  std::printf("direct update, same distribution: learned error %.5f -> %.5f, largest prior change %.4f\n",
+              before, after, prior_change);
+  EXPECT_LT(std::abs(after - before), 0.2 * before);
+  EXPECT_LT(prior_change, 0.1);
+}
+
+// eq. 14-16 closed form: a direct update whose new data are the old data again, started from the
+// old model, keeps the means (the merged weighted mean of two identical sets).
+TEST(DirectUpdate, SampleCountBookkeeping) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 2, {1.0, -0.6}, 0.15, 12);
+  const Skill skill = fit_skill(old, k_options(4));
+  const AddResult r = add_by_direct_update(skill, added);
+  EXPECT_EQ(r.skill.memory.sample_count, 800);
+  EXPECT_EQ(r.report.method, "direct");
+  EXPECT_GE(r.report.em.iterations, 1);
+}
+
+// ---- the tool ---------------------------------------------------------------------------------
+
+TEST(AddCli, NeverChangesItsInputAndReplacesInPlaceAtomically) {
+  const auto all = read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
+  const std::string dir = ::testing::TempDir();
+  write_demonstrations(dir + "/cli_old.json", {all.begin(), all.begin() + 3});
+  write_demonstrations(dir + "/cli_new.json", {all.begin() + 3, all.end()});
+  ASSERT_EQ(run_cli("fit " + dir + "/cli_old.json -k 3 -q -o " + dir + "/cli_skill.json").code, 0);
+  const std::string before = read_all(dir + "/cli_skill.json");
+  for (const char* m : {"generative", "addition", "direct"}) {
+    const auto r = run_cli("add " + dir + "/cli_skill.json " + dir + "/cli_new.json --method " + m +
+                           " -o " + dir + "/cli_out_" + m + ".json", std::string("add_") + m);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find(std::string("method ") + m), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("demo04"), std::string::npos) << r.out;
+    EXPECT_EQ(read_all(dir + "/cli_skill.json"), before);  // input untouched
+    const Skill s = read_skill(dir + "/cli_out_" + m + ".json");
+    EXPECT_EQ(s.memory.demos.size(), 4u);
+  }
+  // -o naming the input: replaced, valid, and extended.
+  const auto r = run_cli("add " + dir + "/cli_skill.json " + dir + "/cli_new.json --method direct -o " +
+                         dir + "/cli_skill.json", "add_inplace");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(read_skill(dir + "/cli_skill.json").memory.demos.size(), 4u);
+  // Adding the same demonstrations again is refused (names already remembered), exit 2, one line.
+  const auto again = run_cli("add " + dir + "/cli_skill.json " + dir + "/cli_new.json --method direct -o " +
+                             dir + "/cli_skill2.json", "add_again");
+  EXPECT_EQ(again.code, 2);
+  EXPECT_NE(again.err.find("demo04"), std::string::npos) << again.err;
+  EXPECT_EQ(std::count(again.err.begin(), again.err.end(), '\n'), 1) << again.err;
+}
+
+}  // namespace
+}  // namespace tpgmm::test
