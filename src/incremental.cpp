@@ -11,6 +11,7 @@
 #include "em_loop.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "reproduce_detail.hpp"
 
 namespace tpgmm {
 
@@ -147,15 +148,48 @@ Optimizer optimizer_from_string(const std::string& name) {
 
 // ---- eq. 13 -----------------------------------------------------------------------------------
 
-double eq13_objective(const Model& model, const std::vector<Demonstration>& targets) {
-  ReproduceOptions ro;
-  ro.covariance = false;
-  double f = 0.0;
-  for (const auto& d : targets) {
-    const Trajectory tr = reproduce(model, d.frames, d.t, ro);
-    f += (tr.mean - d.y).rowwise().squaredNorm().sum() / static_cast<double>(d.samples());
+namespace {
+
+// Eq. 13 over targets whose frames are constant and were validated once: the optimiser's inner
+// loop, free of per-evaluation validation.
+struct Eq13Targets {
+  std::vector<const Demonstration*> demos;
+  std::vector<std::vector<Frame>> frames;
+  bool all_constant = true;
+  explicit Eq13Targets(const std::vector<Demonstration>& targets) {
+    for (const auto& d : targets) {
+      demos.push_back(&d);
+      std::vector<Frame> f;
+      for (const auto& track : d.frames) {
+        all_constant = all_constant && track.is_constant();
+        f.push_back(track.samples.front());
+      }
+      frames.push_back(std::move(f));
+    }
   }
-  return f;
+  double operator()(const Model& model, Eigen::MatrixXd& mean) const {
+    double f = 0.0;
+    for (std::size_t m = 0; m < demos.size(); ++m) {
+      const Demonstration& d = *demos[m];
+      if (all_constant) {
+        detail::gmr_mean_constant_frames(model, frames[m], d.t, mean);
+      } else {
+        ReproduceOptions ro;
+        ro.covariance = false;
+        mean = reproduce(model, d.frames, d.t, ro).mean;
+      }
+      f += (mean - d.y).rowwise().squaredNorm().sum() / static_cast<double>(d.samples());
+    }
+    return f;
+  }
+};
+
+}  // namespace
+
+double eq13_objective(const Model& model, const std::vector<Demonstration>& targets) {
+  for (const auto& d : targets) validate_demonstration(d, model.dim(), model.frames());
+  Eigen::MatrixXd mean;
+  return Eq13Targets(targets)(model, mean);
 }
 
 // ---- §4.1 generative --------------------------------------------------------------------------
@@ -249,7 +283,7 @@ class Simplifier {
 
 struct ObjectiveState {
   const Simplifier* simplifier;
-  const std::vector<Demonstration>* targets;
+  const Eq13Targets* targets;
   Model work;
   std::vector<double> best_x;
   double best = HUGE_VAL;
@@ -258,13 +292,14 @@ struct ObjectiveState {
   double last_report = 0.0;
   const AdditionProgress* progress;
   double penalty = 1e30;
+  Eigen::MatrixXd mean;
 
   double eval(const double* x, std::size_t n) {
     ++evaluations;
     double f = penalty;
     if (simplifier->simplify(x, work)) {
       try {
-        f = eq13_objective(work, *targets);
+        f = (*targets)(work, mean);
       } catch (const NumericalError&) {
         f = penalty;
       }
@@ -343,8 +378,9 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
     x[static_cast<std::size_t>(l * simplifier.rows() + l)] = options.w0;      // w0 I (existing)
     x[static_cast<std::size_t>(l * simplifier.rows() + K + l)] = options.w0;  // w0 I (new)
   }
-  ObjectiveState st{&simplifier, &targets, Model(K, skill.model.frames(), skill.model.dim()),
-                    {}, HUGE_VAL, 0, t0, 0.0, &options.progress};
+  const Eq13Targets eq13(targets);
+  ObjectiveState st{&simplifier, &eq13, Model(K, skill.model.frames(), skill.model.dim()),
+                    {}, HUGE_VAL, 0, t0, 0.0, &options.progress, 1e30, {}};
   const double f_before = st.eval(x.data(), n);
   st.penalty = std::max(1e30, 1e6 * f_before);
 

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "tpgmm/error.hpp"
+#include "reproduce_detail.hpp"
 
 namespace tpgmm {
 
@@ -35,33 +36,42 @@ std::vector<Gaussian> product_of_gaussians(const Model& model, const std::vector
     bb[static_cast<std::size_t>(j)].tail(D) = f.b;
   }
   std::vector<Gaussian> out(static_cast<std::size_t>(K));
+  // Workspaces allocated once per call and reused for every component and frame.
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(var, var);
+  Eigen::MatrixXd precision(var, var), sigma_g(var, var), tmp(var, var), inv(var, var);
+  Eigen::VectorXd eta(var), mu_g(var);
+  Eigen::LLT<Eigen::MatrixXd> llt(var);
   for (Eigen::Index i = 0; i < K; ++i) {
-    Eigen::MatrixXd precision = Eigen::MatrixXd::Zero(var, var);
-    Eigen::VectorXd eta = Eigen::VectorXd::Zero(var);
+    precision.setZero();
+    eta.setZero();
     for (Eigen::Index j = 0; j < P; ++j) {
       const auto& A = Ab[static_cast<std::size_t>(j)];
       // eq. 1: the component seen in the global frame through frame j.
-      const Eigen::MatrixXd sigma_g = A * model.sigma(j, i) * A.transpose();
-      const Eigen::VectorXd mu_g = A * model.mu(j, i) + bb[static_cast<std::size_t>(j)];
-      const Eigen::LLT<Eigen::MatrixXd> llt(sigma_g);
+      tmp.noalias() = A * model.sigma(j, i);
+      sigma_g.noalias() = tmp * A.transpose();
+      mu_g.noalias() = A * model.mu(j, i);
+      mu_g += bb[static_cast<std::size_t>(j)];
+      llt.compute(sigma_g);
       if (llt.info() != Eigen::Success) {
         throw NumericalError("product of Gaussians: component " + std::to_string(i + 1) +
                              " in frame " + std::to_string(j + 1) + " is not positive definite");
       }
-      precision += llt.solve(I);
-      eta += llt.solve(mu_g);
+      inv = I;
+      llt.solveInPlace(inv);
+      precision += inv;
+      eta.noalias() += inv * mu_g;
     }
     // eq. 2: Sigma = (sum_j Sigma_j^{-1})^{-1}, mu = Sigma sum_j Sigma_j^{-1} mu_j.
-    precision = 0.5 * (precision + precision.transpose()).eval();
-    const Eigen::LLT<Eigen::MatrixXd> llt(precision);
+    tmp = 0.5 * (precision + precision.transpose());
+    llt.compute(tmp);
     if (llt.info() != Eigen::Success) {
       throw NumericalError("product of Gaussians: precision of component " +
                            std::to_string(i + 1) + " is not positive definite");
     }
     Gaussian& g = out[static_cast<std::size_t>(i)];
-    g.sigma = llt.solve(I);
-    g.sigma = 0.5 * (g.sigma + g.sigma.transpose()).eval();
+    inv = I;
+    llt.solveInPlace(inv);
+    g.sigma = 0.5 * (inv + inv.transpose());
     g.mu = g.sigma * eta;
   }
   return out;
@@ -155,6 +165,38 @@ Eigen::MatrixXd moving_average(const Eigen::Ref<const Eigen::MatrixXd>& y, int w
   return out;
 }
 
+namespace detail {
+
+void gmr_mean_constant_frames(const Model& model, const std::vector<Frame>& frames,
+                              const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::MatrixXd& mean) {
+  const auto products = product_of_gaussians(model, frames);
+  const Eigen::Index T = t.size(), D = model.dim();
+  const Eigen::Index K = model.components();
+  Eigen::MatrixXd logw(T, K);
+  for (Eigen::Index i = 0; i < K; ++i) {
+    const Gaussian& g = products[static_cast<std::size_t>(i)];
+    const double var_t = g.sigma(0, 0);
+    logw.col(i).array() = std::log(model.priors()[i]) -
+                          0.5 * std::log(2.0 * std::numbers::pi * var_t) -
+                          0.5 * (t.array() - g.mu[0]).square() / var_t;
+  }
+  const Eigen::VectorXd mx = logw.rowwise().maxCoeff();
+  logw = (logw.colwise() - mx).array().exp();
+  const Eigen::VectorXd total = logw.rowwise().sum();
+  mean.setZero(T, D);
+  for (Eigen::Index i = 0; i < K; ++i) {
+    const Gaussian& g = products[static_cast<std::size_t>(i)];
+    const Eigen::ArrayXd h = logw.col(i).array() / total.array();
+    const Eigen::ArrayXd dt = t.array() - g.mu[0];
+    for (Eigen::Index d = 0; d < D; ++d) {
+      // h_i(t) (mu_y + Sigma_yt / Sigma_tt (t - mu_t)), per output dimension.
+      mean.col(d).array() += h * (g.mu[1 + d] + g.sigma(1 + d, 0) / g.sigma(0, 0) * dt);
+    }
+  }
+}
+
+}  // namespace detail
+
 Trajectory reproduce(const Model& model, const TaskParameters& frames,
                      const Eigen::Ref<const Eigen::VectorXd>& t, const ReproduceOptions& options) {
   options.validate();
@@ -172,29 +214,8 @@ Trajectory reproduce(const Model& model, const TaskParameters& frames,
     // Mean only, constant frames: the GMR of all T samples at once, in vectorised passes over
     // time (the hot path of evaluation and of the model-addition objective).
     for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(0);
-    const auto products = product_of_gaussians(model, at);
-    const Eigen::Index K = model.components();
-    Eigen::MatrixXd logw(T, K);
-    for (Eigen::Index i = 0; i < K; ++i) {
-      const Gaussian& g = products[static_cast<std::size_t>(i)];
-      const double var_t = g.sigma(0, 0);
-      logw.col(i).array() = std::log(model.priors()[i]) -
-                            0.5 * std::log(2.0 * std::numbers::pi * var_t) -
-                            0.5 * (t.array() - g.mu[0]).square() / var_t;
-    }
-    const Eigen::VectorXd mx = logw.rowwise().maxCoeff();
-    logw = (logw.colwise() - mx).array().exp();
-    const Eigen::VectorXd total = logw.rowwise().sum();
-    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(T, D);
-    for (Eigen::Index i = 0; i < K; ++i) {
-      const Gaussian& g = products[static_cast<std::size_t>(i)];
-      const Eigen::ArrayXd h = logw.col(i).array() / total.array();
-      const Eigen::ArrayXd dt = t.array() - g.mu[0];
-      for (Eigen::Index d = 0; d < D; ++d) {
-        // h_i(t) (mu_y + Sigma_yt / Sigma_tt (t - mu_t)), per output dimension.
-        mean.col(d).array() += h * (g.mu[1 + d] + g.sigma(1 + d, 0) / g.sigma(0, 0) * dt);
-      }
-    }
+    Eigen::MatrixXd mean;
+    detail::gmr_mean_constant_frames(model, at, t, mean);
     out.mean = moving_average(mean, options.smooth);
     return out;
   }
