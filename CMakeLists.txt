@@ -49,6 +49,8 @@ add_library(tpgmm
   src/skill.cpp
   src/io.cpp
   src/incremental.cpp
+  src/tasks.cpp
+  src/experiment.cpp
 )
 add_library(tpgmm::tpgmm ALIAS tpgmm)
 target_include_directories(tpgmm PUBLIC
@@ -86,4 +88,7 @@ if(TPGMM_BUILD_TESTS)
 endif()
 if(TPGMM_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(TPGMM_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

@@ -10,11 +10,17 @@
 
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
+#include "tpgmm/experiment.hpp"
 #include "tpgmm/fit.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
 #include "tpgmm/skill.hpp"
+#include "tpgmm/tasks.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 namespace {
 
@@ -232,6 +238,145 @@ int run_info(const std::string& path, const std::string& format) {
   return 0;
 }
 
+struct GenerateArgs {
+  std::string task, out, group = "all";
+  std::uint64_t seed = 1;
+  int samples = 200;
+  bool quiet = false;
+};
+
+int run_generate(const GenerateArgs& a) {
+  tpgmm::TaskOptions o;
+  o.seed = a.seed;
+  o.samples = a.samples;
+  tpgmm::TaskSet set = tpgmm::make_task(a.task, o);
+  if (a.group != "all") {
+    const auto& names = a.group == "learn" ? set.learn : a.group == "add" ? set.add : set.distant;
+    if (names.empty()) {
+      throw tpgmm::InvalidInput("--group " + a.group + ": task '" + a.task + "' has no such demonstrations");
+    }
+    set.demos = set.select(names);
+    for (auto* g : {&set.learn, &set.add, &set.distant}) {
+      if (g != &names) g->clear();
+    }
+  }
+  tpgmm::write_file_atomic(a.out, tpgmm::task_to_json(set));
+  if (!a.quiet) {
+    std::cout << "generate: " << a.task << " (seed " << a.seed << "), " << set.demos.size()
+              << " demonstrations of " << a.samples << " samples, dim " << set.demos.front().dim()
+              << ", " << set.demos.front().frame_count() << " frames";
+    const char* sep = "; ";
+    for (const auto& [label, g] : {std::pair{"learn", &set.learn}, {"add", &set.add}, {"distant", &set.distant}}) {
+      if (g->empty()) continue;
+      std::cout << sep << label << " " << g->size();
+      sep = ", ";
+    }
+    std::cout << " -> " << a.out << "\n";
+  }
+  return 0;
+}
+
+struct ExperimentArgs {
+  std::string name, out, data, plot_script, optimizer = "bobyqa";
+  std::uint64_t seed = 1;
+  int samples = 200, smooth = 2;
+  long K = 0;
+  double reg = 1e-4;
+  bool no_plot = false;
+};
+
+// The directory of this executable (Linux /proc/self/exe), or empty.
+std::filesystem::path executable_dir() {
+  std::error_code ec;
+  const auto p = std::filesystem::canonical("/proc/self/exe", ec);
+  return ec ? std::filesystem::path() : p.parent_path();
+}
+
+// `rel` under the executable's directory or one of its parents (the build tree sits in the
+// source tree: build/tpgmm -> ../experiments/plot.py), or empty.
+std::filesystem::path find_near_executable(const std::filesystem::path& rel) {
+  auto dir = executable_dir();
+  for (int k = 0; k < 4 && !dir.empty(); ++k) {
+    if (std::filesystem::exists(dir / rel)) return dir / rel;
+    if (dir == dir.parent_path()) break;
+    dir = dir.parent_path();
+  }
+  return {};
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+int run_experiment_cmd(const ExperimentArgs& a) {
+  const auto t0 = Clock::now();
+  tpgmm::ExperimentOptions o;
+  o.seed = a.seed;
+  o.samples = a.samples;
+  o.K = a.K;
+  o.reg = a.reg;
+  o.smooth = a.smooth;
+  o.addition.optimizer = tpgmm::optimizer_from_string(a.optimizer);
+  o.progress = [](const std::string& line) { std::cerr << line << std::endl; };
+
+  std::vector<std::string> names;
+  if (a.name == "all") names = tpgmm::experiment_names();
+  else names.push_back(a.name);
+
+  // The pbdlib demonstrations: --data is the shared data directory or a demonstrations file;
+  // by default ../shared/data next to the repository that holds this executable's build tree.
+  std::filesystem::path data = a.data;
+  if (data.empty()) {
+    const auto marker = find_near_executable("experiments/plot.py");
+    const auto repo = marker.empty() ? std::filesystem::current_path() : marker.parent_path().parent_path();
+    data = repo.parent_path() / "shared" / "data";
+  }
+  if (std::filesystem::is_directory(data)) data = data / "pbdlib-tpgmr01" / "demos.json";
+  o.pbdlib_demos = data.string();
+
+  std::vector<std::string> written;
+  for (const auto& n : names) {
+    if (n == "pbdlib" && a.name == "all" && !std::filesystem::exists(data)) {
+      std::cerr << "experiment pbdlib: skipped, " << data.string()
+                << " not found (give the shared data with --data)\n";
+      continue;
+    }
+    const auto r = tpgmm::run_experiment(n, o);
+    tpgmm::write_experiment(a.out, r);
+    std::cout << tpgmm::experiment_markdown(r, false) << "\n";
+    written.push_back(n);
+  }
+  std::cout << "tables (Markdown, CSV, JSON) in " << a.out << "/: ";
+  for (std::size_t k = 0; k < written.size(); ++k) std::cout << (k ? ", " : "") << written[k] << ".{md,csv,json}";
+  std::cout << " (" << fmt(ms_since(t0) / 1e3, 3) << " s)\n";
+
+  if (a.no_plot) return 0;
+  std::filesystem::path script = a.plot_script.empty() ? find_near_executable("experiments/plot.py")
+                                                       : std::filesystem::path(a.plot_script);
+  const std::string python = "/usr/bin/python3";
+  if (script.empty() || !std::filesystem::exists(script)) {
+    std::cerr << "experiment: plot script not found; draw the figures with "
+                 "/usr/bin/python3 experiments/plot.py " << a.out << " (or give --plot-script)\n";
+    return 0;
+  }
+  const std::string cmd = shell_quote(python) + " " + shell_quote(script.string()) + " " + shell_quote(a.out);
+  if (!std::filesystem::exists(python)) {
+    std::cerr << "experiment: " << python << " not found; draw the figures with: " << cmd << "\n";
+    return 0;
+  }
+  std::cerr << "experiment: figures: " << cmd << "\n";
+  std::cout.flush();
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::cerr << "experiment: the plot script failed (status " << rc << "); the tables are written\n";
+    return 1;
+  }
+  std::cout << "figures (PNG, SVG) in " << a.out << "/figures/\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -242,7 +387,9 @@ int main(int argc, char** argv) {
       "  tpgmm add skill.json new.json --method addition -o skill.json   add demonstrations\n"
       "  tpgmm evaluate skill.json demos.json          eq. 17 error per demonstration\n"
       "  tpgmm reproduce skill.json demos.json -o t.json   trajectories for each demo's frames\n"
-      "  tpgmm info skill.json                         what a skill holds\n\n"
+      "  tpgmm info skill.json                         what a skill holds\n"
+      "  tpgmm generate sweeping -o demos.json         the paper's tasks as demonstrations\n"
+      "  tpgmm experiment sweeping --out out/sweeping  the paper's experiments: tables, figures\n\n"
       "File formats: docs/FORMATS.md. Exit codes: 0 ok, 2 bad usage or input, 1 other errors."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "tpgmm 0.1.0");
@@ -296,6 +443,29 @@ int main(int argc, char** argv) {
   info->add_option("SKILL", info_path, "skill file")->required();
   info->add_option("--format", info_format, "output: table (Markdown) or json")->capture_default_str()->check(CLI::IsMember({"table", "json"}));
 
+  GenerateArgs ga;
+  auto* gen = app.add_subcommand("generate", "Write the seeded demonstrations of one of the paper's tasks (sweeping, grid, sleeve)");
+  gen->add_option("TASK", ga.task, "sweeping (2-D, 10 demos), grid (2-D, 5 x 5 object positions) or sleeve (3-D + quaternion, 11 demos)")->required()->check(CLI::IsMember({"sweeping", "grid", "sleeve"}));
+  gen->add_option("-o,--output", ga.out, "demonstrations file to write (tpgmm.demonstrations JSON, with groups)")->required();
+  gen->add_option("--seed", ga.seed, "generator seed: the same seed gives the same file everywhere")->capture_default_str();
+  gen->add_option("--samples", ga.samples, "samples T per demonstration")->capture_default_str()->check(CLI::Range(20, 100000));
+  gen->add_option("--group", ga.group, "write only this group: all, learn, add or distant")->capture_default_str()->check(CLI::IsMember({"all", "learn", "add", "distant"}));
+  gen->add_flag("-q,--quiet", ga.quiet, "print nothing on success");
+
+  ExperimentArgs xa;
+  auto* exp = app.add_subcommand("experiment", "Run the paper's experiments: existing skill, each technique, batch; eq. 17 tables and figures");
+  exp->add_option("NAME", xa.name, "sweeping, grid, sleeve, distant, pbdlib or all")->required()->check(CLI::IsMember({"sweeping", "grid", "sleeve", "distant", "pbdlib", "all"}));
+  exp->add_option("--out", xa.out, "directory for NAME.md, NAME.csv, NAME.json and figures/")->required();
+  exp->add_option("--seed", xa.seed, "seed of the task generators")->capture_default_str();
+  exp->add_option("--samples", xa.samples, "samples T per generated demonstration")->capture_default_str()->check(CLI::Range(20, 100000));
+  exp->add_option("-k,--components", xa.K, "K (0: the paper's 4; 3 for pbdlib)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  exp->add_option("--reg", xa.reg, "regularisation of every EM")->capture_default_str()->check(CLI::NonNegativeNumber);
+  exp->add_option("--smooth", xa.smooth, "moving-average window of every measured reproduction (paper: 2)")->capture_default_str()->check(CLI::PositiveNumber);
+  exp->add_option("--optimizer", xa.optimizer, "model addition: neldermead, sbplx, bobyqa or lbfgs")->capture_default_str()->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
+  exp->add_option("--data", xa.data, "shared data directory (or a demonstrations file) for pbdlib; default ../shared/data beside the repository");
+  exp->add_option("--plot-script", xa.plot_script, "the figure script (default: experiments/plot.py of the source tree)");
+  exp->add_flag("--no-plot", xa.no_plot, "write the tables only");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -308,7 +478,7 @@ int main(int argc, char** argv) {
     // CLI11 reports a mistyped subcommand only as "A subcommand is required": name it.
     if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
       std::cerr << "tpgmm: unknown subcommand '" << argv[1]
-                << "' (expected fit, reproduce, evaluate or info; see tpgmm --help)\n";
+                << "' (expected fit, add, reproduce, evaluate, info, generate or experiment; see tpgmm --help)\n";
       return 2;
     }
     std::cerr << "tpgmm: " << e.what() << " (see tpgmm --help)\n";
@@ -321,6 +491,8 @@ int main(int argc, char** argv) {
     if (*repro) return run_reproduce(ra);
     if (*eval) return run_evaluate(ea);
     if (*info) return run_info(info_path, info_format);
+    if (*gen) return run_generate(ga);
+    if (*exp) return run_experiment_cmd(xa);
   } catch (const tpgmm::InvalidInput& e) {
     std::cerr << "tpgmm: error: " << e.what() << "\n";
     return 2;

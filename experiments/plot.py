@@ -1,0 +1,257 @@
+#!/usr/bin/python3
+"""Figures of the paper's experiments from what `tpgmm experiment` writes.
+
+Usage: /usr/bin/python3 experiments/plot.py DIR [--out FIGDIR]
+
+Reads every DIR/*.json with "format": "tpgmm.experiment" and writes PNG and SVG into FIGDIR
+(default DIR/figures):
+
+  NAME_reproduction   reproductions against the demonstrations, frames drawn (Fig. 2, 7, 11)
+  NAME_added          eq. 17 error of each added demonstration (Fig. 3, 6, 12, 16)
+  NAME_learned        eq. 17 error of each learned demonstration (Fig. 4, 13)
+  summary             every test, grouped by learned / added (Fig. 17)
+  normalised          error and time normalised per test, averaged (Fig. 18)
+
+Plain matplotlib (Agg backend) and numpy, as Debian's /usr/bin/python3 has them.
+"""
+
+import argparse
+import glob
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+COLORS = {"existing": "#00bcd4", "generative": "#2ca02c", "addition": "#d62728",
+          "direct": "#e377c2", "batch": "#1f3fbf"}
+LINES = {"existing": ("k", "--"), "generative": ("#2ca02c", "--"), "addition": ("#d62728", "--"),
+         "direct": ("#e377c2", "-."), "batch": ("#1f3fbf", ":")}
+METHODS = ["existing", "generative", "addition", "direct", "batch"]
+
+
+def save(fig, outdir, name):
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(outdir, f"{name}.{ext}"), dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    print(f"plot: {os.path.join(outdir, name)}.png/.svg")
+
+
+def method(run, name):
+    for m in run["methods"]:
+        if m["method"] == name:
+            return m
+    return None
+
+
+def error_of(m, demo):
+    for e in m["errors"]:
+        if e["demo"] == demo:
+            return np.nan if e["error"] is None else e["error"]
+    return np.nan
+
+
+def draw_frames(ax, frames, dim, scale):
+    for f in frames:
+        A = np.array(f["A"])
+        b = np.array(f["b"])
+        if A.ndim == 3:  # per-sample frames: draw the first
+            A, b = A[0], b[0]
+        if dim == 2:
+            ax.plot(b[0], b[1], "o", color="0.3", ms=3)
+            ax.annotate("", xy=b[:2] + scale * A[:2, 0], xytext=b[:2],
+                        arrowprops=dict(arrowstyle="->", color="#b22222", lw=1.2))
+            ax.annotate("", xy=b[:2] + scale * A[:2, 1], xytext=b[:2],
+                        arrowprops=dict(arrowstyle="->", color="#228b22", lw=1.2))
+        else:
+            ax.scatter([b[0]], [b[1]], [b[2]], color="0.3", s=8)
+            for c, col in zip(range(3), ("#b22222", "#228b22", "#1f3fbf")):
+                v = scale * A[:3, c]
+                ax.plot([b[0], b[0] + v[0]], [b[1], b[1] + v[1]], [b[2], b[2] + v[2]], color=col, lw=1.2)
+
+
+def reproduction_panel(ax, exp, run, demo_name, title):
+    demos = {d["name"]: d for d in exp["demos"]}
+    dim = len(demos[demo_name]["y"][0])
+    pos = (lambda y: (y[:, 0], y[:, 1])) if dim == 2 else (lambda y: (y[:, 0], y[:, 1], y[:, 2]))
+    ys = [np.array(d["y"]) for d in exp["demos"]]
+    extent = max(np.ptp(np.vstack(ys)[:, :min(dim, 3)], axis=0))
+    for d in exp["demos"]:
+        if d["name"] != demo_name:
+            ax.plot(*pos(np.array(d["y"])), color="0.8", lw=0.8)
+    target = demos[demo_name]
+    ax.plot(*pos(np.array(target["y"])), color="#f0c000", lw=3, label=f"{demo_name} (demonstration)")
+    for name in METHODS:
+        m = method(run, name)
+        if m is None or m["failed"]:
+            continue
+        for r in m["reproductions"]:
+            if r["demo"] == demo_name:
+                c, ls = LINES[name]
+                ax.plot(*pos(np.array(r["mean"])), color=c, ls=ls, lw=1.5, label=name)
+    draw_frames(ax, target["frames"], 2 if dim == 2 else 3, 0.08 * extent)
+    ax.set_title(title, fontsize=9)
+    if dim == 2:
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+    else:
+        allpos = np.vstack(ys)[:, :3]
+        ax.set_box_aspect(np.maximum(np.ptp(allpos, axis=0), 0.05 * extent))
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+    ax.legend(fontsize=7, loc="best")
+
+
+def plot_reproduction(exp, outdir):
+    runs = exp["runs"]
+    first, last = runs[0], runs[-1]
+    panels = [(first, first["added"][0], f"{exp['experiment']}: {first['id']}, frames of {first['added'][0]}"),
+              (last, exp["learn"][0], f"{exp['experiment']}: {last['id']}, frames of learned {exp['learn'][0]}")]
+    dim = len(exp["demos"][0]["y"][0])
+    fig = plt.figure(figsize=(13, 5.5))
+    for k, (run, demo, title) in enumerate(panels):
+        ax = fig.add_subplot(1, 2, k + 1, projection=None if dim == 2 else "3d")
+        reproduction_panel(ax, exp, run, demo, title)
+    save(fig, outdir, f"{exp['experiment']}_reproduction")
+
+
+def bars(ax, labels, series, ylabel):
+    n = len(series)
+    width = 0.8 / max(n, 1)
+    x = np.arange(len(labels))
+    for k, (name, values) in enumerate(series):
+        ax.bar(x + (k - (n - 1) / 2) * width, values, width, label=name, color=COLORS.get(name, None))
+    ax.set_xticks(x)
+    ax.set_xticklabels(labels, rotation=45 if len(labels) > 8 else 0, ha="right" if len(labels) > 8 else "center",
+                       fontsize=8)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+
+
+def plot_added(exp, outdir):
+    singles = [r for r in exp["runs"] if not r["together"]]
+    together = [r for r in exp["runs"] if r["together"]]
+    panels = []
+    if singles:
+        labels = [r["added"][0] for r in singles]
+        series = [(name, [error_of(method(r, name), r["added"][0]) for r in singles]) for name in METHODS]
+        panels.append(("each added alone", labels, series))
+    if together:
+        r = together[-1]
+        series = [(name, [error_of(method(r, name), d) for d in r["added"]]) for name in METHODS]
+        panels.append((r["id"] + " together", r["added"], series))
+    widest = max(len(labels) for _, labels, _ in panels)
+    fig, axs = plt.subplots(1, len(panels), figsize=(14 if widest >= 10 else 6.5 * len(panels), 4.2),
+                            squeeze=False)
+    for ax, (title, labels, series) in zip(axs[0], panels):
+        bars(ax, labels, series, "eq. 17 error (mean Euclidean distance)")
+        ax.set_title(f"{exp['experiment']}: error of the added demonstrations, {title}", fontsize=9)
+    save(fig, outdir, f"{exp['experiment']}_added")
+
+
+def plot_learned(exp, outdir):
+    singles = [r for r in exp["runs"] if not r["together"]]
+    together = [r for r in exp["runs"] if r["together"]]
+    panels = []
+    if singles:
+        series = [(name, [np.nanmean([error_of(method(r, name), d) for r in singles]) for d in exp["learn"]])
+                  for name in METHODS]
+        panels.append((f"mean over the {len(singles)} single additions", series))
+    if together:
+        r = together[-1]
+        series = [(name, [error_of(method(r, name), d) for d in exp["learn"]]) for name in METHODS]
+        panels.append((r["id"], series))
+    fig, axs = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.2), squeeze=False)
+    for ax, (title, series) in zip(axs[0], panels):
+        bars(ax, exp["learn"], series, "eq. 17 error (mean Euclidean distance)")
+        ax.set_title(f"{exp['experiment']}: error of the learned demonstrations, {title}", fontsize=9)
+    save(fig, outdir, f"{exp['experiment']}_learned")
+
+
+def summary_rows(exps):
+    rows = []
+    for exp in exps:
+        for s in exp["summary"]:
+            rows.append((exp["experiment"], s))
+    return rows
+
+
+def plot_summary(exps, outdir):
+    groups = []
+    for exp in exps:
+        scen = sorted({s["scenario"] for s in exp["summary"]}, reverse=True)
+        for sc in scen:
+            for role in ("learned", "added"):
+                vals = {s["method"]: s[role] for s in exp["summary"] if s["scenario"] == sc}
+                groups.append((f"{exp['experiment']}\n{sc}\n{role}", vals))
+    labels = [g[0] for g in groups]
+    series = [(m, [np.nan if g[1].get(m) is None else g[1][m] for g in groups]) for m in METHODS]
+    fig, ax = plt.subplots(figsize=(max(8, 1.1 * len(groups)), 4.8))
+    bars(ax, labels, series, "eq. 17 error (mean Euclidean distance)")
+    ax.set_xticklabels(labels, rotation=0, fontsize=7, ha="center")
+    ax.set_title("All tests: mean error by demonstration type (cf. paper Fig. 17)", fontsize=10)
+    save(fig, outdir, "summary")
+
+
+def plot_normalised(exps, outdir):
+    # Per test and scenario: each method's error (learned, added) and time divided by the largest
+    # over the methods; then the mean over tests.
+    acc = {m: {"learned": [], "added": [], "time": []} for m in METHODS}
+    for exp in exps:
+        for sc in {s["scenario"] for s in exp["summary"]}:
+            rows = [s for s in exp["summary"] if s["scenario"] == sc]
+            for key, field in (("learned", "learned"), ("added", "added"), ("time", "seconds")):
+                vals = [r[field] for r in rows if r[field] is not None]
+                top = max(vals) if vals else np.nan
+                for r in rows:
+                    if r[field] is not None and top > 0:
+                        acc[r["method"]][key].append(r[field] / top)
+    labels = ["error, learned", "error, added", "time"]
+    series = [(m, [np.mean(acc[m][k]) if acc[m][k] else np.nan for k in ("learned", "added", "time")])
+              for m in METHODS]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    bars(ax, labels, series, "normalised (1 = the largest of the methods in a test)")
+    ax.set_ylim(0, 1.1)
+    ax.set_title("Normalised error and time, mean over the tests (cf. paper Fig. 18)", fontsize=10)
+    save(fig, outdir, "normalised")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dir", help="directory with the experiment JSON files")
+    ap.add_argument("--out", help="figure directory (default DIR/figures)")
+    a = ap.parse_args()
+    exps = []
+    order = ["sweeping", "grid", "sleeve", "distant", "pbdlib"]
+    for path in sorted(glob.glob(os.path.join(a.dir, "*.json"))):
+        with open(path) as f:
+            try:
+                d = json.load(f)
+            except json.JSONDecodeError:
+                continue
+        if isinstance(d, dict) and d.get("format") == "tpgmm.experiment":
+            exps.append(d)
+    if not exps:
+        print(f"plot: no tpgmm.experiment JSON in {a.dir}", file=sys.stderr)
+        return 2
+    exps.sort(key=lambda e: order.index(e["experiment"]) if e["experiment"] in order else 99)
+    outdir = a.out or os.path.join(a.dir, "figures")
+    os.makedirs(outdir, exist_ok=True)
+    for exp in exps:
+        plot_reproduction(exp, outdir)
+        plot_added(exp, outdir)
+        plot_learned(exp, outdir)
+    plot_summary(exps, outdir)
+    plot_normalised(exps, outdir)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

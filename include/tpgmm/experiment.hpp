@@ -1,0 +1,100 @@
+#pragma once
+// The paper's experiments (§5-6): learn an existing skill, add demonstrations with each technique
+// (one at a time and all together), re-estimate in batch, and measure eq. 17 on every
+// demonstration, with the time each step took.
+//
+//   sweeping  §5.1, Fig. 2-4: learn demo01-06, add each of demo07-10, then all four.
+//   grid      Fig. 5-7: learn the inner 3 x 3, add the outer 16 together.
+//   sleeve    §5.2, Fig. 11-13: learn the 4 arm-front, add each arm-back, then all four.
+//   distant   Fig. 15-16: learn the 4 arm-front, add each distant demonstration, then all three.
+//   pbdlib    the shared pbdlib demonstrations (demo_TPGMR01's data): learn demo01-03, add demo04.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "tpgmm/demonstration.hpp"
+#include "tpgmm/evaluate.hpp"
+#include "tpgmm/incremental.hpp"
+
+namespace tpgmm {
+
+struct ExperimentOptions {
+  std::uint64_t seed = 1;   ///< of the task generator
+  int samples = 200;        ///< T of the generated demonstrations
+  Eigen::Index K = 0;       ///< 0: the experiment's own (4 as the paper; 3 for pbdlib)
+  double reg = 1e-4;        ///< EM regularisation of every fit
+  int smooth = 2;           ///< moving average of every reproduction that is measured (paper §5)
+  std::string pbdlib_demos; ///< the pbdlib demonstrations file (experiment "pbdlib")
+  ModelAdditionOptions addition;
+  GenerativeOptions generative;
+  DirectUpdateOptions direct;
+  std::function<void(const std::string&)> progress;  ///< one line per step
+};
+
+/// One model of one run: how it was obtained and how well it reproduces each demonstration.
+struct MethodResult {
+  std::string method;  ///< "existing", "generative", "addition", "direct" or "batch"
+  bool failed = false;
+  double seconds = 0.0;  ///< wall time of the fit or addition that produced this model
+  std::string note;      ///< what the method reported (EM iterations, eq. 13 objective, failure)
+  std::vector<DemoError> errors;  ///< eq. 17 for every demonstration of the experiment, in order
+  /// Smoothed reproductions (T × D) of the run's added demonstrations and of the first learned one.
+  std::vector<std::pair<std::string, Eigen::MatrixXd>> reproductions;
+};
+
+struct ExperimentRun {
+  std::string id;                  ///< e.g. "add demo07" or "add demo07-demo10"
+  std::vector<std::string> added;  ///< the demonstrations added in this run
+  std::vector<MethodResult> methods;
+  bool together() const { return added.size() > 1; }
+};
+
+/// A row of the summary: one method in one scenario, errors averaged over runs and demonstrations.
+struct MethodSummary {
+  std::string scenario;  ///< "one at a time" or "all together"
+  std::string method;
+  int runs = 0;
+  double learned = 0.0;  ///< mean eq. 17 error on the learned demonstrations
+  double added = 0.0;    ///< mean eq. 17 error on the added demonstrations
+  double seconds = 0.0;  ///< mean time per run
+  double vs_existing_added = 0.0;  ///< (added - existing's added) / existing's added
+  double vs_batch_learned = 0.0;   ///< (learned - batch's learned) / batch's learned
+};
+
+struct ExperimentResult {
+  std::string experiment;  ///< sweeping, grid, sleeve, distant or pbdlib
+  std::string task;        ///< the generator (sweeping, grid, sleeve) or the data file
+  std::string description;
+  Eigen::Index K = 0;
+  double reg = 0.0;
+  int smooth = 2;
+  std::uint64_t seed = 0;
+  std::vector<Demonstration> demos;  ///< every demonstration measured: learn, then candidates
+  std::vector<std::string> learn, candidates;
+  std::vector<ExperimentRun> runs;
+  double seconds = 0.0;  ///< the whole experiment
+
+  /// "learned", "added" or "unseen" (a candidate not added in that run).
+  std::string role(const ExperimentRun& run, const std::string& demo) const;
+  std::vector<MethodSummary> summary() const;
+};
+
+/// sweeping, grid, sleeve, distant, pbdlib.
+std::vector<std::string> experiment_names();
+/// Runs one experiment (InvalidInput for an unknown name or a missing pbdlib file).
+ExperimentResult run_experiment(const std::string& name, const ExperimentOptions& options);
+
+/// The summary table (Markdown); with `details`, also one per-demonstration table per run.
+std::string experiment_markdown(const ExperimentResult& result, bool details = true);
+/// Long format: experiment,run,method,demo,role,error,seconds,failed.
+std::string experiment_csv(const ExperimentResult& result);
+/// {"format": "tpgmm.experiment", "version": 1, ...}: settings, demonstrations (t, y, frames),
+/// runs with per-demonstration errors and reproductions, summary. What experiments/plot.py reads.
+std::string experiment_json(const ExperimentResult& result);
+/// Writes DIR/NAME.md, DIR/NAME.csv and DIR/NAME.json (creating DIR).
+void write_experiment(const std::string& dir, const ExperimentResult& result);
+
+}  // namespace tpgmm
