@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <nlopt.hpp>
 #include <set>
@@ -152,44 +153,51 @@ namespace {
 
 // Eq. 13 over targets whose frames are constant and were validated once: the optimiser's inner
 // loop, free of per-evaluation validation.
-struct Eq13Targets {
-  std::vector<const Demonstration*> demos;
-  std::vector<std::vector<Frame>> frames;
-  bool all_constant = true;
-  explicit Eq13Targets(const std::vector<Demonstration>& targets) {
+class Eq13Targets {
+ public:
+  Eq13Targets(const std::vector<Demonstration>& targets, Eigen::Index K) {
     for (const auto& d : targets) {
-      demos.push_back(&d);
+      demos_.push_back(&d);
       std::vector<Frame> f;
+      bool constant = true;
       for (const auto& track : d.frames) {
-        all_constant = all_constant && track.is_constant();
+        constant = constant && track.is_constant();
         f.push_back(track.samples.front());
       }
-      frames.push_back(std::move(f));
+      if (constant) {
+        fast_.push_back(std::make_unique<detail::ConstantFramesMean>(f, d.t, K));
+      } else {
+        fast_.push_back(nullptr);  // time-varying frames take the general path
+      }
     }
   }
-  double operator()(const Model& model, Eigen::MatrixXd& mean) const {
+  double operator()(const Model& model) const {
     double f = 0.0;
-    for (std::size_t m = 0; m < demos.size(); ++m) {
-      const Demonstration& d = *demos[m];
-      if (all_constant) {
-        detail::gmr_mean_constant_frames(model, frames[m], d.t, mean);
+    for (std::size_t m = 0; m < demos_.size(); ++m) {
+      const Demonstration& d = *demos_[m];
+      if (fast_[m]) {
+        f += ((*fast_[m])(model) - d.y).rowwise().squaredNorm().sum() /
+             static_cast<double>(d.samples());
       } else {
         ReproduceOptions ro;
         ro.covariance = false;
-        mean = reproduce(model, d.frames, d.t, ro).mean;
+        f += (reproduce(model, d.frames, d.t, ro).mean - d.y).rowwise().squaredNorm().sum() /
+             static_cast<double>(d.samples());
       }
-      f += (mean - d.y).rowwise().squaredNorm().sum() / static_cast<double>(d.samples());
     }
     return f;
   }
+
+ private:
+  std::vector<const Demonstration*> demos_;
+  std::vector<std::unique_ptr<detail::ConstantFramesMean>> fast_;
 };
 
 }  // namespace
 
 double eq13_objective(const Model& model, const std::vector<Demonstration>& targets) {
   for (const auto& d : targets) validate_demonstration(d, model.dim(), model.frames());
-  Eigen::MatrixXd mean;
-  return Eq13Targets(targets)(model, mean);
+  return Eq13Targets(targets, model.components())(model);
 }
 
 // ---- §4.1 generative --------------------------------------------------------------------------
@@ -228,7 +236,8 @@ class Simplifier {
  public:
   Simplifier(const Model& existing, const Model& added, double f1)
       : K_(existing.components()), P_(existing.frames()), D_(existing.dim()),
-        K12_(existing.components() + added.components()), beta_(K12_) {
+        K12_(existing.components() + added.components()), beta_(K12_), pi_(K_), a_(K12_),
+        d_(existing.dim() + 1) {
     beta_.head(existing.components()) = f1 * existing.priors();
     beta_.tail(added.components()) = (1.0 - f1) * added.priors();
     for (Eigen::Index j = 0; j < P_; ++j) {
@@ -249,25 +258,28 @@ class Simplifier {
   // (that component would be undefined).
   bool simplify(const double* w, Model& out) const {
     const Eigen::Map<const Eigen::MatrixXd> W(w, K12_, K_);
-    const Eigen::VectorXd pi = W.transpose() * beta_;  // eq. 7
+    pi_.noalias() = W.transpose() * beta_;  // eq. 7
     for (Eigen::Index l = 0; l < K_; ++l) {
-      if (!(pi[l] > 1e-300)) return false;
+      if (!(pi_[l] > 1e-300)) return false;
     }
-    out.priors() = pi / pi.sum();  // priors that sum to one, by construction
+    out.priors() = pi_ / pi_.sum();  // priors that sum to one, by construction
     for (Eigen::Index l = 0; l < K_; ++l) {
       // Effective weights w_il beta_i / pi_l sum to one for any w >= 0.
-      const Eigen::VectorXd a = W.col(l).cwiseProduct(beta_) / pi[l];
+      a_ = W.col(l).cwiseProduct(beta_) / pi_[l];
       for (Eigen::Index j = 0; j < P_; ++j) {
         Eigen::VectorXd& mu = out.mu(j, l);
         mu.setZero();
-        for (Eigen::Index i = 0; i < K12_; ++i) mu += a[i] * theta_[idx(j, i)];  // eq. 8
+        for (Eigen::Index i = 0; i < K12_; ++i) mu += a_[i] * theta_[idx(j, i)];  // eq. 8
         Eigen::MatrixXd& s = out.sigma(j, l);
         s.setZero();
         for (Eigen::Index i = 0; i < K12_; ++i) {
+          if (a_[i] == 0.0) continue;
           // eq. 9, written about the merged mean: sum a_i (Xi_i + (th_i - mu)(th_i - mu)^T).
-          const Eigen::VectorXd d = theta_[idx(j, i)] - mu;
-          s.noalias() += a[i] * (xi_[idx(j, i)] + d * d.transpose());
+          d_ = theta_[idx(j, i)] - mu;
+          s += a_[i] * xi_[idx(j, i)];
+          s.noalias() += a_[i] * d_ * d_.transpose();
         }
+        s = 0.5 * (s + s.transpose()).eval();  // exactly symmetric; the outer product is not
       }
     }
     return true;
@@ -277,6 +289,7 @@ class Simplifier {
   std::size_t idx(Eigen::Index j, Eigen::Index i) const { return static_cast<std::size_t>(j * K12_ + i); }
   Eigen::Index K_, P_, D_, K12_;
   Eigen::VectorXd beta_;
+  mutable Eigen::VectorXd pi_, a_, d_;  // workspaces of simplify()
   std::vector<Eigen::VectorXd> theta_;
   std::vector<Eigen::MatrixXd> xi_;
 };
@@ -292,14 +305,13 @@ struct ObjectiveState {
   double last_report = 0.0;
   const AdditionProgress* progress;
   double penalty = 1e30;
-  Eigen::MatrixXd mean;
 
   double eval(const double* x, std::size_t n) {
     ++evaluations;
     double f = penalty;
     if (simplifier->simplify(x, work)) {
       try {
-        f = (*targets)(work, mean);
+        f = (*targets)(work);
       } catch (const NumericalError&) {
         f = penalty;
       }
@@ -378,9 +390,9 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
     x[static_cast<std::size_t>(l * simplifier.rows() + l)] = options.w0;      // w0 I (existing)
     x[static_cast<std::size_t>(l * simplifier.rows() + K + l)] = options.w0;  // w0 I (new)
   }
-  const Eq13Targets eq13(targets);
+  const Eq13Targets eq13(targets, K);
   ObjectiveState st{&simplifier, &eq13, Model(K, skill.model.frames(), skill.model.dim()),
-                    {}, HUGE_VAL, 0, t0, 0.0, &options.progress, 1e30, {}};
+                    {}, HUGE_VAL, 0, t0, 0.0, &options.progress, 1e30};
   const double f_before = st.eval(x.data(), n);
   st.penalty = std::max(1e30, 1e6 * f_before);
 

@@ -167,32 +167,82 @@ Eigen::MatrixXd moving_average(const Eigen::Ref<const Eigen::MatrixXd>& y, int w
 
 namespace detail {
 
-void gmr_mean_constant_frames(const Model& model, const std::vector<Frame>& frames,
-                              const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::MatrixXd& mean) {
-  const auto products = product_of_gaussians(model, frames);
-  const Eigen::Index T = t.size(), D = model.dim();
-  const Eigen::Index K = model.components();
-  Eigen::MatrixXd logw(T, K);
-  for (Eigen::Index i = 0; i < K; ++i) {
-    const Gaussian& g = products[static_cast<std::size_t>(i)];
-    const double var_t = g.sigma(0, 0);
-    logw.col(i).array() = std::log(model.priors()[i]) -
-                          0.5 * std::log(2.0 * std::numbers::pi * var_t) -
-                          0.5 * (t.array() - g.mu[0]).square() / var_t;
+ConstantFramesMean::ConstantFramesMean(const std::vector<Frame>& frames,
+                                       const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::Index K)
+    : K_(K), P_(static_cast<Eigen::Index>(frames.size())), D_(frames.front().A.rows()),
+      var_(D_ + 1), T_(t.size()), t_(t), I_(Eigen::MatrixXd::Identity(var_, var_)), tmp_(var_, var_),
+      sigma_g_(var_, var_), precision_(var_, var_), inv_(var_, var_), sigma_p_(var_, var_),
+      mu_g_(var_), eta_(var_), mu_p_(var_), llt_(var_), log_norm_(K), mu_t_(K), inv_var_t_(K),
+      mu_y_(D_, K), gain_(D_, K), w_(T_, K), mx_(T_), total_(T_), dt_(T_), mean_(T_, D_) {
+  for (const auto& f : frames) {
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(var_, var_);
+    A(0, 0) = 1.0;
+    A.bottomRightCorner(D_, D_) = f.A;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(var_);
+    b.tail(D_) = f.b;
+    Ab_.push_back(std::move(A));
+    bb_.push_back(std::move(b));
   }
-  const Eigen::VectorXd mx = logw.rowwise().maxCoeff();
-  logw = (logw.colwise() - mx).array().exp();
-  const Eigen::VectorXd total = logw.rowwise().sum();
-  mean.setZero(T, D);
-  for (Eigen::Index i = 0; i < K; ++i) {
-    const Gaussian& g = products[static_cast<std::size_t>(i)];
-    const Eigen::ArrayXd h = logw.col(i).array() / total.array();
-    const Eigen::ArrayXd dt = t.array() - g.mu[0];
-    for (Eigen::Index d = 0; d < D; ++d) {
+}
+
+const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
+  for (Eigen::Index i = 0; i < K_; ++i) {
+    // eq. 1-2: the product of the frame Gaussians of component i in the global frame.
+    precision_.setZero();
+    eta_.setZero();
+    for (Eigen::Index j = 0; j < P_; ++j) {
+      const auto& A = Ab_[static_cast<std::size_t>(j)];
+      tmp_.noalias() = A * model.sigma(j, i);
+      sigma_g_.noalias() = tmp_ * A.transpose();
+      mu_g_.noalias() = A * model.mu(j, i);
+      mu_g_ += bb_[static_cast<std::size_t>(j)];
+      llt_.compute(sigma_g_);
+      if (llt_.info() != Eigen::Success) {
+        throw NumericalError("product of Gaussians: component " + std::to_string(i + 1) +
+                             " in frame " + std::to_string(j + 1) + " is not positive definite");
+      }
+      inv_ = I_;
+      llt_.solveInPlace(inv_);
+      precision_ += inv_;
+      eta_.noalias() += inv_ * mu_g_;
+    }
+    tmp_ = 0.5 * (precision_ + precision_.transpose());
+    llt_.compute(tmp_);
+    if (llt_.info() != Eigen::Success) {
+      throw NumericalError("product of Gaussians: precision of component " +
+                           std::to_string(i + 1) + " is not positive definite");
+    }
+    sigma_p_ = I_;
+    llt_.solveInPlace(sigma_p_);
+    mu_p_.noalias() = sigma_p_ * eta_;
+    // GMR on time: the component's weight as a function of t and its conditional mean.
+    const double var_t = 0.5 * (sigma_p_(0, 0) + sigma_p_(0, 0));
+    mu_t_[i] = mu_p_[0];
+    inv_var_t_[i] = 1.0 / var_t;
+    log_norm_[i] = std::log(model.priors()[i]) - 0.5 * std::log(2.0 * std::numbers::pi * var_t);
+    mu_y_.col(i) = mu_p_.tail(D_);
+    gain_.col(i) = 0.5 * (sigma_p_.col(0).tail(D_) + sigma_p_.row(0).tail(D_).transpose()) / var_t;
+  }
+  for (Eigen::Index i = 0; i < K_; ++i) {
+    w_.col(i).array() = log_norm_[i] - 0.5 * inv_var_t_[i] * (t_.array() - mu_t_[i]).square();
+  }
+  mx_ = w_.col(0);
+  for (Eigen::Index i = 1; i < K_; ++i) mx_ = mx_.cwiseMax(w_.col(i));
+  total_.setZero();
+  for (Eigen::Index i = 0; i < K_; ++i) {
+    w_.col(i).array() = (w_.col(i) - mx_).array().exp();
+    total_ += w_.col(i);
+  }
+  mean_.setZero();
+  for (Eigen::Index i = 0; i < K_; ++i) {
+    w_.col(i).array() /= total_.array();
+    dt_.array() = t_.array() - mu_t_[i];
+    for (Eigen::Index d = 0; d < D_; ++d) {
       // h_i(t) (mu_y + Sigma_yt / Sigma_tt (t - mu_t)), per output dimension.
-      mean.col(d).array() += h * (g.mu[1 + d] + g.sigma(1 + d, 0) / g.sigma(0, 0) * dt);
+      mean_.col(d).array() += w_.col(i).array() * (mu_y_(d, i) + gain_(d, i) * dt_.array());
     }
   }
+  return mean_;
 }
 
 }  // namespace detail
@@ -214,9 +264,8 @@ Trajectory reproduce(const Model& model, const TaskParameters& frames,
     // Mean only, constant frames: the GMR of all T samples at once, in vectorised passes over
     // time (the hot path of evaluation and of the model-addition objective).
     for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(0);
-    Eigen::MatrixXd mean;
-    detail::gmr_mean_constant_frames(model, at, t, mean);
-    out.mean = moving_average(mean, options.smooth);
+    detail::ConstantFramesMean gmr(at, t, model.components());
+    out.mean = moving_average(gmr(model), options.smooth);
     return out;
   }
   Eigen::MatrixXd mean_cols(D, T);  // one sample per column while filling

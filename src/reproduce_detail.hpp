@@ -1,6 +1,7 @@
 #pragma once
 // Internal fast path of reproduction for inputs that were validated once by the caller.
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <vector>
 
@@ -9,9 +10,30 @@
 
 namespace tpgmm::detail {
 
-/// GMR mean (T × D) of `model` for constant frames (P) at times t, without re-validating frames
-/// or times: products once, then all T samples in vectorised passes.
-void gmr_mean_constant_frames(const Model& model, const std::vector<Frame>& frames,
-                              const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::MatrixXd& mean);
+/// GMR mean (T × D) for one set of constant frames and fixed times, for any model with the
+/// frames' P and D and K components: products (eq. 2) then all T samples in vectorised passes.
+/// Workspaces are sized at construction, so repeated calls (the model-addition objective) do not
+/// allocate. Frames and times are not re-validated.
+class ConstantFramesMean {
+ public:
+  ConstantFramesMean(const std::vector<Frame>& frames, const Eigen::Ref<const Eigen::VectorXd>& t,
+                     Eigen::Index K);
+  /// The mean for `model`; valid until the next call.
+  const Eigen::MatrixXd& operator()(const Model& model);
+
+ private:
+  Eigen::Index K_, P_, D_, var_, T_;
+  std::vector<Eigen::MatrixXd> Ab_;  // blockdiag(1, A_j)
+  std::vector<Eigen::VectorXd> bb_;  // [0; b_j]
+  Eigen::VectorXd t_;
+  Eigen::MatrixXd I_, tmp_, sigma_g_, precision_, inv_, sigma_p_;
+  Eigen::VectorXd mu_g_, eta_, mu_p_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+  Eigen::VectorXd log_norm_, mu_t_, inv_var_t_;
+  Eigen::MatrixXd mu_y_, gain_;  // D × K
+  Eigen::MatrixXd w_;            // T × K: log-weights, then responsibilities
+  Eigen::VectorXd mx_, total_, dt_;
+  Eigen::MatrixXd mean_;         // T × D
+};
 
 }  // namespace tpgmm::detail
