@@ -93,7 +93,7 @@ int run_fit(const FitArgs& a) {
 }
 
 struct AddArgs {
-  std::string skill, demos, out, method, optimizer = "bobyqa";
+  std::string skill, demos, out, method, optimizer = "lbfgs";
   double f1 = 0.5, w0 = 0.45;
   int smooth = 2, max_evals = 20000;
   bool quiet = false;
@@ -277,7 +277,7 @@ int run_generate(const GenerateArgs& a) {
 }
 
 struct ExperimentArgs {
-  std::string name, out, data, plot_script, optimizer = "bobyqa";
+  std::string name, out, data, plot_script, optimizer = "lbfgs";
   std::uint64_t seed = 1;
   int samples = 200, smooth = 2;
   long K = 0;
@@ -419,7 +419,7 @@ int main(int argc, char** argv) {
   add->add_option("--smooth", aa.smooth, "generative: moving-average window of the replayed trajectories")->capture_default_str()->check(CLI::PositiveNumber);
   add->add_option("--f1", aa.f1, "addition: weight of the existing model in the concatenation (eq. 6)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   add->add_option("--w0", aa.w0, "addition: initial mixing matrix w0 [I; I] (eq. 12)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
-  add->add_option("--optimizer", aa.optimizer, "addition: neldermead (the paper's), sbplx, bobyqa or lbfgs")->capture_default_str()->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
+  add->add_option("--optimizer", aa.optimizer, "addition: lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's)")->capture_default_str()->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
   add->add_option("--max-evals", aa.max_evals, "addition: evaluation budget of eq. 13")->capture_default_str()->check(CLI::PositiveNumber);
   add->add_option("-o,--output", aa.out, "skill file to write (atomically)")->required();
   add->add_flag("-q,--quiet", aa.quiet, "print nothing on success");

@@ -67,10 +67,10 @@ void BM_ModelAddition(benchmark::State& state) {
 }
 // Second argument: ftol_rel = 10^-arg.
 BENCHMARK(BM_ModelAddition)
+    ->Args({static_cast<int>(tpgmm::Optimizer::Lbfgs), 8})
     ->Args({static_cast<int>(tpgmm::Optimizer::Bobyqa), 8})
     ->Args({static_cast<int>(tpgmm::Optimizer::Bobyqa), 6})
     ->Args({static_cast<int>(tpgmm::Optimizer::Bobyqa), 4})
-    ->Args({static_cast<int>(tpgmm::Optimizer::Lbfgs), 8})
     ->Args({static_cast<int>(tpgmm::Optimizer::Lbfgs), 6})
     ->Args({static_cast<int>(tpgmm::Optimizer::Sbplx), 8})
     ->Args({static_cast<int>(tpgmm::Optimizer::NelderMead), 8})

@@ -4,14 +4,16 @@
 
 #include <Eigen/Cholesky>
 #include <chrono>
-#include <memory>
 #include <cmath>
+#include <memory>
+#include <random>
 #include <nlopt.hpp>
 #include <set>
 
 #include "em_loop.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "incremental_detail.hpp"
 #include "reproduce_detail.hpp"
 
 namespace tpgmm {
@@ -253,6 +255,9 @@ class Simplifier {
 
   Eigen::Index rows() const { return K12_; }
   Eigen::Index cols() const { return K_; }
+  const Eigen::VectorXd& beta() const { return beta_; }
+  const Eigen::VectorXd& theta(Eigen::Index j, Eigen::Index i) const { return theta_[idx(j, i)]; }
+  const Eigen::MatrixXd& xi(Eigen::Index j, Eigen::Index i) const { return xi_[idx(j, i)]; }
 
   // Eq. 7-9 for w ((K1+K2) × K, column-major in `w`). False if a column of w carries no weight
   // (that component would be undefined).
@@ -294,9 +299,190 @@ class Simplifier {
   std::vector<Eigen::MatrixXd> xi_;
 };
 
+
+// Eq. 13 and its exact gradient with respect to w, by reverse-mode differentiation through the
+// simplification (eq. 7-9), the product of Gaussians (eq. 2) and GMR on time, for targets whose
+// frames are constant. Used by the gradient optimizer (lbfgs).
+class Eq13Gradient {
+ public:
+  Eq13Gradient(const Simplifier& simplifier, const std::vector<Demonstration>& targets)
+      : s_(simplifier), K_(simplifier.cols()), K12_(simplifier.rows()) {
+    for (const auto& d : targets) {
+      Target tg;
+      tg.t = d.t;
+      tg.y = d.y;
+      for (const auto& track : d.frames) {
+        if (!track.is_constant()) {
+          usable_ = false;
+          return;
+        }
+        const Frame& f = track.samples.front();
+        const Eigen::Index D = f.A.rows();
+        Eigen::MatrixXd A = Eigen::MatrixXd::Zero(D + 1, D + 1);
+        A(0, 0) = 1.0;
+        A.bottomRightCorner(D, D) = f.A;
+        Eigen::VectorXd b = Eigen::VectorXd::Zero(D + 1);
+        b.tail(D) = f.b;
+        tg.A.push_back(std::move(A));
+        tg.b.push_back(std::move(b));
+      }
+      targets_.push_back(std::move(tg));
+    }
+  }
+  bool usable() const { return usable_; }
+
+  /// f(w) and, into grad (K12 × K, column-major), df/dw. False if w leaves a component undefined
+  /// or a covariance not positive definite.
+  bool operator()(const double* w, Model& model, double& f, double* grad) const {
+    if (!s_.simplify(w, model)) return false;
+    const Eigen::Index P = model.frames(), D = model.dim(), var = D + 1;
+    std::vector<Eigen::VectorXd> dmu(static_cast<std::size_t>(P * K_), Eigen::VectorXd::Zero(var));
+    std::vector<Eigen::MatrixXd> dsig(static_cast<std::size_t>(P * K_), Eigen::MatrixXd::Zero(var, var));
+    Eigen::VectorXd dpn = Eigen::VectorXd::Zero(K_);
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(var, var);
+    Eigen::LLT<Eigen::MatrixXd> llt(var);
+    f = 0.0;
+    for (const Target& tg : targets_) {
+      const Eigen::Index T = tg.t.size();
+      // Forward: the products and GMR quantities of every component.
+      std::vector<std::vector<Eigen::MatrixXd>> Pj(static_cast<std::size_t>(K_));
+      std::vector<std::vector<Eigen::VectorXd>> mj(static_cast<std::size_t>(K_));
+      std::vector<Eigen::MatrixXd> Sp(static_cast<std::size_t>(K_));
+      std::vector<Eigen::VectorXd> eta(static_cast<std::size_t>(K_)), mup(static_cast<std::size_t>(K_));
+      Eigen::VectorXd sig(K_), mut(K_);
+      Eigen::MatrixXd muy(D, K_), g(D, K_);
+      for (Eigen::Index l = 0; l < K_; ++l) {
+        const auto ll = static_cast<std::size_t>(l);
+        Eigen::MatrixXd Lam = Eigen::MatrixXd::Zero(var, var);
+        eta[ll] = Eigen::VectorXd::Zero(var);
+        for (Eigen::Index j = 0; j < P; ++j) {
+          const auto& A = tg.A[static_cast<std::size_t>(j)];
+          const Eigen::MatrixXd S = A * model.sigma(j, l) * A.transpose();
+          llt.compute(S);
+          if (llt.info() != Eigen::Success) return false;
+          Eigen::MatrixXd Pinv = I;
+          llt.solveInPlace(Pinv);
+          const Eigen::VectorXd m = A * model.mu(j, l) + tg.b[static_cast<std::size_t>(j)];
+          Lam += Pinv;
+          eta[ll] += Pinv * m;
+          Pj[ll].push_back(std::move(Pinv));
+          mj[ll].push_back(m);
+        }
+        llt.compute(Lam);
+        if (llt.info() != Eigen::Success) return false;
+        Sp[ll] = I;
+        llt.solveInPlace(Sp[ll]);
+        mup[ll] = Sp[ll] * eta[ll];
+        sig[l] = Sp[ll](0, 0);
+        mut[l] = mup[ll][0];
+        muy.col(l) = mup[ll].tail(D);
+        g.col(l) = Sp[ll].col(0).tail(D) / sig[l];
+      }
+      Eigen::MatrixXd h(T, K_);
+      for (Eigen::Index l = 0; l < K_; ++l) {
+        h.col(l).array() = std::log(model.priors()[l]) - 0.5 * std::log(2.0 * std::numbers::pi * sig[l]) -
+                           0.5 * (tg.t.array() - mut[l]).square() / sig[l];
+      }
+      const Eigen::VectorXd mx = h.rowwise().maxCoeff();
+      for (Eigen::Index l = 0; l < K_; ++l) h.col(l).array() = (h.col(l) - mx).array().exp();
+      const Eigen::VectorXd tot = h.rowwise().sum();
+      for (Eigen::Index l = 0; l < K_; ++l) h.col(l).array() /= tot.array();
+      Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(T, D);
+      std::vector<Eigen::MatrixXd> c(static_cast<std::size_t>(K_));
+      for (Eigen::Index l = 0; l < K_; ++l) {
+        const Eigen::ArrayXd dt = tg.t.array() - mut[l];
+        Eigen::MatrixXd cl(T, D);
+        for (Eigen::Index d = 0; d < D; ++d) cl.col(d).array() = muy(d, l) + g(d, l) * dt;
+        mean += (cl.array().colwise() * h.col(l).array()).matrix();
+        c[static_cast<std::size_t>(l)] = std::move(cl);
+      }
+      const Eigen::MatrixXd r = mean - tg.y;
+      f += r.squaredNorm() / static_cast<double>(T);
+      if (grad == nullptr) continue;
+
+      // Backward through GMR.
+      const Eigen::MatrixXd dmean = 2.0 / static_cast<double>(T) * r;
+      Eigen::MatrixXd dh(T, K_);
+      for (Eigen::Index l = 0; l < K_; ++l) dh.col(l) = (dmean.array() * c[static_cast<std::size_t>(l)].array()).rowwise().sum().matrix();
+      const Eigen::VectorXd sh = (h.array() * dh.array()).rowwise().sum();
+      for (Eigen::Index l = 0; l < K_; ++l) {
+        const auto ll = static_cast<std::size_t>(l);
+        const Eigen::ArrayXd dt = tg.t.array() - mut[l];
+        const Eigen::ArrayXd hl = h.col(l).array();
+        const Eigen::ArrayXd dlogw = hl * (dh.col(l).array() - sh.array());  // softmax
+        const Eigen::VectorXd dmuy = dmean.transpose() * hl.matrix();
+        const Eigen::VectorXd dg = dmean.transpose() * (hl * dt).matrix();
+        double dmut = -(dmean * g.col(l)).dot(hl.matrix());
+        double dsig_l = (dlogw * (-0.5 / sig[l] + 0.5 * dt.square() / (sig[l] * sig[l]))).sum();
+        dmut += (dlogw * dt / sig[l]).sum();
+        dpn[l] += dlogw.sum() / model.priors()[l];
+        dsig_l -= g.col(l).dot(dg) / sig[l];
+        Eigen::MatrixXd dSp = Eigen::MatrixXd::Zero(var, var);
+        dSp(0, 0) = dsig_l;
+        dSp.col(0).tail(D) = dg / sig[l];
+        Eigen::VectorXd dmup(var);
+        dmup[0] = dmut;
+        dmup.tail(D) = dmuy;
+        // mu_p = Sigma_p eta; Sigma_p = Lambda^{-1}.
+        dSp += dmup * eta[ll].transpose();
+        const Eigen::VectorXd deta = Sp[ll].transpose() * dmup;
+        const Eigen::MatrixXd dLam = -Sp[ll].transpose() * dSp * Sp[ll].transpose();
+        for (Eigen::Index j = 0; j < P; ++j) {
+          const auto jj = static_cast<std::size_t>(j);
+          const Eigen::MatrixXd& Pm = Pj[ll][jj];
+          const Eigen::MatrixXd dP = dLam + deta * mj[ll][jj].transpose();
+          const Eigen::VectorXd dm = Pm.transpose() * deta;
+          const Eigen::MatrixXd dS = -Pm.transpose() * dP * Pm.transpose();
+          const auto& A = tg.A[jj];
+          dsig[static_cast<std::size_t>(j * K_ + l)] += A.transpose() * dS * A;
+          dmu[static_cast<std::size_t>(j * K_ + l)] += A.transpose() * dm;
+        }
+      }
+    }
+    if (grad == nullptr) return true;
+
+    // Backward through the simplification (eq. 7-9) to w.
+    const Eigen::Map<const Eigen::MatrixXd> W(w, K12_, K_);
+    Eigen::Map<Eigen::MatrixXd> G(grad, K12_, K_);
+    const Eigen::VectorXd& beta = s_.beta();
+    const Eigen::VectorXd pi = W.transpose() * beta;
+    const double pisum = pi.sum();
+    const double dot = dpn.dot(model.priors());
+    for (Eigen::Index l = 0; l < K_; ++l) {
+      double dpi = (dpn[l] - dot) / pisum;  // priors = pi / sum(pi)
+      Eigen::VectorXd da = Eigen::VectorXd::Zero(K12_);
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const auto q = static_cast<std::size_t>(j * K_ + l);
+        const Eigen::VectorXd dmu_total = dmu[q] - (dsig[q] + dsig[q].transpose()) * model.mu(j, l);
+        for (Eigen::Index i = 0; i < K12_; ++i) {
+          const Eigen::VectorXd& th = s_.theta(j, i);
+          da[i] += th.dot(dmu_total) + (dsig[q].array() * (s_.xi(j, i) + th * th.transpose()).array()).sum();
+        }
+      }
+      // a_il = w_il beta_i / pi_l.
+      for (Eigen::Index i = 0; i < K12_; ++i) dpi -= da[i] * W(i, l) * beta[i] / (pi[l] * pi[l]);
+      for (Eigen::Index i = 0; i < K12_; ++i) G(i, l) = beta[i] * (da[i] / pi[l] + dpi);
+    }
+    return true;
+  }
+
+ private:
+  struct Target {
+    Eigen::VectorXd t;
+    Eigen::MatrixXd y;
+    std::vector<Eigen::MatrixXd> A;
+    std::vector<Eigen::VectorXd> b;
+  };
+  const Simplifier& s_;
+  Eigen::Index K_, K12_;
+  std::vector<Target> targets_;
+  bool usable_ = true;
+};
+
 struct ObjectiveState {
   const Simplifier* simplifier;
   const Eq13Targets* targets;
+  const Eq13Gradient* gradient;  // exact gradient, when every target has constant frames
   Model work;
   std::vector<double> best_x;
   double best = HUGE_VAL;
@@ -334,6 +520,19 @@ struct ObjectiveState {
 
 double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
   auto* st = static_cast<ObjectiveState*>(data);
+  if (grad != nullptr && st->gradient != nullptr && st->gradient->usable()) {
+    double f = st->penalty;
+    ++st->evaluations;
+    if (!(*st->gradient)(x, st->work, f, grad) || !std::isfinite(f)) {
+      f = st->penalty;
+      for (unsigned k = 0; k < n; ++k) grad[k] = 0.0;
+    }
+    if (f < st->best) {
+      st->best = f;
+      st->best_x.assign(x, x + n);
+    }
+    return f;
+  }
   const double f = st->eval(x, n);
   if (grad != nullptr) {
     // Forward differences, step scaled to the variable (w in [0, 1]).
@@ -366,6 +565,38 @@ nlopt::algorithm nlopt_algorithm(Optimizer o) {
 
 }  // namespace
 
+double detail::eq13_gradient_error(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                                   std::uint64_t seed) {
+  FitOptions fo;
+  fo.K = skill.model.components();
+  fo.reg = skill.fit.reg;
+  const FitResult added = fit(new_demos, fo);
+  std::vector<Demonstration> targets = replay(skill, 1);
+  targets.insert(targets.end(), new_demos.begin(), new_demos.end());
+  const Simplifier simplifier(skill.model, added.model, 0.5);
+  const Eq13Gradient gradient(simplifier, targets);
+  const auto n = static_cast<std::size_t>(simplifier.rows() * simplifier.cols());
+  std::mt19937_64 rng(seed);
+  std::vector<double> w(n), grad(n), none;
+  for (auto& v : w) v = 0.05 + 0.9 * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  Model work(skill.model.components(), skill.model.frames(), skill.model.dim());
+  double f = 0.0;
+  if (!gradient(w.data(), work, f, grad.data())) throw NumericalError("gradient check: invalid w");
+  double worst = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double h = 1e-6, keep = w[k];
+    double fp = 0.0, fm = 0.0;
+    w[k] = keep + h;
+    gradient(w.data(), work, fp, nullptr);
+    w[k] = keep - h;
+    gradient(w.data(), work, fm, nullptr);
+    w[k] = keep;
+    const double fd = (fp - fm) / (2.0 * h);
+    worst = std::max(worst, std::abs(grad[k] - fd) / std::max(1.0, std::abs(fd)));
+  }
+  return worst;
+}
+
 AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
                                 const ModelAdditionOptions& options) {
   const auto t0 = Clock::now();
@@ -391,7 +622,8 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
     x[static_cast<std::size_t>(l * simplifier.rows() + K + l)] = options.w0;  // w0 I (new)
   }
   const Eq13Targets eq13(targets, K);
-  ObjectiveState st{&simplifier, &eq13, Model(K, skill.model.frames(), skill.model.dim()),
+  const Eq13Gradient gradient(simplifier, targets);
+  ObjectiveState st{&simplifier, &eq13, &gradient, Model(K, skill.model.frames(), skill.model.dim()),
                     {}, HUGE_VAL, 0, t0, 0.0, &options.progress, 1e30};
   const double f_before = st.eval(x.data(), n);
   st.penalty = std::max(1e30, 1e6 * f_before);

@@ -5,14 +5,19 @@ set(TPGMM_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "The shared pbdlib demonstrations and golden reference files")
 
 # One executable per area; each links the library and reads the shared data directly.
+# NO_CLI: the test does not run the tool, so it need not wait for it (build-tsan builds only
+# test_threads).
 function(tpgmm_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "NO_CLI" "" "")
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE tpgmm GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE
     TPGMM_SHARED_DATA="${TPGMM_SHARED_DATA}"
     TPGMM_CLI="$<TARGET_FILE:tpgmm_cli>")
   tpgmm_warnings(${name})
-  add_dependencies(${name} tpgmm_cli)
+  if(NOT arg_NO_CLI)
+    add_dependencies(${name} tpgmm_cli)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
@@ -20,4 +25,18 @@ tpgmm_test(test_golden)
 tpgmm_test(test_properties)
 tpgmm_test(test_bad_input)
 tpgmm_test(test_incremental)
+target_include_directories(test_incremental PRIVATE ${PROJECT_SOURCE_DIR}/src)  # internal checks
 tpgmm_test(test_tasks)
+tpgmm_test(test_threads NO_CLI)
+tpgmm_test(test_crash)
+tpgmm_test(test_numerics NO_CLI)
+
+# The installed CMake package, as a user sees it: `cmake --install` of this build into a fresh
+# prefix, then a separate project (tests/consumer) that does find_package(tpgmm CONFIG REQUIRED)
+# against that prefix is configured, built and run.
+add_test(NAME consumer_find_package
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${CMAKE_COMMAND}
+                 ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/consumer
+                 ${TPGMM_SHARED_DATA}/pbdlib-tpgmm01/demos.json ${CMAKE_GENERATOR}
+                 ${CMAKE_CXX_COMPILER})
+set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 900)

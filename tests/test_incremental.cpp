@@ -8,6 +8,7 @@
 
 #include "synthetic.hpp"
 #include "test_util.hpp"
+#include "incremental_detail.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/incremental.hpp"
@@ -201,6 +202,42 @@ TEST(ModelAddition, ObjectiveDecreasesAndAddedErrorNoWorse) {
   for (const auto& d : old) targets.push_back({d.name, d.t, reproduce(skill.model, d.frames, d.t, ro).mean, d.frames});
   targets.insert(targets.end(), added.begin(), added.end());
   EXPECT_NEAR(eq13_objective(r.skill.model, targets), r.report.objective_after, 1e-12);
+}
+
+// The exact eq. 13 gradient of the lbfgs optimizer agrees with central differences (step 1e-6)
+// to 1e-5 relative, on the synthetic task (3 frames) and on pbdlib (2 frames).
+TEST(ModelAddition, ExactGradientMatchesFiniteDifferences) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 1, {1.0, -0.6}, 0.15, 13);
+  const Skill skill = fit_skill(old, k_options(4));
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const double e = detail::eq13_gradient_error(skill, added, seed);
+    std::printf("eq. 13 gradient, synthetic, seed %u: max error %.3g\n", static_cast<unsigned>(seed), e);
+    EXPECT_LT(e, 1e-5);
+  }
+  const auto all = read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
+  const Skill real = fit_skill({all.begin(), all.begin() + 3}, k_options(3));
+  const double e = detail::eq13_gradient_error(real, {all.begin() + 3, all.end()}, 4);
+  std::printf("eq. 13 gradient, pbdlib: max error %.3g\n", e);
+  EXPECT_LT(e, 1e-5);
+}
+
+// Every optimizer lowers eq. 13 from w0 and returns a valid model.
+TEST(ModelAddition, EveryOptimizerLowersTheObjective) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 1, {1.0, -0.6}, 0.15, 13);
+  const Skill skill = fit_skill(old, k_options(4));
+  for (Optimizer opt : {Optimizer::NelderMead, Optimizer::Sbplx, Optimizer::Bobyqa, Optimizer::Lbfgs}) {
+    ModelAdditionOptions o;
+    o.optimizer = opt;
+    o.max_evaluations = 3000;
+    const AddResult r = add_by_model_addition(skill, added, o);
+    std::printf("%-10s eq. 13 %.6f -> %.6f, %d evaluations, %.1f ms\n", to_string(opt),
+                r.report.objective_before, r.report.objective_after, r.report.evaluations,
+                r.report.seconds * 1e3);
+    EXPECT_LT(r.report.objective_after, r.report.objective_before) << to_string(opt);
+    expect_valid_model(r.skill.model);
+  }
 }
 
 // A problem that does not converge in the evaluation budget returns the best point found, says

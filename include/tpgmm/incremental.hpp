@@ -51,7 +51,7 @@ enum class Optimizer {
   NelderMead,  ///< NLopt LN_NELDERMEAD, the paper's choice (fminsearchcon)
   Sbplx,       ///< NLopt LN_SBPLX (Subplex, Nelder-Mead on subspaces)
   Bobyqa,      ///< NLopt LN_BOBYQA (quadratic models, derivative-free)
-  Lbfgs,       ///< NLopt LD_LBFGS with a forward finite-difference gradient
+  Lbfgs,       ///< NLopt LD_LBFGS with the exact gradient of eq. 13 (the default: fastest, lowest)
 };
 const char* to_string(Optimizer o);
 Optimizer optimizer_from_string(const std::string& name);  ///< throws InvalidInput
@@ -69,7 +69,7 @@ using AdditionProgress = std::function<void(int evaluations, double best, double
 struct ModelAdditionOptions {
   double f1 = 0.5;                      ///< weight of the existing model (paper: 0.5)
   double w0 = 0.45;                     ///< initial mixing matrix w0 [I; I] (eq. 12)
-  Optimizer optimizer = Optimizer::Bobyqa;
+  Optimizer optimizer = Optimizer::Lbfgs;
   int max_evaluations = 20000;          ///< budget; when it runs out the best point is returned
   double ftol_rel = 1e-8;               ///< stop when eq. 13 changes by less than this (relative)
   double xtol_rel = 1e-6;
