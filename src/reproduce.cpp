@@ -22,57 +22,21 @@ std::vector<Gaussian> product_of_gaussians(const Model& model, const std::vector
     throw InvalidInput("product of Gaussians: " + std::to_string(frames.size()) +
                        " frames given, the model has " + std::to_string(P));
   }
-  // blockdiag(1, A_j) and [0; b_j]: time is never transformed.
-  std::vector<Eigen::MatrixXd> Ab(static_cast<std::size_t>(P), Eigen::MatrixXd::Zero(var, var));
-  std::vector<Eigen::VectorXd> bb(static_cast<std::size_t>(P), Eigen::VectorXd::Zero(var));
   for (Eigen::Index j = 0; j < P; ++j) {
     const auto& f = frames[static_cast<std::size_t>(j)];
     if (f.A.rows() != D || f.A.cols() != D || f.b.size() != D) {
       throw InvalidInput("product of Gaussians: frame " + std::to_string(j + 1) + " has A " +
                          shape_text(f.A.rows(), f.A.cols()) + ", expected " + shape_text(D, D));
     }
-    Ab[static_cast<std::size_t>(j)](0, 0) = 1.0;
-    Ab[static_cast<std::size_t>(j)].bottomRightCorner(D, D) = f.A;
-    bb[static_cast<std::size_t>(j)].tail(D) = f.b;
   }
+  std::vector<Eigen::MatrixXd> Ab;
+  std::vector<Eigen::VectorXd> bb;
+  detail::lift_frames(frames, Ab, bb);
+  detail::ProductWorkspace ws(var);
   std::vector<Gaussian> out(static_cast<std::size_t>(K));
-  // Workspaces allocated once per call and reused for every component and frame.
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(var, var);
-  Eigen::MatrixXd precision(var, var), sigma_g(var, var), tmp(var, var), inv(var, var);
-  Eigen::VectorXd eta(var), mu_g(var);
-  Eigen::LLT<Eigen::MatrixXd> llt(var);
   for (Eigen::Index i = 0; i < K; ++i) {
-    precision.setZero();
-    eta.setZero();
-    for (Eigen::Index j = 0; j < P; ++j) {
-      const auto& A = Ab[static_cast<std::size_t>(j)];
-      // eq. 1: the component seen in the global frame through frame j.
-      tmp.noalias() = A * model.sigma(j, i);
-      sigma_g.noalias() = tmp * A.transpose();
-      mu_g.noalias() = A * model.mu(j, i);
-      mu_g += bb[static_cast<std::size_t>(j)];
-      llt.compute(sigma_g);
-      if (llt.info() != Eigen::Success) {
-        throw NumericalError("product of Gaussians: component " + std::to_string(i + 1) +
-                             " in frame " + std::to_string(j + 1) + " is not positive definite");
-      }
-      inv = I;
-      llt.solveInPlace(inv);
-      precision += inv;
-      eta.noalias() += inv * mu_g;
-    }
-    // eq. 2: Sigma = (sum_j Sigma_j^{-1})^{-1}, mu = Sigma sum_j Sigma_j^{-1} mu_j.
-    tmp = 0.5 * (precision + precision.transpose());
-    llt.compute(tmp);
-    if (llt.info() != Eigen::Success) {
-      throw NumericalError("product of Gaussians: precision of component " +
-                           std::to_string(i + 1) + " is not positive definite");
-    }
     Gaussian& g = out[static_cast<std::size_t>(i)];
-    inv = I;
-    llt.solveInPlace(inv);
-    g.sigma = 0.5 * (inv + inv.transpose());
-    g.mu = g.sigma * eta;
+    ws.compute(model, i, Ab, bb, g.mu, g.sigma);
   }
   return out;
 }
@@ -167,61 +131,81 @@ Eigen::MatrixXd moving_average(const Eigen::Ref<const Eigen::MatrixXd>& y, int w
 
 namespace detail {
 
+void lift_frames(const std::vector<Frame>& frames, std::vector<Eigen::MatrixXd>& Ab,
+                 std::vector<Eigen::VectorXd>& bb) {
+  Ab.clear();
+  bb.clear();
+  for (const auto& f : frames) {
+    const Eigen::Index D = f.A.rows();
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(D + 1, D + 1);
+    A(0, 0) = 1.0;
+    A.bottomRightCorner(D, D) = f.A;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(D + 1);
+    b.tail(D) = f.b;
+    Ab.push_back(std::move(A));
+    bb.push_back(std::move(b));
+  }
+}
+
+ProductWorkspace::ProductWorkspace(Eigen::Index var)
+    : I_(Eigen::MatrixXd::Identity(var, var)), tmp_(var, var), sigma_g_(var, var),
+      precision_(var, var), inv_(var, var), mu_g_(var), eta_(var), llt_(var) {}
+
+void ProductWorkspace::compute(const Model& model, Eigen::Index i,
+                               const std::vector<Eigen::MatrixXd>& Ab,
+                               const std::vector<Eigen::VectorXd>& bb, Eigen::VectorXd& mu,
+                               Eigen::MatrixXd& sigma) {
+  precision_.setZero();
+  eta_.setZero();
+  for (std::size_t j = 0; j < Ab.size(); ++j) {
+    const auto& A = Ab[j];
+    // eq. 1: the component seen in the global frame through frame j.
+    tmp_.noalias() = A * model.sigma(static_cast<Eigen::Index>(j), i);
+    sigma_g_.noalias() = tmp_ * A.transpose();
+    mu_g_.noalias() = A * model.mu(static_cast<Eigen::Index>(j), i);
+    mu_g_ += bb[j];
+    llt_.compute(sigma_g_);
+    if (llt_.info() != Eigen::Success) {
+      throw NumericalError("product of Gaussians: component " + std::to_string(i + 1) +
+                           " in frame " + std::to_string(j + 1) + " is not positive definite");
+    }
+    inv_ = I_;
+    llt_.solveInPlace(inv_);
+    precision_ += inv_;
+    eta_.noalias() += inv_ * mu_g_;
+  }
+  // eq. 2: Sigma = (sum_j Sigma_j^{-1})^{-1}, mu = Sigma sum_j Sigma_j^{-1} mu_j.
+  tmp_ = 0.5 * (precision_ + precision_.transpose());
+  llt_.compute(tmp_);
+  if (llt_.info() != Eigen::Success) {
+    throw NumericalError("product of Gaussians: precision of component " + std::to_string(i + 1) +
+                         " is not positive definite");
+  }
+  inv_ = I_;
+  llt_.solveInPlace(inv_);
+  sigma = 0.5 * (inv_ + inv_.transpose());
+  mu.noalias() = sigma * eta_;
+}
+
 ConstantFramesMean::ConstantFramesMean(const std::vector<Frame>& frames,
                                        const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::Index K)
-    : K_(K), P_(static_cast<Eigen::Index>(frames.size())), D_(frames.front().A.rows()),
-      var_(D_ + 1), T_(t.size()), t_(t), I_(Eigen::MatrixXd::Identity(var_, var_)), tmp_(var_, var_),
-      sigma_g_(var_, var_), precision_(var_, var_), inv_(var_, var_), sigma_p_(var_, var_),
-      mu_g_(var_), eta_(var_), mu_p_(var_), llt_(var_), log_norm_(K), mu_t_(K), inv_var_t_(K),
-      mu_y_(D_, K), gain_(D_, K), w_(T_, K), mx_(T_), total_(T_), dt_(T_), mean_(T_, D_) {
-  for (const auto& f : frames) {
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(var_, var_);
-    A(0, 0) = 1.0;
-    A.bottomRightCorner(D_, D_) = f.A;
-    Eigen::VectorXd b = Eigen::VectorXd::Zero(var_);
-    b.tail(D_) = f.b;
-    Ab_.push_back(std::move(A));
-    bb_.push_back(std::move(b));
-  }
+    : K_(K), D_(frames.front().A.rows()),
+      var_(D_ + 1), T_(t.size()), t_(t), product_(var_), sigma_p_(var_, var_), mu_p_(var_),
+      log_norm_(K), mu_t_(K), inv_var_t_(K), mu_y_(D_, K), gain_(D_, K), w_(T_, K), mx_(T_),
+      total_(T_), dt_(T_), mean_(T_, D_) {
+  lift_frames(frames, Ab_, bb_);
 }
 
 const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
   for (Eigen::Index i = 0; i < K_; ++i) {
-    // eq. 1-2: the product of the frame Gaussians of component i in the global frame.
-    precision_.setZero();
-    eta_.setZero();
-    for (Eigen::Index j = 0; j < P_; ++j) {
-      const auto& A = Ab_[static_cast<std::size_t>(j)];
-      tmp_.noalias() = A * model.sigma(j, i);
-      sigma_g_.noalias() = tmp_ * A.transpose();
-      mu_g_.noalias() = A * model.mu(j, i);
-      mu_g_ += bb_[static_cast<std::size_t>(j)];
-      llt_.compute(sigma_g_);
-      if (llt_.info() != Eigen::Success) {
-        throw NumericalError("product of Gaussians: component " + std::to_string(i + 1) +
-                             " in frame " + std::to_string(j + 1) + " is not positive definite");
-      }
-      inv_ = I_;
-      llt_.solveInPlace(inv_);
-      precision_ += inv_;
-      eta_.noalias() += inv_ * mu_g_;
-    }
-    tmp_ = 0.5 * (precision_ + precision_.transpose());
-    llt_.compute(tmp_);
-    if (llt_.info() != Eigen::Success) {
-      throw NumericalError("product of Gaussians: precision of component " +
-                           std::to_string(i + 1) + " is not positive definite");
-    }
-    sigma_p_ = I_;
-    llt_.solveInPlace(sigma_p_);
-    mu_p_.noalias() = sigma_p_ * eta_;
+    product_.compute(model, i, Ab_, bb_, mu_p_, sigma_p_);
     // GMR on time: the component's weight as a function of t and its conditional mean.
-    const double var_t = 0.5 * (sigma_p_(0, 0) + sigma_p_(0, 0));
+    const double var_t = sigma_p_(0, 0);
     mu_t_[i] = mu_p_[0];
     inv_var_t_[i] = 1.0 / var_t;
     log_norm_[i] = std::log(model.priors()[i]) - 0.5 * std::log(2.0 * std::numbers::pi * var_t);
     mu_y_.col(i) = mu_p_.tail(D_);
-    gain_.col(i) = 0.5 * (sigma_p_.col(0).tail(D_) + sigma_p_.row(0).tail(D_).transpose()) / var_t;
+    gain_.col(i) = sigma_p_.col(0).tail(D_) / var_t;
   }
   for (Eigen::Index i = 0; i < K_; ++i) {
     w_.col(i).array() = log_norm_[i] - 0.5 * inv_var_t_[i] * (t_.array() - mu_t_[i]).square();

@@ -10,6 +10,25 @@
 
 namespace tpgmm::detail {
 
+/// Each frame lifted to the (1+D) space: blockdiag(1, A_j) and [0; b_j] (time is not transformed).
+void lift_frames(const std::vector<Frame>& frames, std::vector<Eigen::MatrixXd>& Ab,
+                 std::vector<Eigen::VectorXd>& bb);
+
+/// Eq. 1-2 for one component: the product of its P frame Gaussians mapped to the global frame,
+/// with workspaces sized once (Cholesky solves, no explicit inverse of the inputs).
+class ProductWorkspace {
+ public:
+  explicit ProductWorkspace(Eigen::Index var);
+  /// mu (1+D) and sigma ((1+D) × (1+D)) of component i for lifted frames Ab, bb.
+  void compute(const Model& model, Eigen::Index i, const std::vector<Eigen::MatrixXd>& Ab,
+               const std::vector<Eigen::VectorXd>& bb, Eigen::VectorXd& mu, Eigen::MatrixXd& sigma);
+
+ private:
+  Eigen::MatrixXd I_, tmp_, sigma_g_, precision_, inv_;
+  Eigen::VectorXd mu_g_, eta_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+};
+
 /// GMR mean (T × D) for one set of constant frames and fixed times, for any model with the
 /// frames' P and D and K components: products (eq. 2) then all T samples in vectorised passes.
 /// Workspaces are sized at construction, so repeated calls (the model-addition objective) do not
@@ -22,13 +41,13 @@ class ConstantFramesMean {
   const Eigen::MatrixXd& operator()(const Model& model);
 
  private:
-  Eigen::Index K_, P_, D_, var_, T_;
+  Eigen::Index K_, D_, var_, T_;
   std::vector<Eigen::MatrixXd> Ab_;  // blockdiag(1, A_j)
   std::vector<Eigen::VectorXd> bb_;  // [0; b_j]
   Eigen::VectorXd t_;
-  Eigen::MatrixXd I_, tmp_, sigma_g_, precision_, inv_, sigma_p_;
-  Eigen::VectorXd mu_g_, eta_, mu_p_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
+  ProductWorkspace product_;
+  Eigen::MatrixXd sigma_p_;
+  Eigen::VectorXd mu_p_;
   Eigen::VectorXd log_norm_, mu_t_, inv_var_t_;
   Eigen::MatrixXd mu_y_, gain_;  // D × K
   Eigen::MatrixXd w_;            // T × K: log-weights, then responsibilities
