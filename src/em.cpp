@@ -122,6 +122,11 @@ const char* to_string(StopReason reason) {
 }
 
 double responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h) {
+  if (model.frames() != data.P || model.dim() != data.D) {
+    throw InvalidInput("log-likelihood: the model has " + std::to_string(model.frames()) +
+                       " frames and dim " + std::to_string(model.dim()) + ", the data " +
+                       std::to_string(data.P) + " and " + std::to_string(data.D));
+  }
   Workspace ws(model.components(), data.D + 1, data.N);
   h.resize(data.N, model.components());
   return e_step(data, model, ws, h);

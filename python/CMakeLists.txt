@@ -1,0 +1,68 @@
+# The Python package `tpgmm`: the pybind11 module `_tpgmm` inside a thin package (python/tpgmm).
+#
+# Built for Debian's /usr/bin/python3 (with python3-numpy, python3-matplotlib, python3-pytest):
+# the python3 first on PATH may be another interpreter without numpy. Override with
+# -DPython_EXECUTABLE=/path/to/python3 (it needs the development headers and numpy).
+#
+# Build tree:   ${CMAKE_BINARY_DIR}/python/tpgmm/{__init__.py, plot.py, _tpgmm*.so}
+#               PYTHONPATH=${CMAKE_BINARY_DIR}/python /usr/bin/python3 -c 'import tpgmm'
+# Install tree: <prefix>/${TPGMM_PYTHON_INSTALL_DIR}/tpgmm (docs/PYTHON.md)
+
+if(TPGMM_SANITIZE)
+  # The library's objects would carry the sanitizer, and /usr/bin/python3 cannot load such a
+  # module without preloading the sanitizer runtime. Sanitizer builds test the C++ side only.
+  message(WARNING "TPGMM_SANITIZE is set: the Python module is not built "
+                  "(configure with -DTPGMM_BUILD_PYTHON=OFF to silence this)")
+  return()
+endif()
+
+if(NOT DEFINED Python_EXECUTABLE)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH
+      "Python interpreter the tpgmm module is built and tested for")
+endif()
+# pybind11's classic FindPythonInterp path reads PYTHON_EXECUTABLE; keep both in step.
+set(PYTHON_EXECUTABLE ${Python_EXECUTABLE} CACHE FILEPATH
+    "Python interpreter the tpgmm module is built and tested for (pybind11's name)" FORCE)
+find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.10 CONFIG REQUIRED)
+
+pybind11_add_module(_tpgmm
+  bindings_module.cpp
+  bindings_core.cpp
+  bindings_io.cpp
+  bindings_incremental.cpp)
+target_link_libraries(_tpgmm PRIVATE tpgmm)
+target_compile_definitions(_tpgmm PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
+tpgmm_warnings(_tpgmm)
+
+# The package in the build tree: the module next to copies of the .py files.
+set(TPGMM_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/tpgmm)
+set_target_properties(_tpgmm PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TPGMM_PYTHON_PACKAGE_DIR})
+set(TPGMM_PYTHON_SOURCES tpgmm/__init__.py tpgmm/plot.py)
+foreach(file IN LISTS TPGMM_PYTHON_SOURCES)
+  # COPYONLY re-runs the copy (via a re-configure) whenever the source changes.
+  configure_file(${file} ${CMAKE_BINARY_DIR}/python/${file} COPYONLY)
+endforeach()
+
+# Install: <prefix>/lib/python3/dist-packages/tpgmm. Not ${CMAKE_INSTALL_LIBDIR}: for the /usr
+# prefix that is the multiarch lib/x86_64-linux-gnu, which Python never searches, while
+# /usr/lib/python3/dist-packages is on Debian's sys.path.
+set(TPGMM_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
+    "Directory (relative to the install prefix, or absolute) that receives the tpgmm package")
+install(TARGETS _tpgmm LIBRARY DESTINATION ${TPGMM_PYTHON_INSTALL_DIR}/tpgmm)
+install(FILES ${TPGMM_PYTHON_SOURCES} DESTINATION ${TPGMM_PYTHON_INSTALL_DIR}/tpgmm)
+
+if(TPGMM_BUILD_TESTS)
+  set(TPGMM_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+      "The shared pbdlib demonstrations and golden reference files")
+  # tests/python/conftest.py describes the environment; TPGMM_BUILD_DIR and TPGMM_CMAKE let
+  # test_install.py try the documented install. -p no:cacheprovider and
+  # PYTHONDONTWRITEBYTECODE keep the source tree clean.
+  add_test(NAME python_pytest
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider tests/python
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(python_pytest PROPERTIES
+    TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>;TPGMM_SHARED_DATA=${TPGMM_SHARED_DATA};TPGMM_BUILD_DIR=${CMAKE_BINARY_DIR};TPGMM_CMAKE=${CMAKE_COMMAND};PYTHONDONTWRITEBYTECODE=1")
+endif()

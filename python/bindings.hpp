@@ -1,0 +1,51 @@
+#pragma once
+// Shared declarations of the `_tpgmm` extension module: one init function per area and the
+// conversions between numpy / Python containers and the library's types.
+//
+// Conventions at the boundary (DESIGN.md): float64 everywhere, rows = samples. A demonstration's
+// y is T × D, t is T; a frame is A (D × D) and b (D). Array arguments are taken as any object that
+// numpy can turn into a float64 array of the documented number of dimensions; anything else is a
+// ValueError (tpgmm::InvalidInput) whose message names the argument and the shape that came.
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "tpgmm/demonstration.hpp"
+#include "tpgmm/fit.hpp"
+#include "tpgmm/frame.hpp"
+
+namespace tpgmm::python {
+
+namespace py = pybind11;
+
+void init_core(py::module_& m);         // bindings_core.cpp: types, fit, reproduce, evaluate
+void init_io(py::module_& m);           // bindings_io.cpp: JSON files of DESIGN.md
+void init_incremental(py::module_& m);  // bindings_incremental.cpp: §4 techniques, batch refit
+
+/// A float64 matrix from a 2-D array-like; InvalidInput naming `what` otherwise.
+Eigen::MatrixXd to_matrix(py::handle h, const std::string& what);
+/// A float64 vector from a 1-D array-like; InvalidInput naming `what` otherwise.
+Eigen::VectorXd to_vector(py::handle h, const std::string& what);
+
+/// P task parameters from a Python list with one entry per frame, each either
+///   - a Frame (constant),
+///   - a pair (A, b) of arrays D × D and D (constant),
+///   - a pair (A, b) of stacked arrays T × D × D and T × D (one frame per time sample), or
+///   - a list of T Frames or (A, b) pairs (one frame per time sample).
+/// `where` prefixes messages ("frames", "demo 'demo01'"); frames are numbered from 1.
+TaskParameters to_task_parameters(py::handle frames, const std::string& where);
+/// The inverse: a list with, per frame, a Frame (constant) or a list of T Frames (per sample).
+py::list from_task_parameters(const TaskParameters& frames);
+
+/// The EM options shared by fit, batch_refit and the incremental techniques, from keywords.
+FitOptions fit_options(Eigen::Index K, double reg, const std::string& init, int min_iter,
+                       int max_iter, double tol, double init_reg, bool close_last_bin,
+                       std::uint64_t seed, int kmeans_max_iter);
+
+}  // namespace tpgmm::python

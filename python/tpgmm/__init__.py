@@ -1,0 +1,109 @@
+"""Task-parameterized Gaussian mixture models (TP-GMM) with incremental learning.
+
+A thin package over the C++ library (module ``tpgmm._tpgmm``): learn a skill from
+demonstrations and their task parameters (frames), reproduce it for new frames with its
+covariance, add demonstrations without the old trajectories (the paper's three techniques),
+and measure it as the paper does (eq. 17).
+
+Array conventions (float64 numpy arrays, one sample per row):
+
+- a demonstration: ``t`` (T), ``y`` (T x D) and P frames;
+- a frame: ``A`` (D x D), ``b`` (D), mapping local to global coordinates ``y = A x + b``;
+  constant, or per sample (a list of T frames, or stacked arrays ``A`` (T x D x D),
+  ``b`` (T x D));
+- a model: ``priors`` (K), ``mu`` (P x K x (1+D)), ``sigma`` (P x K x (1+D) x (1+D)),
+  time being variable 0;
+- a reproduction: ``mean`` (T x D), ``sigma`` (T x D x D).
+
+Bad input raises :class:`InvalidInput`, a :class:`ValueError`, with the C++ library's message;
+a numerical failure raises :class:`NumericalError`, a :class:`RuntimeError`.
+
+Example::
+
+    import tpgmm
+    demos = tpgmm.load_demonstrations("demos.json")
+    skill = tpgmm.fit(demos[:3], K=3)
+    skill = tpgmm.add_by_model_addition(skill, demos[3:]).skill
+    mean, sigma = tpgmm.reproduce(skill, demos[0].frames, demos[0].t)
+    print([e.error for e in tpgmm.evaluate(skill, demos)])
+
+Plots: :mod:`tpgmm.plot` (matplotlib, imported on demand).
+"""
+
+from ._tpgmm import (
+    AddReport,
+    AddResult,
+    Demonstration,
+    DemoError,
+    FitReport,
+    Frame,
+    HistoryEntry,
+    InvalidInput,
+    Memory,
+    Model,
+    NumericalError,
+    RememberedDemo,
+    Skill,
+    __version__,
+    add_by_direct_update,
+    add_by_model_addition,
+    add_generative,
+    batch_refit,
+    demonstrations_from_json,
+    demonstrations_to_json,
+    eq13_objective,
+    evaluate,
+    fit,
+    load_demonstrations,
+    load_skill,
+    mean_error,
+    mean_euclidean_error,
+    mean_log_likelihood,
+    moving_average,
+    reproduce,
+    save_demonstrations,
+    save_skill,
+    skill_from_json,
+    skill_to_json,
+)
+
+#: Eq. 17, ``(1/T) sum_k ||y(k) - xi_d(k)||``: the paper's "RMS", a mean Euclidean distance.
+error = mean_euclidean_error
+
+__all__ = [
+    "AddReport",
+    "AddResult",
+    "DemoError",
+    "Demonstration",
+    "FitReport",
+    "Frame",
+    "HistoryEntry",
+    "InvalidInput",
+    "Memory",
+    "Model",
+    "NumericalError",
+    "RememberedDemo",
+    "Skill",
+    "__version__",
+    "add_by_direct_update",
+    "add_by_model_addition",
+    "add_generative",
+    "batch_refit",
+    "demonstrations_from_json",
+    "demonstrations_to_json",
+    "eq13_objective",
+    "error",
+    "evaluate",
+    "fit",
+    "load_demonstrations",
+    "load_skill",
+    "mean_error",
+    "mean_euclidean_error",
+    "mean_log_likelihood",
+    "moving_average",
+    "reproduce",
+    "save_demonstrations",
+    "save_skill",
+    "skill_from_json",
+    "skill_to_json",
+]
