@@ -1,9 +1,11 @@
 // Tensor EM (paper §3; pbdlib-matlab EM_tensorGMM), in the log domain.
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <vector>
 
 #include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
@@ -13,20 +15,27 @@ namespace tpgmm {
 
 namespace {
 
+// Samples per block of the E-step: a block of every column fits in the L1/L2 caches.
+constexpr Eigen::Index kBlock = 1024;
+
 // Buffers reused across iterations so the loop does not allocate. Samples run down the rows:
 // every pass over the N samples works on contiguous, vectorisable columns.
 struct Workspace {
   Eigen::MatrixXd logp;    // N × K: log pi_i + sum_j log N(X_j[n] | mu(j,i), sigma(j,i))
-  Eigen::MatrixXd I, Linv;  // (1+D) × (1+D): identity, L^{-1} of one component
-  Eigen::VectorXd c;        // 1+D: L^{-1} mu, the whitened mean
-  Eigen::VectorXd z;        // N: one whitened coordinate of every sample
+  Eigen::MatrixXd I;                  // (1+D) × (1+D) identity
+  std::vector<Eigen::MatrixXd> Linv;  // P·K: L^{-1} of each component in each frame
+  std::vector<Eigen::VectorXd> c;     // P·K: L^{-1} mu, the whitened means
+  Eigen::VectorXd offset;             // P·K: log det L + (1+D)/2 log 2 pi
+  Eigen::VectorXd z;                  // kBlock: one whitened coordinate of a block of samples
   Eigen::VectorXd colmax;  // N
   Eigen::VectorXd colsum;  // N
   Eigen::VectorXd g;       // N, normalised responsibilities of one component
-  Eigen::MatrixXd diff;    // N × (1+D), samples about one component's mean
-  Workspace(Eigen::Index K, Eigen::Index var, Eigen::Index N)
-      : logp(N, K), I(Eigen::MatrixXd::Identity(var, var)), Linv(var, var), c(var), z(N),
-        colmax(N), colsum(N), g(N), diff(N, var) {}
+  Eigen::MatrixXd diff;    // kBlock × (1+D), a block of samples about one component's mean
+  Workspace(Eigen::Index K, Eigen::Index P, Eigen::Index var, Eigen::Index N)
+      : logp(N, K), I(Eigen::MatrixXd::Identity(var, var)),
+        Linv(static_cast<std::size_t>(K * P), Eigen::MatrixXd(var, var)),
+        c(static_cast<std::size_t>(K * P), Eigen::VectorXd(var)), offset(K * P), z(kBlock),
+        colmax(N), colsum(N), g(N), diff(kBlock, var) {}
 };
 
 // E-step: h (N × K) responsibilities by log-sum-exp; returns the mean log-likelihood per sample.
@@ -34,28 +43,40 @@ double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::M
   const Eigen::Index K = model.components();
   const Eigen::Index var = data.D + 1;
   const double log_2pi = std::log(2.0 * std::numbers::pi);
-  for (Eigen::Index i = 0; i < K; ++i) ws.logp.col(i).setConstant(std::log(model.priors()[i]));
+  // One Cholesky factor per component and frame per iteration: L^{-1}, L^{-1} mu and log det.
   for (Eigen::Index j = 0; j < data.P; ++j) {
-    const auto& X = data.X[static_cast<std::size_t>(j)];
     for (Eigen::Index i = 0; i < K; ++i) {
-      // One Cholesky factor per component and frame per iteration, then the Mahalanobis term
-      // ||L^{-1}(x - mu)||^2 of all N samples in vectorised passes over contiguous columns.
       const Eigen::LLT<Eigen::MatrixXd> llt(model.sigma(j, i));
       if (llt.info() != Eigen::Success) {
         throw NumericalError("EM: covariance of component " + std::to_string(i + 1) +
                              " in frame " + std::to_string(j + 1) +
                              " is not positive definite (increase reg)");
       }
-      const double half_logdet = llt.matrixLLT().diagonal().array().log().sum();
-      ws.Linv = llt.matrixL().solve(ws.I);
-      ws.c.noalias() = ws.Linv * model.mu(j, i);
-      auto lp = ws.logp.col(i).array();
-      lp -= half_logdet + 0.5 * static_cast<double>(var) * log_2pi;
-      for (Eigen::Index r = 0; r < var; ++r) {
-        auto z = ws.z.array();
-        z = ws.Linv(r, 0) * X.col(0).array() - ws.c[r];
-        for (Eigen::Index q = 1; q <= r; ++q) z += ws.Linv(r, q) * X.col(q).array();
-        lp -= 0.5 * z.square();
+      const auto q = static_cast<std::size_t>(j * K + i);
+      ws.Linv[q] = llt.matrixL().solve(ws.I);
+      ws.c[q].noalias() = ws.Linv[q] * model.mu(j, i);
+      ws.offset[static_cast<Eigen::Index>(q)] =
+          llt.matrixLLT().diagonal().array().log().sum() + 0.5 * static_cast<double>(var) * log_2pi;
+    }
+  }
+  // The Mahalanobis terms ||L^{-1}(x - mu)||^2 in vectorised passes over contiguous columns,
+  // a block of samples at a time so that the block stays in cache across components and frames.
+  for (Eigen::Index n0 = 0; n0 < data.N; n0 += kBlock) {
+    const Eigen::Index B = std::min(kBlock, data.N - n0);
+    auto z = ws.z.head(B).array();
+    for (Eigen::Index i = 0; i < K; ++i) {
+      auto lp = ws.logp.col(i).segment(n0, B).array();
+      lp = std::log(model.priors()[i]);
+      for (Eigen::Index j = 0; j < data.P; ++j) {
+        const auto& X = data.X[static_cast<std::size_t>(j)];
+        const auto q = static_cast<std::size_t>(j * K + i);
+        const Eigen::MatrixXd& Linv = ws.Linv[q];
+        lp -= ws.offset[static_cast<Eigen::Index>(q)];
+        for (Eigen::Index r = 0; r < var; ++r) {
+          z = Linv(r, 0) * X.col(0).segment(n0, B).array() - ws.c[q][r];
+          for (Eigen::Index c = 1; c <= r; ++c) z += Linv(r, c) * X.col(c).segment(n0, B).array();
+          lp -= 0.5 * z.square();
+        }
       }
     }
   }
@@ -92,15 +113,23 @@ void m_step(const LocalData& data, const Eigen::MatrixXd& h, double reg, Workspa
       const auto& X = data.X[static_cast<std::size_t>(j)];
       Eigen::VectorXd& mu = model.mu(j, i);
       mu.noalias() = X.transpose() * ws.g;
-      ws.diff.noalias() = X.rowwise() - mu.transpose();
-      // Weighted scatter about the new mean, one vectorised pass per entry of the upper triangle.
+      // Weighted scatter about the new mean: the upper triangle accumulated one block of samples
+      // at a time (the centred block stays in cache), then mirrored.
       Eigen::MatrixXd& sigma = model.sigma(j, i);
-      for (Eigen::Index a = 0; a < var; ++a) {
-        for (Eigen::Index b = a; b < var; ++b) {
-          const double s = (ws.diff.col(a).array() * ws.diff.col(b).array() * ws.g.array()).sum();
-          sigma(a, b) = s;
-          sigma(b, a) = s;
+      sigma.setZero();
+      for (Eigen::Index n0 = 0; n0 < data.N; n0 += kBlock) {
+        const Eigen::Index B = std::min(kBlock, data.N - n0);
+        auto diff = ws.diff.topRows(B);
+        diff.noalias() = X.middleRows(n0, B).rowwise() - mu.transpose();
+        const auto g = ws.g.segment(n0, B).array();
+        for (Eigen::Index a = 0; a < var; ++a) {
+          for (Eigen::Index b = a; b < var; ++b) {
+            sigma(a, b) += (diff.col(a).array() * diff.col(b).array() * g).sum();
+          }
         }
+      }
+      for (Eigen::Index a = 0; a < var; ++a) {
+        for (Eigen::Index b = a + 1; b < var; ++b) sigma(b, a) = sigma(a, b);
         sigma(a, a) += reg;
       }
     }
@@ -127,7 +156,7 @@ double responsibilities(const LocalData& data, const Model& model, Eigen::Matrix
                        " frames and dim " + std::to_string(model.dim()) + ", the data " +
                        std::to_string(data.P) + " and " + std::to_string(data.D));
   }
-  Workspace ws(model.components(), data.D + 1, data.N);
+  Workspace ws(model.components(), data.P, data.D + 1, data.N);
   h.resize(data.N, model.components());
   return e_step(data, model, ws, h);
 }
@@ -145,7 +174,7 @@ FitResult em(const LocalData& data, const Model& initial, const FitOptions& opti
                        std::to_string(data.P) + " and " + std::to_string(data.D));
   }
   FitResult result{initial, {}};
-  Workspace ws(initial.components(), data.D + 1, data.N);
+  Workspace ws(initial.components(), data.P, data.D + 1, data.N);
   Eigen::MatrixXd h(data.N, initial.components());
   result.report = detail::iterate(options, [&] {
     const double ll = e_step(data, result.model, ws, h);
