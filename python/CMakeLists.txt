@@ -31,7 +31,8 @@ pybind11_add_module(_tpgmm
   bindings_module.cpp
   bindings_core.cpp
   bindings_io.cpp
-  bindings_incremental.cpp)
+  bindings_incremental.cpp
+  bindings_tasks.cpp)
 target_link_libraries(_tpgmm PRIVATE tpgmm)
 target_compile_definitions(_tpgmm PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
 tpgmm_warnings(_tpgmm)

@@ -43,4 +43,5 @@ PYBIND11_MODULE(_tpgmm, m) {
   tpgmm::python::init_core(m);
   tpgmm::python::init_io(m);
   tpgmm::python::init_incremental(m);
+  tpgmm::python::init_tasks(m);
 }

@@ -15,6 +15,10 @@ Array conventions (float64 numpy arrays, one sample per row):
   time being variable 0;
 - a reproduction: ``mean`` (T x D), ``sigma`` (T x D x D).
 
+The paper's tasks: :func:`make_sweeping`, :func:`make_grid`, :func:`make_sleeve` (or
+:func:`make_task` by name) generate seeded demonstrations as a :class:`TaskSet`, the same as
+``tpgmm generate``; :func:`frame_from_points` and its siblings build Appendix A's frames.
+
 Bad input raises :class:`InvalidInput`, a :class:`ValueError`, with the C++ library's message;
 a numerical failure raises :class:`NumericalError`, a :class:`RuntimeError`.
 
@@ -44,6 +48,7 @@ from ._tpgmm import (
     NumericalError,
     RememberedDemo,
     Skill,
+    TaskSet,
     __version__,
     add_by_direct_update,
     add_by_model_addition,
@@ -54,17 +59,29 @@ from ._tpgmm import (
     eq13_objective,
     evaluate,
     fit,
+    frame_from_points,
+    frame_from_trajectory,
+    identity_frame,
     load_demonstrations,
     load_skill,
+    make_grid,
+    make_sleeve,
+    make_sweeping,
+    make_task,
     mean_error,
     mean_euclidean_error,
     mean_log_likelihood,
     moving_average,
+    orientation_from_points,
+    pose_frame_from_points,
+    pose_identity_frame,
     reproduce,
     save_demonstrations,
     save_skill,
     skill_from_json,
     skill_to_json,
+    task_names,
+    task_to_json,
 )
 
 #: Eq. 17, ``(1/T) sum_k ||y(k) - xi_d(k)||``: the paper's "RMS", a mean Euclidean distance.
@@ -84,6 +101,7 @@ __all__ = [
     "NumericalError",
     "RememberedDemo",
     "Skill",
+    "TaskSet",
     "__version__",
     "add_by_direct_update",
     "add_by_model_addition",
@@ -95,15 +113,27 @@ __all__ = [
     "error",
     "evaluate",
     "fit",
+    "frame_from_points",
+    "frame_from_trajectory",
+    "identity_frame",
     "load_demonstrations",
     "load_skill",
+    "make_grid",
+    "make_sleeve",
+    "make_sweeping",
+    "make_task",
     "mean_error",
     "mean_euclidean_error",
     "mean_log_likelihood",
     "moving_average",
+    "orientation_from_points",
+    "pose_frame_from_points",
+    "pose_identity_frame",
     "reproduce",
     "save_demonstrations",
     "save_skill",
     "skill_from_json",
     "skill_to_json",
+    "task_names",
+    "task_to_json",
 ]

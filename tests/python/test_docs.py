@@ -1,4 +1,4 @@
-"""The tour in docs/PYTHON.md runs as written."""
+"""The Python code blocks of docs/PYTHON.md (the tour, the tasks) run as written, in order."""
 
 from __future__ import annotations
 
@@ -10,10 +10,14 @@ from conftest import REPO
 def test_the_tour_in_the_docs_runs(tmp_path, shared_data, monkeypatch):
     text = (REPO / "docs" / "PYTHON.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) == 1
-    # The tour reads the shared data relative to the checkout and writes skill.json in the
-    # current directory: run it in a temporary one.
-    code = blocks[0].replace('"../shared/data/', f'"{shared_data}/')
+    assert len(blocks) == 2
+    # The tour reads the shared data relative to the checkout and the blocks write skill.json
+    # and sweeping.json in the current directory: run them in a temporary one, in order; they
+    # share one namespace.
     monkeypatch.chdir(tmp_path)
-    exec(compile(code, "docs/PYTHON.md", "exec"), {})
+    namespace: dict = {}
+    for block in blocks:
+        code = block.replace('"../shared/data/', f'"{shared_data}/')
+        exec(compile(code, "docs/PYTHON.md", "exec"), namespace)
     assert (tmp_path / "skill.json").is_file()
+    assert (tmp_path / "sweeping.json").is_file()
