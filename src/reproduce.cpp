@@ -192,7 +192,9 @@ ConstantFramesMean::ConstantFramesMean(const std::vector<Frame>& frames,
     : K_(K), D_(frames.front().A.rows()),
       var_(D_ + 1), T_(t.size()), t_(t), product_(var_), sigma_p_(var_, var_), mu_p_(var_),
       log_norm_(K), mu_t_(K), inv_var_t_(K), mu_y_(D_, K), gain_(D_, K), w_(T_, K), mx_(T_),
-      total_(T_), dt_(T_), mean_(T_, D_) {
+      total_(T_), dt_(T_), mean_(T_, D_),
+      cond_cov_(static_cast<std::size_t>(K), Eigen::MatrixXd(D_, D_)), dm_(T_, D_),
+      upper_(T_, D_ * (D_ + 1) / 2) {
   lift_frames(frames, Ab_, bb_);
 }
 
@@ -206,6 +208,8 @@ const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
     log_norm_[i] = std::log(model.priors()[i]) - 0.5 * std::log(2.0 * std::numbers::pi * var_t);
     mu_y_.col(i) = mu_p_.tail(D_);
     gain_.col(i) = sigma_p_.col(0).tail(D_) / var_t;
+    cond_cov_[static_cast<std::size_t>(i)] =
+        sigma_p_.bottomRightCorner(D_, D_) - sigma_p_.col(0).tail(D_) * gain_.col(i).transpose();
   }
   for (Eigen::Index i = 0; i < K_; ++i) {
     w_.col(i).array() = log_norm_[i] - 0.5 * inv_var_t_[i] * (t_.array() - mu_t_[i]).square();
@@ -229,6 +233,33 @@ const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
   return mean_;
 }
 
+void ConstantFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
+  upper_.setZero();
+  for (Eigen::Index i = 0; i < K_; ++i) {
+    dt_.array() = t_.array() - mu_t_[i];
+    for (Eigen::Index d = 0; d < D_; ++d) {
+      dm_.col(d).array() = mu_y_(d, i) + gain_(d, i) * dt_.array() - mean_.col(d).array();
+    }
+    const auto h = w_.col(i).array();  // responsibilities, normalised by operator()
+    const auto& C = cond_cov_[static_cast<std::size_t>(i)];
+    Eigen::Index q = 0;
+    for (Eigen::Index a = 0; a < D_; ++a) {
+      for (Eigen::Index b = a; b < D_; ++b, ++q) {
+        upper_.col(q).array() += h * (C(a, b) + dm_.col(a).array() * dm_.col(b).array());
+      }
+    }
+  }
+  sigma.resize(static_cast<std::size_t>(T_));
+  for (Eigen::Index k = 0; k < T_; ++k) {
+    Eigen::MatrixXd& s = sigma[static_cast<std::size_t>(k)];
+    s.resize(D_, D_);
+    Eigen::Index q = 0;
+    for (Eigen::Index a = 0; a < D_; ++a) {
+      for (Eigen::Index b = a; b < D_; ++b, ++q) s(a, b) = s(b, a) = upper_(k, q);
+    }
+  }
+}
+
 }  // namespace detail
 
 Trajectory reproduce(const Model& model, const TaskParameters& frames,
@@ -244,12 +275,13 @@ Trajectory reproduce(const Model& model, const TaskParameters& frames,
   for (const auto& f : frames) all_constant = all_constant && f.is_constant();
 
   std::vector<Frame> at(frames.size());
-  if (all_constant && !options.covariance) {
-    // Mean only, constant frames: the GMR of all T samples at once, in vectorised passes over
+  if (all_constant) {
+    // Constant frames: products once, then GMR of all T samples at once in vectorised passes over
     // time (the hot path of evaluation and of the model-addition objective).
     for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(0);
     detail::ConstantFramesMean gmr(at, t, model.components());
     out.mean = moving_average(gmr(model), options.smooth);
+    if (options.covariance) gmr.covariance(out.sigma);
     return out;
   }
   Eigen::MatrixXd mean_cols(D, T);  // one sample per column while filling

@@ -39,6 +39,9 @@ class ConstantFramesMean {
                      Eigen::Index K);
   /// The mean for `model`; valid until the next call.
   const Eigen::MatrixXd& operator()(const Model& model);
+  /// After operator(): the GMR covariance (D × D) at every time, with the mixture spread term
+  /// sum_i h_i (Sigma_i,y|t + (m_i - m)(m_i - m)^T), into `sigma` (T matrices).
+  void covariance(std::vector<Eigen::MatrixXd>& sigma);
 
  private:
   Eigen::Index K_, D_, var_, T_;
@@ -53,6 +56,9 @@ class ConstantFramesMean {
   Eigen::MatrixXd w_;            // T × K: log-weights, then responsibilities
   Eigen::VectorXd mx_, total_, dt_;
   Eigen::MatrixXd mean_;         // T × D
+  std::vector<Eigen::MatrixXd> cond_cov_;  // K of D × D: Sigma_yy - Sigma_yt Sigma_ty / Sigma_tt
+  Eigen::MatrixXd dm_;           // T × D: m_i(t) - m(t) of one component
+  Eigen::MatrixXd upper_;        // T × D(D+1)/2: the upper triangle of the covariance over time
 };
 
 }  // namespace tpgmm::detail
