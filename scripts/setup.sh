@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs every Debian package that the build, the tests, the benchmarks, the Python package
-# and the figures need. Idempotent and non-interactive; run as root (or with sudo available).
+# Installs every Debian package that the build, the tests (clang: the sanitizer stages of
+# scripts/test.sh), the fuzz targets (clang + libclang-rt-14-dev: libFuzzer), the benchmarks, the
+# Python package and the figures need. Idempotent and non-interactive; run as root (or with sudo available).
 set -euo pipefail
 
 packages=(
@@ -8,6 +9,7 @@ packages=(
   libeigen3-dev libnlopt-cxx-dev libnlopt-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-matplotlib python3-pytest
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -1,10 +1,60 @@
 #!/usr/bin/env bash
 # Sets up a fresh machine (Debian packages), builds everything and runs the whole test suite
-# (GoogleTest + pytest, registered with ctest). Usage: bash scripts/test.sh
+# (GoogleTest + pytest, registered with ctest), then runs it again under sanitizers:
+#   1. release  build/       Release, everything (library, tool, tests, Python, benchmarks), ctest
+#   2. asan     build-asan/  AddressSanitizer + UndefinedBehaviorSanitizer (fatal), RelWithDebInfo,
+#                            no Python module or benchmarks; every GoogleTest suite, ctest
+#   3. tsan     build-tsan/  ThreadSanitizer, test_threads only (concurrent reproduction)
+# Stages 2 and 3 are compiled with clang++ (it builds the sanitized tree about twice as fast as
+# g++ and its UBSan checks more, e.g. float-to-int overflow); SAN_CXX=g++ uses GCC instead.
+# Usage: bash scripts/test.sh
+# Environment: BUILD (stage 1's directory, default build), JOBS (default: the number of cores),
+#              STAGES (default "release asan tsan"), SAN_CXX (default clang++).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 BUILD=${BUILD:-build}
-cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release
-cmake --build "$BUILD" -j "$(nproc)"
-ctest --test-dir "$BUILD" --output-on-failure -j "$(nproc)"
+JOBS=${JOBS:-$(nproc)}
+STAGES=${STAGES:-release asan tsan}
+SAN_CXX=${SAN_CXX:-clang++}
+if ! command -v "$SAN_CXX" > /dev/null; then
+  echo "test.sh: $SAN_CXX not found; the sanitizer stages use g++"
+  SAN_CXX=g++
+fi
+START=$(date +%s)
+timings=()
+
+run_stage() {  # name, then the commands run by the stage function
+  local name=$1 t0
+  t0=$(date +%s)
+  echo "=== test.sh: stage $name ==="
+  "stage_$name"
+  timings+=("$name $(( $(date +%s) - t0 )) s")
+  echo "=== test.sh: stage $name passed in $(( $(date +%s) - t0 )) s ==="
+}
+
+stage_release() {
+  cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release
+  cmake --build "$BUILD" -j "$JOBS"
+  ctest --test-dir "$BUILD" --output-on-failure -j "$JOBS"
+}
+
+stage_asan() {
+  cmake -S . -B build-asan -G Ninja -DCMAKE_CXX_COMPILER="$SAN_CXX" -DTPGMM_SANITIZE=address,undefined \
+    -DTPGMM_BUILD_PYTHON=OFF -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  cmake --build build-asan -j "$JOBS"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-asan --output-on-failure -j "$JOBS"
+}
+
+stage_tsan() {
+  cmake -S . -B build-tsan -G Ninja -DCMAKE_CXX_COMPILER="$SAN_CXX" -DTPGMM_SANITIZE=thread \
+    -DTPGMM_BUILD_PYTHON=OFF -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  cmake --build build-tsan -j "$JOBS" --target test_threads
+  TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 build-tsan/tests/test_threads
+}
+
+for s in $STAGES; do run_stage "$s"; done
+summary=$(printf '%s, ' "${timings[@]}")
+echo "test.sh: all stages passed in $(( $(date +%s) - START )) s (${summary%, })"

@@ -14,6 +14,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "tpgmm/error.hpp"
 
@@ -75,7 +77,9 @@ Eigen::VectorXd vector(const json& j, Eigen::Index expected, const std::string& 
   return v;
 }
 
-// A matrix stored as a list of rows.
+// A matrix stored as a list of rows. Every row's shape is checked before the matrix is
+// allocated, so the allocation never exceeds what the input holds (a few bytes of "[]" rows
+// cannot make it reserve rows × cols doubles).
 Eigen::MatrixXd matrix(const json& j, Eigen::Index rows, Eigen::Index cols,
                        const std::string& where) {
   array(j, where);
@@ -83,7 +87,17 @@ Eigen::MatrixXd matrix(const json& j, Eigen::Index rows, Eigen::Index cols,
   if (rows >= 0 && r != rows) {
     fail(where, "has " + std::to_string(r) + " rows, expected " + std::to_string(rows));
   }
-  Eigen::MatrixXd m(r, cols >= 0 ? cols : (r > 0 && j[0].is_array() ? static_cast<Eigen::Index>(j[0].size()) : 0));
+  const Eigen::Index c =
+      cols >= 0 ? cols : (r > 0 && j[0].is_array() ? static_cast<Eigen::Index>(j[0].size()) : 0);
+  for (Eigen::Index k = 0; k < r; ++k) {
+    const json& row = j[static_cast<std::size_t>(k)];
+    const std::string rw = where + "[" + std::to_string(k) + "]";
+    array(row, rw);
+    if (static_cast<Eigen::Index>(row.size()) != c) {
+      fail(rw, "has " + std::to_string(row.size()) + " entries, expected " + std::to_string(c));
+    }
+  }
+  Eigen::MatrixXd m(r, c);
   for (Eigen::Index k = 0; k < r; ++k) {
     const std::string rw = where + "[" + std::to_string(k) + "]";
     m.row(k) = vector(j[static_cast<std::size_t>(k)], m.cols(), rw).transpose();
@@ -483,8 +497,10 @@ Model parse_model(const json& j, const std::string& where) {
     fail(where + ".mu[0][0]", "expected an array of 1+dim numbers");
   }
   const auto var = static_cast<Eigen::Index>(first[0].size());
-  Model m(K, P, var - 1);
-  m.priors() = priors;
+  // Read every component before the Model (K·P means and covariances) is allocated: its size
+  // then follows from what the input holds, not from three array lengths a short file can state.
+  std::vector<Eigen::VectorXd> means;
+  std::vector<Eigen::MatrixXd> covs;
   for (Eigen::Index jf = 0; jf < P; ++jf) {
     const std::string mw = where + ".mu[" + std::to_string(jf) + "]";
     const std::string sw = where + ".sigma[" + std::to_string(jf) + "]";
@@ -494,8 +510,17 @@ Model parse_model(const json& j, const std::string& where) {
     if (static_cast<Eigen::Index>(sj.size()) != K) fail(sw, "has " + std::to_string(sj.size()) + " components, priors has " + std::to_string(K));
     for (Eigen::Index i = 0; i < K; ++i) {
       const auto ii = static_cast<std::size_t>(i);
-      m.mu(jf, i) = vector(mj[ii], var, mw + "[" + std::to_string(i) + "]");
-      m.sigma(jf, i) = matrix(sj[ii], var, var, sw + "[" + std::to_string(i) + "]");
+      means.push_back(vector(mj[ii], var, mw + "[" + std::to_string(i) + "]"));
+      covs.push_back(matrix(sj[ii], var, var, sw + "[" + std::to_string(i) + "]"));
+    }
+  }
+  Model m(K, P, var - 1);
+  m.priors() = priors;
+  for (Eigen::Index jf = 0; jf < P; ++jf) {
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const auto q = static_cast<std::size_t>(jf * K + i);
+      m.mu(jf, i) = std::move(means[q]);
+      m.sigma(jf, i) = std::move(covs[q]);
     }
   }
   m.validate(where);

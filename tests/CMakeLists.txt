@@ -30,13 +30,17 @@ tpgmm_test(test_tasks)
 tpgmm_test(test_threads NO_CLI)
 tpgmm_test(test_crash)
 tpgmm_test(test_numerics NO_CLI)
+tpgmm_test(test_regressions)
 
 # The installed CMake package, as a user sees it: `cmake --install` of this build into a fresh
 # prefix, then a separate project (tests/consumer) that does find_package(tpgmm CONFIG REQUIRED)
 # against that prefix is configured, built and run.
+set(consumer_args --cmake ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR}
+    --work ${CMAKE_CURRENT_BINARY_DIR}/consumer --demos ${TPGMM_SHARED_DATA}/pbdlib-tpgmm01/demos.json
+    --generator ${CMAKE_GENERATOR} --cxx ${CMAKE_CXX_COMPILER})
+if(TPGMM_SANITIZE)
+  list(APPEND consumer_args --sanitize ${TPGMM_SANITIZE})
+endif()
 add_test(NAME consumer_find_package
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${CMAKE_COMMAND}
-                 ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/consumer
-                 ${TPGMM_SHARED_DATA}/pbdlib-tpgmm01/demos.json ${CMAKE_GENERATOR}
-                 ${CMAKE_CXX_COMPILER})
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${consumer_args})
 set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 900)

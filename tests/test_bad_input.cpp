@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -52,7 +53,9 @@ json skill_json() { return json::parse(skill_text()); }
 // Suite.Name of the running test: keeps the files of parallel test processes apart.
 std::string test_name() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return std::string(info->test_suite_name()) + "." + info->name();
+  std::string name = std::string(info->test_suite_name()) + "." + info->name();
+  std::replace(name.begin(), name.end(), '/', '_');  // parameterised tests: "Fields/Suite.Name/x"
+  return name;
 }
 
 // A path in the test temp dir, unique per test.
@@ -328,6 +331,84 @@ TEST(BadSkill, FlippedDigitBreaksSymmetry) {
   expect_skill_rejected(write_temp("skill.json", s),
                         {temp_path("skill.json"), "sigma[frame 1][component 2]", "not symmetric"});
 }
+
+TEST(BadSkill, FlippedDigitOnADiagonalBreaksPositiveDefiniteness) {
+  // A typo that keeps the matrix symmetric: the first significant digit of a spatial variance
+  // becomes 0 (0.0812 -> 0.0012), which leaves a strongly correlated covariance indefinite. The
+  // entry is searched for (the first component and variable where this happens).
+  json s = skill_json();
+  std::string at;
+  for (std::size_t j = 0; j < s["model"]["sigma"].size() && at.empty(); ++j) {
+    for (std::size_t i = 0; i < s["model"]["sigma"][j].size() && at.empty(); ++i) {
+      const json& sig = s["model"]["sigma"][j][i];
+      for (std::size_t d = 1; d < sig.size() && at.empty(); ++d) {
+        std::string text = sig[d][d].dump();
+        const auto first = text.find_first_of("123456789");
+        if (first == std::string::npos || text.find_first_of("123456789", first + 1) == std::string::npos) continue;
+        text[first] = '0';
+        json changed = sig;
+        changed[d][d] = json::parse(text);
+        Eigen::MatrixXd m(static_cast<Eigen::Index>(sig.size()), static_cast<Eigen::Index>(sig.size()));
+        for (std::size_t a = 0; a < sig.size(); ++a)
+          for (std::size_t b = 0; b < sig.size(); ++b)
+            m(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = changed[a][b].get<double>();
+        if (Eigen::LLT<Eigen::MatrixXd>(m).info() == Eigen::Success) continue;
+        s["model"]["sigma"][j][i] = changed;
+        at = "sigma[frame " + std::to_string(j + 1) + "][component " + std::to_string(i + 1) + "]";
+      }
+    }
+  }
+  ASSERT_FALSE(at.empty()) << "no diagonal entry whose flipped digit breaks positive definiteness";
+  expect_skill_rejected(write_temp("skill.json", s),
+                        {temp_path("skill.json"), at, "not positive definite"});
+}
+
+// A required field removed from a skill: the message names the field and where it was expected.
+struct RemovedField {
+  const char* label;
+  std::vector<std::string> path;  // the object holding the field (object keys; "0" = first item)
+  const char* field;
+  const char* where;              // what the message says before "missing field"
+};
+
+void PrintTo(const RemovedField& f, std::ostream* os) { *os << f.label; }
+
+class BadSkillRemovedField : public ::testing::TestWithParam<RemovedField> {};
+
+TEST_P(BadSkillRemovedField, IsRejectedNamingTheField) {
+  const RemovedField& p = GetParam();
+  json s = skill_json();
+  json* obj = &s;
+  for (const auto& k : p.path) obj = k == "0" ? &(*obj)[0] : &(*obj)[k];
+  ASSERT_TRUE(obj->contains(p.field)) << p.label;
+  obj->erase(p.field);
+  expect_skill_rejected(write_temp("skill.json", s),
+                        {temp_path("skill.json"), p.where,
+                         std::string("missing field '") + p.field + "'"});
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Fields, BadSkillRemovedField,
+    ::testing::Values(
+        RemovedField{"format", {}, "format", ""},
+        RemovedField{"version", {}, "version", ""},
+        RemovedField{"model", {}, "model", ""},
+        RemovedField{"mu", {"model"}, "mu", "model"},
+        RemovedField{"sigma", {"model"}, "sigma", "model"},
+        RemovedField{"fit", {}, "fit", ""},
+        RemovedField{"fit_iterations", {"fit"}, "iterations", "fit"},
+        RemovedField{"fit_loglik", {"fit"}, "loglik", "fit"},
+        RemovedField{"fit_reg", {"fit"}, "reg", "fit"},
+        RemovedField{"memory", {}, "memory", ""},
+        RemovedField{"sample_count", {"memory"}, "sample_count", "memory"},
+        RemovedField{"memory_demos", {"memory"}, "demos", "memory"},
+        RemovedField{"memory_demo_t", {"memory", "demos", "0"}, "t", "memory demo 'demo01'"},
+        RemovedField{"memory_demo_frames", {"memory", "demos", "0"}, "frames", "memory demo 'demo01'"},
+        RemovedField{"memory_frame_A", {"memory", "demos", "0", "frames", "0"}, "A",
+                     "memory demo 'demo01' frame 1"},
+        RemovedField{"history", {}, "history", ""},
+        RemovedField{"history_op", {"history", "0"}, "op", "history[0]"}),
+    [](const ::testing::TestParamInfo<RemovedField>& i) { return std::string(i.param.label); });
 
 // ---- demonstrations that do not match the skill -------------------------------------------
 

@@ -1,0 +1,22 @@
+# libFuzzer targets (TPGMM_FUZZ=ON, clang only): the demonstrations reader, the skill reader and
+# the tool's argument handling. The whole project is built with
+# -fsanitize=fuzzer-no-link,address,undefined (coverage for the fuzzer, ASan + fatal UBSan);
+# the targets link libFuzzer's main. Run one with scripts/fuzz.sh TARGET SECONDS.
+
+function(tpgmm_fuzzer name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE tpgmm)
+  tpgmm_warnings(${name})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()
+
+tpgmm_fuzzer(fuzz_demonstrations fuzz_demonstrations.cpp)
+tpgmm_fuzzer(fuzz_skill fuzz_skill.cpp)
+
+# The tool's own source, with its main renamed so the fuzz target can call it in process.
+add_library(tpgmm_cli_fuzz OBJECT ${PROJECT_SOURCE_DIR}/apps/tpgmm.cpp)
+target_compile_definitions(tpgmm_cli_fuzz PRIVATE main=tpgmm_cli_main)
+target_link_libraries(tpgmm_cli_fuzz PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json)
+tpgmm_warnings(tpgmm_cli_fuzz)
+tpgmm_fuzzer(fuzz_cli fuzz_cli.cpp $<TARGET_OBJECTS:tpgmm_cli_fuzz>)
+target_link_libraries(fuzz_cli PRIVATE CLI11::CLI11)

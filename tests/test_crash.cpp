@@ -1,0 +1,249 @@
+// Crash safety of skill updates: `tpgmm add SKILL NEW --method addition -o SKILL` (output = input)
+// is killed with SIGKILL at seeded random moments, many times; after every kill SKILL must be
+// either byte-identical to the old skill or a complete new one (read_skill succeeds, one more
+// remembered demonstration, N + 200 samples). Temporary files SKILL.tmp.PID.N that a killed
+// process leaves behind are allowed (docs/RELIABILITY.md) but must never be what SKILL holds and
+// must never stop a later write.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "test_util.hpp"
+#include "tpgmm/error.hpp"
+#include "tpgmm/fit.hpp"
+#include "tpgmm/io.hpp"
+#include "tpgmm/skill.hpp"
+
+extern char** environ;
+
+namespace tpgmm {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_bytes(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << bytes;
+  out.close();
+  ASSERT_TRUE(out) << "cannot write " << path;
+}
+
+// A fresh directory per test under the gtest temp dir.
+fs::path test_dir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  fs::path dir = fs::path(::testing::TempDir()) /
+                 ("tpgmm_crash_" + std::string(info->test_suite_name()) + "_" + info->name() +
+                  "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Starts `tpgmm args...` with stdout and stderr to /dev/null; returns the pid.
+pid_t spawn_cli(const std::vector<std::string>& args) {
+  std::vector<std::string> all{TPGMM_CLI};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) throw std::runtime_error("posix_spawn failed: " + std::string(std::strerror(rc)));
+  return pid;
+}
+
+std::vector<std::string> temp_files(const fs::path& dir, const std::string& skill_name) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(skill_name + ".tmp.", 0) == 0) out.push_back(n);
+  }
+  return out;
+}
+
+struct Scenario {
+  fs::path dir;
+  std::string skill, news, old_bytes;
+  std::size_t old_demos = 0;
+  Eigen::Index old_samples = 0;
+};
+
+// demo01-03 of pbdlib-tpgmm01 fitted with K = 3 as SKILL, demo04 as NEW.
+Scenario make_scenario() {
+  Scenario s;
+  s.dir = test_dir();
+  const auto demos = read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json"));
+  const std::vector<Demonstration> learn(demos.begin(), demos.begin() + 3);
+  const std::vector<Demonstration> add(demos.begin() + 3, demos.end());
+  FitOptions o;
+  o.K = 3;
+  s.skill = (s.dir / "skill.json").string();
+  s.news = (s.dir / "new.json").string();
+  write_skill(s.skill, fit_skill(learn, o));
+  write_demonstrations(s.news, add);
+  s.old_bytes = read_bytes(s.skill);
+  const Skill old = read_skill(s.skill);
+  s.old_demos = old.memory.demos.size();
+  s.old_samples = old.memory.sample_count;
+  return s;
+}
+
+std::vector<std::string> add_args(const Scenario& s) {
+  return {"add", s.skill, s.news, "--method", "addition", "-o", s.skill, "-q"};
+}
+
+// What SKILL holds now: "old" (byte-identical), "new" (a complete valid skill with demo04 added)
+// or a description of the corruption.
+std::string classify(const Scenario& s) {
+  const std::string bytes = read_bytes(s.skill);
+  if (bytes == s.old_bytes) return "old";
+  try {
+    const Skill now = read_skill(s.skill);
+    if (now.memory.demos.size() != s.old_demos + 1) {
+      return "a valid skill with " + std::to_string(now.memory.demos.size()) + " demos";
+    }
+    if (now.memory.demos.back().name != "demo04") return "a valid skill without demo04";
+    if (now.memory.sample_count != s.old_samples + 200) return "a valid skill with a wrong sample count";
+    return "new";
+  } catch (const std::exception& e) {
+    return std::string("corrupt: ") + e.what();
+  }
+}
+
+TEST(CrashSafety, SigkillDuringAddLeavesTheOldOrTheNewSkillWhole) {
+  const Scenario s = make_scenario();
+
+  // How long one uninterrupted add takes here (median of 3), so the kills spread over its run.
+  std::vector<double> durations;
+  for (int k = 0; k < 3; ++k) {
+    write_bytes(s.skill, s.old_bytes);
+    const auto t0 = Clock::now();
+    const pid_t pid = spawn_cli(add_args(s));
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    durations.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "add failed, status " << status;
+    ASSERT_EQ(classify(s), "new");
+  }
+  std::sort(durations.begin(), durations.end());
+  const double run = durations[1];
+
+  constexpr int kKills = 60;
+  std::mt19937_64 rng(20240601);  // seeded: the same kill moments on every run of the test
+  int killed_old = 0, finished_new = 0, killed_new = 0;
+  for (int k = 0; k < kKills; ++k) {
+    write_bytes(s.skill, s.old_bytes);
+    // Two thirds anywhere in [0, 1.2 run]; one third in the last 15 % (the write and rename).
+    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+    const double delay = k % 3 == 2 ? run * (0.85 + 0.2 * u) : run * 1.2 * u;
+    const pid_t pid = spawn_cli(add_args(s));
+    std::this_thread::sleep_for(std::chrono::duration<double>(delay));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    const bool was_killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+    if (!was_killed) {
+      ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+          << "kill " << k << ": add exited with status " << status;
+    }
+    const std::string state = classify(s);
+    ASSERT_TRUE(state == "old" || state == "new")
+        << "kill " << k << " after " << delay << " s (run " << run << " s): SKILL is " << state;
+    if (state == "old") {
+      ASSERT_TRUE(was_killed) << "kill " << k << ": add finished but SKILL is unchanged";
+      ++killed_old;
+    } else if (was_killed) {
+      ++killed_new;  // killed after the rename (during the directory fsync or the exit)
+    } else {
+      ++finished_new;
+    }
+    // No temporary file ever takes SKILL's place, whatever is left beside it.
+    for (const auto& t : temp_files(s.dir, "skill.json")) {
+      EXPECT_NE(t, "skill.json");
+    }
+  }
+  const auto left = temp_files(s.dir, "skill.json");
+  std::cout << "[ crash    ] " << kKills << " kills over a " << run << " s add: " << killed_old
+            << " killed with the old skill kept, " << killed_new
+            << " killed after the new skill was in place, " << finished_new
+            << " finished before the kill; " << left.size() << " temporary file(s) left\n";
+  // The kills must have landed mid-work (otherwise nothing was tested), and some runs completed.
+  EXPECT_GE(killed_old, 5) << "too few kills landed before the rename";
+  EXPECT_GE(killed_new + finished_new, 5) << "too few runs completed";
+
+  // Leftover temporary files do not disturb later runs: an uninterrupted add still succeeds and
+  // leaves a complete new skill.
+  write_bytes(s.skill, s.old_bytes);
+  const pid_t pid = spawn_cli(add_args(s));
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
+  EXPECT_EQ(classify(s), "new");
+  fs::remove_all(s.dir);
+}
+
+TEST(CrashSafety, StaleTemporaryFilesOfTheSamePidAreSkippedNotReused) {
+  // A killed process leaves SKILL.tmp.PID.N; a later process can get the same pid. Pre-create
+  // the names this process would use first, with garbage in them: the write must still succeed,
+  // leave the garbage files untouched and produce the exact content.
+  const fs::path dir = test_dir();
+  const std::string path = (dir / "skill.json").string();
+  const std::string garbage = "{\"format\": \"tpgmm.skill\", trunc";
+  for (int n = 0; n < 50; ++n) {
+    write_bytes(path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(n), garbage);
+  }
+  const std::string content = "{\"the\": \"new content\"}\n";
+  write_file_atomic(path, content);
+  EXPECT_EQ(read_bytes(path), content);
+  for (int n = 0; n < 50; ++n) {
+    EXPECT_EQ(read_bytes(path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(n)), garbage);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(CrashSafety, AFailedAddLeavesTheSkillAndNoTemporaryFile) {
+  // An add that fails (here: demo01 is already in the skill's memory) exits 2, leaves SKILL
+  // byte-identical and creates no temporary file.
+  const Scenario s = make_scenario();
+  const auto demos = read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json"));
+  const std::string dup = (s.dir / "dup.json").string();
+  write_demonstrations(dup, {demos.front()});
+  const auto r = test::run_cli("add " + s.skill + " " + dup + " --method addition -o " + s.skill,
+                               "crash_failed_add");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("already in the skill's memory"), std::string::npos) << r.err;
+  EXPECT_EQ(read_bytes(s.skill), s.old_bytes);
+  EXPECT_TRUE(temp_files(s.dir, "skill.json").empty());
+  fs::remove_all(s.dir);
+}
+
+}  // namespace
+}  // namespace tpgmm
