@@ -4,6 +4,9 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -17,10 +20,6 @@
 #include "tpgmm/reproduce.hpp"
 #include "tpgmm/skill.hpp"
 #include "tpgmm/tasks.hpp"
-
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
 
 namespace {
 
@@ -136,13 +135,16 @@ int run_add(const AddArgs& a) {
     if (r.report.method == "addition") {
       std::cout << "eq. 13 objective " << fmt(r.report.objective_before) << " -> "
                 << fmt(r.report.objective_after) << " in " << r.report.evaluations
-                << " evaluations (" << (r.report.converged ? "converged" : "budget reached, best point returned") << ")";
+                << " evaluations ("
+                << (r.report.converged ? "converged" : "budget reached, best point returned")
+                << ")";
     } else {
-      std::cout << "EM " << r.report.em.iterations << " iterations (" << tpgmm::to_string(r.report.em.stop)
-                << "), mean loglik " << fmt(r.report.em.loglik);
+      std::cout << "EM " << r.report.em.iterations << " iterations ("
+                << tpgmm::to_string(r.report.em.stop) << "), mean loglik "
+                << fmt(r.report.em.loglik);
     }
-    std::cout << "; memory " << r.skill.memory.demos.size() << " demos, " << r.skill.memory.sample_count
-              << " samples -> " << a.out << "\n";
+    std::cout << "; memory " << r.skill.memory.demos.size() << " demos, "
+              << r.skill.memory.sample_count << " samples -> " << a.out << "\n";
     if (r.report.method == "addition" && !r.report.converged) {
       std::cerr << "add: warning: " << r.report.message << "\n";
     }
@@ -223,7 +225,8 @@ int run_info(const std::string& path, const std::string& format) {
               << "| frames | " << s.model.frames() << " |\n"
               << "| dim | " << s.model.dim() << " |\n"
               << "| iterations | " << s.fit.iterations << " |\n"
-              << "| converged | " << (s.fit.converged ? "yes" : "no") << " (" << tpgmm::to_string(s.fit.stop) << ") |\n"
+              << "| converged | " << (s.fit.converged ? "yes" : "no") << " ("
+              << tpgmm::to_string(s.fit.stop) << ") |\n"
               << "| loglik (mean per sample) | " << fmt(s.fit.loglik) << " |\n"
               << "| reg | " << s.fit.reg << " |\n"
               << "| sample_count | " << s.memory.sample_count << " |\n"
@@ -232,7 +235,8 @@ int run_info(const std::string& path, const std::string& format) {
     for (const auto& h : s.history) ops += (ops.empty() ? "" : ", ") + h.op;
     std::cout << "| history | " << ops << " |\n";
     std::cout << "| priors |";
-    for (Eigen::Index i = 0; i < s.model.components(); ++i) std::cout << " " << fmt(s.model.priors()[i], 4);
+    for (Eigen::Index i = 0; i < s.model.components(); ++i)
+      std::cout << " " << fmt(s.model.priors()[i], 4);
     std::cout << " |\n";
   }
   return 0;
@@ -253,7 +257,8 @@ int run_generate(const GenerateArgs& a) {
   if (a.group != "all") {
     const auto& names = a.group == "learn" ? set.learn : a.group == "add" ? set.add : set.distant;
     if (names.empty()) {
-      throw tpgmm::InvalidInput("--group " + a.group + ": task '" + a.task + "' has no such demonstrations");
+      throw tpgmm::InvalidInput("--group " + a.group + ": task '" + a.task +
+                                "' has no such demonstrations");
     }
     set.demos = set.select(names);
     for (auto* g : {&set.learn, &set.add, &set.distant}) {
@@ -266,7 +271,8 @@ int run_generate(const GenerateArgs& a) {
               << " demonstrations of " << a.samples << " samples, dim " << set.demos.front().dim()
               << ", " << set.demos.front().frame_count() << " frames";
     const char* sep = "; ";
-    for (const auto& [label, g] : {std::pair{"learn", &set.learn}, {"add", &set.add}, {"distant", &set.distant}}) {
+    for (const auto& [label, g] :
+         {std::pair{"learn", &set.learn}, {"add", &set.add}, {"distant", &set.distant}}) {
       if (g->empty()) continue;
       std::cout << sep << label << " " << g->size();
       sep = ", ";
@@ -322,15 +328,18 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   o.progress = [](const std::string& line) { std::cerr << line << std::endl; };
 
   std::vector<std::string> names;
-  if (a.name == "all") names = tpgmm::experiment_names();
-  else names.push_back(a.name);
+  if (a.name == "all")
+    names = tpgmm::experiment_names();
+  else
+    names.push_back(a.name);
 
   // The pbdlib demonstrations: --data is the shared data directory or a demonstrations file;
   // by default ../shared/data next to the repository that holds this executable's build tree.
   std::filesystem::path data = a.data;
   if (data.empty()) {
     const auto marker = find_near_executable("experiments/plot.py");
-    const auto repo = marker.empty() ? std::filesystem::current_path() : marker.parent_path().parent_path();
+    const auto repo =
+        marker.empty() ? std::filesystem::current_path() : marker.parent_path().parent_path();
     data = repo.parent_path() / "shared" / "data";
   }
   if (std::filesystem::is_directory(data)) data = data / "pbdlib-tpgmr01" / "demos.json";
@@ -349,7 +358,8 @@ int run_experiment_cmd(const ExperimentArgs& a) {
     written.push_back(n);
   }
   std::cout << "tables (Markdown, CSV, JSON) in " << a.out << "/: ";
-  for (std::size_t k = 0; k < written.size(); ++k) std::cout << (k ? ", " : "") << written[k] << ".{md,csv,json}";
+  for (std::size_t k = 0; k < written.size(); ++k)
+    std::cout << (k ? ", " : "") << written[k] << ".{md,csv,json}";
   std::cout << " (" << fmt(ms_since(t0) / 1e3, 3) << " s)\n";
 
   if (a.no_plot) return 0;
@@ -358,10 +368,12 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   const std::string python = "/usr/bin/python3";
   if (script.empty() || !std::filesystem::exists(script)) {
     std::cerr << "experiment: plot script not found; draw the figures with "
-                 "/usr/bin/python3 experiments/plot.py " << a.out << " (or give --plot-script)\n";
+                 "/usr/bin/python3 experiments/plot.py "
+              << a.out << " (or give --plot-script)\n";
     return 0;
   }
-  const std::string cmd = shell_quote(python) + " " + shell_quote(script.string()) + " " + shell_quote(a.out);
+  const std::string cmd =
+      shell_quote(python) + " " + shell_quote(script.string()) + " " + shell_quote(a.out);
   if (!std::filesystem::exists(python)) {
     std::cerr << "experiment: " << python << " not found; draw the figures with: " << cmd << "\n";
     return 0;
@@ -370,7 +382,8 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   std::cout.flush();
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
-    std::cerr << "experiment: the plot script failed (status " << rc << "); the tables are written\n";
+    std::cerr << "experiment: the plot script failed (status " << rc
+              << "); the tables are written\n";
     return 1;
   }
   std::cout << "figures (PNG, SVG) in " << a.out << "/figures/\n";
@@ -395,75 +408,159 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "tpgmm 0.1.0");
 
   FitArgs fa;
-  auto* fit = app.add_subcommand("fit", "Learn a TP-GMM from demonstrations (time-based or k-means init, tensor EM)");
+  auto* fit = app.add_subcommand(
+      "fit", "Learn a TP-GMM from demonstrations (time-based or k-means init, tensor EM)");
   fit->add_option("DEMOS", fa.demos, "demonstrations file (tpgmm.demonstrations JSON)")->required();
-  fit->add_option("-k,--components", fa.K, "number of Gaussian components K")->required()->check(CLI::PositiveNumber);
-  fit->add_option("--reg", fa.reg, "regularisation added to every covariance in each M-step")->capture_default_str()->check(CLI::NonNegativeNumber);
-  fit->add_option("--init", fa.init, "initialisation: time (equal time bins) or kmeans (seeded)")->capture_default_str()->check(CLI::IsMember({"time", "kmeans"}));
-  fit->add_option("--max-iter", fa.max_iter, "maximum EM iterations (the reference's rule stops at max-iter - 1)")->capture_default_str()->check(CLI::PositiveNumber);
-  fit->add_option("--min-iter", fa.min_iter, "EM iterations before the stopping test applies")->capture_default_str()->check(CLI::NonNegativeNumber);
-  fit->add_option("--tol", fa.tol, "stop when the mean log-likelihood gains less than this")->capture_default_str()->check(CLI::NonNegativeNumber);
+  fit->add_option("-k,--components", fa.K, "number of Gaussian components K")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  fit->add_option("--reg", fa.reg, "regularisation added to every covariance in each M-step")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  fit->add_option("--init", fa.init, "initialisation: time (equal time bins) or kmeans (seeded)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"time", "kmeans"}));
+  fit->add_option("--max-iter", fa.max_iter,
+                  "maximum EM iterations (the reference's rule stops at max-iter - 1)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  fit->add_option("--min-iter", fa.min_iter, "EM iterations before the stopping test applies")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  fit->add_option("--tol", fa.tol, "stop when the mean log-likelihood gains less than this")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   fit->add_option("--seed", fa.seed, "seed of the k-means initialisation")->capture_default_str();
-  fit->add_flag("--open-last-bin", fa.open_last_bin, "time init as pbdlib: samples at t_max in no bin");
+  fit->add_flag("--open-last-bin", fa.open_last_bin,
+                "time init as pbdlib: samples at t_max in no bin");
   fit->add_option("-o,--output", fa.out, "skill file to write (atomically)")->required();
   fit->add_flag("-q,--quiet", fa.quiet, "print nothing on success");
 
   AddArgs aa;
-  auto* add = app.add_subcommand("add", "Add demonstrations to a skill without its old trajectories (paper §4)");
-  add->add_option("SKILL", aa.skill, "skill file to extend (never modified unless -o names it; then replaced atomically)")->required();
+  auto* add = app.add_subcommand(
+      "add", "Add demonstrations to a skill without its old trajectories (paper §4)");
+  add->add_option(
+         "SKILL", aa.skill,
+         "skill file to extend (never modified unless -o names it; then replaced atomically)")
+      ->required();
   add->add_option("NEW", aa.demos, "new demonstrations (tpgmm.demonstrations JSON)")->required();
-  add->add_option("--method", aa.method,
-                  "generative: replay remembered demos + refit (§4.1); addition: fit new, concatenate, "
-                  "simplify by optimising the mixing matrix (§4.2); direct: EM merging stored statistics (§4.3)")
-      ->required()->check(CLI::IsMember({"generative", "addition", "direct"}));
-  add->add_option("--smooth", aa.smooth, "generative: moving-average window of the replayed trajectories")->capture_default_str()->check(CLI::PositiveNumber);
-  add->add_option("--f1", aa.f1, "addition: weight of the existing model in the concatenation (eq. 6)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
-  add->add_option("--w0", aa.w0, "addition: initial mixing matrix w0 [I; I] (eq. 12)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
-  add->add_option("--optimizer", aa.optimizer, "addition: lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's)")->capture_default_str()->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
-  add->add_option("--max-evals", aa.max_evals, "addition: evaluation budget of eq. 13")->capture_default_str()->check(CLI::PositiveNumber);
+  add->add_option(
+         "--method", aa.method,
+         "generative: replay remembered demos + refit (§4.1); addition: fit new, concatenate, "
+         "simplify by optimising the mixing matrix (§4.2); direct: EM merging stored statistics "
+         "(§4.3)")
+      ->required()
+      ->check(CLI::IsMember({"generative", "addition", "direct"}));
+  add->add_option("--smooth", aa.smooth,
+                  "generative: moving-average window of the replayed trajectories")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  add->add_option("--f1", aa.f1,
+                  "addition: weight of the existing model in the concatenation (eq. 6)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  add->add_option("--w0", aa.w0, "addition: initial mixing matrix w0 [I; I] (eq. 12)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  add->add_option(
+         "--optimizer", aa.optimizer,
+         "addition: lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
+  add->add_option("--max-evals", aa.max_evals, "addition: evaluation budget of eq. 13")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   add->add_option("-o,--output", aa.out, "skill file to write (atomically)")->required();
   add->add_flag("-q,--quiet", aa.quiet, "print nothing on success");
 
   ReproArgs ra;
-  auto* repro = app.add_subcommand("reproduce", "Reproduce one trajectory (mean and covariance) per demonstration's frames and times");
+  auto* repro = app.add_subcommand(
+      "reproduce",
+      "Reproduce one trajectory (mean and covariance) per demonstration's frames and times");
   repro->add_option("SKILL", ra.skill, "skill file")->required();
-  repro->add_option("DEMOS", ra.demos, "demonstrations whose frames and time samples to use")->required();
-  repro->add_option("--smooth", ra.smooth, "moving-average window on the mean (1 = none; the paper uses 2)")->capture_default_str()->check(CLI::PositiveNumber);
-  repro->add_option("-o,--output", ra.out, "trajectories file to write (tpgmm.trajectories JSON)")->required();
+  repro->add_option("DEMOS", ra.demos, "demonstrations whose frames and time samples to use")
+      ->required();
+  repro
+      ->add_option("--smooth", ra.smooth,
+                   "moving-average window on the mean (1 = none; the paper uses 2)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  repro->add_option("-o,--output", ra.out, "trajectories file to write (tpgmm.trajectories JSON)")
+      ->required();
 
   ReproArgs ea;
-  auto* eval = app.add_subcommand("evaluate", "Eq. 17 error (mean Euclidean distance) of each demonstration's reproduction");
+  auto* eval = app.add_subcommand(
+      "evaluate", "Eq. 17 error (mean Euclidean distance) of each demonstration's reproduction");
   eval->add_option("SKILL", ea.skill, "skill file")->required();
   eval->add_option("DEMOS", ea.demos, "demonstrations to reproduce and compare with")->required();
-  eval->add_option("--smooth", ea.smooth, "moving-average window on the reproduction (1 = none)")->capture_default_str()->check(CLI::PositiveNumber);
-  eval->add_option("--format", ea.format, "output: table (Markdown) or json")->capture_default_str()->check(CLI::IsMember({"table", "json"}));
+  eval->add_option("--smooth", ea.smooth, "moving-average window on the reproduction (1 = none)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  eval->add_option("--format", ea.format, "output: table (Markdown) or json")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"table", "json"}));
 
   std::string info_path, info_format = "table";
-  auto* info = app.add_subcommand("info", "Show what a skill holds: K, frames, dim, fit report, memory, history");
+  auto* info = app.add_subcommand(
+      "info", "Show what a skill holds: K, frames, dim, fit report, memory, history");
   info->add_option("SKILL", info_path, "skill file")->required();
-  info->add_option("--format", info_format, "output: table (Markdown) or json")->capture_default_str()->check(CLI::IsMember({"table", "json"}));
+  info->add_option("--format", info_format, "output: table (Markdown) or json")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"table", "json"}));
 
   GenerateArgs ga;
-  auto* gen = app.add_subcommand("generate", "Write the seeded demonstrations of one of the paper's tasks (sweeping, grid, sleeve)");
-  gen->add_option("TASK", ga.task, "sweeping (2-D, 10 demos), grid (2-D, 5 x 5 object positions) or sleeve (3-D + quaternion, 11 demos)")->required()->check(CLI::IsMember({"sweeping", "grid", "sleeve"}));
-  gen->add_option("-o,--output", ga.out, "demonstrations file to write (tpgmm.demonstrations JSON, with groups)")->required();
-  gen->add_option("--seed", ga.seed, "generator seed: the same seed gives the same file everywhere")->capture_default_str();
-  gen->add_option("--samples", ga.samples, "samples T per demonstration")->capture_default_str()->check(CLI::Range(20, 100000));
-  gen->add_option("--group", ga.group, "write only this group: all, learn, add or distant")->capture_default_str()->check(CLI::IsMember({"all", "learn", "add", "distant"}));
+  auto* gen = app.add_subcommand(
+      "generate",
+      "Write the seeded demonstrations of one of the paper's tasks (sweeping, grid, sleeve)");
+  gen->add_option("TASK", ga.task,
+                  "sweeping (2-D, 10 demos), grid (2-D, 5 x 5 object positions) or sleeve (3-D + "
+                  "quaternion, 11 demos)")
+      ->required()
+      ->check(CLI::IsMember({"sweeping", "grid", "sleeve"}));
+  gen->add_option("-o,--output", ga.out,
+                  "demonstrations file to write (tpgmm.demonstrations JSON, with groups)")
+      ->required();
+  gen->add_option("--seed", ga.seed, "generator seed: the same seed gives the same file everywhere")
+      ->capture_default_str();
+  gen->add_option("--samples", ga.samples, "samples T per demonstration")
+      ->capture_default_str()
+      ->check(CLI::Range(20, 100000));
+  gen->add_option("--group", ga.group, "write only this group: all, learn, add or distant")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"all", "learn", "add", "distant"}));
   gen->add_flag("-q,--quiet", ga.quiet, "print nothing on success");
 
   ExperimentArgs xa;
-  auto* exp = app.add_subcommand("experiment", "Run the paper's experiments: existing skill, each technique, batch; eq. 17 tables and figures");
-  exp->add_option("NAME", xa.name, "sweeping, grid, sleeve, distant, pbdlib or all")->required()->check(CLI::IsMember({"sweeping", "grid", "sleeve", "distant", "pbdlib", "all"}));
-  exp->add_option("--out", xa.out, "directory for NAME.md, NAME.csv, NAME.json and figures/")->required();
+  auto* exp = app.add_subcommand("experiment",
+                                 "Run the paper's experiments: existing skill, each technique, "
+                                 "batch; eq. 17 tables and figures");
+  exp->add_option("NAME", xa.name, "sweeping, grid, sleeve, distant, pbdlib or all")
+      ->required()
+      ->check(CLI::IsMember({"sweeping", "grid", "sleeve", "distant", "pbdlib", "all"}));
+  exp->add_option("--out", xa.out, "directory for NAME.md, NAME.csv, NAME.json and figures/")
+      ->required();
   exp->add_option("--seed", xa.seed, "seed of the task generators")->capture_default_str();
-  exp->add_option("--samples", xa.samples, "samples T per generated demonstration")->capture_default_str()->check(CLI::Range(20, 100000));
-  exp->add_option("-k,--components", xa.K, "K (0: the paper's 4; 3 for pbdlib)")->capture_default_str()->check(CLI::NonNegativeNumber);
-  exp->add_option("--reg", xa.reg, "regularisation of every EM")->capture_default_str()->check(CLI::NonNegativeNumber);
-  exp->add_option("--smooth", xa.smooth, "moving-average window of every measured reproduction (paper: 2)")->capture_default_str()->check(CLI::PositiveNumber);
-  exp->add_option("--optimizer", xa.optimizer, "model addition: neldermead, sbplx, bobyqa or lbfgs")->capture_default_str()->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
-  exp->add_option("--data", xa.data, "shared data directory (or a demonstrations file) for pbdlib; default ../shared/data beside the repository");
-  exp->add_option("--plot-script", xa.plot_script, "the figure script (default: experiments/plot.py of the source tree)");
+  exp->add_option("--samples", xa.samples, "samples T per generated demonstration")
+      ->capture_default_str()
+      ->check(CLI::Range(20, 100000));
+  exp->add_option("-k,--components", xa.K, "K (0: the paper's 4; 3 for pbdlib)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  exp->add_option("--reg", xa.reg, "regularisation of every EM")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  exp->add_option("--smooth", xa.smooth,
+                  "moving-average window of every measured reproduction (paper: 2)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  exp->add_option("--optimizer", xa.optimizer, "model addition: neldermead, sbplx, bobyqa or lbfgs")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
+  exp->add_option("--data", xa.data,
+                  "shared data directory (or a demonstrations file) for pbdlib; default "
+                  "../shared/data beside the repository");
+  exp->add_option("--plot-script", xa.plot_script,
+                  "the figure script (default: experiments/plot.py of the source tree)");
   exp->add_flag("--no-plot", xa.no_plot, "write the tables only");
 
   try {
@@ -478,7 +575,8 @@ int main(int argc, char** argv) {
     // CLI11 reports a mistyped subcommand only as "A subcommand is required": name it.
     if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
       std::cerr << "tpgmm: unknown subcommand '" << argv[1]
-                << "' (expected fit, add, reproduce, evaluate, info, generate or experiment; see tpgmm --help)\n";
+                << "' (expected fit, add, reproduce, evaluate, info, generate or experiment; see "
+                   "tpgmm --help)\n";
       return 2;
     }
     std::cerr << "tpgmm: " << e.what() << " (see tpgmm --help)\n";

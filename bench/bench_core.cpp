@@ -13,7 +13,8 @@
 namespace {
 
 std::vector<tpgmm::Demonstration> tpgmr01() {
-  auto demos = tpgmm::read_demonstrations(std::string(TPGMM_SHARED_DATA) + "/pbdlib-tpgmr01/demos.json");
+  auto demos =
+      tpgmm::read_demonstrations(std::string(TPGMM_SHARED_DATA) + "/pbdlib-tpgmr01/demos.json");
   for (auto& d : demos) d.t = d.t * 0.1;  // demo_TPGMR01's time scale
   return demos;
 }
@@ -98,7 +99,8 @@ void BM_EmIteration_N1e5_K10_P3_D3(benchmark::State& state) {
     auto r = tpgmm::em(data, init, o);
     benchmark::DoNotOptimize(r.model.priors().data());
   }
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(N), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(N), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_EmIteration_N1e5_K10_P3_D3)->Unit(benchmark::kMillisecond);
 

@@ -31,13 +31,16 @@ const Problem& problem() {
 
 void BM_Generative(benchmark::State& state) {
   const auto& p = problem();
-  for (auto _ : state) benchmark::DoNotOptimize(tpgmm::add_generative(p.skill, p.added).skill.model.priors().data());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(tpgmm::add_generative(p.skill, p.added).skill.model.priors().data());
 }
 BENCHMARK(BM_Generative)->Unit(benchmark::kMillisecond);
 
 void BM_DirectUpdate(benchmark::State& state) {
   const auto& p = problem();
-  for (auto _ : state) benchmark::DoNotOptimize(tpgmm::add_by_direct_update(p.skill, p.added).skill.model.priors().data());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        tpgmm::add_by_direct_update(p.skill, p.added).skill.model.priors().data());
 }
 BENCHMARK(BM_DirectUpdate)->Unit(benchmark::kMillisecond);
 
@@ -45,7 +48,8 @@ void BM_BatchRefit(benchmark::State& state) {
   const auto& p = problem();
   tpgmm::FitOptions o;
   o.K = 4;
-  for (auto _ : state) benchmark::DoNotOptimize(tpgmm::batch_refit(p.old, p.added, o).skill.model.priors().data());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(tpgmm::batch_refit(p.old, p.added, o).skill.model.priors().data());
 }
 BENCHMARK(BM_BatchRefit)->Unit(benchmark::kMillisecond);
 

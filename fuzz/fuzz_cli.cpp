@@ -34,7 +34,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path g_dir;
-int g_home = -1;  // the directory libFuzzer was started in
+int g_home = -1;                             // the directory libFuzzer was started in
 std::map<std::string, std::string> g_files;  // the scratch directory's fixed content
 
 tpgmm::Demonstration demo(const std::string& name, double shift, bool per_sample) {
@@ -53,7 +53,8 @@ tpgmm::Demonstration demo(const std::string& name, double shift, bool per_sample
   d.frames.emplace_back(tpgmm::Frame{Eigen::Matrix2d::Identity(), Eigen::Vector2d(shift, 0.0)});
   if (per_sample) {
     std::vector<tpgmm::Frame> f;
-    for (Eigen::Index k = 0; k < T; ++k) f.push_back({R, Eigen::Vector2d(1.0, 0.1 * static_cast<double>(k))});
+    for (Eigen::Index k = 0; k < T; ++k)
+      f.push_back({R, Eigen::Vector2d(1.0, 0.1 * static_cast<double>(k))});
     d.frames.emplace_back(std::move(f));
   } else {
     d.frames.emplace_back(tpgmm::Frame{R, Eigen::Vector2d(1.0, shift)});
@@ -78,7 +79,8 @@ void remove_dir() {
 }
 
 bool bounded_option(const std::string& name) {
-  return name == "--samples" || name == "--max-iter" || name == "--min-iter" || name == "--max-evals";
+  return name == "--samples" || name == "--max-iter" || name == "--min-iter" ||
+         name == "--max-evals";
 }
 
 bool too_large(const std::string& value) {
@@ -133,14 +135,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (a.find('/') != std::string::npos || a.find('\0') != std::string::npos) return 0;
     if (a == "experiment") return 0;
     const auto eq = a.find('=');
-    if (eq != std::string::npos && bounded_option(a.substr(0, eq)) && too_large(a.substr(eq + 1))) return 0;
+    if (eq != std::string::npos && bounded_option(a.substr(0, eq)) && too_large(a.substr(eq + 1)))
+      return 0;
     if (bounded_option(a) && k + 1 < args.size() && too_large(args[k + 1])) return 0;
   }
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   // Only the tool runs in the scratch directory: libFuzzer's own relative paths (corpus) stay
-  // valid. (scripts/fuzz.sh gives an absolute -artifact_prefix, which a crash inside the tool uses.)
+  // valid. (scripts/fuzz.sh gives an absolute -artifact_prefix, which a crash inside the tool
+  // uses.)
   if (::chdir(g_dir.c_str()) != 0) {
     std::perror("chdir");
     std::abort();

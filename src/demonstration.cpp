@@ -21,8 +21,7 @@ void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::
     }
     if (k > 0 && !(demo.t[k] > demo.t[k - 1])) {
       throw InvalidInput(where + ": time not increasing at sample " + std::to_string(k) + " (" +
-                         number_text(demo.t[k - 1]) + " then " + number_text(demo.t[k]) +
-                         ")");
+                         number_text(demo.t[k - 1]) + " then " + number_text(demo.t[k]) + ")");
     }
   }
   for (Eigen::Index k = 0; k < T; ++k) {

@@ -7,9 +7,9 @@
 #include <numbers>
 #include <vector>
 
+#include "em_loop.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
-#include "em_loop.hpp"
 
 namespace tpgmm {
 
@@ -21,21 +21,27 @@ constexpr Eigen::Index kBlock = 1024;
 // Buffers reused across iterations so the loop does not allocate. Samples run down the rows:
 // every pass over the N samples works on contiguous, vectorisable columns.
 struct Workspace {
-  Eigen::MatrixXd logp;    // N × K: log pi_i + sum_j log N(X_j[n] | mu(j,i), sigma(j,i))
-  Eigen::MatrixXd I;                  // (1+D) × (1+D) identity
+  Eigen::MatrixXd logp;  // N × K: log pi_i + sum_j log N(X_j[n] | mu(j,i), sigma(j,i))
+  Eigen::MatrixXd I;     // (1+D) × (1+D) identity
   std::vector<Eigen::MatrixXd> Linv;  // P·K: L^{-1} of each component in each frame
   std::vector<Eigen::VectorXd> c;     // P·K: L^{-1} mu, the whitened means
   Eigen::VectorXd offset;             // P·K: log det L + (1+D)/2 log 2 pi
   Eigen::VectorXd z;                  // kBlock: one whitened coordinate of a block of samples
-  Eigen::VectorXd colmax;  // N
-  Eigen::VectorXd colsum;  // N
-  Eigen::VectorXd g;       // N, normalised responsibilities of one component
-  Eigen::MatrixXd diff;    // kBlock × (1+D), a block of samples about one component's mean
+  Eigen::VectorXd colmax;             // N
+  Eigen::VectorXd colsum;             // N
+  Eigen::VectorXd g;                  // N, normalised responsibilities of one component
+  Eigen::MatrixXd diff;  // kBlock × (1+D), a block of samples about one component's mean
   Workspace(Eigen::Index K, Eigen::Index P, Eigen::Index var, Eigen::Index N)
-      : logp(N, K), I(Eigen::MatrixXd::Identity(var, var)),
+      : logp(N, K),
+        I(Eigen::MatrixXd::Identity(var, var)),
         Linv(static_cast<std::size_t>(K * P), Eigen::MatrixXd(var, var)),
-        c(static_cast<std::size_t>(K * P), Eigen::VectorXd(var)), offset(K * P), z(kBlock),
-        colmax(N), colsum(N), g(N), diff(kBlock, var) {}
+        c(static_cast<std::size_t>(K * P), Eigen::VectorXd(var)),
+        offset(K * P),
+        z(kBlock),
+        colmax(N),
+        colsum(N),
+        g(N),
+        diff(kBlock, var) {}
 };
 
 // E-step: h (N × K) responsibilities by log-sum-exp; returns the mean log-likelihood per sample.
@@ -48,9 +54,8 @@ double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::M
     for (Eigen::Index i = 0; i < K; ++i) {
       const Eigen::LLT<Eigen::MatrixXd> llt(model.sigma(j, i));
       if (llt.info() != Eigen::Success) {
-        throw NumericalError("EM: covariance of component " + std::to_string(i + 1) +
-                             " in frame " + std::to_string(j + 1) +
-                             " is not positive definite (increase reg)");
+        throw NumericalError("EM: covariance of component " + std::to_string(i + 1) + " in frame " +
+                             std::to_string(j + 1) + " is not positive definite (increase reg)");
       }
       const auto q = static_cast<std::size_t>(j * K + i);
       ws.Linv[q] = llt.matrixL().solve(ws.I);

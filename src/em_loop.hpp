@@ -40,8 +40,8 @@ FitReport iterate(const FitOptions& options, Step&& step) {
   // A decrease also ends the loop (the reference's rule), but it is not convergence: it is
   // reported as its own stop reason and converged stays false.
   rep.converged = rep.stop == StopReason::Converged;
-  rep.message = std::string(to_string(rep.stop)) + " after " + std::to_string(rep.iterations) +
-                " iterations";
+  rep.message =
+      std::string(to_string(rep.stop)) + " after " + std::to_string(rep.iterations) + " iterations";
   return rep;
 }
 

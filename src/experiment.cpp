@@ -56,7 +56,8 @@ struct Setup {
 std::vector<Demonstration> read_pbdlib(const std::string& path) {
   if (path.empty()) throw InvalidInput("experiment pbdlib: no demonstrations file given");
   if (!std::filesystem::exists(path)) {
-    throw InvalidInput("experiment pbdlib: " + path + " does not exist (give the shared data with --data)");
+    throw InvalidInput("experiment pbdlib: " + path +
+                       " does not exist (give the shared data with --data)");
   }
   return read_demonstrations(path);
 }
@@ -75,25 +76,29 @@ Setup make_setup(const std::string& name, const ExperimentOptions& o) {
     s.singles = name != "grid";  // the paper's grid test adds the 16 together
   } else if (name == "pbdlib") {
     auto demos = read_pbdlib(o.pbdlib_demos);
-    if (demos.size() < 2) throw InvalidInput("experiment pbdlib: " + o.pbdlib_demos + " holds fewer than 2 demonstrations");
+    if (demos.size() < 2)
+      throw InvalidInput("experiment pbdlib: " + o.pbdlib_demos +
+                         " holds fewer than 2 demonstrations");
     s.task = o.pbdlib_demos;
     s.description =
         "The shared pbdlib demonstrations (demo_TPGMR01's data, 2-D, 2 frames, time 0.01..2 as "
-        "stored): the first " + std::to_string(demos.size() - 1) + " learned, the last one added; K = 3.";
+        "stored): the first " +
+        std::to_string(demos.size() - 1) + " learned, the last one added; K = 3.";
     s.candidates.push_back(demos.back());
     demos.pop_back();
     s.learn = std::move(demos);
     s.K = 3;
   } else {
-    throw InvalidInput("unknown experiment '" + name + "' (expected sweeping, grid, sleeve, distant or pbdlib)");
+    throw InvalidInput("unknown experiment '" + name +
+                       "' (expected sweeping, grid, sleeve, distant or pbdlib)");
   }
   if (o.K > 0) s.K = o.K;
   return s;
 }
 
-MethodResult measure(const std::string& method, const Model& model, double seconds, std::string note,
-                     const std::vector<Demonstration>& all, const std::vector<std::string>& plotted,
-                     int smooth) {
+MethodResult measure(const std::string& method, const Model& model, double seconds,
+                     std::string note, const std::vector<Demonstration>& all,
+                     const std::vector<std::string>& plotted, int smooth) {
   MethodResult r;
   r.method = method;
   r.seconds = seconds;
@@ -104,7 +109,8 @@ MethodResult measure(const std::string& method, const Model& model, double secon
   ro.covariance = false;
   for (const auto& name : plotted) {
     for (const auto& d : all) {
-      if (d.name == name) r.reproductions.emplace_back(name, reproduce(model, d.frames, d.t, ro).mean);
+      if (d.name == name)
+        r.reproductions.emplace_back(name, reproduce(model, d.frames, d.t, ro).mean);
     }
   }
   return r;
@@ -128,11 +134,15 @@ std::string names_text(const std::vector<std::string>& names) {
 
 }  // namespace
 
-std::vector<std::string> experiment_names() { return {"sweeping", "grid", "sleeve", "distant", "pbdlib"}; }
+std::vector<std::string> experiment_names() {
+  return {"sweeping", "grid", "sleeve", "distant", "pbdlib"};
+}
 
 std::string ExperimentResult::role(const ExperimentRun& run, const std::string& demo) const {
-  for (const auto& n : learn) if (n == demo) return "learned";
-  for (const auto& n : run.added) if (n == demo) return "added";
+  for (const auto& n : learn)
+    if (n == demo) return "learned";
+  for (const auto& n : run.added)
+    if (n == demo) return "added";
   return "unseen";
 }
 
@@ -140,7 +150,8 @@ std::vector<MethodSummary> ExperimentResult::summary() const {
   std::vector<MethodSummary> out;
   for (const bool together : {false, true}) {
     std::vector<const ExperimentRun*> rs;
-    for (const auto& r : runs) if (r.together() == together) rs.push_back(&r);
+    for (const auto& r : runs)
+      if (r.together() == together) rs.push_back(&r);
     if (rs.empty()) continue;
     std::vector<MethodSummary> rows;
     for (const auto& m : rs.front()->methods) {
@@ -159,8 +170,14 @@ std::vector<MethodSummary> ExperimentResult::summary() const {
           int nl = 0, na = 0;
           for (const auto& e : m.errors) {
             const std::string ro = role(*r, e.name);
-            if (ro == "learned") { l += e.error; ++nl; }
-            if (ro == "added") { a += e.error; ++na; }
+            if (ro == "learned") {
+              l += e.error;
+              ++nl;
+            }
+            if (ro == "added") {
+              a += e.error;
+              ++na;
+            }
           }
           learned += nl ? l / nl : 0.0;
           added += na ? a / na : 0.0;
@@ -191,7 +208,8 @@ std::vector<MethodSummary> ExperimentResult::summary() const {
 ExperimentResult run_experiment(const std::string& name, const ExperimentOptions& o) {
   const auto t_all = Clock::now();
   if (o.smooth < 1) throw InvalidInput("experiment: smooth must be at least 1");
-  if (!(o.reg >= 0) || !std::isfinite(o.reg)) throw InvalidInput("experiment: reg must be finite and >= 0");
+  if (!(o.reg >= 0) || !std::isfinite(o.reg))
+    throw InvalidInput("experiment: reg must be finite and >= 0");
   Setup s = make_setup(name, o);
   auto say = [&](const std::string& line) {
     if (o.progress) o.progress("experiment " + name + ": " + line);
@@ -221,7 +239,8 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
   dopt.reg = o.reg;
 
   std::vector<std::vector<Demonstration>> adds;
-  if (s.singles) for (const auto& d : s.candidates) adds.push_back({d});
+  if (s.singles)
+    for (const auto& d : s.candidates) adds.push_back({d});
   if (!s.singles || s.candidates.size() > 1) adds.push_back(s.candidates);
   const int steps = 1 + 4 * static_cast<int>(adds.size());
   int step = 0;
@@ -230,10 +249,11 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
   const auto t_fit = Clock::now();
   const Skill existing = fit_skill(s.learn, fo);
   const double fit_seconds = seconds_since(t_fit);
-  const std::string fit_note = "fit on " + std::to_string(s.learn.size()) + " demonstrations: " +
-                               std::to_string(existing.fit.iterations) + " EM iterations (" +
-                               to_string(existing.fit.stop) + ")";
-  say(counter() + "existing skill, K=" + std::to_string(s.K) + ", " + fit_note + ", " + fmt(fit_seconds, 3) + " s");
+  const std::string fit_note = "fit on " + std::to_string(s.learn.size()) +
+                               " demonstrations: " + std::to_string(existing.fit.iterations) +
+                               " EM iterations (" + to_string(existing.fit.stop) + ")";
+  say(counter() + "existing skill, K=" + std::to_string(s.K) + ", " + fit_note + ", " +
+      fmt(fit_seconds, 3) + " s");
 
   for (const auto& nd : adds) {
     ExperimentRun run;
@@ -241,7 +261,8 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
     run.id = "add " + names_text(run.added);
     std::vector<std::string> plotted = run.added;
     plotted.insert(plotted.begin(), res.learn.front());
-    run.methods.push_back(measure("existing", existing.model, fit_seconds, fit_note, res.demos, plotted, o.smooth));
+    run.methods.push_back(
+        measure("existing", existing.model, fit_seconds, fit_note, res.demos, plotted, o.smooth));
 
     using Technique = std::function<AddResult()>;
     const std::vector<std::pair<std::string, Technique>> techniques = {
@@ -256,16 +277,19 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
         const AddResult r = technique();
         std::string note;
         if (method == "addition") {
-          note = "eq. 13 " + fmt(r.report.objective_before) + " -> " + fmt(r.report.objective_after) +
-                 " in " + std::to_string(r.report.evaluations) + " evaluations" +
-                 (r.report.converged ? "" : " (budget reached)");
+          note = "eq. 13 " + fmt(r.report.objective_before) + " -> " +
+                 fmt(r.report.objective_after) + " in " + std::to_string(r.report.evaluations) +
+                 " evaluations" + (r.report.converged ? "" : " (budget reached)");
         } else {
-          note = std::to_string(r.report.em.iterations) + " EM iterations (" + to_string(r.report.em.stop) + ")";
+          note = std::to_string(r.report.em.iterations) + " EM iterations (" +
+                 to_string(r.report.em.stop) + ")";
         }
-        run.methods.push_back(measure(method, r.skill.model, r.report.seconds, note, res.demos, plotted, o.smooth));
+        run.methods.push_back(
+            measure(method, r.skill.model, r.report.seconds, note, res.demos, plotted, o.smooth));
         const auto& m = run.methods.back();
         double added = 0;
-        for (const auto& e : m.errors) if (res.role(run, e.name) == "added") added += e.error;
+        for (const auto& e : m.errors)
+          if (res.role(run, e.name) == "added") added += e.error;
         say(counter() + run.id + ": " + method + " " + fmt(r.report.seconds, 3) + " s, " + note +
             "; error on added " + fmt(added / static_cast<double>(nd.size())));
       } catch (const NumericalError& e) {
@@ -289,12 +313,15 @@ std::string experiment_markdown(const ExperimentResult& r, bool details) {
   out << "Error: " << kMetric << ". Learned: " << r.learn.size() << " demonstrations ("
       << names_text(r.learn) << "); candidates to add: " << r.candidates.size() << " ("
       << names_text(r.candidates) << "). Total run time " << fmt(r.seconds, 3) << " s.\n\n";
-  out << "| scenario | method | runs | error, learned | error, added | added vs existing | learned vs batch | time (s) |\n"
+  out << "| scenario | method | runs | error, learned | error, added | added vs existing | learned "
+         "vs batch | time (s) |\n"
       << "|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& s : r.summary()) {
-    out << "| " << s.scenario << " | " << s.method << " | " << s.runs << " | " << fmt(s.learned) << " | "
-        << fmt(s.added) << " | " << (s.method == "existing" ? "" : percent(s.vs_existing_added)) << " | "
-        << (s.method == "batch" ? "" : percent(s.vs_batch_learned)) << " | " << fmt(s.seconds, 3) << " |\n";
+    out << "| " << s.scenario << " | " << s.method << " | " << s.runs << " | " << fmt(s.learned)
+        << " | " << fmt(s.added) << " | "
+        << (s.method == "existing" ? "" : percent(s.vs_existing_added)) << " | "
+        << (s.method == "batch" ? "" : percent(s.vs_batch_learned)) << " | " << fmt(s.seconds, 3)
+        << " |\n";
   }
   out << "\n`existing` is the skill fitted on the learned demonstrations (its time is that fit); "
          "`batch` re-estimates on learned + added together (it needs the old trajectories: the "
@@ -309,7 +336,8 @@ std::string experiment_markdown(const ExperimentResult& r, bool details) {
     out << "\n";
     for (std::size_t d = 0; d < r.demos.size(); ++d) {
       out << "| " << r.demos[d].name << " | " << r.role(run, r.demos[d].name) << " |";
-      for (const auto& m : run.methods) out << " " << (m.failed ? "failed" : fmt(m.errors[d].error)) << " |";
+      for (const auto& m : run.methods)
+        out << " " << (m.failed ? "failed" : fmt(m.errors[d].error)) << " |";
       out << "\n";
     }
     out << "| time (s) | |";
@@ -328,7 +356,8 @@ std::string experiment_csv(const ExperimentResult& r) {
     for (const auto& m : run.methods) {
       for (const auto& e : m.errors) {
         out << r.experiment << "," << run.id << "," << m.method << "," << e.name << ","
-            << r.role(run, e.name) << "," << e.error << "," << m.seconds << "," << (m.failed ? 1 : 0) << "\n";
+            << r.role(run, e.name) << "," << e.error << "," << m.seconds << ","
+            << (m.failed ? 1 : 0) << "\n";
       }
     }
   }
@@ -370,20 +399,33 @@ std::string experiment_json(const ExperimentResult& r) {
     for (const auto& m : run.methods) {
       json errors = json::array();
       for (const auto& e : m.errors) {
-        errors.push_back({{"demo", e.name}, {"role", r.role(run, e.name)}, {"error", number(e.error)}});
+        errors.push_back(
+            {{"demo", e.name}, {"role", r.role(run, e.name)}, {"error", number(e.error)}});
       }
       json repro = json::array();
-      for (const auto& [name, mean] : m.reproductions) repro.push_back({{"demo", name}, {"mean", matrix_json(mean)}});
-      methods.push_back({{"method", m.method}, {"failed", m.failed}, {"seconds", m.seconds}, {"note", m.note},
-                         {"errors", std::move(errors)}, {"reproductions", std::move(repro)}});
+      for (const auto& [name, mean] : m.reproductions)
+        repro.push_back({{"demo", name}, {"mean", matrix_json(mean)}});
+      methods.push_back({{"method", m.method},
+                         {"failed", m.failed},
+                         {"seconds", m.seconds},
+                         {"note", m.note},
+                         {"errors", std::move(errors)},
+                         {"reproductions", std::move(repro)}});
     }
-    runs.push_back({{"id", run.id}, {"added", run.added}, {"together", run.together()}, {"methods", std::move(methods)}});
+    runs.push_back({{"id", run.id},
+                    {"added", run.added},
+                    {"together", run.together()},
+                    {"methods", std::move(methods)}});
   }
   root["runs"] = std::move(runs);
   json summary = json::array();
   for (const auto& s : r.summary()) {
-    summary.push_back({{"scenario", s.scenario}, {"method", s.method}, {"runs", s.runs},
-                       {"learned", number(s.learned)}, {"added", number(s.added)}, {"seconds", s.seconds},
+    summary.push_back({{"scenario", s.scenario},
+                       {"method", s.method},
+                       {"runs", s.runs},
+                       {"learned", number(s.learned)},
+                       {"added", number(s.added)},
+                       {"seconds", s.seconds},
                        {"vs_existing_added", number(s.vs_existing_added)},
                        {"vs_batch_learned", number(s.vs_batch_learned)}});
   }

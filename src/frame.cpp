@@ -53,9 +53,8 @@ void validate_task_parameters(const TaskParameters& frames, Eigen::Index dim, Ei
     const std::string fw = where + " frame " + std::to_string(j + 1);
     const auto n = static_cast<Eigen::Index>(track.samples.size());
     if (n != 1 && n != T) {
-      throw InvalidInput(fw + ": has " + std::to_string(n) +
-                         " samples, expected 1 (constant) or " + std::to_string(T) +
-                         " (one per time sample)");
+      throw InvalidInput(fw + ": has " + std::to_string(n) + " samples, expected 1 (constant) or " +
+                         std::to_string(T) + " (one per time sample)");
     }
     for (Eigen::Index k = 0; k < n; ++k) {
       validate_frame(track.samples[static_cast<std::size_t>(k)], dim,

@@ -6,15 +6,15 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <random>
 #include <nlopt.hpp>
+#include <random>
 #include <set>
 
 #include "em_loop.hpp"
-#include "tpgmm/error.hpp"
-#include "tpgmm/reproduce.hpp"
 #include "incremental_detail.hpp"
 #include "reproduce_detail.hpp"
+#include "tpgmm/error.hpp"
+#include "tpgmm/reproduce.hpp"
 
 namespace tpgmm {
 
@@ -60,7 +60,8 @@ void check_addition(const Skill& skill, const std::vector<Demonstration>& new_de
   }
 }
 
-FitOptions em_options(const Skill& skill, const FitOptions& base, const std::optional<double>& reg) {
+FitOptions em_options(const Skill& skill, const FitOptions& base,
+                      const std::optional<double>& reg) {
   FitOptions o = base;
   o.K = skill.model.components();
   o.reg = reg.value_or(skill.fit.reg);
@@ -111,21 +112,27 @@ std::vector<Demonstration> replay(const Skill& skill, int smooth) {
 
 void GenerativeOptions::validate() const {
   if (smooth < 1) throw InvalidInput("generative: option smooth must be at least 1");
-  if (reg && (!std::isfinite(*reg) || *reg < 0)) throw InvalidInput("generative: option reg must be finite and >= 0");
+  if (reg && (!std::isfinite(*reg) || *reg < 0))
+    throw InvalidInput("generative: option reg must be finite and >= 0");
 }
 
 void ModelAdditionOptions::validate() const {
   if (!(f1 > 0.0 && f1 < 1.0)) {
-    throw InvalidInput("model addition: option f1 must be in (0, 1) (got " + std::to_string(f1) + ")");
+    throw InvalidInput("model addition: option f1 must be in (0, 1) (got " + std::to_string(f1) +
+                       ")");
   }
   if (!(w0 > 0.0 && w0 <= 1.0)) throw InvalidInput("model addition: option w0 must be in (0, 1]");
-  if (max_evaluations < 1) throw InvalidInput("model addition: option max_evaluations must be at least 1");
-  if (!(ftol_rel >= 0.0) || !(xtol_rel >= 0.0)) throw InvalidInput("model addition: tolerances must be >= 0");
-  if (reg && (!std::isfinite(*reg) || *reg < 0)) throw InvalidInput("model addition: option reg must be finite and >= 0");
+  if (max_evaluations < 1)
+    throw InvalidInput("model addition: option max_evaluations must be at least 1");
+  if (!(ftol_rel >= 0.0) || !(xtol_rel >= 0.0))
+    throw InvalidInput("model addition: tolerances must be >= 0");
+  if (reg && (!std::isfinite(*reg) || *reg < 0))
+    throw InvalidInput("model addition: option reg must be finite and >= 0");
 }
 
 void DirectUpdateOptions::validate() const {
-  if (reg && (!std::isfinite(*reg) || *reg < 0)) throw InvalidInput("direct update: option reg must be finite and >= 0");
+  if (reg && (!std::isfinite(*reg) || *reg < 0))
+    throw InvalidInput("direct update: option reg must be finite and >= 0");
 }
 
 const char* to_string(Optimizer o) {
@@ -143,10 +150,12 @@ const char* to_string(Optimizer o) {
 }
 
 Optimizer optimizer_from_string(const std::string& name) {
-  for (Optimizer o : {Optimizer::NelderMead, Optimizer::Sbplx, Optimizer::Bobyqa, Optimizer::Lbfgs}) {
+  for (Optimizer o :
+       {Optimizer::NelderMead, Optimizer::Sbplx, Optimizer::Bobyqa, Optimizer::Lbfgs}) {
     if (name == to_string(o)) return o;
   }
-  throw InvalidInput("unknown optimizer '" + name + "' (expected neldermead, sbplx, bobyqa or lbfgs)");
+  throw InvalidInput("unknown optimizer '" + name +
+                     "' (expected neldermead, sbplx, bobyqa or lbfgs)");
 }
 
 // ---- eq. 13 -----------------------------------------------------------------------------------
@@ -178,7 +187,7 @@ class Eq13Targets {
     for (std::size_t m = 0; m < demos_.size(); ++m) {
       const Demonstration& d = *demos_[m];
       if (fast_[m]) {
-        f += ((*fast_[m])(model) - d.y).rowwise().squaredNorm().sum() /
+        f += ((*fast_[m])(model)-d.y).rowwise().squaredNorm().sum() /
              static_cast<double>(d.samples());
       } else {
         ReproduceOptions ro;
@@ -221,11 +230,12 @@ AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& n
   auto opts = describe(fo);
   opts.insert(opts.begin(), {"method", std::string("generative")});
   opts.emplace_back("smooth", static_cast<std::int64_t>(options.smooth));
-  out.skill = extended(skill, std::move(r.model), r.report, new_demos, total_samples(all), std::move(opts));
+  out.skill =
+      extended(skill, std::move(r.model), r.report, new_demos, total_samples(all), std::move(opts));
   out.report.seconds = seconds_since(t0);
   out.report.message = "refit on " + std::to_string(all.size() - new_demos.size()) +
-                       " replayed + " + std::to_string(new_demos.size()) + " new demonstrations: " +
-                       r.report.message;
+                       " replayed + " + std::to_string(new_demos.size()) +
+                       " new demonstrations: " + r.report.message;
   return out;
 }
 
@@ -237,8 +247,13 @@ namespace {
 class Simplifier {
  public:
   Simplifier(const Model& existing, const Model& added, double f1)
-      : K_(existing.components()), P_(existing.frames()), D_(existing.dim()),
-        K12_(existing.components() + added.components()), beta_(K12_), pi_(K_), a_(K12_),
+      : K_(existing.components()),
+        P_(existing.frames()),
+        D_(existing.dim()),
+        K12_(existing.components() + added.components()),
+        beta_(K12_),
+        pi_(K_),
+        a_(K12_),
         d_(existing.dim() + 1) {
     beta_.head(existing.components()) = f1 * existing.priors();
     beta_.tail(added.components()) = (1.0 - f1) * added.priors();
@@ -291,14 +306,15 @@ class Simplifier {
   }
 
  private:
-  std::size_t idx(Eigen::Index j, Eigen::Index i) const { return static_cast<std::size_t>(j * K12_ + i); }
+  std::size_t idx(Eigen::Index j, Eigen::Index i) const {
+    return static_cast<std::size_t>(j * K12_ + i);
+  }
   Eigen::Index K_, P_, D_, K12_;
   Eigen::VectorXd beta_;
   mutable Eigen::VectorXd pi_, a_, d_;  // workspaces of simplify()
   std::vector<Eigen::VectorXd> theta_;
   std::vector<Eigen::MatrixXd> xi_;
 };
-
 
 // Eq. 13 and its exact gradient with respect to w, by reverse-mode differentiation through the
 // simplification (eq. 7-9), the product of Gaussians (eq. 2) and GMR on time, for targets whose
@@ -337,7 +353,8 @@ class Eq13Gradient {
     if (!s_.simplify(w, model)) return false;
     const Eigen::Index P = model.frames(), D = model.dim(), var = D + 1;
     std::vector<Eigen::VectorXd> dmu(static_cast<std::size_t>(P * K_), Eigen::VectorXd::Zero(var));
-    std::vector<Eigen::MatrixXd> dsig(static_cast<std::size_t>(P * K_), Eigen::MatrixXd::Zero(var, var));
+    std::vector<Eigen::MatrixXd> dsig(static_cast<std::size_t>(P * K_),
+                                      Eigen::MatrixXd::Zero(var, var));
     Eigen::VectorXd dpn = Eigen::VectorXd::Zero(K_);
     const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(var, var);
     Eigen::LLT<Eigen::MatrixXd> llt(var);
@@ -348,7 +365,8 @@ class Eq13Gradient {
       std::vector<std::vector<Eigen::MatrixXd>> Pj(static_cast<std::size_t>(K_));
       std::vector<std::vector<Eigen::VectorXd>> mj(static_cast<std::size_t>(K_));
       std::vector<Eigen::MatrixXd> Sp(static_cast<std::size_t>(K_));
-      std::vector<Eigen::VectorXd> eta(static_cast<std::size_t>(K_)), mup(static_cast<std::size_t>(K_));
+      std::vector<Eigen::VectorXd> eta(static_cast<std::size_t>(K_)),
+          mup(static_cast<std::size_t>(K_));
       Eigen::VectorXd sig(K_), mut(K_);
       Eigen::MatrixXd muy(D, K_), g(D, K_);
       for (Eigen::Index l = 0; l < K_; ++l) {
@@ -380,7 +398,8 @@ class Eq13Gradient {
       }
       Eigen::MatrixXd h(T, K_);
       for (Eigen::Index l = 0; l < K_; ++l) {
-        h.col(l).array() = std::log(model.priors()[l]) - 0.5 * std::log(2.0 * std::numbers::pi * sig[l]) -
+        h.col(l).array() = std::log(model.priors()[l]) -
+                           0.5 * std::log(2.0 * std::numbers::pi * sig[l]) -
                            0.5 * (tg.t.array() - mut[l]).square() / sig[l];
       }
       const Eigen::VectorXd mx = h.rowwise().maxCoeff();
@@ -403,7 +422,9 @@ class Eq13Gradient {
       // Backward through GMR.
       const Eigen::MatrixXd dmean = 2.0 / static_cast<double>(T) * r;
       Eigen::MatrixXd dh(T, K_);
-      for (Eigen::Index l = 0; l < K_; ++l) dh.col(l) = (dmean.array() * c[static_cast<std::size_t>(l)].array()).rowwise().sum().matrix();
+      for (Eigen::Index l = 0; l < K_; ++l)
+        dh.col(l) =
+            (dmean.array() * c[static_cast<std::size_t>(l)].array()).rowwise().sum().matrix();
       const Eigen::VectorXd sh = (h.array() * dh.array()).rowwise().sum();
       for (Eigen::Index l = 0; l < K_; ++l) {
         const auto ll = static_cast<std::size_t>(l);
@@ -456,7 +477,8 @@ class Eq13Gradient {
         const Eigen::VectorXd dmu_total = dmu[q] - (dsig[q] + dsig[q].transpose()) * model.mu(j, l);
         for (Eigen::Index i = 0; i < K12_; ++i) {
           const Eigen::VectorXd& th = s_.theta(j, i);
-          da[i] += th.dot(dmu_total) + (dsig[q].array() * (s_.xi(j, i) + th * th.transpose()).array()).sum();
+          da[i] += th.dot(dmu_total) +
+                   (dsig[q].array() * (s_.xi(j, i) + th * th.transpose()).array()).sum();
         }
       }
       // a_il = w_il beta_i / pi_l.
@@ -623,8 +645,12 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
   }
   const Eq13Targets eq13(targets, K);
   const Eq13Gradient gradient(simplifier, targets);
-  ObjectiveState st{&simplifier, &eq13, &gradient, Model(K, skill.model.frames(), skill.model.dim()),
-                    {}, HUGE_VAL, 0, t0, 0.0, &options.progress, 1e30};
+  ObjectiveState st{&simplifier, &eq13,
+                    &gradient,   Model(K, skill.model.frames(), skill.model.dim()),
+                    {},          HUGE_VAL,
+                    0,           t0,
+                    0.0,         &options.progress,
+                    1e30};
   const double f_before = st.eval(x.data(), n);
   st.penalty = std::max(1e30, 1e6 * f_before);
 
@@ -646,7 +672,9 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
       stop = "evaluation budget of " + std::to_string(options.max_evaluations) +
              " reached before convergence; returning the best point found";
     } else {
-      stop = r == nlopt::FTOL_REACHED ? "converged (ftol)" : r == nlopt::XTOL_REACHED ? "converged (xtol)" : "converged";
+      stop = r == nlopt::FTOL_REACHED   ? "converged (ftol)"
+             : r == nlopt::XTOL_REACHED ? "converged (xtol)"
+                                        : "converged";
     }
   } catch (const nlopt::roundoff_limited&) {
     stop = "stopped by round-off; returning the best point found";
@@ -683,10 +711,14 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
   fr.loglik = mean_log_likelihood(to_local(new_demos), result);
   fr.message = "model addition (" + rep.message + "); loglik is that of the added demonstrations";
   std::vector<std::pair<std::string, OptionValue>> opts = {
-      {"method", std::string("addition")}, {"f1", options.f1}, {"w0", options.w0},
+      {"method", std::string("addition")},
+      {"f1", options.f1},
+      {"w0", options.w0},
       {"optimizer", std::string(to_string(options.optimizer))},
       {"max_evaluations", static_cast<std::int64_t>(options.max_evaluations)},
-      {"ftol_rel", options.ftol_rel}, {"xtol_rel", options.xtol_rel}, {"reg", fo.reg}};
+      {"ftol_rel", options.ftol_rel},
+      {"xtol_rel", options.xtol_rel},
+      {"reg", fo.reg}};
   out.skill = extended(skill, std::move(result), std::move(fr), new_demos,
                        skill.memory.sample_count + total_samples(new_demos), std::move(opts));
   rep.seconds = seconds_since(t0);
@@ -756,8 +788,8 @@ AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstrati
   out.report.message = rep.message;
   auto opts = describe(fo);
   opts.insert(opts.begin(), {"method", std::string("direct")});
-  out.skill = extended(skill, std::move(cur), rep, new_demos,
-                       skill.memory.sample_count + data.N, std::move(opts));
+  out.skill = extended(skill, std::move(cur), rep, new_demos, skill.memory.sample_count + data.N,
+                       std::move(opts));
   out.report.seconds = seconds_since(t0);
   return out;
 }
@@ -775,7 +807,8 @@ AddResult batch_refit(const std::vector<Demonstration>& old_demos,
   out.report.method = "batch";
   out.report.demos_added = static_cast<int>(new_demos.size());
   out.report.em = out.skill.fit;
-  out.report.message = "batch re-estimate on " + std::to_string(all.size()) + " demonstrations: " + out.skill.fit.message;
+  out.report.message = "batch re-estimate on " + std::to_string(all.size()) +
+                       " demonstrations: " + out.skill.fit.message;
   out.report.seconds = seconds_since(t0);
   return out;
 }

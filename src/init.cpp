@@ -27,8 +27,8 @@ void set_component(const LocalData& data, const std::vector<Eigen::Index>& membe
     const Eigen::VectorXd mean = sub.rowwise().sum() / n;
     const Eigen::MatrixXd centered = sub.colwise() - mean;
     model.mu(j, i) = mean;
-    model.sigma(j, i) = centered * centered.transpose() / (n - 1.0) +
-                        reg * Eigen::MatrixXd::Identity(var, var);
+    model.sigma(j, i) =
+        centered * centered.transpose() / (n - 1.0) + reg * Eigen::MatrixXd::Identity(var, var);
   }
 }
 
@@ -64,7 +64,8 @@ Model init_time_based(const LocalData& data, Eigen::Index K, const InitOptions& 
   std::vector<double> sep(static_cast<std::size_t>(K + 1));
   const double delta = (tmax - tmin) / static_cast<double>(K);
   sep.front() = tmin;
-  for (Eigen::Index i = 1; i < K; ++i) sep[static_cast<std::size_t>(i)] = tmin + static_cast<double>(i) * delta;
+  for (Eigen::Index i = 1; i < K; ++i)
+    sep[static_cast<std::size_t>(i)] = tmin + static_cast<double>(i) * delta;
   sep.back() = tmax;
 
   std::vector<std::vector<Eigen::Index>> bins(static_cast<std::size_t>(K));
@@ -108,7 +109,8 @@ Model init_kmeans(const LocalData& data, Eigen::Index K, const InitOptions& opti
   // k-means++ seeding.
   SplitMix64 rng{options.seed};
   Eigen::MatrixXd centers(dim, K);
-  centers.col(0) = Z.col(static_cast<Eigen::Index>(rng.next() % static_cast<std::uint64_t>(data.N)));
+  centers.col(0) =
+      Z.col(static_cast<Eigen::Index>(rng.next() % static_cast<std::uint64_t>(data.N)));
   Eigen::VectorXd d2 = (Z.colwise() - centers.col(0)).colwise().squaredNorm().transpose();
   for (Eigen::Index c = 1; c < K; ++c) {
     const double total = d2.sum();
@@ -151,7 +153,8 @@ Model init_kmeans(const LocalData& data, Eigen::Index K, const InitOptions& opti
   }
 
   std::vector<std::vector<Eigen::Index>> members(static_cast<std::size_t>(K));
-  for (Eigen::Index n = 0; n < data.N; ++n) members[static_cast<std::size_t>(label[static_cast<std::size_t>(n)])].push_back(n);
+  for (Eigen::Index n = 0; n < data.N; ++n)
+    members[static_cast<std::size_t>(label[static_cast<std::size_t>(n)])].push_back(n);
   Model model(K, data.P, data.D);
   for (Eigen::Index i = 0; i < K; ++i) {
     const auto& m = members[static_cast<std::size_t>(i)];

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <utility>
@@ -106,7 +107,8 @@ Eigen::MatrixXd matrix(const json& j, Eigen::Index rows, Eigen::Index cols,
 }
 
 std::string clean_parse_message(const std::string& what) {
-  // nlohmann's messages start with "[json.exception.parse_error.101] "; the rest is the useful part.
+  // nlohmann's messages start with "[json.exception.parse_error.101] "; the rest is the useful
+  // part.
   const auto pos = what.find("] ");
   return pos == std::string::npos ? what : what.substr(pos + 2);
 }
@@ -214,9 +216,11 @@ json parse_json(const std::string& text, const std::string& source) {
 
 void check_header(const json& root, const std::string& format, int version,
                   const std::string& source) {
-  if (!root.is_object()) fail(source, std::string("expected a JSON object, got ") + type_name(root));
+  if (!root.is_object())
+    fail(source, std::string("expected a JSON object, got ") + type_name(root));
   const json& f = field(root, "format", source);
-  if (!f.is_string()) fail(source + ": format", std::string("expected a string, got ") + type_name(f));
+  if (!f.is_string())
+    fail(source + ": format", std::string("expected a string, got ") + type_name(f));
   if (f.get<std::string>() != format) {
     fail(source, "unknown format '" + f.get<std::string>() + "' (expected '" + format + "')");
   }
@@ -292,7 +296,8 @@ Eigen::VectorXd time_samples(const json& j, const std::string& where) {
     const double t0 = number(field(j, "t0", where), where + ".t0");
     const double t1 = number(field(j, "t1", where), where + ".t1");
     const std::int64_t T = integer(field(j, "T", where), where + ".T");
-    if (T < 1 || T > 100000000) fail(where + ".T", "must be between 1 and 1e8 (got " + std::to_string(T) + ")");
+    if (T < 1 || T > 100000000)
+      fail(where + ".T", "must be between 1 and 1e8 (got " + std::to_string(T) + ")");
     if (T > 1 && !(t1 > t0)) fail(where, "t1 must be larger than t0");
     Eigen::VectorXd t(T);
     for (Eigen::Index k = 0; k < T; ++k) t[k] = grid_sample(t0, t1, T, k);
@@ -409,7 +414,8 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   }
   // Make the rename itself durable.
   const auto slash = path.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  const std::string dir =
+      slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {
     ::fsync(dfd);
@@ -419,13 +425,16 @@ void write_file_atomic(const std::string& path, const std::string& content) {
 
 // ---- demonstrations ---------------------------------------------------------------------------
 
-std::vector<Demonstration> parse_demonstrations(const std::string& text, const std::string& source) {
+std::vector<Demonstration> parse_demonstrations(const std::string& text,
+                                                const std::string& source) {
   const json root = parse_json(text, source);
   check_header(root, "tpgmm.demonstrations", kDemonstrationsVersion, source);
   const std::int64_t D = integer(field(root, "dim", source), source + ": dim");
   const std::int64_t P = integer(field(root, "frames", source), source + ": frames");
-  if (D < 1 || D > 1000) fail(source + ": dim", "must be between 1 and 1000 (got " + std::to_string(D) + ")");
-  if (P < 1 || P > 1000) fail(source + ": frames", "must be between 1 and 1000 (got " + std::to_string(P) + ")");
+  if (D < 1 || D > 1000)
+    fail(source + ": dim", "must be between 1 and 1000 (got " + std::to_string(D) + ")");
+  if (P < 1 || P > 1000)
+    fail(source + ": frames", "must be between 1 and 1000 (got " + std::to_string(P) + ")");
   const json& list = array(field(root, "demos", source), source + ": demos");
   if (list.empty()) fail(source, "no demonstrations: 'demos' is empty");
   std::vector<Demonstration> demos;
@@ -434,7 +443,8 @@ std::vector<Demonstration> parse_demonstrations(const std::string& text, const s
     const std::string where = demo_where(source, d, m);
     Demonstration demo;
     const json& name = field(d, "name", where);
-    if (!name.is_string()) fail(where + ": name", std::string("expected a string, got ") + type_name(name));
+    if (!name.is_string())
+      fail(where + ": name", std::string("expected a string, got ") + type_name(name));
     demo.name = name.get<std::string>();
     demo.t = vector(field(d, "t", where), -1, where + ": t");
     demo.y = matrix(field(d, "y", where), demo.t.size(), D, where + ": y");
@@ -462,7 +472,9 @@ std::string demonstrations_to_json(const std::vector<Demonstration>& demos) {
   validate_demonstrations(demos);
   json list = json::array();
   for (const auto& d : demos) {
-    list.push_back({{"name", d.name}, {"t", to_json(d.t)}, {"y", to_json(d.y)},
+    list.push_back({{"name", d.name},
+                    {"t", to_json(d.t)},
+                    {"y", to_json(d.y)},
                     {"frames", to_json(d.frames)}});
   }
   json root = {{"format", "tpgmm.demonstrations"},
@@ -490,7 +502,8 @@ Model parse_model(const json& j, const std::string& where) {
   const auto P = static_cast<Eigen::Index>(mu.size());
   if (P < 1) fail(where + ".mu", "is empty");
   if (static_cast<Eigen::Index>(sigma.size()) != P) {
-    fail(where + ".sigma", "has " + std::to_string(sigma.size()) + " frames, mu has " + std::to_string(P));
+    fail(where + ".sigma",
+         "has " + std::to_string(sigma.size()) + " frames, mu has " + std::to_string(P));
   }
   const json& first = array(mu[0], where + ".mu[0]");
   if (first.empty() || !first[0].is_array() || first[0].size() < 2) {
@@ -506,8 +519,10 @@ Model parse_model(const json& j, const std::string& where) {
     const std::string sw = where + ".sigma[" + std::to_string(jf) + "]";
     const json& mj = array(mu[static_cast<std::size_t>(jf)], mw);
     const json& sj = array(sigma[static_cast<std::size_t>(jf)], sw);
-    if (static_cast<Eigen::Index>(mj.size()) != K) fail(mw, "has " + std::to_string(mj.size()) + " components, priors has " + std::to_string(K));
-    if (static_cast<Eigen::Index>(sj.size()) != K) fail(sw, "has " + std::to_string(sj.size()) + " components, priors has " + std::to_string(K));
+    if (static_cast<Eigen::Index>(mj.size()) != K)
+      fail(mw, "has " + std::to_string(mj.size()) + " components, priors has " + std::to_string(K));
+    if (static_cast<Eigen::Index>(sj.size()) != K)
+      fail(sw, "has " + std::to_string(sj.size()) + " components, priors has " + std::to_string(K));
     for (Eigen::Index i = 0; i < K; ++i) {
       const auto ii = static_cast<std::size_t>(i);
       means.push_back(vector(mj[ii], var, mw + "[" + std::to_string(i) + "]"));
@@ -530,25 +545,37 @@ Model parse_model(const json& j, const std::string& where) {
 FitReport parse_fit(const json& j, const std::string& where) {
   FitReport r;
   const std::int64_t it = integer(field(j, "iterations", where), where + ".iterations");
-  if (it < 0) fail(where + ".iterations", "must be >= 0");
+  // Stored in an int: a larger count would come back negative and the rewritten file be rejected.
+  if (it < 0 || it > std::numeric_limits<int>::max()) {
+    fail(where + ".iterations", "must be between 0 and " +
+                                    std::to_string(std::numeric_limits<int>::max()) +
+                                    " (got " + std::to_string(it) + ")");
+  }
   r.iterations = static_cast<int>(it);
   const json& c = field(j, "converged", where);
-  if (!c.is_boolean()) fail(where + ".converged", std::string("expected a boolean, got ") + type_name(c));
+  if (!c.is_boolean())
+    fail(where + ".converged", std::string("expected a boolean, got ") + type_name(c));
   r.converged = c.get<bool>();
   r.loglik = number(field(j, "loglik", where), where + ".loglik");
-  const Eigen::VectorXd trace = vector(field(j, "loglik_trace", where), -1, where + ".loglik_trace");
+  const Eigen::VectorXd trace =
+      vector(field(j, "loglik_trace", where), -1, where + ".loglik_trace");
   r.loglik_trace.assign(trace.data(), trace.data() + trace.size());
   r.reg = number(field(j, "reg", where), where + ".reg");
   if (r.reg < 0) fail(where + ".reg", "must be >= 0");
   r.stop = r.converged ? StopReason::Converged : StopReason::MaxIterations;
   if (const auto s = j.find("stop"); s != j.end() && s->is_string()) {
     const std::string v = s->get<std::string>();
-    if (v == "loglik decreased") r.stop = StopReason::LogLikDecreased;
-    else if (v == "converged") r.stop = StopReason::Converged;
-    else if (v == "max iterations") r.stop = StopReason::MaxIterations;
-    else fail(where + ".stop", "unknown value '" + v + "'");
+    if (v == "loglik decreased")
+      r.stop = StopReason::LogLikDecreased;
+    else if (v == "converged")
+      r.stop = StopReason::Converged;
+    else if (v == "max iterations")
+      r.stop = StopReason::MaxIterations;
+    else
+      fail(where + ".stop", "unknown value '" + v + "'");
   }
-  if (const auto s = j.find("message"); s != j.end() && s->is_string()) r.message = s->get<std::string>();
+  if (const auto s = j.find("message"); s != j.end() && s->is_string())
+    r.message = s->get<std::string>();
   return r;
 }
 
@@ -563,7 +590,9 @@ Skill parse_skill(const std::string& text, const std::string& source) {
   const std::string mw = source + ": memory";
   const json& mem = field(root, "memory", source);
   s.memory.sample_count = integer(field(mem, "sample_count", mw), mw + ".sample_count");
-  if (s.memory.sample_count < 1) fail(mw + ".sample_count", "must be positive (got " + std::to_string(s.memory.sample_count) + ")");
+  if (s.memory.sample_count < 1)
+    fail(mw + ".sample_count",
+         "must be positive (got " + std::to_string(s.memory.sample_count) + ")");
   const json& md = array(field(mem, "demos", mw), mw + ".demos");
   for (std::size_t m = 0; m < md.size(); ++m) {
     const json& d = md[m];
@@ -593,11 +622,16 @@ Skill parse_skill(const std::string& text, const std::string& source) {
     if (const auto it = hist[h].find("options"); it != hist[h].end()) {
       if (!it->is_object()) fail(hw + ".options", "expected an object");
       for (const auto& [k, v] : it->items()) {
-        if (v.is_boolean()) e.options.emplace_back(k, v.get<bool>());
-        else if (v.is_number_integer()) e.options.emplace_back(k, v.get<std::int64_t>());
-        else if (v.is_number()) e.options.emplace_back(k, v.get<double>());
-        else if (v.is_string()) e.options.emplace_back(k, v.get<std::string>());
-        else e.options.emplace_back(k, v.dump());
+        if (v.is_boolean())
+          e.options.emplace_back(k, v.get<bool>());
+        else if (v.is_number_integer())
+          e.options.emplace_back(k, v.get<std::int64_t>());
+        else if (v.is_number())
+          e.options.emplace_back(k, v.get<double>());
+        else if (v.is_string())
+          e.options.emplace_back(k, v.get<std::string>());
+        else
+          e.options.emplace_back(k, v.dump());
       }
     }
     s.history.push_back(std::move(e));
@@ -610,17 +644,15 @@ Skill read_skill(const std::string& path) { return parse_skill(read_text_file(pa
 
 std::string skill_to_json(const Skill& s) {
   validate_skill(s, "skill to write");
-  json fit = {{"iterations", s.fit.iterations},
-              {"converged", s.fit.converged},
-              {"stop", to_string(s.fit.stop)},
-              {"loglik", s.fit.loglik},
-              {"loglik_trace", s.fit.loglik_trace},
-              {"reg", s.fit.reg}};
+  json fit = {{"iterations", s.fit.iterations},     {"converged", s.fit.converged},
+              {"stop", to_string(s.fit.stop)},      {"loglik", s.fit.loglik},
+              {"loglik_trace", s.fit.loglik_trace}, {"reg", s.fit.reg}};
   if (!s.fit.message.empty()) fit["message"] = s.fit.message;
   json demos = json::array();
   for (const auto& d : s.memory.demos) {
-    json t = is_uniform_grid(d.t) ? json{{"t0", d.t[0]}, {"t1", d.t[d.t.size() - 1]}, {"T", d.t.size()}}
-                                  : to_json(d.t);
+    json t = is_uniform_grid(d.t)
+                 ? json{{"t0", d.t[0]}, {"t1", d.t[d.t.size() - 1]}, {"T", d.t.size()}}
+                 : to_json(d.t);
     demos.push_back({{"name", d.name}, {"t", std::move(t)}, {"frames", to_json(d.frames)}});
   }
   json history = json::array();
@@ -655,7 +687,9 @@ std::string trajectories_to_json(const std::vector<std::string>& names,
     const auto& tr = trajectories[k];
     json sig = json::array();
     for (const auto& s : tr.sigma) sig.push_back(to_json(s));
-    list.push_back({{"name", names[k]}, {"t", to_json(tr.t)}, {"mean", to_json(tr.mean)},
+    list.push_back({{"name", names[k]},
+                    {"t", to_json(tr.t)},
+                    {"mean", to_json(tr.mean)},
                     {"sigma", std::move(sig)}});
   }
   json root = {{"format", "tpgmm.trajectories"},

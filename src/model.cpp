@@ -51,8 +51,8 @@ void Model::validate(const std::string& where) const {
   if (!priors_.allFinite()) throw InvalidInput(where + ": priors has a non-finite value");
   for (Eigen::Index i = 0; i < K_; ++i) {
     if (priors_[i] < 0.0 || priors_[i] > 1.0) {
-      throw InvalidInput(where + ": priors[" + std::to_string(i) + "] = " +
-                         number_text(priors_[i]) + " is outside [0, 1]");
+      throw InvalidInput(where + ": priors[" + std::to_string(i) +
+                         "] = " + number_text(priors_[i]) + " is outside [0, 1]");
     }
   }
   const double sum = priors_.sum();
@@ -61,8 +61,8 @@ void Model::validate(const std::string& where) const {
   }
   for (Eigen::Index j = 0; j < P_; ++j) {
     for (Eigen::Index i = 0; i < K_; ++i) {
-      const std::string at = "[frame " + std::to_string(j + 1) + "][component " +
-                             std::to_string(i + 1) + "]";
+      const std::string at =
+          "[frame " + std::to_string(j + 1) + "][component " + std::to_string(i + 1) + "]";
       const auto& m = mu(j, i);
       const auto& s = sigma(j, i);
       if (m.size() != D_ + 1) throw InvalidInput(where + ": mu" + at + " has wrong length");

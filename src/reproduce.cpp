@@ -4,8 +4,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "tpgmm/error.hpp"
 #include "reproduce_detail.hpp"
+#include "tpgmm/error.hpp"
 
 namespace tpgmm {
 
@@ -73,8 +73,8 @@ void Reproducer::set_components(const Eigen::VectorXd& priors,
   for (Eigen::Index i = 0; i < K_; ++i) {
     const Gaussian& g = components[static_cast<std::size_t>(i)];
     const double var_t = g.sigma(0, 0);
-    if (!(var_t > 0.0)) throw NumericalError("GMR: component " + std::to_string(i + 1) +
-                                             " has no variance in time");
+    if (!(var_t > 0.0))
+      throw NumericalError("GMR: component " + std::to_string(i + 1) + " has no variance in time");
     mu_t_[i] = g.mu[0];
     inv_var_t_[i] = 1.0 / var_t;
     log_norm_[i] = std::log(priors[i]) - 0.5 * std::log(2.0 * std::numbers::pi * var_t);
@@ -148,8 +148,14 @@ void lift_frames(const std::vector<Frame>& frames, std::vector<Eigen::MatrixXd>&
 }
 
 ProductWorkspace::ProductWorkspace(Eigen::Index var)
-    : I_(Eigen::MatrixXd::Identity(var, var)), tmp_(var, var), sigma_g_(var, var),
-      precision_(var, var), inv_(var, var), mu_g_(var), eta_(var), llt_(var) {}
+    : I_(Eigen::MatrixXd::Identity(var, var)),
+      tmp_(var, var),
+      sigma_g_(var, var),
+      precision_(var, var),
+      inv_(var, var),
+      mu_g_(var),
+      eta_(var),
+      llt_(var) {}
 
 void ProductWorkspace::compute(const Model& model, Eigen::Index i,
                                const std::vector<Eigen::MatrixXd>& Ab,
@@ -189,11 +195,26 @@ void ProductWorkspace::compute(const Model& model, Eigen::Index i,
 
 ConstantFramesMean::ConstantFramesMean(const std::vector<Frame>& frames,
                                        const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::Index K)
-    : K_(K), D_(frames.front().A.rows()),
-      var_(D_ + 1), T_(t.size()), t_(t), product_(var_), sigma_p_(var_, var_), mu_p_(var_),
-      log_norm_(K), mu_t_(K), inv_var_t_(K), mu_y_(D_, K), gain_(D_, K), w_(T_, K), mx_(T_),
-      total_(T_), dt_(T_), mean_(T_, D_),
-      cond_cov_(static_cast<std::size_t>(K), Eigen::MatrixXd(D_, D_)), dm_(T_, D_),
+    : K_(K),
+      D_(frames.front().A.rows()),
+      var_(D_ + 1),
+      T_(t.size()),
+      t_(t),
+      product_(var_),
+      sigma_p_(var_, var_),
+      mu_p_(var_),
+      log_norm_(K),
+      mu_t_(K),
+      inv_var_t_(K),
+      mu_y_(D_, K),
+      gain_(D_, K),
+      w_(T_, K),
+      mx_(T_),
+      total_(T_),
+      dt_(T_),
+      mean_(T_, D_),
+      cond_cov_(static_cast<std::size_t>(K), Eigen::MatrixXd(D_, D_)),
+      dm_(T_, D_),
       upper_(T_, D_ * (D_ + 1) / 2) {
   lift_frames(frames, Ab_, bb_);
 }

@@ -55,10 +55,10 @@ class ConstantFramesMean {
   Eigen::MatrixXd mu_y_, gain_;  // D × K
   Eigen::MatrixXd w_;            // T × K: log-weights, then responsibilities
   Eigen::VectorXd mx_, total_, dt_;
-  Eigen::MatrixXd mean_;         // T × D
+  Eigen::MatrixXd mean_;                   // T × D
   std::vector<Eigen::MatrixXd> cond_cov_;  // K of D × D: Sigma_yy - Sigma_yt Sigma_ty / Sigma_tt
-  Eigen::MatrixXd dm_;           // T × D: m_i(t) - m(t) of one component
-  Eigen::MatrixXd upper_;        // T × D(D+1)/2: the upper triangle of the covariance over time
+  Eigen::MatrixXd dm_;                     // T × D: m_i(t) - m(t) of one component
+  Eigen::MatrixXd upper_;  // T × D(D+1)/2: the upper triangle of the covariance over time
 };
 
 }  // namespace tpgmm::detail

@@ -63,7 +63,8 @@ void validate_skill(const Skill& skill, const std::string& where) {
     const std::string dw = where + ": memory demo '" + d.name + "'";
     if (d.t.size() == 0) throw InvalidInput(dw + ": has no time samples");
     for (Eigen::Index k = 0; k < d.t.size(); ++k) {
-      if (!std::isfinite(d.t[k])) throw InvalidInput(dw + ": t[" + std::to_string(k) + "] is not finite");
+      if (!std::isfinite(d.t[k]))
+        throw InvalidInput(dw + ": t[" + std::to_string(k) + "] is not finite");
       if (k > 0 && !(d.t[k] > d.t[k - 1])) {
         throw InvalidInput(dw + ": time not increasing at sample " + std::to_string(k));
       }

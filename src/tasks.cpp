@@ -43,8 +43,9 @@ Eigen::MatrixXd orientation_from_points(const Eigen::Ref<const Eigen::VectorXd>&
   }
   const Eigen::Vector3d a = v1;
   // The horizontal normal, unless p2 - p1 is (nearly) vertical.
-  const Eigen::Vector3d ref =
-      std::abs(a.z()) > std::cos(8.0 * kPi / 180.0) ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d ref = std::abs(a.z()) > std::cos(8.0 * kPi / 180.0)
+                                  ? Eigen::Vector3d::UnitY()
+                                  : Eigen::Vector3d::UnitZ();
   const Eigen::Vector3d v2 = ref.cross(a).normalized();
   const Eigen::Vector3d v3 = a.cross(v2);
   Eigen::MatrixXd A(3, 3);
@@ -60,7 +61,8 @@ Frame frame_from_points(const Eigen::Ref<const Eigen::VectorXd>& p1,
 }
 
 Frame identity_frame(const Eigen::Ref<const Eigen::VectorXd>& p1) {
-  if (p1.size() < 1 || !p1.allFinite()) throw InvalidInput("identity_frame: p1 must be finite and non-empty");
+  if (p1.size() < 1 || !p1.allFinite())
+    throw InvalidInput("identity_frame: p1 must be finite and non-empty");
   return Frame{Eigen::MatrixXd::Identity(p1.size(), p1.size()), p1};
 }
 
@@ -130,7 +132,8 @@ std::vector<Demonstration> TaskSet::select(const std::vector<std::string>& names
 }
 
 void TaskOptions::validate() const {
-  if (samples < 20) throw InvalidInput("task: samples must be at least 20 (got " + std::to_string(samples) + ")");
+  if (samples < 20)
+    throw InvalidInput("task: samples must be at least 20 (got " + std::to_string(samples) + ")");
 }
 
 namespace {
@@ -150,10 +153,12 @@ struct Path {
   Eigen::VectorXd at(double phi) const {
     const auto nseg = static_cast<double>(segments());
     phi = std::clamp(phi, 0.0, nseg);
-    const auto i = std::min<Eigen::Index>(static_cast<Eigen::Index>(std::floor(phi)), segments() - 1);
+    const auto i =
+        std::min<Eigen::Index>(static_cast<Eigen::Index>(std::floor(phi)), segments() - 1);
     const double s = phi - static_cast<double>(i);
     const double s2 = s * s, s3 = s2 * s;
-    const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
+    const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
+                 h11 = s3 - s2;
     Eigen::VectorXd p = h00 * W.row(i).transpose() + h10 * M.row(i).transpose() +
                         h01 * W.row(i + 1).transpose() + h11 * M.row(i + 1).transpose();
     const double sn = std::sin(kPi * s);
@@ -257,10 +262,13 @@ TaskSet make_sweeping(const TaskOptions& options) {
   TaskSet set;
   set.task = "sweeping";
   set.seed = options.seed;
-  set.description = std::string("Sweeping (paper 5.1, Fig. 1): 2-D, from a start point to the object, then "
-                                "pushing it to the dustpan; 10 demonstrations with start, object and dustpan "
-                                "drawn at random (start left, object in the middle, dustpan right); demo01-06 "
-                                "learned, demo07-10 added. ") + kSweepUnits;
+  set.description =
+      std::string(
+          "Sweeping (paper 5.1, Fig. 1): 2-D, from a start point to the object, then "
+          "pushing it to the dustpan; 10 demonstrations with start, object and dustpan "
+          "drawn at random (start left, object in the middle, dustpan right); demo01-06 "
+          "learned, demo07-10 added. ") +
+      kSweepUnits;
   for (int m = 1; m <= 10; ++m) {
     const Eigen::Vector2d S(rng.uniform(-1.0, -0.6), rng.uniform(-0.5, 0.1));
     const Eigen::Vector2d O(rng.uniform(-0.25, 0.25), rng.uniform(0.0, 0.5));
@@ -277,14 +285,18 @@ TaskSet make_grid(const TaskOptions& options) {
   TaskSet set;
   set.task = "grid";
   set.seed = options.seed;
-  set.description = std::string("Grid (Fig. 5-6): start (-0.85, -0.2) and dustpan (0.85, -0.25) fixed, the "
-                                "object on a 5 x 5 square of spacing 0.12 centred at (0, 0.25); demo01-09 are "
-                                "the inner 3 x 3 (learned, row by row from the bottom left), demo10-25 the outer "
-                                "16 (added together, row by row). ") + kSweepUnits;
+  set.description =
+      std::string(
+          "Grid (Fig. 5-6): start (-0.85, -0.2) and dustpan (0.85, -0.25) fixed, the "
+          "object on a 5 x 5 square of spacing 0.12 centred at (0, 0.25); demo01-09 are "
+          "the inner 3 x 3 (learned, row by row from the bottom left), demo10-25 the outer "
+          "16 (added together, row by row). ") +
+      kSweepUnits;
   const Eigen::Vector2d S(-0.85, -0.2), D(0.85, -0.25), C(0.0, 0.25);
   std::vector<std::pair<int, int>> inner, outer;
   for (int r = 0; r < 5; ++r)
-    for (int c = 0; c < 5; ++c) ((r >= 1 && r <= 3 && c >= 1 && c <= 3) ? inner : outer).emplace_back(r, c);
+    for (int c = 0; c < 5; ++c)
+      ((r >= 1 && r <= 3 && c >= 1 && c <= 3) ? inner : outer).emplace_back(r, c);
   int m = 0;
   for (const auto* group : {&inner, &outer}) {
     for (const auto& [r, c] : *group) {
@@ -329,9 +341,9 @@ Eigen::Vector4d recorded_orientation() { return {1.0, 0.0, 0.0, 0.0}; }
 
 Demonstration sleeve_demo(TaskRandom& rng, const ArmPose& pose, int T, const std::string& name) {
   const double deg = kPi / 180.0;
-  const Eigen::Vector3d Sh = Eigen::Vector3d(0.65, 0.25, 0.55) + pose.shoulder_shift +
-                             Eigen::Vector3d(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03),
-                                             rng.uniform(-0.03, 0.03));
+  const Eigen::Vector3d Sh =
+      Eigen::Vector3d(0.65, 0.25, 0.55) + pose.shoulder_shift +
+      Eigen::Vector3d(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03));
   const double Lu = rng.uniform(0.27, 0.30), Lf = rng.uniform(0.24, 0.27);
   const double alpha = rng.uniform(pose.alpha_lo, pose.alpha_hi) * deg;
   const double beta = rng.uniform(pose.beta_lo, pose.beta_hi) * deg;
@@ -351,7 +363,8 @@ Demonstration sleeve_demo(TaskRandom& rng, const ArmPose& pose, int T, const std
   p.M.resize(4, 3);
   p.M.row(0) = ((p.W.row(1) - p.W.row(0)) * rng.uniform(0.7, 1.3)).transpose() +
                random_perpendicular(rng, (p.W.row(1) - p.W.row(0)).transpose(), 0.03);
-  for (int i = 1; i <= 2; ++i) p.M.row(i) = 0.5 * (p.W.row(i + 1) - p.W.row(i - 1)) * rng.uniform(0.8, 1.2);
+  for (int i = 1; i <= 2; ++i)
+    p.M.row(i) = 0.5 * (p.W.row(i + 1) - p.W.row(i - 1)) * rng.uniform(0.8, 1.2);
   p.M.row(3) = ((p.W.row(3) - p.W.row(2)) * rng.uniform(0.6, 1.0)).transpose() +
                random_perpendicular(rng, (p.W.row(3) - p.W.row(2)).transpose(), 0.03);
   p.bulge.resize(3, 3);
@@ -378,8 +391,8 @@ Demonstration sleeve_demo(TaskRandom& rng, const ArmPose& pose, int T, const std
     const double m0 = i == 0 ? 0.0 : 0.5 * (pitch_w[i + 1] - pitch_w[i - 1]);
     const double m1 = i == 2 ? 0.0 : 0.5 * (pitch_w[i + 2] - pitch_w[i]);
     const double s2 = s * s, s3 = s2 * s, sn = std::sin(kPi * s);
-    return (2 * s3 - 3 * s2 + 1) * pitch_w[i] + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * pitch_w[i + 1] +
-           (s3 - s2) * m1 + sn * sn * pitch_dev[i];
+    return (2 * s3 - 3 * s2 + 1) * pitch_w[i] + (s3 - 2 * s2 + s) * m0 +
+           (-2 * s3 + 3 * s2) * pitch_w[i + 1] + (s3 - s2) * m1 + sn * sn * pitch_dev[i];
   };
   const Eigen::Quaterniond q_down(0.0, 1.0, 0.0, 0.0);  // (w, x, y, z): pi about x
 
@@ -391,15 +404,17 @@ Demonstration sleeve_demo(TaskRandom& rng, const ArmPose& pose, int T, const std
     const double tau = k == T - 1 ? 1.0 : static_cast<double>(k) / (T - 1);
     const double phi = warp.at(tau);
     d.y.block(k, 0, 1, 3) = p.at(phi).transpose();
-    const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) *
-                                 Eigen::Quaterniond(Eigen::AngleAxisd(pitch_at(phi), Eigen::Vector3d::UnitY())) *
-                                 Eigen::Quaterniond(Eigen::AngleAxisd(roll_amp * std::sin(kPi * phi / 3.0),
-                                                                      Eigen::Vector3d::UnitX())) *
-                                 q_down;
+    const Eigen::Quaterniond q =
+        Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) *
+        Eigen::Quaterniond(Eigen::AngleAxisd(pitch_at(phi), Eigen::Vector3d::UnitY())) *
+        Eigen::Quaterniond(
+            Eigen::AngleAxisd(roll_amp * std::sin(kPi * phi / 3.0), Eigen::Vector3d::UnitX())) *
+        q_down;
     d.y.block(k, 3, 1, 4) << q.x(), q.y(), q.z(), q.w();
   }
   const Eigen::Vector4d qr = recorded_orientation();
-  // Table 1 / eq. 20-21: hand (p1 hand, p2 elbow), elbow (identity), shoulder (p1 shoulder, p2 elbow).
+  // Table 1 / eq. 20-21: hand (p1 hand, p2 elbow), elbow (identity), shoulder (p1 shoulder, p2
+  // elbow).
   d.frames = {FrameTrack(pose_frame_from_points(H, E, qr)), FrameTrack(pose_identity_frame(E, qr)),
               FrameTrack(pose_frame_from_points(Sh, E, qr))};
   return d;
@@ -416,15 +431,21 @@ TaskSet make_sleeve(const TaskOptions& options) {
   set.description =
       "Sleeve (paper 5.2, Fig. 8-10, 15; Appendix A.2): a gripper pulls a sleeve from beyond the "
       "mannequin's hand over the elbow onto the shoulder. State [x y z qx qy qz qw] (metres, unit "
-      "quaternion; dim 7), time 2/T .. 2. Mannequin shoulder near (0.65, 0.25, 0.55) facing -x, upper "
+      "quaternion; dim 7), time 2/T .. 2. Mannequin shoulder near (0.65, 0.25, 0.55) facing -x, "
+      "upper "
       "arm 0.27-0.30 m, forearm 0.24-0.27 m. demo01-04: arm towards the front (upper arm 35-60 deg "
-      "from hanging, elbow bent 10-35 deg; learned); demo05-08: arm towards the back (-35 to -15 deg, "
+      "from hanging, elbow bent 10-35 deg; learned); demo05-08: arm towards the back (-35 to -15 "
+      "deg, "
       "elbow 5-25 deg; added); demo09-11: distant task parameters (arm raised horizontal with the "
-      "shoulder 0.10 m higher; arm swung 50 deg sideways; shoulder moved 0.12 m towards the robot with "
-      "the arm 45 deg back). Frames (Table 1, eq. 20-21): hand (p1 hand, p2 elbow), elbow (identity), "
-      "shoulder (p1 shoulder, p2 elbow); A = blockdiag([v1 v2 v3], I_4), v1 = unit(p2 - p1), v2 the "
+      "shoulder 0.10 m higher; arm swung 50 deg sideways; shoulder moved 0.12 m towards the robot "
+      "with "
+      "the arm 45 deg back). Frames (Table 1, eq. 20-21): hand (p1 hand, p2 elbow), elbow "
+      "(identity), "
+      "shoulder (p1 shoulder, p2 elbow); A = blockdiag([v1 v2 v3], I_4), v1 = unit(p2 - p1), v2 "
+      "the "
       "horizontal normal, v3 = v1 x v2; b = [p1; q] with q = [1 0 0 0], the end-effector held "
-      "perpendicular to the ground when the parameters were recorded (Fig. 10). Each demonstration: "
+      "perpendicular to the ground when the parameters were recorded (Fig. 10). Each "
+      "demonstration: "
       "Hermite path through four waypoints above the arm with random tangents and bulges, a random "
       "smooth time warp, the gripper pitched along the arm with a random deviation and roll.";
   const ArmPose front{35, 60, -12, 12, 10, 35, Eigen::Vector3d::Zero()};

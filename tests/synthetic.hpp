@@ -58,9 +58,8 @@ inline Demonstration synthetic_demo(const std::string& name, const Eigen::Vector
 
 /// n demonstrations with start, object and goal drawn around the given centres (spread `spread`).
 inline std::vector<Demonstration> synthetic_set(const std::string& prefix, int n,
-                                                const Eigen::Vector2d& object_centre,
-                                                double spread, std::uint64_t seed,
-                                                Eigen::Index T = 100) {
+                                                const Eigen::Vector2d& object_centre, double spread,
+                                                std::uint64_t seed, Eigen::Index T = 100) {
   std::mt19937_64 rng(seed);
   auto uni = [&rng](double lo, double hi) {
     return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
@@ -68,7 +67,8 @@ inline std::vector<Demonstration> synthetic_set(const std::string& prefix, int n
   std::vector<Demonstration> out;
   for (int m = 0; m < n; ++m) {
     const Eigen::Vector2d start(uni(-0.2, 0.2), uni(-0.2, 0.2));
-    const Eigen::Vector2d object = object_centre + Eigen::Vector2d(uni(-spread, spread), uni(-spread, spread));
+    const Eigen::Vector2d object =
+        object_centre + Eigen::Vector2d(uni(-spread, spread), uni(-spread, spread));
     const Eigen::Vector2d goal(2.0 + uni(-0.2, 0.2), uni(-0.2, 0.2));
     out.push_back(synthetic_demo(prefix + std::to_string(m + 1), start, object, goal, rng(), T));
   }

@@ -344,14 +344,18 @@ TEST(BadSkill, FlippedDigitOnADiagonalBreaksPositiveDefiniteness) {
       for (std::size_t d = 1; d < sig.size() && at.empty(); ++d) {
         std::string text = sig[d][d].dump();
         const auto first = text.find_first_of("123456789");
-        if (first == std::string::npos || text.find_first_of("123456789", first + 1) == std::string::npos) continue;
+        if (first == std::string::npos ||
+            text.find_first_of("123456789", first + 1) == std::string::npos)
+          continue;
         text[first] = '0';
         json changed = sig;
         changed[d][d] = json::parse(text);
-        Eigen::MatrixXd m(static_cast<Eigen::Index>(sig.size()), static_cast<Eigen::Index>(sig.size()));
+        Eigen::MatrixXd m(static_cast<Eigen::Index>(sig.size()),
+                          static_cast<Eigen::Index>(sig.size()));
         for (std::size_t a = 0; a < sig.size(); ++a)
           for (std::size_t b = 0; b < sig.size(); ++b)
-            m(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = changed[a][b].get<double>();
+            m(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) =
+                changed[a][b].get<double>();
         if (Eigen::LLT<Eigen::MatrixXd>(m).info() == Eigen::Success) continue;
         s["model"]["sigma"][j][i] = changed;
         at = "sigma[frame " + std::to_string(j + 1) + "][component " + std::to_string(i + 1) + "]";
@@ -368,7 +372,7 @@ struct RemovedField {
   const char* label;
   std::vector<std::string> path;  // the object holding the field (object keys; "0" = first item)
   const char* field;
-  const char* where;              // what the message says before "missing field"
+  const char* where;  // what the message says before "missing field"
 };
 
 void PrintTo(const RemovedField& f, std::ostream* os) { *os << f.label; }
@@ -382,29 +386,28 @@ TEST_P(BadSkillRemovedField, IsRejectedNamingTheField) {
   for (const auto& k : p.path) obj = k == "0" ? &(*obj)[0] : &(*obj)[k];
   ASSERT_TRUE(obj->contains(p.field)) << p.label;
   obj->erase(p.field);
-  expect_skill_rejected(write_temp("skill.json", s),
-                        {temp_path("skill.json"), p.where,
-                         std::string("missing field '") + p.field + "'"});
+  expect_skill_rejected(
+      write_temp("skill.json", s),
+      {temp_path("skill.json"), p.where, std::string("missing field '") + p.field + "'"});
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Fields, BadSkillRemovedField,
     ::testing::Values(
-        RemovedField{"format", {}, "format", ""},
-        RemovedField{"version", {}, "version", ""},
-        RemovedField{"model", {}, "model", ""},
-        RemovedField{"mu", {"model"}, "mu", "model"},
-        RemovedField{"sigma", {"model"}, "sigma", "model"},
-        RemovedField{"fit", {}, "fit", ""},
+        RemovedField{"format", {}, "format", ""}, RemovedField{"version", {}, "version", ""},
+        RemovedField{"model", {}, "model", ""}, RemovedField{"mu", {"model"}, "mu", "model"},
+        RemovedField{"sigma", {"model"}, "sigma", "model"}, RemovedField{"fit", {}, "fit", ""},
         RemovedField{"fit_iterations", {"fit"}, "iterations", "fit"},
         RemovedField{"fit_loglik", {"fit"}, "loglik", "fit"},
-        RemovedField{"fit_reg", {"fit"}, "reg", "fit"},
-        RemovedField{"memory", {}, "memory", ""},
+        RemovedField{"fit_reg", {"fit"}, "reg", "fit"}, RemovedField{"memory", {}, "memory", ""},
         RemovedField{"sample_count", {"memory"}, "sample_count", "memory"},
         RemovedField{"memory_demos", {"memory"}, "demos", "memory"},
         RemovedField{"memory_demo_t", {"memory", "demos", "0"}, "t", "memory demo 'demo01'"},
-        RemovedField{"memory_demo_frames", {"memory", "demos", "0"}, "frames", "memory demo 'demo01'"},
-        RemovedField{"memory_frame_A", {"memory", "demos", "0", "frames", "0"}, "A",
+        RemovedField{
+            "memory_demo_frames", {"memory", "demos", "0"}, "frames", "memory demo 'demo01'"},
+        RemovedField{"memory_frame_A",
+                     {"memory", "demos", "0", "frames", "0"},
+                     "A",
                      "memory demo 'demo01' frame 1"},
         RemovedField{"history", {}, "history", ""},
         RemovedField{"history_op", {"history", "0"}, "op", "history[0]"}),

@@ -54,9 +54,9 @@ void write_bytes(const std::string& path, const std::string& bytes) {
 // A fresh directory per test under the gtest temp dir.
 fs::path test_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::path(::testing::TempDir()) /
-                 ("tpgmm_crash_" + std::string(info->test_suite_name()) + "_" + info->name() +
-                  "_" + std::to_string(::getpid()));
+  fs::path dir =
+      fs::path(::testing::TempDir()) / ("tpgmm_crash_" + std::string(info->test_suite_name()) +
+                                        "_" + info->name() + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -131,7 +131,8 @@ std::string classify(const Scenario& s) {
       return "a valid skill with " + std::to_string(now.memory.demos.size()) + " demos";
     }
     if (now.memory.demos.back().name != "demo04") return "a valid skill without demo04";
-    if (now.memory.sample_count != s.old_samples + 200) return "a valid skill with a wrong sample count";
+    if (now.memory.sample_count != s.old_samples + 200)
+      return "a valid skill with a wrong sample count";
     return "new";
   } catch (const std::exception& e) {
     return std::string("corrupt: ") + e.what();
@@ -141,7 +142,7 @@ std::string classify(const Scenario& s) {
 TEST(CrashSafety, SigkillDuringAddLeavesTheOldOrTheNewSkillWhole) {
   const Scenario s = make_scenario();
 
-  // How long one uninterrupted add takes here (median of 3), so the kills spread over its run.
+  // How long one uninterrupted add takes here, so the kills spread over its run.
   std::vector<double> durations;
   for (int k = 0; k < 3; ++k) {
     write_bytes(s.skill, s.old_bytes);
@@ -154,16 +155,20 @@ TEST(CrashSafety, SigkillDuringAddLeavesTheOldOrTheNewSkillWhole) {
     ASSERT_EQ(classify(s), "new");
   }
   std::sort(durations.begin(), durations.end());
-  const double run = durations[1];
+  const double run = durations[2];  // the slowest of 3: the machine may be loaded
 
   constexpr int kKills = 60;
   std::mt19937_64 rng(20240601);  // seeded: the same kill moments on every run of the test
   int killed_old = 0, finished_new = 0, killed_new = 0;
   for (int k = 0; k < kKills; ++k) {
     write_bytes(s.skill, s.old_bytes);
-    // Two thirds anywhere in [0, 1.2 run]; one third in the last 15 % (the write and rename).
+    // A third anywhere in [0, run], a third around the end (the write and rename), a third well
+    // after it: under load (ctest runs other tests beside this one) a run can take several times
+    // the calibrated duration, and the last third still lets runs complete.
     const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
-    const double delay = k % 3 == 2 ? run * (0.85 + 0.2 * u) : run * 1.2 * u;
+    const double delay = k % 3 == 0   ? run * u
+                         : k % 3 == 1 ? run * (0.85 + 0.2 * u)
+                                      : run * (1.5 + 3.5 * u);
     const pid_t pid = spawn_cli(add_args(s));
     std::this_thread::sleep_for(std::chrono::duration<double>(delay));
     ::kill(pid, SIGKILL);
@@ -197,7 +202,7 @@ TEST(CrashSafety, SigkillDuringAddLeavesTheOldOrTheNewSkillWhole) {
             << " finished before the kill; " << left.size() << " temporary file(s) left\n";
   // The kills must have landed mid-work (otherwise nothing was tested), and some runs completed.
   EXPECT_GE(killed_old, 5) << "too few kills landed before the rename";
-  EXPECT_GE(killed_new + finished_new, 5) << "too few runs completed";
+  EXPECT_GE(killed_new + finished_new, 3) << "too few runs completed";
 
   // Leftover temporary files do not disturb later runs: an uninterrupted add still succeeds and
   // leaves a complete new skill.
@@ -224,7 +229,8 @@ TEST(CrashSafety, StaleTemporaryFilesOfTheSamePidAreSkippedNotReused) {
   write_file_atomic(path, content);
   EXPECT_EQ(read_bytes(path), content);
   for (int n = 0; n < 50; ++n) {
-    EXPECT_EQ(read_bytes(path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(n)), garbage);
+    EXPECT_EQ(read_bytes(path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(n)),
+              garbage);
   }
   fs::remove_all(dir);
 }

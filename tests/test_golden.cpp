@@ -65,8 +65,9 @@ TEST_P(Golden, TimeBasedInitMatchesReference) {
   InitOptions closed = open;
   closed.close_last_bin = true;
   const Model ours_closed = init_time_based(data, options.K, closed);
-  EXPECT_LT(ours_closed.max_relative_difference(model_from_reference(ref["init_model_closed_last_bin"])),
-            1e-12);
+  EXPECT_LT(
+      ours_closed.max_relative_difference(model_from_reference(ref["init_model_closed_last_bin"])),
+      1e-12);
 }
 
 // One E+M step from the reference's init_model gives its one_iteration_model to 1e-9 relative
@@ -76,8 +77,10 @@ TEST_P(Golden, OneIterationFromReferenceInit) {
   one.max_iter = 1;
   const FitResult r = em(data, model_from_reference(ref["init_model"]), one);
   EXPECT_EQ(r.report.iterations, 1);
-  const double d = r.model.max_relative_difference(model_from_reference(ref["one_iteration_model"]));
-  std::printf("[ %s ] one iteration: max relative difference %.3g\n", GetParam().reference.c_str(), d);
+  const double d =
+      r.model.max_relative_difference(model_from_reference(ref["one_iteration_model"]));
+  std::printf("[ %s ] one iteration: max relative difference %.3g\n", GetParam().reference.c_str(),
+              d);
   EXPECT_LT(d, 1e-9);
   EXPECT_NEAR(r.report.loglik_trace.at(0), ref["loglik_trace"][0].get<double>(), 1e-12);
 }
@@ -90,7 +93,8 @@ TEST_P(Golden, FullFitFromReferenceInit) {
   EXPECT_EQ(r.report.iterations, ref["iterations"].get<int>());
   ASSERT_EQ(r.report.loglik_trace.size(), ref["loglik_trace"].size());
   for (std::size_t n = 0; n < r.report.loglik_trace.size(); ++n) {
-    EXPECT_NEAR(r.report.loglik_trace[n], ref["loglik_trace"][n].get<double>(), 1e-10) << "LL(" << n + 1 << ")";
+    EXPECT_NEAR(r.report.loglik_trace[n], ref["loglik_trace"][n].get<double>(), 1e-10)
+        << "LL(" << n + 1 << ")";
   }
   const double d = r.model.max_relative_difference(model_from_reference(ref["final_model"]));
   std::printf("[ %s ] full fit: %d iterations (%s), max relative difference %.3g\n",
@@ -125,10 +129,11 @@ TEST_P(Golden, ClosedLastBinDifferenceIsSmall) {
   for (std::size_t k = 0; k < errors.size(); ++k) {
     worst = std::max(worst, std::abs(errors[k].error - ref["rms"][k]["value"].get<double>()));
   }
-  std::printf("[ %s ] closed last bin: %d iterations (reference %d), model max relative "
-              "difference %.3g, largest change of an eq. 17 error %.3g\n",
-              GetParam().reference.c_str(), r.report.iterations, ref["iterations"].get<int>(),
-              r.model.max_relative_difference(theirs), worst);
+  std::printf(
+      "[ %s ] closed last bin: %d iterations (reference %d), model max relative "
+      "difference %.3g, largest change of an eq. 17 error %.3g\n",
+      GetParam().reference.c_str(), r.report.iterations, ref["iterations"].get<int>(),
+      r.model.max_relative_difference(theirs), worst);
   EXPECT_LT(worst, 2e-3);
 }
 
@@ -181,17 +186,17 @@ TEST_P(Golden, EvaluateGivesReferenceErrors) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Pbdlib, Golden,
-    ::testing::Values(Case{"pbdlib-tpgmm01", "reference.json", 1.0},
-                      Case{"pbdlib-tpgmr01", "reference.json", 0.1},
-                      Case{"pbdlib-tpgmr01", "reference-k4-reg1e-8.json", 0.1}),
-    [](const auto& info) {
-      std::string n = info.param.folder + "_" + info.param.reference;
-      for (char& c : n)
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      return n;
-    });
+INSTANTIATE_TEST_SUITE_P(Pbdlib, Golden,
+                         ::testing::Values(Case{"pbdlib-tpgmm01", "reference.json", 1.0},
+                                           Case{"pbdlib-tpgmr01", "reference.json", 0.1},
+                                           Case{"pbdlib-tpgmr01", "reference-k4-reg1e-8.json",
+                                                0.1}),
+                         [](const auto& info) {
+                           std::string n = info.param.folder + "_" + info.param.reference;
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
 
 // The CLI end to end: `tpgmm fit --open-last-bin` then `tpgmm evaluate --format json` prints the
 // reference's errors (pbdlib-tpgmm01 needs no time scaling).

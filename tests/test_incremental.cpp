@@ -6,9 +6,9 @@
 #include <Eigen/Eigenvalues>
 #include <cstdio>
 
+#include "incremental_detail.hpp"
 #include "synthetic.hpp"
 #include "test_util.hpp"
-#include "incremental_detail.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/incremental.hpp"
@@ -64,13 +64,15 @@ const std::vector<Method> kMethods = {Method::Generative, Method::Addition, Meth
 // existing skill's. The numbers, with the batch fit of all four, go to the test output.
 TEST(IncrementalRealData, EachTechniqueLowersTheErrorOnTheAddedDemo) {
   const auto all = read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
-  const std::vector<Demonstration> old(all.begin(), all.begin() + 3), added(all.begin() + 3, all.end());
+  const std::vector<Demonstration> old(all.begin(), all.begin() + 3),
+      added(all.begin() + 3, all.end());
   const Skill skill = fit_skill(old, k_options(3));
   const double existing = error_on(skill.model, added);
   const double batch = error_on(batch_refit(old, added, k_options(3)).skill.model, added);
-  std::printf("pbdlib-tpgmm01, K=3, learn demo01-03, add demo04; eq. 17 (smooth 2) on demo04:\n"
-              "  existing %.5f  batch %.5f (learned: existing %.5f)\n",
-              existing, batch, error_on(skill.model, old));
+  std::printf(
+      "pbdlib-tpgmm01, K=3, learn demo01-03, add demo04; eq. 17 (smooth 2) on demo04:\n"
+      "  existing %.5f  batch %.5f (learned: existing %.5f)\n",
+      existing, batch, error_on(skill.model, old));
   for (Method m : kMethods) {
     const AddResult r = add(m, skill, added);
     const double e = error_on(r.skill.model, added);
@@ -85,7 +87,8 @@ TEST(IncrementalRealData, EachTechniqueLowersTheErrorOnTheAddedDemo) {
   }
 }
 
-// ---- generated data in new frame positions -------------------------------------------------------
+// ---- generated data in new frame positions
+// -------------------------------------------------------
 
 class IncrementalSynthetic : public ::testing::TestWithParam<Method> {
  protected:
@@ -113,9 +116,10 @@ TEST_P(IncrementalSynthetic, LowersErrorOnDemosInNewFramePositions) {
   const double existing = error_on(skill_->model, *new_);
   const AddResult r = add(GetParam(), *skill_, *new_);
   const double e = error_on(r.skill.model, *new_);
-  std::printf("synthetic, %s: added demos %.5f (existing %.5f), learned demos %.5f (existing %.5f)\n",
-              name(GetParam()), e, existing, error_on(r.skill.model, *old_),
-              error_on(skill_->model, *old_));
+  std::printf(
+      "synthetic, %s: added demos %.5f (existing %.5f), learned demos %.5f (existing %.5f)\n",
+      name(GetParam()), e, existing, error_on(r.skill.model, *old_),
+      error_on(skill_->model, *old_));
   EXPECT_LT(e, existing);
   expect_valid_model(r.skill.model);
 }
@@ -141,8 +145,9 @@ TEST_P(IncrementalSynthetic, SkillRoundTrip) {
 TEST_P(IncrementalSynthetic, FiveChainedAdditionsStayValid) {
   Skill s = *skill_;
   for (int round = 0; round < 5; ++round) {
-    const auto more = synthetic_set("round" + std::to_string(round) + "_", 1,
-                                    {1.0, -0.6 + 0.3 * round}, 0.1, 100 + static_cast<std::uint64_t>(round));
+    const auto more =
+        synthetic_set("round" + std::to_string(round) + "_", 1, {1.0, -0.6 + 0.3 * round}, 0.1,
+                      100 + static_cast<std::uint64_t>(round));
     s = add(GetParam(), s, more).skill;
     expect_valid_model(s.model);
   }
@@ -169,7 +174,8 @@ TEST_P(IncrementalSynthetic, RejectsMismatchedDemonstrations) {
     add(GetParam(), *skill_, wrong_frames);
     FAIL() << "no exception";
   } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find("frames do not match the skill's 3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("frames do not match the skill's 3"), std::string::npos)
+        << e.what();
   }
   auto wrong_dim = *new_;
   wrong_dim[1].y.conservativeResize(Eigen::NoChange, 3);
@@ -177,7 +183,9 @@ TEST_P(IncrementalSynthetic, RejectsMismatchedDemonstrations) {
     add(GetParam(), *skill_, wrong_dim);
     FAIL() << "no exception";
   } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find("dim 3 does not match the skill's dim 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("dim 3 does not match the skill's dim 2"),
+              std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("new2"), std::string::npos) << e.what();
   }
 }
@@ -199,7 +207,8 @@ TEST(ModelAddition, ObjectiveDecreasesAndAddedErrorNoWorse) {
   std::vector<Demonstration> targets;
   ReproduceOptions ro;
   ro.covariance = false;
-  for (const auto& d : old) targets.push_back({d.name, d.t, reproduce(skill.model, d.frames, d.t, ro).mean, d.frames});
+  for (const auto& d : old)
+    targets.push_back({d.name, d.t, reproduce(skill.model, d.frames, d.t, ro).mean, d.frames});
   targets.insert(targets.end(), added.begin(), added.end());
   EXPECT_NEAR(eq13_objective(r.skill.model, targets), r.report.objective_after, 1e-12);
 }
@@ -212,7 +221,8 @@ TEST(ModelAddition, ExactGradientMatchesFiniteDifferences) {
   const Skill skill = fit_skill(old, k_options(4));
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const double e = detail::eq13_gradient_error(skill, added, seed);
-    std::printf("eq. 13 gradient, synthetic, seed %u: max error %.3g\n", static_cast<unsigned>(seed), e);
+    std::printf("eq. 13 gradient, synthetic, seed %u: max error %.3g\n",
+                static_cast<unsigned>(seed), e);
     EXPECT_LT(e, 1e-5);
   }
   const auto all = read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
@@ -227,7 +237,8 @@ TEST(ModelAddition, EveryOptimizerLowersTheObjective) {
   const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
   const auto added = synthetic_set("new", 1, {1.0, -0.6}, 0.15, 13);
   const Skill skill = fit_skill(old, k_options(4));
-  for (Optimizer opt : {Optimizer::NelderMead, Optimizer::Sbplx, Optimizer::Bobyqa, Optimizer::Lbfgs}) {
+  for (Optimizer opt :
+       {Optimizer::NelderMead, Optimizer::Sbplx, Optimizer::Bobyqa, Optimizer::Lbfgs}) {
     ModelAdditionOptions o;
     o.optimizer = opt;
     o.max_evaluations = 3000;
@@ -279,13 +290,15 @@ TEST(IncrementalMemory, TechniquesSayWhatMemoryTheyNeed) {
 // than 0.1 (measured: see the output).
 TEST(DirectUpdate, SameDistributionMovesModelLittle) {
   const auto all = synthetic_set("d", 8, {1.0, 0.6}, 0.15, 21);
-  const std::vector<Demonstration> old(all.begin(), all.begin() + 6), added(all.begin() + 6, all.end());
+  const std::vector<Demonstration> old(all.begin(), all.begin() + 6),
+      added(all.begin() + 6, all.end());
   const Skill skill = fit_skill(old, k_options(4));
   const AddResult r = add_by_direct_update(skill, added);
   const double before = error_on(skill.model, old), after = error_on(r.skill.model, old);
   const double prior_change = (r.skill.model.priors() - skill.model.priors()).cwiseAbs().maxCoeff();
-  std::printf("direct update, same distribution: learned error %.5f -> %.5f, largest prior change %.4f\n",
-              before, after, prior_change);
+  std::printf(
+      "direct update, same distribution: learned error %.5f -> %.5f, largest prior change %.4f\n",
+      before, after, prior_change);
   EXPECT_LT(std::abs(after - before), 0.2 * before);
   EXPECT_LT(prior_change, 0.1);
 }
@@ -313,7 +326,8 @@ TEST(AddCli, NeverChangesItsInputAndReplacesInPlaceAtomically) {
   const std::string before = read_all(dir + "/cli_skill.json");
   for (const char* m : {"generative", "addition", "direct"}) {
     const auto r = run_cli("add " + dir + "/cli_skill.json " + dir + "/cli_new.json --method " + m +
-                           " -o " + dir + "/cli_out_" + m + ".json", std::string("add_") + m);
+                               " -o " + dir + "/cli_out_" + m + ".json",
+                           std::string("add_") + m);
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find(std::string("method ") + m), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("demo04"), std::string::npos) << r.out;
@@ -322,13 +336,15 @@ TEST(AddCli, NeverChangesItsInputAndReplacesInPlaceAtomically) {
     EXPECT_EQ(s.memory.demos.size(), 4u);
   }
   // -o naming the input: replaced, valid, and extended.
-  const auto r = run_cli("add " + dir + "/cli_skill.json " + dir + "/cli_new.json --method direct -o " +
-                         dir + "/cli_skill.json", "add_inplace");
+  const auto r = run_cli("add " + dir + "/cli_skill.json " + dir +
+                             "/cli_new.json --method direct -o " + dir + "/cli_skill.json",
+                         "add_inplace");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(read_skill(dir + "/cli_skill.json").memory.demos.size(), 4u);
   // Adding the same demonstrations again is refused (names already remembered), exit 2, one line.
-  const auto again = run_cli("add " + dir + "/cli_skill.json " + dir + "/cli_new.json --method direct -o " +
-                             dir + "/cli_skill2.json", "add_again");
+  const auto again = run_cli("add " + dir + "/cli_skill.json " + dir +
+                                 "/cli_new.json --method direct -o " + dir + "/cli_skill2.json",
+                             "add_again");
   EXPECT_EQ(again.code, 2);
   EXPECT_NE(again.err.find("demo04"), std::string::npos) << again.err;
   EXPECT_EQ(std::count(again.err.begin(), again.err.end(), '\n'), 1) << again.err;

@@ -2,8 +2,8 @@
 // (generative, model addition, direct update) either return finite results — a model that passes
 // Model::validate (priors sum to one within 1e-9, covariances symmetric within 1e-9 relative and
 // positive definite, every entry finite) and reproductions whose means and covariances are all
-// finite — or stop with tpgmm::InvalidInput / tpgmm::NumericalError carrying a message. Never a NaN,
-// never another exception, never a crash. Each case also pins which of the two happened (as
+// finite — or stop with tpgmm::InvalidInput / tpgmm::NumericalError carrying a message. Never a
+// NaN, never another exception, never a crash. Each case also pins which of the two happened (as
 // measured; docs/RELIABILITY.md has the table), so a change of behaviour is seen.
 //
 // The cases: duplicated demonstrations, duplicated (held) samples, collinear and constant
@@ -78,7 +78,8 @@ Demonstration synthetic(const std::string& name, Eigen::Index T, Eigen::Index D,
     for (Eigen::Index k = 0; k < D; ++k) f.b[k] = uniform(rng, -1.0, 1.0);
     for (Eigen::Index n = 0; n < T; ++n) {
       Eigen::VectorXd x(D);
-      for (Eigen::Index k = 0; k < D; ++k) x[k] = amp[k] * std::sin(1.5 * d.t[n] + phase[k] + 0.3 * static_cast<double>(j));
+      for (Eigen::Index k = 0; k < D; ++k)
+        x[k] = amp[k] * std::sin(1.5 * d.t[n] + phase[k] + 0.3 * static_cast<double>(j));
       d.y.row(n) += ((f.A * x + f.b) / static_cast<double>(P)).transpose();
     }
     d.frames.emplace_back(std::move(f));
@@ -96,7 +97,8 @@ Data synthetic_data(Eigen::Index T, Eigen::Index D, Eigen::Index P, Eigen::Index
                     int n_add = 1) {
   Data x;
   for (int m = 0; m < n_learn + n_add; ++m) {
-    Demonstration d = synthetic("demo" + std::to_string(m + 1), T, D, P, 1000 + static_cast<std::uint64_t>(m));
+    Demonstration d =
+        synthetic("demo" + std::to_string(m + 1), T, D, P, 1000 + static_cast<std::uint64_t>(m));
     (m < n_learn ? x.learn : x.add).push_back(std::move(d));
   }
   x.K = K;
@@ -181,9 +183,12 @@ const std::vector<Case>& cases() {
          return x;
        },
        "FFFFF"},
-      {"scaled_1e6", "positions and frame origins multiplied by 1e6", [] { return scaled(1e6, 1.0); }, "FFFFF"},
-      {"time_scaled_1e-6", "time multiplied by 1e-6 (t in 1e-8 .. 2e-6)", [] { return scaled(1.0, 1e-6); }, "FFFFF"},
-      {"time_scaled_1e6", "time multiplied by 1e6 (t in 1e4 .. 2e6)", [] { return scaled(1.0, 1e6); }, "FFFFF"},
+      {"scaled_1e6", "positions and frame origins multiplied by 1e6",
+       [] { return scaled(1e6, 1.0); }, "FFFFF"},
+      {"time_scaled_1e-6", "time multiplied by 1e-6 (t in 1e-8 .. 2e-6)",
+       [] { return scaled(1.0, 1e-6); }, "FFFFF"},
+      {"time_scaled_1e6", "time multiplied by 1e6 (t in 1e4 .. 2e6)",
+       [] { return scaled(1.0, 1e6); }, "FFFFF"},
       {"frames_10", "synthetic, D = 2, P = 10 random frames, T = 100, K = 3",
        [] { return synthetic_data(100, 2, 10, 3); }, "FFFFF"},
       {"dim_10", "synthetic, D = 10, P = 2, T = 100, K = 3",
@@ -290,7 +295,8 @@ TEST_P(Numerics, FiniteOrAClearError) {
     have_skill = true;
     Outcome r = check_model(skill.model, {}, "fit");  // the model only; reproduction is next
     char buf[96];
-    std::snprintf(buf, sizeof buf, "%d EM iterations (%s)", skill.fit.iterations, to_string(skill.fit.stop));
+    std::snprintf(buf, sizeof buf, "%d EM iterations (%s)", skill.fit.iterations,
+                  to_string(skill.fit.stop));
     if (r.kind == 'F') r.text = buf;
     return r;
   });
@@ -298,9 +304,13 @@ TEST_P(Numerics, FiniteOrAClearError) {
     out[1] = guarded([&] { return check_model(skill.model, all, "fit"); });
     ModelAdditionOptions ma;
     ma.max_evaluations = 3000;  // bounded: the cases are about numbers, not optimiser budgets
-    out[2] = guarded([&] { return check_model(add_generative(skill, x.add).skill.model, all, "generative"); });
-    out[3] = guarded([&] { return check_model(add_by_model_addition(skill, x.add, ma).skill.model, all, "addition"); });
-    out[4] = guarded([&] { return check_model(add_by_direct_update(skill, x.add).skill.model, all, "direct"); });
+    out[2] = guarded(
+        [&] { return check_model(add_generative(skill, x.add).skill.model, all, "generative"); });
+    out[3] = guarded([&] {
+      return check_model(add_by_model_addition(skill, x.add, ma).skill.model, all, "addition");
+    });
+    out[4] = guarded(
+        [&] { return check_model(add_by_direct_update(skill, x.add).skill.model, all, "direct"); });
   } else {
     for (int k = 1; k < 5; ++k) out[k] = {'E', "(no skill: fit stopped)"};
   }
@@ -312,15 +322,16 @@ TEST_P(Numerics, FiniteOrAClearError) {
   for (int k = 0; k < 5; ++k) {
     EXPECT_NE(out[k].kind, 'X') << c.name << " / " << ops[k] << ": " << out[k].text;
     EXPECT_EQ(out[k].kind, c.expected[k])
-        << c.name << " / " << ops[k] << ": expected " << (c.expected[k] == 'F' ? "finite results" : "a clear error")
-        << ", got: " << out[k].text;
+        << c.name << " / " << ops[k] << ": expected "
+        << (c.expected[k] == 'F' ? "finite results" : "a clear error") << ", got: " << out[k].text;
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, Numerics, ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<Case>& i) {
                            std::string n = i.param.name;
-                           for (auto& ch : n) if (ch == '-') ch = 'm';
+                           for (auto& ch : n)
+                             if (ch == '-') ch = 'm';
                            return n;
                          });
 

@@ -40,7 +40,9 @@ TEST(FramesFromPoints, ThreeDimensionalAndPose) {
   EXPECT_NEAR(R.col(1).dot(p2 - p1), 0.0, 1e-14);
   EXPECT_NEAR(R.col(1).z(), 0.0, 1e-15);  // the horizontal normal
   // Vertical p2 - p1: the fallback axis still gives an orthonormal frame.
-  expect_orthonormal(tpgmm::orientation_from_points(p1, Eigen::Vector3d(p1 + Eigen::Vector3d(0, 0, 0.3))), "vertical");
+  expect_orthonormal(
+      tpgmm::orientation_from_points(p1, Eigen::Vector3d(p1 + Eigen::Vector3d(0, 0, 0.3))),
+      "vertical");
   const Eigen::Vector4d q(1, 0, 0, 0);
   const auto f = tpgmm::pose_frame_from_points(p1, p2, q);
   ASSERT_EQ(f.A.rows(), 7);
@@ -50,7 +52,8 @@ TEST(FramesFromPoints, ThreeDimensionalAndPose) {
   EXPECT_EQ(Eigen::VectorXd(f.b.head(3)), Eigen::VectorXd(p1));
   EXPECT_EQ(Eigen::VectorXd(f.b.tail(4)), Eigen::VectorXd(q));
   EXPECT_THROW(tpgmm::frame_from_points(p1, p1), tpgmm::InvalidInput);
-  EXPECT_THROW(tpgmm::frame_from_trajectory(Eigen::MatrixXd::Zero(3, 2), 0, 3), tpgmm::InvalidInput);
+  EXPECT_THROW(tpgmm::frame_from_trajectory(Eigen::MatrixXd::Zero(3, 2), 0, 3),
+               tpgmm::InvalidInput);
 }
 
 // Every demonstration: sizes, smooth and finite; start/dustpan frames per A.1 with p2 the sample 3
@@ -70,13 +73,13 @@ void check_sweeping_like(const TaskSet& set, std::size_t n, std::size_t learn, i
     for (int j = 0; j < 3; ++j) EXPECT_TRUE(d.frames[static_cast<std::size_t>(j)].is_constant());
     expect_orthonormal(start.A, d.name + " start");
     expect_orthonormal(dustpan.A, d.name + " dustpan");
-    EXPECT_EQ(start.b, Eigen::VectorXd(d.y.row(0).transpose()));           // b = p1 (first sample)
-    EXPECT_EQ(dustpan.b, Eigen::VectorXd(d.y.row(T - 1).transpose()));     // b = p1 (last sample)
+    EXPECT_EQ(start.b, Eigen::VectorXd(d.y.row(0).transpose()));        // b = p1 (first sample)
+    EXPECT_EQ(dustpan.b, Eigen::VectorXd(d.y.row(T - 1).transpose()));  // b = p1 (last sample)
     const Eigen::VectorXd ds = (d.y.row(3) - d.y.row(0)).transpose();
     const Eigen::VectorXd dd = (d.y.row(T - 4) - d.y.row(T - 1)).transpose();
-    EXPECT_NEAR(start.A.col(1).dot(ds), 0.0, 1e-14) << d.name;   // v2 normal to p2 - p1
+    EXPECT_NEAR(start.A.col(1).dot(ds), 0.0, 1e-14) << d.name;  // v2 normal to p2 - p1
     EXPECT_NEAR(dustpan.A.col(1).dot(dd), 0.0, 1e-14) << d.name;
-    EXPECT_GT(start.A.col(0).dot(ds), 0.0) << d.name;            // v1 towards p2
+    EXPECT_GT(start.A.col(0).dot(ds), 0.0) << d.name;  // v1 towards p2
     EXPECT_GT(dustpan.A.col(0).dot(dd), 0.0) << d.name;
     EXPECT_EQ(object.A, Eigen::MatrixXd::Identity(2, 2)) << d.name;
     // The trajectory passes the object: its closest sample is within one step of it.
@@ -111,7 +114,8 @@ TEST(Tasks, GridObjectsOnASquare) {
   }
   for (const auto& d : set.select(set.learn)) {
     const Eigen::Vector2d o = d.frames[1].at(0).b;
-    EXPECT_TRUE((o.array() > lo.array() + 1e-9).all() && (o.array() < hi.array() - 1e-9).all()) << d.name;
+    EXPECT_TRUE((o.array() > lo.array() + 1e-9).all() && (o.array() < hi.array() - 1e-9).all())
+        << d.name;
   }
   int on_border = 0;
   for (const auto& d : set.select(set.add)) {
@@ -145,7 +149,8 @@ TEST(Tasks, SleeveFramesAsTable1AndEq20To21) {
       // Table 1: p2 is the elbow; v1 towards it, v2 normal to p2 - p1.
       const Eigen::Vector3d to_elbow = elbow.b.head(3) - f->b.head(3);
       EXPECT_NEAR(f->A.col(1).head(3).dot(to_elbow), 0.0, 1e-14);
-      EXPECT_NEAR((Eigen::Vector3d(f->A.col(0).head(3)) - to_elbow.normalized()).norm(), 0.0, 1e-14);
+      EXPECT_NEAR((Eigen::Vector3d(f->A.col(0).head(3)) - to_elbow.normalized()).norm(), 0.0,
+                  1e-14);
       EXPECT_NEAR(f->b.tail(4).norm(), 1.0, 1e-15);  // eq. 20: the recorded quaternion
     }
     // The state's quaternion is unit along the whole trajectory.
@@ -200,7 +205,8 @@ TEST(Tasks, DemonstrationsDifferInShapeAndSpeed) {
       for (std::size_t b = a + 1; b < ds.size(); ++b)
         min_speed_diff = std::min(min_speed_diff, (speed[a] - speed[b]).cwiseAbs().mean());
     EXPECT_GT(min_speed_diff, 0.02) << name << ": two demonstrations have the same speed profile";
-    for (const auto& v : speed) EXPECT_GT(v.maxCoeff() / v.minCoeff(), 1.3) << name << ": speed constant";
+    for (const auto& v : speed)
+      EXPECT_GT(v.maxCoeff() / v.minCoeff(), 1.3) << name << ": speed constant";
   }
   // Sweeping: the lateral deviation from the start-object chord differs between demonstrations.
   const TaskSet set = tpgmm::make_sweeping();
@@ -209,7 +215,8 @@ TEST(Tasks, DemonstrationsDifferInShapeAndSpeed) {
     const Eigen::Vector2d s = d.y.row(0), o = d.frames[1].at(0).b;
     const Eigen::Vector2d n = Eigen::Vector2d(-(o - s).y(), (o - s).x()).normalized();
     double dev = 0;
-    for (Eigen::Index k = 0; k < d.samples() / 3; ++k) dev += n.dot(Eigen::Vector2d(d.y.row(k)) - s);
+    for (Eigen::Index k = 0; k < d.samples() / 3; ++k)
+      dev += n.dot(Eigen::Vector2d(d.y.row(k)) - s);
     bulge.push_back(dev / static_cast<double>(d.samples() / 3) / (o - s).norm());
   }
   std::sort(bulge.begin(), bulge.end());
@@ -226,7 +233,8 @@ TEST(Experiment, SweepingTablesCompleteAndFinite) {
   EXPECT_EQ(r.K, 4);
   ASSERT_EQ(r.runs.size(), 5u);  // demo07, 08, 09, 10 alone, then together
   EXPECT_EQ(lines, 1 + 4 * 5 + 1);
-  const std::vector<std::string> methods = {"existing", "generative", "addition", "direct", "batch"};
+  const std::vector<std::string> methods = {"existing", "generative", "addition", "direct",
+                                            "batch"};
   for (const auto& run : r.runs) {
     ASSERT_EQ(run.methods.size(), methods.size()) << run.id;
     for (std::size_t m = 0; m < methods.size(); ++m) {
@@ -235,7 +243,8 @@ TEST(Experiment, SweepingTablesCompleteAndFinite) {
       EXPECT_FALSE(mr.failed) << run.id << " " << mr.method << ": " << mr.note;
       ASSERT_EQ(mr.errors.size(), 10u);
       for (const auto& e : mr.errors) {
-        EXPECT_TRUE(std::isfinite(e.error) && e.error > 0) << run.id << " " << mr.method << " " << e.name;
+        EXPECT_TRUE(std::isfinite(e.error) && e.error > 0)
+            << run.id << " " << mr.method << " " << e.name;
       }
       EXPECT_TRUE(std::isfinite(mr.seconds) && mr.seconds >= 0);
       EXPECT_EQ(mr.reproductions.size(), run.added.size() + 1);
@@ -244,7 +253,8 @@ TEST(Experiment, SweepingTablesCompleteAndFinite) {
   const auto summary = r.summary();
   EXPECT_EQ(summary.size(), 10u);
   for (const auto& s : summary) {
-    EXPECT_TRUE(std::isfinite(s.learned) && std::isfinite(s.added) && std::isfinite(s.seconds)) << s.method;
+    EXPECT_TRUE(std::isfinite(s.learned) && std::isfinite(s.added) && std::isfinite(s.seconds))
+        << s.method;
   }
   // The three formats hold every row.
   const std::string md = tpgmm::experiment_markdown(r);
@@ -276,8 +286,10 @@ TEST(Cli, GenerateAndExperimentExitCodes) {
   const auto demos = tpgmm::read_demonstrations(out);
   EXPECT_EQ(demos.size(), 11u);
   EXPECT_EQ(demos[0].dim(), 7);
-  EXPECT_EQ(WEXITSTATUS(std::system((cli + " generate nothing -o " + out + " 2>/dev/null").c_str())), 2);
-  EXPECT_EQ(WEXITSTATUS(std::system((cli + " experiment sweeping 2>/dev/null").c_str())), 2);  // no --out
+  EXPECT_EQ(
+      WEXITSTATUS(std::system((cli + " generate nothing -o " + out + " 2>/dev/null").c_str())), 2);
+  EXPECT_EQ(WEXITSTATUS(std::system((cli + " experiment sweeping 2>/dev/null").c_str())),
+            2);  // no --out
 }
 
 }  // namespace

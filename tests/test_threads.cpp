@@ -35,10 +35,10 @@ struct Case {
 
 // Everything one pass computes for one case.
 struct Result {
-  Eigen::MatrixXd mean_cov;                // reproduce(), covariance on: mean
-  std::vector<Eigen::MatrixXd> sigma;      // reproduce(), covariance on: sigma
-  Eigen::MatrixXd mean_only;               // reproduce(), covariance off, smooth 2 (fast path)
-  Eigen::MatrixXd reproducer_mean;         // Reproducer::at, one sample per row
+  Eigen::MatrixXd mean_cov;            // reproduce(), covariance on: mean
+  std::vector<Eigen::MatrixXd> sigma;  // reproduce(), covariance on: sigma
+  Eigen::MatrixXd mean_only;           // reproduce(), covariance off, smooth 2 (fast path)
+  Eigen::MatrixXd reproducer_mean;     // Reproducer::at, one sample per row
   std::vector<Eigen::MatrixXd> reproducer_sigma;
   bool operator==(const Result& o) const {
     return mean_cov == o.mean_cov && sigma == o.sigma && mean_only == o.mean_only &&
@@ -78,7 +78,8 @@ const Fixture& fixture() {
     }
     x.cases.push_back(std::move(moving));
     // Times outside the demonstrations' range (extrapolation) and denser than the data.
-    x.cases.push_back({"demo02-dense", x.demos[1].frames, Eigen::VectorXd::LinSpaced(1001, -0.5, 2.5)});
+    x.cases.push_back(
+        {"demo02-dense", x.demos[1].frames, Eigen::VectorXd::LinSpaced(1001, -0.5, 2.5)});
     return x;
   }();
   return f;
@@ -177,15 +178,18 @@ TEST(Threads, ConcurrentProductOfGaussiansEqualsSingleThread) {
   for (int th = 0; th < kThreads; ++th) {
     threads.emplace_back([&, th] {
       start.arrive_and_wait();
-      for (int k = 0; k < 200; ++k) out[static_cast<std::size_t>(th)] = product_of_gaussians(model, frames);
+      for (int k = 0; k < 200; ++k)
+        out[static_cast<std::size_t>(th)] = product_of_gaussians(model, frames);
     });
   }
   for (auto& t : threads) t.join();
   for (int th = 0; th < kThreads; ++th) {
     ASSERT_EQ(out[static_cast<std::size_t>(th)].size(), reference.size());
     for (std::size_t i = 0; i < reference.size(); ++i) {
-      EXPECT_TRUE(out[static_cast<std::size_t>(th)][i].mu == reference[i].mu) << "thread " << th << " component " << i;
-      EXPECT_TRUE(out[static_cast<std::size_t>(th)][i].sigma == reference[i].sigma) << "thread " << th << " component " << i;
+      EXPECT_TRUE(out[static_cast<std::size_t>(th)][i].mu == reference[i].mu)
+          << "thread " << th << " component " << i;
+      EXPECT_TRUE(out[static_cast<std::size_t>(th)][i].sigma == reference[i].sigma)
+          << "thread " << th << " component " << i;
     }
   }
 }

@@ -15,7 +15,9 @@
 
 namespace tpgmm::test {
 
-inline std::string shared_data(const std::string& rel) { return std::string(TPGMM_SHARED_DATA) + "/" + rel; }
+inline std::string shared_data(const std::string& rel) {
+  return std::string(TPGMM_SHARED_DATA) + "/" + rel;
+}
 
 inline nlohmann::json load_json(const std::string& path) {
   std::ifstream in(path);
@@ -34,7 +36,8 @@ inline Eigen::MatrixXd mat(const nlohmann::json& j) {
   const auto c = r ? static_cast<Eigen::Index>(j[0].size()) : 0;
   Eigen::MatrixXd m(r, c);
   for (Eigen::Index a = 0; a < r; ++a)
-    for (Eigen::Index b = 0; b < c; ++b) m(a, b) = j[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)].get<double>();
+    for (Eigen::Index b = 0; b < c; ++b)
+      m(a, b) = j[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)].get<double>();
   return m;
 }
 
@@ -69,14 +72,18 @@ inline ::testing::AssertionResult matrix_near(const char* ea, const char* eb, co
   const double d = a.size() ? (a - b).cwiseAbs().maxCoeff() : 0.0;
   if (d <= tol && a.allFinite() == b.allFinite()) return ::testing::AssertionSuccess();
   Eigen::IOFormat f(Eigen::FullPrecision, 0, ", ", "\n", "[", "]");
-  return ::testing::AssertionFailure() << "max |" << ea << " - " << eb << "| = " << d << " > " << etol
-                                       << " = " << tol << "\n" << ea << " =\n" << a.format(f)
-                                       << "\n" << eb << " =\n" << b.format(f);
+  return ::testing::AssertionFailure()
+         << "max |" << ea << " - " << eb << "| = " << d << " > " << etol << " = " << tol << "\n"
+         << ea << " =\n"
+         << a.format(f) << "\n"
+         << eb << " =\n"
+         << b.format(f);
 }
 
 #define EXPECT_MATRIX_NEAR(a, b, tol) EXPECT_PRED_FORMAT3(::tpgmm::test::matrix_near, a, b, tol)
 
-/// Runs the tpgmm CLI with `args` (a shell-quoted string); returns the exit code, stdout and stderr.
+/// Runs the tpgmm CLI with `args` (a shell-quoted string); returns the exit code, stdout and
+/// stderr.
 struct CliResult {
   int code = -1;
   std::string out, err;
@@ -91,7 +98,8 @@ inline std::string read_all(const std::string& path) {
 
 inline CliResult run_cli(const std::string& args, const std::string& tag = "cli") {
   const std::string base = ::testing::TempDir() + "/tpgmm_" + tag;
-  const std::string cmd = std::string(TPGMM_CLI) + " " + args + " >" + base + ".out 2>" + base + ".err";
+  const std::string cmd =
+      std::string(TPGMM_CLI) + " " + args + " >" + base + ".out 2>" + base + ".err";
   const int status = std::system(cmd.c_str());
   CliResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -22,12 +22,12 @@
 namespace tpgmm {
 
 struct ExperimentOptions {
-  std::uint64_t seed = 1;   ///< of the task generator
-  int samples = 200;        ///< T of the generated demonstrations
-  Eigen::Index K = 0;       ///< 0: the experiment's own (4 as the paper; 3 for pbdlib)
-  double reg = 1e-4;        ///< EM regularisation of every fit
-  int smooth = 2;           ///< moving average of every reproduction that is measured (paper §5)
-  std::string pbdlib_demos; ///< the pbdlib demonstrations file (experiment "pbdlib")
+  std::uint64_t seed = 1;    ///< of the task generator
+  int samples = 200;         ///< T of the generated demonstrations
+  Eigen::Index K = 0;        ///< 0: the experiment's own (4 as the paper; 3 for pbdlib)
+  double reg = 1e-4;         ///< EM regularisation of every fit
+  int smooth = 2;            ///< moving average of every reproduction that is measured (paper §5)
+  std::string pbdlib_demos;  ///< the pbdlib demonstrations file (experiment "pbdlib")
   ModelAdditionOptions addition;
   GenerativeOptions generative;
   DirectUpdateOptions direct;
@@ -57,9 +57,9 @@ struct MethodSummary {
   std::string scenario;  ///< "one at a time" or "all together"
   std::string method;
   int runs = 0;
-  double learned = 0.0;  ///< mean eq. 17 error on the learned demonstrations
-  double added = 0.0;    ///< mean eq. 17 error on the added demonstrations
-  double seconds = 0.0;  ///< mean time per run
+  double learned = 0.0;            ///< mean eq. 17 error on the learned demonstrations
+  double added = 0.0;              ///< mean eq. 17 error on the added demonstrations
+  double seconds = 0.0;            ///< mean time per run
   double vs_existing_added = 0.0;  ///< (added - existing's added) / existing's added
   double vs_batch_learned = 0.0;   ///< (learned - batch's learned) / batch's learned
 };

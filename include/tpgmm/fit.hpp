@@ -35,10 +35,10 @@ Model initialise(const LocalData& data, Eigen::Index K, const InitOptions& optio
 
 struct FitOptions {
   Eigen::Index K = 3;
-  double reg = 1e-4;  ///< added to every covariance in each M-step (pbdlib's diagRegFact)
-  int min_iter = 5;   ///< the reference's nbMinSteps
-  int max_iter = 100; ///< the reference's nbMaxSteps (its rule makes at most max_iter - 1 steps)
-  double tol = 1e-5;  ///< stop when the mean log-likelihood improves by less than this
+  double reg = 1e-4;   ///< added to every covariance in each M-step (pbdlib's diagRegFact)
+  int min_iter = 5;    ///< the reference's nbMinSteps
+  int max_iter = 100;  ///< the reference's nbMaxSteps (its rule makes at most max_iter - 1 steps)
+  double tol = 1e-5;   ///< stop when the mean log-likelihood improves by less than this
   InitOptions init;
   /// Throws InvalidInput naming the bad option.
   void validate() const;
@@ -76,8 +76,8 @@ FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options
 /// Mean log-likelihood per sample, (1/N) sum_n log sum_i pi_i prod_j N(X_j[n] | ...).
 double mean_log_likelihood(const LocalData& data, const Model& model);
 
-/// Responsibilities h (N × K, one sample per row) of the model for the data (E-step, eq. 15); returns the mean
-/// log-likelihood per sample.
+/// Responsibilities h (N × K, one sample per row) of the model for the data (E-step, eq. 15);
+/// returns the mean log-likelihood per sample.
 double responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h);
 
 }  // namespace tpgmm

@@ -16,9 +16,9 @@ namespace tpgmm {
 
 /// What an addition did, for printing and for the experiments' tables.
 struct AddReport {
-  std::string method;       ///< "generative", "addition" or "direct"
+  std::string method;  ///< "generative", "addition" or "direct"
   int demos_added = 0;
-  double seconds = 0.0;     ///< wall time of the whole addition
+  double seconds = 0.0;  ///< wall time of the whole addition
   // EM-based techniques (generative, direct): the report of the final EM.
   FitReport em;
   // Model addition: eq. 13 at w0 and at the optimum, evaluations, whether the optimiser stopped by
@@ -39,9 +39,9 @@ struct AddResult {
 /// time samples (GMR, then the moving average), append the new ones (eq. 3), time-based init on
 /// the union, tensor EM. Needs memory.demos.
 struct GenerativeOptions {
-  int smooth = 2;                ///< moving-average window of the replayed trajectories (paper: 2)
-  std::optional<double> reg;     ///< EM regularisation; default: the skill's
-  FitOptions em;                 ///< stopping rule and init of the refit (K is the skill's)
+  int smooth = 2;             ///< moving-average window of the replayed trajectories (paper: 2)
+  std::optional<double> reg;  ///< EM regularisation; default: the skill's
+  FitOptions em;              ///< stopping rule and init of the refit (K is the skill's)
   void validate() const;
 };
 AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& new_demos,
@@ -67,15 +67,15 @@ using AdditionProgress = std::function<void(int evaluations, double best, double
 /// reproductions of the remembered demonstrations and the new demonstrations themselves) and the
 /// simplified model's reproductions with the same frames. Needs memory.demos.
 struct ModelAdditionOptions {
-  double f1 = 0.5;                      ///< weight of the existing model (paper: 0.5)
-  double w0 = 0.45;                     ///< initial mixing matrix w0 [I; I] (eq. 12)
+  double f1 = 0.5;   ///< weight of the existing model (paper: 0.5)
+  double w0 = 0.45;  ///< initial mixing matrix w0 [I; I] (eq. 12)
   Optimizer optimizer = Optimizer::Lbfgs;
-  int max_evaluations = 20000;          ///< budget; when it runs out the best point is returned
-  double ftol_rel = 1e-8;               ///< stop when eq. 13 changes by less than this (relative)
+  int max_evaluations = 20000;  ///< budget; when it runs out the best point is returned
+  double ftol_rel = 1e-8;       ///< stop when eq. 13 changes by less than this (relative)
   double xtol_rel = 1e-6;
-  std::optional<double> reg;            ///< EM regularisation of the new-demonstration model
-  FitOptions em;                        ///< the new-demonstration model's EM (K is the skill's)
-  AdditionProgress progress;            ///< called about twice a second after the first second
+  std::optional<double> reg;  ///< EM regularisation of the new-demonstration model
+  FitOptions em;              ///< the new-demonstration model's EM (K is the skill's)
+  AdditionProgress progress;  ///< called about twice a second after the first second
   void validate() const;
 };
 AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,

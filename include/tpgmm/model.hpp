@@ -8,8 +8,8 @@
 namespace tpgmm {
 
 /// Priors pi[K]; per frame j and component i a mean mu(j, i) (1+D) and covariance sigma(j, i)
-/// ((1+D) × (1+D)), both in the local coordinates of frame j (the paper's Z^mu_{i,j}, Z^Sigma_{i,j}).
-/// A plain copyable value; algorithms are free functions over it.
+/// ((1+D) × (1+D)), both in the local coordinates of frame j (the paper's Z^mu_{i,j},
+/// Z^Sigma_{i,j}). A plain copyable value; algorithms are free functions over it.
 class Model {
  public:
   Model() = default;

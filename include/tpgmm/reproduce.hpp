@@ -42,14 +42,16 @@ void gmr(const Eigen::VectorXd& priors, const std::vector<Gaussian>& components,
 /// Reproduces y at times t (T) for task parameters `frames` (P tracks, constant or T samples):
 /// products once when every track is constant, per sample otherwise; then GMR; then the filter.
 Trajectory reproduce(const Model& model, const TaskParameters& frames,
-                     const Eigen::Ref<const Eigen::VectorXd>& t, const ReproduceOptions& options = {});
+                     const Eigen::Ref<const Eigen::VectorXd>& t,
+                     const ReproduceOptions& options = {});
 
 /// Causal moving average over `window` samples, shortened at the start:
 /// out(k) = mean of y(max(0, k-window+1) .. k). y is T × D, one sample per row; window 1 = copy.
 Eigen::MatrixXd moving_average(const Eigen::Ref<const Eigen::MatrixXd>& y, int window);
 
 /// A const model plus the workspace of repeated reproduction, for control loops: no allocation
-/// after construction when the frames are constant, and one Reproducer per thread can share a model.
+/// after construction when the frames are constant, and one Reproducer per thread can share a
+/// model.
 class Reproducer {
  public:
   explicit Reproducer(const Model& model);
