@@ -548,8 +548,8 @@ FitReport parse_fit(const json& j, const std::string& where) {
   // Stored in an int: a larger count would come back negative and the rewritten file be rejected.
   if (it < 0 || it > std::numeric_limits<int>::max()) {
     fail(where + ".iterations", "must be between 0 and " +
-                                    std::to_string(std::numeric_limits<int>::max()) +
-                                    " (got " + std::to_string(it) + ")");
+                                    std::to_string(std::numeric_limits<int>::max()) + " (got " +
+                                    std::to_string(it) + ")");
   }
   r.iterations = static_cast<int>(it);
   const json& c = field(j, "converged", where);

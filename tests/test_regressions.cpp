@@ -109,8 +109,8 @@ TEST(ReaderRegressions, EmptyRowsCannotReserveRowsTimesDim) {
 TEST(ReaderRegressions, FitIterationsBeyondIntAreRejectedNotWrapped) {
   FitOptions o;
   o.K = 3;
-  const std::string skill_json =
-      skill_to_json(fit_skill(read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json")), o));
+  const std::string skill_json = skill_to_json(
+      fit_skill(read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json")), o));
   auto with_iterations = [&](const std::string& value) {
     std::string text = skill_json;
     const auto at = text.find("\"iterations\": ");
@@ -123,8 +123,10 @@ TEST(ReaderRegressions, FitIterationsBeyondIntAreRejectedNotWrapped) {
       parse_skill(with_iterations(v), "s.json");
       ADD_FAILURE() << "iterations " << v << " accepted";
     } catch (const InvalidInput& e) {
-      EXPECT_NE(std::string(e.what()).find("s.json: fit.iterations: must be between 0 and 2147483647 (got"),
-                std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(
+                    "s.json: fit.iterations: must be between 0 and 2147483647 (got"),
+                std::string::npos)
+          << e.what();
     }
   }
   // The largest int is accepted and survives a write and a read unchanged.
