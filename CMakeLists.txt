@@ -78,7 +78,19 @@ target_compile_features(tpgmm PUBLIC cxx_std_20)
 set_target_properties(tpgmm PROPERTIES EXPORT_NAME tpgmm VERSION ${PROJECT_VERSION})
 tpgmm_warnings(tpgmm)
 
-add_executable(tpgmm_cli apps/tpgmm.cpp)
+# The tool: one source per subcommand (apps/cmd_*.cpp); fuzz/ compiles the same list in process.
+set(TPGMM_CLI_SOURCES
+  apps/main.cpp
+  apps/cli.cpp
+  apps/cmd_fit.cpp
+  apps/cmd_add.cpp
+  apps/cmd_reproduce.cpp
+  apps/cmd_evaluate.cpp
+  apps/cmd_info.cpp
+  apps/cmd_generate.cpp
+  apps/cmd_experiment.cpp)
+list(TRANSFORM TPGMM_CLI_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+add_executable(tpgmm_cli ${TPGMM_CLI_SOURCES})
 set_target_properties(tpgmm_cli PROPERTIES OUTPUT_NAME tpgmm)
 target_link_libraries(tpgmm_cli PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json)
 tpgmm_warnings(tpgmm_cli)
@@ -89,6 +101,11 @@ install(TARGETS tpgmm EXPORT tpgmmTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS tpgmm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/tpgmm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# What the tool finds beside itself (apps/cli.hpp find_resource): the shipped data and the figure
+# script, under <prefix>/share/tpgmm.
+install(DIRECTORY data DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm)
+install(FILES experiments/plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm/experiments)
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/tpgmm)
 install(EXPORT tpgmmTargets NAMESPACE tpgmm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tpgmm)
 configure_package_config_file(cmake/tpgmmConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/tpgmmConfig.cmake

@@ -1,7 +1,7 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_core bench_core.cpp)
 target_link_libraries(bench_core PRIVATE tpgmm benchmark::benchmark)
-target_compile_definitions(bench_core PRIVATE TPGMM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+target_compile_definitions(bench_core PRIVATE TPGMM_DATA="${PROJECT_SOURCE_DIR}/data")
 tpgmm_warnings(bench_core)
 
 add_executable(bench_incremental bench_incremental.cpp)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Learn a skill from three demonstrations, add a fourth without the old data, plot both.
 
-The shared pbdlib demo_TPGMR01 demonstrations (4 trajectories in 2-D, each with 2 frames) are
+The pbdlib demo_TPGMR01 demonstrations (4 trajectories in 2-D, each with 2 frames) are
 split: a TP-GMM with K = 3 is learned from demo01-03, then demo04 is added by one of the paper's
 incremental techniques (default: model addition, §4.2), which never sees the old trajectories,
 only the skill's memory of their frames and times. The figure shows the demonstrations with
@@ -25,7 +25,7 @@ import tpgmm
 import tpgmm.plot
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_DATA = Path(os.environ.get("TPGMM_SHARED_DATA", HERE.parents[1] / "shared" / "data"))
+DEFAULT_DATA = Path(os.environ.get("TPGMM_DATA", HERE.parent / "data"))
 
 ADD = {
     "addition": tpgmm.add_by_model_addition,

@@ -14,7 +14,7 @@ tpgmm_fuzzer(fuzz_demonstrations fuzz_demonstrations.cpp)
 tpgmm_fuzzer(fuzz_skill fuzz_skill.cpp)
 
 # The tool's own source, with its main renamed so the fuzz target can call it in process.
-add_library(tpgmm_cli_fuzz OBJECT ${PROJECT_SOURCE_DIR}/apps/tpgmm.cpp)
+add_library(tpgmm_cli_fuzz OBJECT ${TPGMM_CLI_SOURCES})
 target_compile_definitions(tpgmm_cli_fuzz PRIVATE main=tpgmm_cli_main)
 target_link_libraries(tpgmm_cli_fuzz PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json)
 tpgmm_warnings(tpgmm_cli_fuzz)

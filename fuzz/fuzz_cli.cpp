@@ -1,4 +1,4 @@
-// libFuzzer target: the tool's argument handling, in process. apps/tpgmm.cpp is compiled for this
+// libFuzzer target: the tool's argument handling, in process. apps/main.cpp is compiled for this
 // target only with -Dmain=tpgmm_cli_main; each input is split at '\n' into at most 24 arguments
 // and run as `tpgmm ARGS...` with a private scratch directory as its working directory, holding
 // small valid files:

@@ -55,8 +55,8 @@ install(TARGETS _tpgmm LIBRARY DESTINATION ${TPGMM_PYTHON_INSTALL_DIR}/tpgmm)
 install(FILES ${TPGMM_PYTHON_SOURCES} DESTINATION ${TPGMM_PYTHON_INSTALL_DIR}/tpgmm)
 
 if(TPGMM_BUILD_TESTS)
-  set(TPGMM_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
-      "The shared pbdlib demonstrations and golden reference files")
+  set(TPGMM_DATA "${PROJECT_SOURCE_DIR}/data" CACHE PATH
+      "The pbdlib demonstrations and golden reference files (data/ of the source tree)")
   # tests/python/conftest.py describes the environment; TPGMM_BUILD_DIR and TPGMM_CMAKE let
   # test_install.py try the documented install. -p no:cacheprovider and
   # PYTHONDONTWRITEBYTECODE keep the source tree clean.
@@ -65,5 +65,5 @@ if(TPGMM_BUILD_TESTS)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(python_pytest PROPERTIES
     TIMEOUT 900
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>;TPGMM_SHARED_DATA=${TPGMM_SHARED_DATA};TPGMM_BUILD_DIR=${CMAKE_BINARY_DIR};TPGMM_CMAKE=${CMAKE_COMMAND};PYTHONDONTWRITEBYTECODE=1")
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>;TPGMM_DATA=${TPGMM_DATA};TPGMM_BUILD_DIR=${CMAKE_BINARY_DIR};TPGMM_CMAKE=${CMAKE_COMMAND};PYTHONDONTWRITEBYTECODE=1")
 endif()

@@ -57,7 +57,7 @@ std::vector<Demonstration> read_pbdlib(const std::string& path) {
   if (path.empty()) throw InvalidInput("experiment pbdlib: no demonstrations file given");
   if (!std::filesystem::exists(path)) {
     throw InvalidInput("experiment pbdlib: " + path +
-                       " does not exist (give the shared data with --data)");
+                       " does not exist (give the pbdlib demonstrations with --data)");
   }
   return read_demonstrations(path);
 }

@@ -1,8 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-set(TPGMM_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
-    "The shared pbdlib demonstrations and golden reference files")
+set(TPGMM_DATA "${PROJECT_SOURCE_DIR}/data" CACHE PATH
+    "The pbdlib demonstrations and golden reference files (data/ of the source tree)")
 
 # One executable per area; each links the library and reads the shared data directly.
 # NO_CLI: the test does not run the tool, so it need not wait for it (build-tsan builds only
@@ -12,7 +12,7 @@ function(tpgmm_test name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE tpgmm GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE
-    TPGMM_SHARED_DATA="${TPGMM_SHARED_DATA}"
+    TPGMM_DATA="${TPGMM_DATA}"
     TPGMM_CLI="$<TARGET_FILE:tpgmm_cli>")
   tpgmm_warnings(${name})
   if(NOT arg_NO_CLI)
@@ -36,7 +36,7 @@ tpgmm_test(test_regressions)
 # prefix, then a separate project (tests/consumer) that does find_package(tpgmm CONFIG REQUIRED)
 # against that prefix is configured, built and run.
 set(consumer_args --cmake ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR}
-    --work ${CMAKE_CURRENT_BINARY_DIR}/consumer --demos ${TPGMM_SHARED_DATA}/pbdlib-tpgmm01/demos.json
+    --work ${CMAKE_CURRENT_BINARY_DIR}/consumer --demos ${TPGMM_DATA}/pbdlib-tpgmm01/demos.json
     --generator ${CMAKE_GENERATOR} --cxx ${CMAKE_CXX_COMPILER})
 if(TPGMM_SANITIZE)
   list(APPEND consumer_args --sanitize ${TPGMM_SANITIZE})

@@ -23,11 +23,11 @@ namespace {
 using json = nlohmann::ordered_json;
 using test::CliResult;
 using test::read_all;
-using test::shared_data;
+using test::data_path;
 using test::write_text;
 
 const std::string& demos_path() {
-  static const std::string path = shared_data("pbdlib-tpgmm01/demos.json");
+  static const std::string path = data_path("pbdlib-tpgmm01/demos.json");
   return path;
 }
 

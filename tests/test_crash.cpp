@@ -100,7 +100,7 @@ struct Scenario {
 Scenario make_scenario() {
   Scenario s;
   s.dir = test_dir();
-  const auto demos = read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json"));
+  const auto demos = read_demonstrations(test::data_path("pbdlib-tpgmm01/demos.json"));
   const std::vector<Demonstration> learn(demos.begin(), demos.begin() + 3);
   const std::vector<Demonstration> add(demos.begin() + 3, demos.end());
   FitOptions o;
@@ -239,7 +239,7 @@ TEST(CrashSafety, AFailedAddLeavesTheSkillAndNoTemporaryFile) {
   // An add that fails (here: demo01 is already in the skill's memory) exits 2, leaves SKILL
   // byte-identical and creates no temporary file.
   const Scenario s = make_scenario();
-  const auto demos = read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json"));
+  const auto demos = read_demonstrations(test::data_path("pbdlib-tpgmm01/demos.json"));
   const std::string dup = (s.dir / "dup.json").string();
   write_demonstrations(dup, {demos.front()});
   const auto r = test::run_cli("add " + s.skill + " " + dup + " --method addition -o " + s.skill,

@@ -1,6 +1,6 @@
 // Golden tests against the reference implementation's own numbers (pbdlib-matlab's tensor EM under
-// Octave), in ../shared/data/*/reference*.json. How each file was produced, and the reference's
-// quirks (time scale, open last init bin, stop rule), are in ../shared/data/README.md.
+// Octave), in data/*/reference*.json. How each file was produced, and the reference's
+// quirks (time scale, open last init bin, stop rule), are in data/README.md.
 
 #include <gtest/gtest.h>
 
@@ -22,7 +22,7 @@ struct Case {
 
 // The reference of pbdlib-tpgmr01 was fitted on t * 0.1 (IEEE multiplication, as demo_TPGMR01).
 std::vector<Demonstration> load_demos(const Case& c) {
-  auto demos = read_demonstrations(shared_data(c.folder + "/demos.json"));
+  auto demos = read_demonstrations(data_path(c.folder + "/demos.json"));
   if (c.time_scale != 1.0)
     for (auto& d : demos) d.t = d.t * c.time_scale;
   return demos;
@@ -43,7 +43,7 @@ FitOptions reference_options(const nlohmann::json& ref) {
 class Golden : public ::testing::TestWithParam<Case> {
  protected:
   void SetUp() override {
-    ref = load_json(shared_data(GetParam().folder + "/" + GetParam().reference));
+    ref = load_json(data_path(GetParam().folder + "/" + GetParam().reference));
     demos = load_demos(GetParam());
     data = to_local(demos);
     options = reference_options(ref);
@@ -201,8 +201,8 @@ INSTANTIATE_TEST_SUITE_P(Pbdlib, Golden,
 // The CLI end to end: `tpgmm fit --open-last-bin` then `tpgmm evaluate --format json` prints the
 // reference's errors (pbdlib-tpgmm01 needs no time scaling).
 TEST(GoldenCli, FitThenEvaluateMatchesReference) {
-  const auto ref = load_json(shared_data("pbdlib-tpgmm01/reference.json"));
-  const std::string demos = shared_data("pbdlib-tpgmm01/demos.json");
+  const auto ref = load_json(data_path("pbdlib-tpgmm01/reference.json"));
+  const std::string demos = data_path("pbdlib-tpgmm01/demos.json");
   const std::string skill = ::testing::TempDir() + "/golden_cli_skill.json";
   const auto f = run_cli("fit " + demos + " -k 3 --open-last-bin -o " + skill, "golden_fit");
   ASSERT_EQ(f.code, 0) << f.err;

@@ -63,7 +63,7 @@ const std::vector<Method> kMethods = {Method::Generative, Method::Addition, Meth
 // pbdlib demos 1-3 learned, demo 4 added: every technique lowers demo 4's eq. 17 error below the
 // existing skill's. The numbers, with the batch fit of all four, go to the test output.
 TEST(IncrementalRealData, EachTechniqueLowersTheErrorOnTheAddedDemo) {
-  const auto all = read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
   const std::vector<Demonstration> old(all.begin(), all.begin() + 3),
       added(all.begin() + 3, all.end());
   const Skill skill = fit_skill(old, k_options(3));
@@ -225,7 +225,7 @@ TEST(ModelAddition, ExactGradientMatchesFiniteDifferences) {
                 static_cast<unsigned>(seed), e);
     EXPECT_LT(e, 1e-5);
   }
-  const auto all = read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
   const Skill real = fit_skill({all.begin(), all.begin() + 3}, k_options(3));
   const double e = detail::eq13_gradient_error(real, {all.begin() + 3, all.end()}, 4);
   std::printf("eq. 13 gradient, pbdlib: max error %.3g\n", e);
@@ -318,7 +318,7 @@ TEST(DirectUpdate, SampleCountBookkeeping) {
 // ---- the tool ---------------------------------------------------------------------------------
 
 TEST(AddCli, NeverChangesItsInputAndReplacesInPlaceAtomically) {
-  const auto all = read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
   const std::string dir = ::testing::TempDir();
   write_demonstrations(dir + "/cli_old.json", {all.begin(), all.begin() + 3});
   write_demonstrations(dir + "/cli_new.json", {all.begin() + 3, all.end()});

@@ -44,7 +44,7 @@ struct Data {
 
 // pbdlib-tpgmm01: demo01-03 learned, demo04 added (D = 2, P = 2, T = 200).
 Data pbdlib() {
-  static const Demos all = read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json"));
+  static const Demos all = read_demonstrations(test::data_path("pbdlib-tpgmm01/demos.json"));
   return {Demos(all.begin(), all.begin() + 3), Demos(all.begin() + 3, all.end()), 3};
 }
 

@@ -28,10 +28,10 @@ namespace tpgmm {
 namespace {
 
 using test::load_json;
-using test::shared_data;
+using test::data_path;
 
 std::vector<Demonstration> tpgmm01() {
-  return read_demonstrations(shared_data("pbdlib-tpgmm01/demos.json"));
+  return read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
 }
 
 // A small portable generator for the random test inputs (fixed seeds, same numbers everywhere).
@@ -499,11 +499,11 @@ TEST(MeanEuclideanError, HandComputedThreeFourFive) {
 // ---- 9. time-based initialisation bins -------------------------------------------------------
 
 TEST(TimeBasedInit, BinCountsMatchTheReference) {
-  const auto ref = load_json(shared_data("pbdlib-tpgmr01/reference-k4-reg1e-8.json"));
+  const auto ref = load_json(data_path("pbdlib-tpgmr01/reference-k4-reg1e-8.json"));
   const auto& settings = ref["settings"];
   const auto K = settings["nbStates"].get<Eigen::Index>();
   const double scale = settings["time_scale"].get<double>();
-  auto demos = read_demonstrations(shared_data("pbdlib-tpgmr01/demos.json"));
+  auto demos = read_demonstrations(data_path("pbdlib-tpgmr01/demos.json"));
   for (auto& d : demos) {
     for (Eigen::Index k = 0; k < d.samples(); ++k) d.t[k] = d.t[k] * scale;  // IEEE t * 0.1
   }

@@ -110,7 +110,7 @@ TEST(ReaderRegressions, FitIterationsBeyondIntAreRejectedNotWrapped) {
   FitOptions o;
   o.K = 3;
   const std::string skill_json = skill_to_json(
-      fit_skill(read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json")), o));
+      fit_skill(read_demonstrations(test::data_path("pbdlib-tpgmm01/demos.json")), o));
   auto with_iterations = [&](const std::string& value) {
     std::string text = skill_json;
     const auto at = text.find("\"iterations\": ");

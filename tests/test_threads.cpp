@@ -55,7 +55,7 @@ struct Fixture {
 const Fixture& fixture() {
   static const Fixture f = [] {
     Fixture x;
-    x.demos = read_demonstrations(test::shared_data("pbdlib-tpgmm01/demos.json"));
+    x.demos = read_demonstrations(test::data_path("pbdlib-tpgmm01/demos.json"));
     FitOptions o;
     o.K = 3;
     x.skill = fit_skill(x.demos, o);

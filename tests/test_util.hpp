@@ -1,5 +1,5 @@
 #pragma once
-// Shared helpers of the test suite: matrix assertions that print both sides, the shared data
+// Shared helpers of the test suite: matrix assertions that print both sides, the data/ folder
 // location, the reference files and running the CLI.
 
 #include <gtest/gtest.h>
@@ -15,8 +15,8 @@
 
 namespace tpgmm::test {
 
-inline std::string shared_data(const std::string& rel) {
-  return std::string(TPGMM_SHARED_DATA) + "/" + rel;
+inline std::string data_path(const std::string& rel) {
+  return std::string(TPGMM_DATA) + "/" + rel;
 }
 
 inline nlohmann::json load_json(const std::string& path) {

@@ -1,7 +1,7 @@
 """Shared fixtures of the Python tests.
 
 ctest (python/CMakeLists.txt) runs them with PYTHONPATH=<build>/python, TPGMM_CLI=<the tpgmm
-tool of the same build> and TPGMM_SHARED_DATA=<the shared pbdlib data>. Run by hand:
+tool of the same build> and TPGMM_DATA=<the data/ folder of the source tree>. Run by hand:
 
     PYTHONPATH=build/python TPGMM_CLI=build/tpgmm /usr/bin/python3 -m pytest -q tests/python
 """
@@ -20,28 +20,28 @@ import tpgmm
 REPO = Path(__file__).resolve().parents[2]
 
 
-def _shared_data() -> Path:
-    path = Path(os.environ.get("TPGMM_SHARED_DATA", REPO.parent / "shared" / "data"))
+def _data_dir() -> Path:
+    path = Path(os.environ.get("TPGMM_DATA", REPO / "data"))
     if not (path / "pbdlib-tpgmm01" / "demos.json").is_file():
-        pytest.exit(f"shared data not found at {path} (set TPGMM_SHARED_DATA)", returncode=2)
+        pytest.exit(f"pbdlib data not found at {path} (set TPGMM_DATA)", returncode=2)
     return path
 
 
 @pytest.fixture(scope="session")
-def shared_data() -> Path:
-    return _shared_data()
+def data_dir() -> Path:
+    return _data_dir()
 
 
 @pytest.fixture(scope="session")
-def tpgmm01(shared_data) -> Path:
+def tpgmm01(data_dir) -> Path:
     """pbdlib-tpgmm01: 4 demos x 200 samples, D = 2, P = 2, time as stored, reference K = 3."""
-    return shared_data / "pbdlib-tpgmm01"
+    return data_dir / "pbdlib-tpgmm01"
 
 
 @pytest.fixture(scope="session")
-def tpgmr01(shared_data) -> Path:
+def tpgmr01(data_dir) -> Path:
     """pbdlib-tpgmr01: the same four trajectories rounded to 8 digits (demo_TPGMR01)."""
-    return shared_data / "pbdlib-tpgmr01"
+    return data_dir / "pbdlib-tpgmr01"
 
 
 @pytest.fixture(scope="session")

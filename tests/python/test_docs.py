@@ -7,17 +7,17 @@ import re
 from conftest import REPO
 
 
-def test_the_tour_in_the_docs_runs(tmp_path, shared_data, monkeypatch):
+def test_the_tour_in_the_docs_runs(tmp_path, data_dir, monkeypatch):
     text = (REPO / "docs" / "PYTHON.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert len(blocks) == 2
-    # The tour reads the shared data relative to the checkout and the blocks write skill.json
+    # The tour reads data/ relative to the repository root and the blocks write skill.json
     # and sweeping.json in the current directory: run them in a temporary one, in order; they
     # share one namespace.
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
     for block in blocks:
-        code = block.replace('"../shared/data/', f'"{shared_data}/')
+        code = block.replace('"data/', f'"{data_dir}/')
         exec(compile(code, "docs/PYTHON.md", "exec"), namespace)
     assert (tmp_path / "skill.json").is_file()
     assert (tmp_path / "sweeping.json").is_file()

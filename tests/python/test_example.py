@@ -11,9 +11,9 @@ from conftest import REPO
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-def test_learn_and_add_writes_its_figure(tmp_path, shared_data):
+def test_learn_and_add_writes_its_figure(tmp_path, data_dir):
     out = tmp_path / "fig" / "learn_and_add.png"  # the directory is created by the example
-    env = dict(os.environ, TPGMM_SHARED_DATA=str(shared_data))
+    env = dict(os.environ, TPGMM_DATA=str(data_dir))
     result = subprocess.run(
         [sys.executable, str(REPO / "examples" / "learn_and_add.py"), "--out", str(out)],
         capture_output=True, text=True, env=env, timeout=300)

@@ -1,0 +1,52 @@
+#include <iostream>
+
+#include "cli.hpp"
+#include "tpgmm/io.hpp"
+#include "tpgmm/reproduce.hpp"
+
+namespace tpgmm::cli {
+namespace {
+
+struct ReproArgs {
+  std::string skill, demos, out, format = "table";
+  int smooth = 1;
+};
+
+int run_reproduce(const ReproArgs& a) {
+  const auto skill = tpgmm::read_skill(a.skill);
+  const auto demos = tpgmm::read_demonstrations(a.demos);
+  check_compatible(skill, demos, a.skill, a.demos);
+  tpgmm::ReproduceOptions o;
+  o.smooth = a.smooth;
+  std::vector<std::string> names;
+  std::vector<tpgmm::Trajectory> trajs;
+  for (const auto& d : demos) {
+    names.push_back(d.name);
+    trajs.push_back(tpgmm::reproduce(skill.model, d.frames, d.t, o));
+  }
+  tpgmm::write_trajectories(a.out, names, trajs);
+  std::cout << "reproduce: " << trajs.size() << " trajectories -> " << a.out << "\n";
+  return 0;
+}
+
+}  // namespace
+
+Command add_reproduce_command(CLI::App& app) {
+  auto a = std::make_shared<ReproArgs>();
+  auto* repro = app.add_subcommand(
+      "reproduce",
+      "Reproduce one trajectory (mean and covariance) per demonstration's frames and times");
+  repro->add_option("SKILL", a->skill, "skill file")->required();
+  repro->add_option("DEMOS", a->demos, "demonstrations whose frames and time samples to use")
+      ->required();
+  repro
+      ->add_option("--smooth", a->smooth,
+                   "moving-average window on the mean (1 = none; the paper uses 2)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  repro->add_option("-o,--output", a->out, "trajectories file to write (tpgmm.trajectories JSON)")
+      ->required();
+  return {repro, [a] { return run_reproduce(*a); }};
+}
+
+}  // namespace tpgmm::cli

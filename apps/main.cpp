@@ -1,0 +1,66 @@
+// The `tpgmm` command-line tool (docs/FORMATS.md, the README): one file per subcommand
+// (cmd_*.cpp); this file parses the command line and turns errors into messages and exit codes.
+// Exit codes: 0 success, 2 bad usage or bad input (one line on stderr), 1 anything else.
+
+#include <iostream>
+
+#include "cli.hpp"
+#include "tpgmm/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "tpgmm: task-parameterized Gaussian mixture models (TP-GMM) that learn a skill from\n"
+      "demonstrations and reproduce it for new task parameters (frames).\n\n"
+      "  tpgmm fit demos.json -k 3 -o skill.json       learn a skill\n"
+      "  tpgmm add skill.json new.json --method addition -o skill.json   add demonstrations\n"
+      "  tpgmm evaluate skill.json demos.json          eq. 17 error per demonstration\n"
+      "  tpgmm reproduce skill.json demos.json -o t.json   trajectories for each demo's frames\n"
+      "  tpgmm info skill.json                         what a skill holds\n"
+      "  tpgmm generate sweeping -o demos.json         the paper's tasks as demonstrations\n"
+      "  tpgmm experiment sweeping --out out/sweeping  the paper's experiments: tables, figures\n\n"
+      "File formats: docs/FORMATS.md. Exit codes: 0 ok, 2 bad usage or input, 1 other errors."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "tpgmm 0.1.0");
+
+  using namespace tpgmm::cli;
+  const std::vector<Command> commands = {add_fit_command(app),       add_add_command(app),
+                                         add_reproduce_command(app), add_evaluate_command(app),
+                                         add_info_command(app),      add_generate_command(app),
+                                         add_experiment_command(app)};
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // CLI11 reports a mistyped subcommand only as "A subcommand is required": name it.
+    if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
+      std::cerr << "tpgmm: unknown subcommand '" << argv[1]
+                << "' (expected fit, add, reproduce, evaluate, info, generate or experiment; see "
+                   "tpgmm --help)\n";
+      return 2;
+    }
+    std::cerr << "tpgmm: " << e.what() << " (see tpgmm --help)\n";
+    return 2;
+  }
+
+  try {
+    for (const auto& c : commands) {
+      if (c.app->parsed()) return c.run();
+    }
+  } catch (const tpgmm::InvalidInput& e) {
+    std::cerr << "tpgmm: error: " << e.what() << "\n";
+    return 2;
+  } catch (const tpgmm::NumericalError& e) {
+    std::cerr << "tpgmm: numerical error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "tpgmm: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}
