@@ -17,16 +17,16 @@ void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::
   }
   for (Eigen::Index k = 0; k < T; ++k) {
     if (!std::isfinite(demo.t[k])) {
-      throw InvalidInput(where + ": t[" + std::to_string(k) + "] is not finite");
+      throw InvalidInput(where + ": t[" + std::to_string(k + 1) + "] is not finite");
     }
     if (k > 0 && !(demo.t[k] > demo.t[k - 1])) {
-      throw InvalidInput(where + ": time not increasing at sample " + std::to_string(k) + " (" +
+      throw InvalidInput(where + ": time not increasing at sample " + std::to_string(k + 1) + " (" +
                          number_text(demo.t[k - 1]) + " then " + number_text(demo.t[k]) + ")");
     }
   }
   for (Eigen::Index k = 0; k < T; ++k) {
     if (!demo.y.row(k).allFinite()) {
-      throw InvalidInput(where + ": y[" + std::to_string(k) + "] has a non-finite value");
+      throw InvalidInput(where + ": y[" + std::to_string(k + 1) + "] has a non-finite value");
     }
   }
   validate_task_parameters(demo.frames, dim, P, T, where);

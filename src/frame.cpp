@@ -34,9 +34,14 @@ void validate_frame(const Frame& f, Eigen::Index dim, const std::string& where) 
   if (scale == 0.0) throw InvalidInput(where + ": A is singular (all zeros)");
   const Eigen::PartialPivLU<Eigen::MatrixXd> lu(f.A / scale);
   const double rcond = lu.rcond();
+  if (!(rcond > 0.0)) {  // exactly singular: Eigen's estimate is then 0 or NaN
+    throw InvalidInput(where +
+                       ": A is singular (it has no inverse: its rows are linearly dependent)");
+  }
   if (!(rcond > 1e-12)) {
-    throw InvalidInput(where + ": A is singular (reciprocal condition number " +
-                       number_text(rcond) + ")");
+    throw InvalidInput(where +
+                       ": A is singular to working precision (reciprocal condition number " +
+                       number_text(rcond) + ", below 1e-12)");
   }
 }
 

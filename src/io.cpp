@@ -73,7 +73,7 @@ Eigen::VectorXd vector(const json& j, Eigen::Index expected, const std::string& 
   }
   Eigen::VectorXd v(n);
   for (Eigen::Index k = 0; k < n; ++k) {
-    v[k] = number(j[static_cast<std::size_t>(k)], where + "[" + std::to_string(k) + "]");
+    v[k] = number(j[static_cast<std::size_t>(k)], where + "[" + std::to_string(k + 1) + "]");
   }
   return v;
 }
@@ -92,7 +92,7 @@ Eigen::MatrixXd matrix(const json& j, Eigen::Index rows, Eigen::Index cols,
       cols >= 0 ? cols : (r > 0 && j[0].is_array() ? static_cast<Eigen::Index>(j[0].size()) : 0);
   for (Eigen::Index k = 0; k < r; ++k) {
     const json& row = j[static_cast<std::size_t>(k)];
-    const std::string rw = where + "[" + std::to_string(k) + "]";
+    const std::string rw = where + "[" + std::to_string(k + 1) + "]";
     array(row, rw);
     if (static_cast<Eigen::Index>(row.size()) != c) {
       fail(rw, "has " + std::to_string(row.size()) + " entries, expected " + std::to_string(c));
@@ -100,7 +100,7 @@ Eigen::MatrixXd matrix(const json& j, Eigen::Index rows, Eigen::Index cols,
   }
   Eigen::MatrixXd m(r, c);
   for (Eigen::Index k = 0; k < r; ++k) {
-    const std::string rw = where + "[" + std::to_string(k) + "]";
+    const std::string rw = where + "[" + std::to_string(k + 1) + "]";
     m.row(k) = vector(j[static_cast<std::size_t>(k)], m.cols(), rw).transpose();
   }
   return m;
@@ -169,7 +169,7 @@ class ErrorLocator : public nlohmann::json_sax<json> {
     for (std::size_t k = 0; k < levels_.size(); ++k) {
       const Level& l = levels_[k];
       if (l.array) {
-        out.append("[").append(std::to_string(l.index)).append("]");
+        out.append("[").append(std::to_string(l.index + 1)).append("]");
         continue;
       }
       if (l.key.empty()) break;
@@ -515,8 +515,8 @@ Model parse_model(const json& j, const std::string& where) {
   std::vector<Eigen::VectorXd> means;
   std::vector<Eigen::MatrixXd> covs;
   for (Eigen::Index jf = 0; jf < P; ++jf) {
-    const std::string mw = where + ".mu[" + std::to_string(jf) + "]";
-    const std::string sw = where + ".sigma[" + std::to_string(jf) + "]";
+    const std::string mw = where + ".mu[" + std::to_string(jf + 1) + "]";
+    const std::string sw = where + ".sigma[" + std::to_string(jf + 1) + "]";
     const json& mj = array(mu[static_cast<std::size_t>(jf)], mw);
     const json& sj = array(sigma[static_cast<std::size_t>(jf)], sw);
     if (static_cast<Eigen::Index>(mj.size()) != K)
@@ -525,8 +525,8 @@ Model parse_model(const json& j, const std::string& where) {
       fail(sw, "has " + std::to_string(sj.size()) + " components, priors has " + std::to_string(K));
     for (Eigen::Index i = 0; i < K; ++i) {
       const auto ii = static_cast<std::size_t>(i);
-      means.push_back(vector(mj[ii], var, mw + "[" + std::to_string(i) + "]"));
-      covs.push_back(matrix(sj[ii], var, var, sw + "[" + std::to_string(i) + "]"));
+      means.push_back(vector(mj[ii], var, mw + "[" + std::to_string(i + 1) + "]"));
+      covs.push_back(matrix(sj[ii], var, var, sw + "[" + std::to_string(i + 1) + "]"));
     }
   }
   Model m(K, P, var - 1);
@@ -607,7 +607,7 @@ Skill parse_skill(const std::string& text, const std::string& source) {
   }
   const json& hist = array(field(root, "history", source), source + ": history");
   for (std::size_t h = 0; h < hist.size(); ++h) {
-    const std::string hw = source + ": history[" + std::to_string(h) + "]";
+    const std::string hw = source + ": history[" + std::to_string(h + 1) + "]";
     HistoryEntry e;
     const json& op = field(hist[h], "op", hw);
     if (!op.is_string()) fail(hw + ".op", "expected a string");

@@ -51,7 +51,7 @@ void Model::validate(const std::string& where) const {
   if (!priors_.allFinite()) throw InvalidInput(where + ": priors has a non-finite value");
   for (Eigen::Index i = 0; i < K_; ++i) {
     if (priors_[i] < 0.0 || priors_[i] > 1.0) {
-      throw InvalidInput(where + ": priors[" + std::to_string(i) +
+      throw InvalidInput(where + ": priors[" + std::to_string(i + 1) +
                          "] = " + number_text(priors_[i]) + " is outside [0, 1]");
     }
   }

@@ -22,8 +22,8 @@ namespace {
 
 using json = nlohmann::ordered_json;
 using test::CliResult;
-using test::read_all;
 using test::data_path;
+using test::read_all;
 using test::write_text;
 
 const std::string& demos_path() {
@@ -112,7 +112,7 @@ TEST(BadDemos, NanInY) {
   std::string text = d.dump();
   text.replace(text.find("12345.5"), 7, "NaN");
   expect_fit_rejects(write_temp("demos.json", text), {temp_path("demos.json"), "demo 'demo02'",
-                                                      "y[5][0]", "not valid JSON", "NaN"});
+                                                      "y[6][1]", "not valid JSON", "NaN"});
 }
 
 TEST(BadDemos, InfinityInFrameB) {
@@ -122,14 +122,14 @@ TEST(BadDemos, InfinityInFrameB) {
   std::string text = d.dump();
   text.replace(text.find("12345.5"), 7, "1e999");
   expect_fit_rejects(write_temp("demos.json", text),
-                     {temp_path("demos.json"), "demo 'demo02'", "frame 2", "b[0]", "not a finite"});
+                     {temp_path("demos.json"), "demo 'demo02'", "frame 2", "b[1]", "not a finite"});
 }
 
 TEST(BadDemos, YRowOfTheWrongLength) {
   json d = demos_json();
   d["demos"][1]["y"][5].push_back(1.0);
   expect_fit_rejects(write_temp("demos.json", d),
-                     {temp_path("demos.json"), "demo 'demo02'", "y[5]", "3 entries, expected 2"});
+                     {temp_path("demos.json"), "demo 'demo02'", "y[6]", "3 entries, expected 2"});
 }
 
 TEST(BadDemos, YWithFewerRowsThanT) {
@@ -150,7 +150,7 @@ TEST(BadDemos, AWithThreeColumnsForDimTwo) {
   json d = demos_json();
   for (auto& row : d["demos"][1]["frames"][1]["A"]) row.push_back(0.0);  // 2x3
   expect_fit_rejects(write_temp("demos.json", d), {temp_path("demos.json"), "demo 'demo02'",
-                                                   "frame 2", "A[0]", "3 entries, expected 2"});
+                                                   "frame 2", "A[1]", "3 entries, expected 2"});
 }
 
 TEST(BadDemos, FewerFramesThanDeclared) {
@@ -177,15 +177,19 @@ TEST(BadDemos, SingularAAllZeros) {
 TEST(BadDemos, SingularARankOne) {
   json d = demos_json();
   d["demos"][1]["frames"][0]["A"] = {{1.0, 2.0}, {2.0, 4.0}};
-  expect_fit_rejects(write_temp("demos.json", d),
-                     {temp_path("demos.json"), "demo 'demo02'", "frame 1", "A", "singular"});
+  expect_fit_rejects(write_temp("demos.json", d), {temp_path("demos.json"), "demo 'demo02'",
+                                                   "frame 1", "A is singular", "no inverse"});
+  // Not "reciprocal condition number nan": the message says what is wrong in words.
+  EXPECT_EQ(
+      cli("fit " + temp_path("demos.json") + " -k 3 -o " + temp_path("s.json")).err.find("nan"),
+      std::string::npos);
 }
 
 TEST(BadDemos, TimeNotIncreasing) {
   json d = demos_json();
   d["demos"][1]["t"][6] = d["demos"][1]["t"][5];
   expect_fit_rejects(write_temp("demos.json", d),
-                     {temp_path("demos.json"), "demo 'demo02'", "not increasing", "sample 6"});
+                     {temp_path("demos.json"), "demo 'demo02'", "not increasing", "sample 7"});
 }
 
 TEST(BadDemos, EmptyDemosList) {
@@ -410,7 +414,7 @@ INSTANTIATE_TEST_SUITE_P(
                      "A",
                      "memory demo 'demo01' frame 1"},
         RemovedField{"history", {}, "history", ""},
-        RemovedField{"history_op", {"history", "0"}, "op", "history[0]"}),
+        RemovedField{"history_op", {"history", "0"}, "op", "history[1]"}),
     [](const ::testing::TestParamInfo<RemovedField>& i) { return std::string(i.param.label); });
 
 // ---- demonstrations that do not match the skill -------------------------------------------

@@ -74,14 +74,14 @@ TEST(ReaderRegressions, ShortSkillCannotReserveGigabytesForItsModel) {
     parse_skill(text, "s.json");
     FAIL() << "accepted";
   } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find("s.json: model.mu[0]: has 1 components, priors has 3000"),
+    EXPECT_NE(std::string(e.what()).find("s.json: model.mu[1]: has 1 components, priors has 3000"),
               std::string::npos)
         << e.what();
   }
   // Through the tool, with 1 GB of address space.
   const auto r = run_limited("info " + path, 1000000, "regress_model_alloc");
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("model.mu[0]: has 1 components, priors has 3000"), std::string::npos)
+  EXPECT_NE(r.err.find("model.mu[1]: has 1 components, priors has 3000"), std::string::npos)
       << r.err;
 }
 

@@ -345,10 +345,10 @@ def test_nan_in_y(demos):
     d = demos[0]
     y = np.array(d.y)
     y[5, 1] = np.nan
-    with pytest.raises(ValueError, match=r"^demo 'nan': y\[5\] has a non-finite value$"):
+    with pytest.raises(ValueError, match=r"^demo 'nan': y\[6\] has a non-finite value$"):
         tpgmm.Demonstration("nan", d.t, y, d.frames)
     y[5, 1] = np.inf
-    with pytest.raises(tpgmm.InvalidInput, match=r"^demo 'inf': y\[5\] has a non-finite"):
+    with pytest.raises(tpgmm.InvalidInput, match=r"^demo 'inf': y\[6\] has a non-finite"):
         tpgmm.Demonstration("inf", d.t, y, d.frames)
 
 
@@ -358,7 +358,7 @@ def test_bad_times_are_the_tools_message(cli, tpgmm01, demos, tmp_path):
     t[10] = t[9]
     with pytest.raises(ValueError) as err:
         tpgmm.Demonstration(d.name, t, d.y, d.frames)
-    assert str(err.value).startswith("demo 'demo02': time not increasing at sample 10")
+    assert str(err.value).startswith("demo 'demo02': time not increasing at sample 11")
     # The same demonstration in a file: the tool's reader prefixes the path to the same message.
     data = json.loads((tpgmm01 / "demos.json").read_text())
     data["demos"][1]["t"] = t.tolist()
