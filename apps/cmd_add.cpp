@@ -30,13 +30,16 @@ int run_add(const AddArgs& a) {
       o.w0 = a.w0;
       o.optimizer = tpgmm::optimizer_from_string(a.optimizer);
       o.max_evaluations = a.max_evals;
+      // The library calls this after its first second; Progress adds the elapsed time.
+      Progress progress("add: model addition", 0.0);
       if (!a.quiet) {
-        o.progress = [](int evals, double best, double s) {
-          std::cerr << "add: model addition: " << evals << " evaluations, eq. 13 = " << fmt(best)
-                    << ", " << fmt(s, 3) << " s\n";
+        o.progress = [&progress, budget = a.max_evals](int evals, double best, double) {
+          progress.update(std::to_string(evals) + "/" + std::to_string(budget) +
+                          " evaluations, eq. 13 = " + fmt(best));
         };
       }
       r = tpgmm::add_by_model_addition(skill, demos, o);
+      progress.finish();
     } else {
       r = tpgmm::add_by_direct_update(skill, demos, {});
     }
@@ -86,26 +89,26 @@ Command add_add_command(CLI::App& app) {
          "simplify by optimising the mixing matrix (§4.2); direct: EM merging stored statistics "
          "(§4.3)")
       ->required()
-      ->check(CLI::IsMember({"generative", "addition", "direct"}));
+      ->check(one_of({"generative", "addition", "direct"}));
   add->add_option("--smooth", a->smooth,
                   "generative: moving-average window of the replayed trajectories")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   add->add_option("--f1", a->f1,
                   "addition: weight of the existing model in the concatenation (eq. 6)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(number_in(0.0, 1.0));
   add->add_option("--w0", a->w0, "addition: initial mixing matrix w0 [I; I] (eq. 12)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(number_in(0.0, 1.0));
   add->add_option(
          "--optimizer", a->optimizer,
          "addition: lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
+      ->check(one_of({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
   add->add_option("--max-evals", a->max_evals, "addition: evaluation budget of eq. 13")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   add->add_option("-o,--output", a->out, "skill file to write (atomically)")->required();
   add->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   return {add, [a] { return run_add(*a); }};

@@ -50,10 +50,10 @@ Command add_evaluate_command(CLI::App& app) {
   eval->add_option("DEMOS", a->demos, "demonstrations to reproduce and compare with")->required();
   eval->add_option("--smooth", a->smooth, "moving-average window on the reproduction (1 = none)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   eval->add_option("--format", a->format, "output: table (Markdown) or json")
       ->capture_default_str()
-      ->check(CLI::IsMember({"table", "json"}));
+      ->check(one_of({"table", "json"}));
   return {eval, [a] { return run_evaluate(*a); }};
 }
 

@@ -28,7 +28,9 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   o.reg = a.reg;
   o.smooth = a.smooth;
   o.addition.optimizer = tpgmm::optimizer_from_string(a.optimizer);
-  o.progress = [](const std::string& line) { std::cerr << line << std::endl; };
+  // One updating line on a terminal; every step's line otherwise (a log keeps them all).
+  Progress progress("", 0.0, 0.0);
+  o.progress = [&progress](const std::string& line) { progress.update(line); };
 
   std::vector<std::string> names;
   if (a.name == "all")
@@ -55,6 +57,7 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   for (const auto& n : names) {
     const auto r = tpgmm::run_experiment(n, o);
     tpgmm::write_experiment(a.out, r);
+    progress.finish();
     std::cout << tpgmm::experiment_markdown(r, false) << "\n";
     written.push_back(n);
   }
@@ -100,26 +103,26 @@ Command add_experiment_command(CLI::App& app) {
                                  "batch; eq. 17 tables and figures");
   exp->add_option("NAME", a->name, "sweeping, grid, sleeve, distant, pbdlib or all")
       ->required()
-      ->check(CLI::IsMember({"sweeping", "grid", "sleeve", "distant", "pbdlib", "all"}));
+      ->check(one_of({"sweeping", "grid", "sleeve", "distant", "pbdlib", "all"}));
   exp->add_option("--out", a->out, "directory for NAME.md, NAME.csv, NAME.json and figures/")
       ->required();
   exp->add_option("--seed", a->seed, "seed of the task generators")->capture_default_str();
   exp->add_option("--samples", a->samples, "samples T per generated demonstration")
       ->capture_default_str()
-      ->check(CLI::Range(20, 100000));
+      ->check(integer_in(20, 100000));
   exp->add_option("-k,--components", a->K, "K (0: the paper's 4; 3 for pbdlib)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_integer());
   exp->add_option("--reg", a->reg, "regularisation of every EM")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   exp->add_option("--smooth", a->smooth,
                   "moving-average window of every measured reproduction (paper: 2)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   exp->add_option("--optimizer", a->optimizer, "model addition: neldermead, sbplx, bobyqa or lbfgs")
       ->capture_default_str()
-      ->check(CLI::IsMember({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
+      ->check(one_of({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
   exp->add_option("--data", a->data,
                   "pbdlib: a data directory (holding pbdlib-tpgmr01/demos.json) or a "
                   "demonstrations file; default the data/ shipped with tpgmm");

@@ -29,12 +29,20 @@ int run_fit(const FitArgs& a) {
   o.init.method = a.init == "kmeans" ? tpgmm::InitMethod::KMeans : tpgmm::InitMethod::TimeBased;
   o.init.seed = a.seed;
   o.init.close_last_bin = !a.open_last_bin;
+  Progress progress("fit");
+  if (!a.quiet) {
+    o.progress = [&progress](int step, int max_iter, double loglik) {
+      progress.update("EM step " + std::to_string(step) + "/" + std::to_string(max_iter - 1) +
+                      ", mean loglik " + fmt(loglik));
+    };
+  }
   tpgmm::Skill skill;
   try {
     skill = tpgmm::fit_skill(demos, o);
   } catch (const tpgmm::InvalidInput& e) {
     throw tpgmm::InvalidInput(a.demos + ": " + e.what());
   }
+  progress.finish();
   tpgmm::write_skill(a.out, skill);
   if (!a.quiet) {
     std::cout << "fit: " << demos.size() << " demos, " << skill.memory.sample_count
@@ -55,23 +63,23 @@ Command add_fit_command(CLI::App& app) {
   fit->add_option("DEMOS", a->demos, "demonstrations file (tpgmm.demonstrations JSON)")->required();
   fit->add_option("-k,--components", a->K, "number of Gaussian components K")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   fit->add_option("--reg", a->reg, "regularisation added to every covariance in each M-step")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   fit->add_option("--init", a->init, "initialisation: time (equal time bins) or kmeans (seeded)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"time", "kmeans"}));
+      ->check(one_of({"time", "kmeans"}));
   fit->add_option("--max-iter", a->max_iter,
                   "maximum EM iterations (the reference's rule stops at max-iter - 1)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   fit->add_option("--min-iter", a->min_iter, "EM iterations before the stopping test applies")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_integer());
   fit->add_option("--tol", a->tol, "stop when the mean log-likelihood gains less than this")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   fit->add_option("--seed", a->seed, "seed of the k-means initialisation")->capture_default_str();
   fit->add_flag("--open-last-bin", a->open_last_bin,
                 "time init as pbdlib: samples at t_max in no bin");

@@ -59,7 +59,7 @@ Command add_generate_command(CLI::App& app) {
                   "sweeping (2-D, 10 demos), grid (2-D, 5 x 5 object positions) or sleeve (3-D + "
                   "quaternion, 11 demos)")
       ->required()
-      ->check(CLI::IsMember({"sweeping", "grid", "sleeve"}));
+      ->check(one_of({"sweeping", "grid", "sleeve"}));
   gen->add_option("-o,--output", a->out,
                   "demonstrations file to write (tpgmm.demonstrations JSON, with groups)")
       ->required();
@@ -67,10 +67,10 @@ Command add_generate_command(CLI::App& app) {
       ->capture_default_str();
   gen->add_option("--samples", a->samples, "samples T per demonstration")
       ->capture_default_str()
-      ->check(CLI::Range(20, 100000));
+      ->check(integer_in(20, 100000));
   gen->add_option("--group", a->group, "write only this group: all, learn, add or distant")
       ->capture_default_str()
-      ->check(CLI::IsMember({"all", "learn", "add", "distant"}));
+      ->check(one_of({"all", "learn", "add", "distant"}));
   gen->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   return {gen, [a] { return run_generate(*a); }};
 }

@@ -19,6 +19,7 @@ FitReport iterate(const FitOptions& options, Step&& step) {
   int n = 0;
   for (n = 1; n <= options.max_iter; ++n) {
     rep.loglik_trace.push_back(step());
+    if (options.progress) options.progress(n, options.max_iter, rep.loglik_trace.back());
     // A gain needs a previous value: with min_iter = 0, n = 1 would read before the trace.
     if (n > options.min_iter && rep.loglik_trace.size() >= 2) {
       const double gain = rep.loglik_trace[rep.loglik_trace.size() - 1] -

@@ -529,6 +529,13 @@ struct ObjectiveState {
       best = f;
       best_x.assign(x, x + n);
     }
+    report();
+    return f;
+  }
+
+  // The progress hook, after the first second at most twice a second: called from both the
+  // derivative-free and the gradient path (every optimiser reports).
+  void report() {
     if (progress != nullptr && *progress) {
       const double s = seconds_since(start);
       if (s > 1.0 && s - last_report > 0.5) {
@@ -536,7 +543,6 @@ struct ObjectiveState {
         (*progress)(evaluations, best, s);
       }
     }
-    return f;
   }
 };
 
@@ -553,6 +559,7 @@ double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
       st->best = f;
       st->best_x.assign(x, x + n);
     }
+    st->report();
     return f;
   }
   const double f = st->eval(x, n);

@@ -2,6 +2,7 @@
 // Learning a TP-GMM from demonstrations: initialisation and the tensor EM (paper §3).
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,9 @@ struct FitOptions {
   int max_iter = 100;  ///< the reference's nbMaxSteps (its rule makes at most max_iter - 1 steps)
   double tol = 1e-5;   ///< stop when the mean log-likelihood improves by less than this
   InitOptions init;
+  /// Called after every EM step with the step number (1-based), max_iter and the mean
+  /// log-likelihood of the model that step started from; empty = nothing. For progress output.
+  std::function<void(int step, int max_iter, double loglik)> progress;
   /// Throws InvalidInput naming the bad option.
   void validate() const;
 };
