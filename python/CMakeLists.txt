@@ -40,7 +40,7 @@ tpgmm_warnings(_tpgmm)
 # The package in the build tree: the module next to copies of the .py files.
 set(TPGMM_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/tpgmm)
 set_target_properties(_tpgmm PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TPGMM_PYTHON_PACKAGE_DIR})
-set(TPGMM_PYTHON_SOURCES tpgmm/__init__.py tpgmm/plot.py)
+set(TPGMM_PYTHON_SOURCES tpgmm/__init__.py tpgmm/plot.py tpgmm/estimator.py)
 foreach(file IN LISTS TPGMM_PYTHON_SOURCES)
   # COPYONLY re-runs the copy (via a re-configure) whenever the source changes.
   configure_file(${file} ${CMAKE_BINARY_DIR}/python/${file} COPYONLY)

@@ -84,6 +84,8 @@ from ._tpgmm import (
     task_to_json,
 )
 
+from .estimator import NotFittedError, TaskParameterizedGMM  # scikit-learn style (estimator.py)
+
 #: Eq. 17, ``(1/T) sum_k ||y(k) - xi_d(k)||``: the paper's "RMS", a mean Euclidean distance.
 error = mean_euclidean_error
 
@@ -98,9 +100,11 @@ __all__ = [
     "InvalidInput",
     "Memory",
     "Model",
+    "NotFittedError",
     "NumericalError",
     "RememberedDemo",
     "Skill",
+    "TaskParameterizedGMM",
     "TaskSet",
     "__version__",
     "add_by_direct_update",
