@@ -459,6 +459,54 @@ TEST(BadUsage, FitWithoutOutput) {
   EXPECT_TRUE(bad_input(cli("fit " + demos_path() + " -k 3"), {"--output", "required"}));
 }
 
+// Option errors name the option by all its names and say what is accepted in words; unknown
+// names get the nearest one. Each: exit 2, one line, nothing on stdout.
+TEST(BadUsage, OptionMessagesInWords) {
+  const std::string d = demos_path(), out = " -o " + temp_path("never.json");
+  struct Case {
+    std::string args;
+    std::vector<std::string> words;
+  };
+  const std::vector<Case> cases = {
+      {"fit " + d + " -k 0" + out,
+       {"tpgmm fit: -k/--components must be a positive integer, got \"0\""}},
+      {"fit " + d + " -k three" + out,
+       {"tpgmm fit: -k/--components must be a positive integer, got \"three\""}},
+      {"fit " + d + " -k 3 --reg -1" + out, {"--reg must be a finite number >= 0, got \"-1\""}},
+      {"fit " + d + " -k 3 --tol=abc" + out, {"--tol must be a finite number >= 0, got \"abc\""}},
+      {"fit " + d + " -k 3 --max-iter 0" + out, {"--max-iter must be a positive integer"}},
+      {"fit " + d + " -K 3" + out, {"unknown option -K", "did you mean -k?"}},
+      {"fit " + d + " --k 3" + out, {"unknown option --k", "did you mean -k?"}},
+      {"fit " + d + " -k 3 --regularization 1e-3" + out,
+       {"unknown option --regularization", "did you mean --reg?"}},
+      {"fit " + d + " -k 3 --init kmean" + out,
+       {"--init must be time or kmeans, got \"kmean\"", "did you mean kmeans?"}},
+      {"fit " + d + out, {"-k/--components is required", "tpgmm fit --help"}},
+      {"add s.json n.json --method foo" + out,
+       {"tpgmm add: --method must be generative, addition or direct, got \"foo\""}},
+      {"add s.json n.json --method addition --f1 2" + out,
+       {"--f1 must be a number from 0 to 1, got \"2\""}},
+      {"reproduce s.json d.json --smooth 0" + out, {"--smooth must be a positive integer"}},
+      {"generate sweeping --samples 5" + out,
+       {"--samples must be an integer from 20 to 100000, got \"5\""}},
+      {"fti " + d, {"unknown subcommand 'fti'", "did you mean 'fit'?"}},
+  };
+  for (const auto& c : cases) {
+    const CliResult r = cli(c.args);
+    EXPECT_TRUE(bad_input(r, c.words)) << c.args;
+    // No C++ number dumps: the old message printed DBL_MAX in full (310 digits).
+    EXPECT_EQ(r.err.find("179769313"), std::string::npos) << c.args;
+  }
+}
+
+// A file that is not JSON says what it looks like and how to convert it.
+TEST(BadUsage, CsvGivenAsDemonstrations) {
+  const std::string csv = temp_path("trajectory.csv");
+  test::write_text(csv, "t,x,y\n0,1,2\n0.1,1.5,2.5\n");
+  EXPECT_TRUE(bad_input(cli("fit " + csv + " -k 1 -o " + temp_path("never.json")),
+                        {csv, "not a JSON file", "looks like a CSV table", "tpgmm import"}));
+}
+
 TEST(BadUsage, UnknownInitMethod) {
   const std::string out = temp_path("skill.json");
   std::filesystem::remove(out);
