@@ -34,6 +34,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)  # .npz archives written by np.savez_compressed (src/import.cpp)
 
 function(tpgmm_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
@@ -68,12 +69,14 @@ add_library(tpgmm
   src/incremental.cpp
   src/tasks.cpp
   src/experiment.cpp
+  src/import.cpp
 )
 add_library(tpgmm::tpgmm ALIAS tpgmm)
 target_include_directories(tpgmm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(tpgmm PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json NLopt::nlopt)
+target_link_libraries(tpgmm PUBLIC Eigen3::Eigen
+                      PRIVATE nlohmann_json::nlohmann_json NLopt::nlopt ZLIB::ZLIB)
 target_compile_features(tpgmm PUBLIC cxx_std_20)
 set_target_properties(tpgmm PROPERTIES EXPORT_NAME tpgmm VERSION ${PROJECT_VERSION})
 tpgmm_warnings(tpgmm)
@@ -88,7 +91,8 @@ set(TPGMM_CLI_SOURCES
   apps/cmd_evaluate.cpp
   apps/cmd_info.cpp
   apps/cmd_generate.cpp
-  apps/cmd_experiment.cpp)
+  apps/cmd_experiment.cpp
+  apps/cmd_import.cpp)
 list(TRANSFORM TPGMM_CLI_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_executable(tpgmm_cli ${TPGMM_CLI_SOURCES})
 set_target_properties(tpgmm_cli PROPERTIES OUTPUT_NAME tpgmm)

@@ -1,6 +1,7 @@
 #include <iostream>
 
 #include "cli.hpp"
+#include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
 
@@ -14,8 +15,19 @@ struct ReproArgs {
 
 int run_reproduce(const ReproArgs& a) {
   const auto skill = tpgmm::read_skill(a.skill);
-  const auto demos = tpgmm::read_demonstrations(a.demos);
-  check_compatible(skill, demos, a.skill, a.demos);
+  // Only the times and frames are used: a situations file (entries without "y") will do.
+  const auto demos = tpgmm::read_situations(a.demos);
+  const auto& first = demos.front();
+  if (first.dim() != skill.model.dim()) {
+    throw tpgmm::InvalidInput(a.demos + ": dim " + std::to_string(first.dim()) +
+                              " does not match the skill's dim " +
+                              std::to_string(skill.model.dim()) + " (" + a.skill + ")");
+  }
+  if (first.frame_count() != skill.model.frames()) {
+    throw tpgmm::InvalidInput(a.demos + ": " + std::to_string(first.frame_count()) +
+                              " frames do not match the skill's " +
+                              std::to_string(skill.model.frames()) + " (" + a.skill + ")");
+  }
   tpgmm::ReproduceOptions o;
   o.smooth = a.smooth;
   std::vector<std::string> names;
@@ -37,7 +49,10 @@ Command add_reproduce_command(CLI::App& app) {
       "reproduce",
       "Reproduce one trajectory (mean and covariance) per demonstration's frames and times");
   repro->add_option("SKILL", a->skill, "skill file")->required();
-  repro->add_option("DEMOS", a->demos, "demonstrations whose frames and time samples to use")
+  repro
+      ->add_option("DEMOS", a->demos,
+                   "demonstrations or situations (entries without y: tpgmm import --situations) "
+                   "whose frames and time samples to use")
       ->required();
   repro
       ->add_option("--smooth", a->smooth,

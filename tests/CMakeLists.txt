@@ -31,6 +31,8 @@ tpgmm_test(test_threads NO_CLI)
 tpgmm_test(test_crash)
 tpgmm_test(test_numerics NO_CLI)
 tpgmm_test(test_regressions)
+tpgmm_test(test_import)
+target_link_libraries(test_import PRIVATE ZLIB::ZLIB)  # writes deflate members of .npz files
 
 # The installed CMake package, as a user sees it: `cmake --install` of this build into a fresh
 # prefix, then a separate project (tests/consumer) that does find_package(tpgmm CONFIG REQUIRED)

@@ -1,5 +1,6 @@
 // Crash safety of skill updates: `tpgmm add SKILL NEW --method addition -o SKILL` (output = input)
-// is killed with SIGKILL at seeded random moments, many times; after every kill SKILL must be
+// is killed with SIGKILL at each step of the atomic write (a crash point in src/io.cpp) and at
+// seeded random moments of the whole run; after every kill SKILL must be
 // either byte-identical to the old skill or a complete new one (read_skill succeeds, one more
 // remembered demonstration, N + 200 samples). Temporary files SKILL.tmp.PID.N that a killed
 // process leaves behind are allowed (docs/RELIABILITY.md) but must never be what SKILL holds and
@@ -62,8 +63,9 @@ fs::path test_dir() {
   return dir;
 }
 
-// Starts `tpgmm args...` with stdout and stderr to /dev/null; returns the pid.
-pid_t spawn_cli(const std::vector<std::string>& args) {
+// Starts `tpgmm args...` with stdout and stderr to /dev/null; returns the pid. crash_point > 0
+// sets TPGMM_CRASH_POINT for it (src/io.cpp: the write kills itself at that step).
+pid_t spawn_cli(const std::vector<std::string>& args, int crash_point = 0) {
   std::vector<std::string> all{TPGMM_CLI};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -73,8 +75,16 @@ pid_t spawn_cli(const std::vector<std::string>& args) {
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  std::vector<std::string> env_strings;
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, "TPGMM_CRASH_POINT=", 18) != 0) env_strings.emplace_back(*e);
+  }
+  if (crash_point > 0) env_strings.push_back("TPGMM_CRASH_POINT=" + std::to_string(crash_point));
+  std::vector<char*> envp;
+  for (auto& e : env_strings) envp.push_back(e.data());
+  envp.push_back(nullptr);
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) throw std::runtime_error("posix_spawn failed: " + std::string(std::strerror(rc)));
   return pid;
@@ -155,20 +165,19 @@ TEST(CrashSafety, SigkillDuringAddLeavesTheOldOrTheNewSkillWhole) {
     ASSERT_EQ(classify(s), "new");
   }
   std::sort(durations.begin(), durations.end());
-  const double run = durations[2];  // the slowest of 3: the machine may be loaded
+  // The fastest of 3: delays below it land inside a run even when this one is the slow one.
+  const double run = durations[0];
 
-  constexpr int kKills = 60;
+  // The write itself is covered step by step by CrashPointsOfTheWrite; these kills land at
+  // seeded moments anywhere in the run (mostly the computation, some in the write).
+  constexpr int kKills = 15;
   std::mt19937_64 rng(20240601);  // seeded: the same kill moments on every run of the test
   int killed_old = 0, finished_new = 0, killed_new = 0;
   for (int k = 0; k < kKills; ++k) {
     write_bytes(s.skill, s.old_bytes);
-    // A third anywhere in [0, run], a third around the end (the write and rename), a third well
-    // after it: under load (ctest runs other tests beside this one) a run can take several times
-    // the calibrated duration, and the last third still lets runs complete.
+    // Two thirds anywhere in [0, run], a third around the end (the write and rename).
     const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
-    const double delay = k % 3 == 0   ? run * u
-                         : k % 3 == 1 ? run * (0.85 + 0.2 * u)
-                                      : run * (1.5 + 3.5 * u);
+    const double delay = k % 3 == 2 ? run * (0.85 + 0.2 * u) : run * u;
     const pid_t pid = spawn_cli(add_args(s));
     std::this_thread::sleep_for(std::chrono::duration<double>(delay));
     ::kill(pid, SIGKILL);
@@ -201,11 +210,39 @@ TEST(CrashSafety, SigkillDuringAddLeavesTheOldOrTheNewSkillWhole) {
             << " killed after the new skill was in place, " << finished_new
             << " finished before the kill; " << left.size() << " temporary file(s) left\n";
   // The kills must have landed mid-work (otherwise nothing was tested), and some runs completed.
-  EXPECT_GE(killed_old, 5) << "too few kills landed before the rename";
-  EXPECT_GE(killed_new + finished_new, 3) << "too few runs completed";
+  EXPECT_GE(killed_old, 3) << "too few kills landed before the rename";
 
   // Leftover temporary files do not disturb later runs: an uninterrupted add still succeeds and
   // leaves a complete new skill.
+  write_bytes(s.skill, s.old_bytes);
+  const pid_t pid = spawn_cli(add_args(s));
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
+  EXPECT_EQ(classify(s), "new");
+  fs::remove_all(s.dir);
+}
+
+// Every step of the atomic write, deterministically: killed after creating the temporary file,
+// after writing half of it, after writing all of it, after flushing it, the skill is the old one
+// byte for byte; killed after the rename it is the complete new one. The torn temporary files
+// stay beside it and never become SKILL.
+TEST(CrashSafety, CrashPointsOfTheWrite) {
+  const Scenario s = make_scenario();
+  for (int point = 1; point <= 5; ++point) {
+    write_bytes(s.skill, s.old_bytes);
+    const pid_t pid = spawn_cli(add_args(s), point);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+        << "crash point " << point << ": the add was not killed (status " << status << ")";
+    EXPECT_EQ(classify(s), point <= 4 ? "old" : "new") << "crash point " << point;
+    if (point <= 4) {
+      // Its temporary file is there, incomplete (or complete but never renamed) before 4.
+      EXPECT_FALSE(temp_files(s.dir, "skill.json").empty()) << "crash point " << point;
+    }
+  }
+  // Leftovers of all five do not stop an uninterrupted add.
   write_bytes(s.skill, s.old_bytes);
   const pid_t pid = spawn_cli(add_args(s));
   int status = 0;

@@ -4,6 +4,7 @@
 // file, the demonstration or frame, the field and the problem.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tpgmm/demonstration.hpp"
@@ -22,6 +23,44 @@ std::vector<Demonstration> parse_demonstrations(const std::string& text, const s
 std::vector<Demonstration> read_demonstrations(const std::string& path);
 std::string demonstrations_to_json(const std::vector<Demonstration>& demos);
 void write_demonstrations(const std::string& path, const std::vector<Demonstration>& demos);
+
+/// A situation: the time samples and task parameters of a reproduction, without a trajectory. A
+/// demonstrations file whose entries have no "y" is a file of situations: `tpgmm reproduce` (and
+/// read_situations) read it; read_demonstrations refuses it, naming the missing field.
+struct Situation {
+  std::string name;
+  Eigen::VectorXd t;      ///< T, strictly increasing
+  TaskParameters frames;  ///< P tracks, each constant or T samples
+
+  Eigen::Index samples() const { return t.size(); }
+  /// D, from the first frame (0 without frames).
+  Eigen::Index dim() const {
+    return frames.empty() || frames[0].samples.empty() ? 0 : frames[0].samples[0].b.size();
+  }
+  Eigen::Index frame_count() const { return static_cast<Eigen::Index>(frames.size()); }
+};
+
+/// A demonstrations file read for its times and frames only: entries may lack "y" (when present
+/// it is validated as in parse_demonstrations). Names unique, every frame valid.
+std::vector<Situation> parse_situations(const std::string& text, const std::string& source);
+std::vector<Situation> read_situations(const std::string& path);
+/// Not empty; each with t finite and strictly increasing and valid frames, all with the first
+/// one's D and P (at least one frame); names unique.
+void validate_situations(const std::vector<Situation>& situations);
+/// {"format": "tpgmm.demonstrations", "version": 1, "dim", "frames", "demos": [{"name", "t",
+/// "frames"}]}: a situations file (validated first: non-empty, same D and P, unique names).
+std::string situations_to_json(const std::vector<Situation>& situations);
+void write_situations(const std::string& path, const std::vector<Situation>& situations);
+/// The time samples and frames of a demonstration.
+Situation situation_of(const Demonstration& demo);
+
+/// Frames per demonstration name, in file order: {"demo name": [{"A": ..., "b": ...}, ...], ...}
+/// (each frame constant or per sample, as in a demonstrations file), or a demonstrations or
+/// situations file (each entry's frames). The `--frames` file of `tpgmm import`. Shapes are
+/// checked against each demonstration when the frames are used.
+using FramesByDemo = std::vector<std::pair<std::string, TaskParameters>>;
+FramesByDemo parse_frames_file(const std::string& text, const std::string& source);
+FramesByDemo read_frames_file(const std::string& path);
 
 /// {"format": "tpgmm.skill", "version": 1, "model": ..., "fit": ..., "memory": ..., "history": ...}
 Skill parse_skill(const std::string& text, const std::string& source);
