@@ -10,7 +10,7 @@
 # options, e.g. "-seed=1 -runs=100000").
 #
 # The working corpus is $BUILD/corpus/TARGET: it starts from fuzz/seeds/TARGET (small files derived
-# from the tests), plus for the readers the shared data (../shared/data/*/demos.json, and skills
+# from the tests), plus for the readers the shipped data (data/*/demos.json, and skills
 # fitted from them by the tool), and keeps what libFuzzer adds across runs. Findings (crash-*,
 # leak-*, timeout-*, oom-*) go to $BUILD/artifacts/TARGET/; reproduce one with
 #   $BUILD/fuzz/fuzz_TARGET $BUILD/artifacts/TARGET/crash-...
@@ -29,7 +29,7 @@ case "$TARGET" in
 esac
 BUILD=${BUILD:-build-fuzz}
 JOBS=${JOBS:-1}
-DATA=${TPGMM_SHARED_DATA:-../shared/data}
+DATA=${TPGMM_DATA:-data}
 
 bash scripts/setup.sh
 cmake -S . -B "$BUILD" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DTPGMM_FUZZ=ON \
