@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libnlopt-cxx-dev libnlopt-dev nlohmann-json3-dev libcli11-dev
+  libeigen3-dev libnlopt-cxx-dev libnlopt-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-matplotlib python3-pytest
   clang libclang-rt-14-dev
