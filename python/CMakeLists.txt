@@ -31,6 +31,7 @@ pybind11_add_module(_tpgmm
   bindings_module.cpp
   bindings_core.cpp
   bindings_io.cpp
+  bindings_import.cpp
   bindings_incremental.cpp
   bindings_tasks.cpp)
 target_link_libraries(_tpgmm PRIVATE tpgmm)

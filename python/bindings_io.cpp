@@ -9,6 +9,9 @@
 
 namespace tpgmm::python {
 
+// bindings_import.cpp: CSV / NumPy files, frames from specs and points, situations.
+void init_import(py::module_& m);
+
 void init_io(py::module_& m) {
   m.def(
       "load_skill",
@@ -68,6 +71,8 @@ void init_io(py::module_& m) {
       },
       py::arg("text"), py::arg("source") = "<string>",
       "Parses tpgmm.demonstrations JSON text; `source` names the input in error messages.");
+
+  init_import(m);
 }
 
 }  // namespace tpgmm::python

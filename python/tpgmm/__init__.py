@@ -141,3 +141,30 @@ __all__ = [
     "task_names",
     "task_to_json",
 ]
+
+# ---- Data in: CSV / NumPy trajectories, frames from specs and points, situations --------------
+# (tpgmm/import.hpp; the same names as `tpgmm import` and the C++ library; docs/FORMATS.md)
+from ._tpgmm import (  # noqa: E402
+    Situation,
+    demonstration_from_arrays,
+    frames_from_specs,
+    import_demonstrations,
+    load_situations,
+    make_situations,
+    read_trajectories,
+    save_situations,
+    situation_of,
+)
+
+__all__ += [
+    "Situation",
+    "demonstration_from_arrays",
+    "frames_from_specs",
+    "import_demonstrations",
+    "load_situations",
+    "make_situations",
+    "read_trajectories",
+    "save_situations",
+    "situation_of",
+]
+# ---- end of data in ------------------------------------------------------------------------------
