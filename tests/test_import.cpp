@@ -14,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -278,6 +279,60 @@ TEST(ImportNpz, StoredAndDeflateArraysInArchiveOrder) {
     EXPECT_EQ(demos[1].y, Eigen::MatrixXd(b.rightCols(2)));
     EXPECT_EQ(demos[1].t, Eigen::VectorXd(a.col(0)));
   }
+}
+
+// Damaged files: random bytes changed, inserted or cut off. Every one either parses or throws
+// InvalidInput (never another exception, never a crash; under the sanitizer stages of
+// scripts/test.sh never an out-of-bounds read); what parses is finite with increasing time.
+TEST(ImportRobustness, DamagedFilesParseOrThrowInvalidInput) {
+  const Eigen::MatrixXd a = sample_array();
+  const std::string arr = npy("<f8", false, "(3, 3)", raw(c_order(a)));
+  const std::vector<std::pair<std::string, std::string>> seeds = {
+      {"npy", arr},
+      {"npz", zip({{"a.npy", arr, false}, {"b.npy", arr, false}})},
+      {"npz", zip({{"a.npy", arr, true}, {"b.npy", arr, true}})},
+      {"csv", "demo,t,x,y\na,0.1,1,2\nb,0.1,3,4\na,0.2,5,6\n"}};
+  std::mt19937_64 rng(7);
+  int parsed = 0, rejected = 0;
+  for (int iter = 0; iter < 6000; ++iter) {
+    const auto& [kind, seed] = seeds[static_cast<std::size_t>(iter) % seeds.size()];
+    std::string b = seed;
+    const int edits = 1 + static_cast<int>(rng() % 4);
+    for (int e = 0; e < edits && !b.empty(); ++e) {
+      const std::size_t at = rng() % b.size();
+      switch (rng() % 4) {
+        case 0:
+          b[at] = static_cast<char>(rng());
+          break;
+        case 1:
+          b.insert(at, 1, static_cast<char>(rng()));
+          break;
+        case 2:
+          b.resize(at);
+          break;
+        default:
+          b[at] = static_cast<char>(b[at] ^ (1 << (rng() % 8)));
+          break;
+      }
+    }
+    try {
+      std::vector<Demonstration> demos;
+      if (kind == "npy") demos.push_back(parse_npy(b, "x.npy", "x"));
+      if (kind == "npz") demos = parse_npz(b, "x.npz");
+      if (kind == "csv") demos = parse_csv(b, "x.csv", "x");
+      for (const auto& d : demos) {
+        ASSERT_TRUE(d.t.allFinite() && d.y.allFinite());
+        ASSERT_EQ(d.y.rows(), d.t.size());
+        for (Eigen::Index k = 1; k < d.t.size(); ++k) ASSERT_GT(d.t[k], d.t[k - 1]);
+      }
+      ++parsed;
+    } catch (const InvalidInput&) {
+      ++rejected;
+    }
+  }
+  // Both outcomes occur: the mutations are not all harmless nor all fatal.
+  EXPECT_GT(parsed, 100);
+  EXPECT_GT(rejected, 1000);
 }
 
 // ---- frames from specs
