@@ -92,6 +92,7 @@ set(TPGMM_CLI_SOURCES
   apps/cmd_info.cpp
   apps/cmd_generate.cpp
   apps/cmd_experiment.cpp
+  apps/cmd_plot.cpp
   apps/cmd_import.cpp)
 list(TRANSFORM TPGMM_CLI_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_executable(tpgmm_cli ${TPGMM_CLI_SOURCES})
@@ -108,7 +109,8 @@ install(DIRECTORY include/tpgmm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # What the tool finds beside itself (apps/cli.hpp find_resource): the shipped data and the figure
 # script, under <prefix>/share/tpgmm.
 install(DIRECTORY data DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm)
-install(FILES experiments/plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm/experiments)
+install(FILES experiments/plot.py experiments/plot_skill.py experiments/figure_common.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm/experiments)
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/tpgmm)
 install(EXPORT tpgmmTargets NAMESPACE tpgmm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tpgmm)
 configure_package_config_file(cmake/tpgmmConfig.cmake.in

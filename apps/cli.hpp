@@ -29,6 +29,7 @@ Command add_evaluate_command(CLI::App& app);
 Command add_info_command(CLI::App& app);
 Command add_generate_command(CLI::App& app);
 Command add_experiment_command(CLI::App& app);
+Command add_plot_command(CLI::App& app);
 Command add_import_command(CLI::App& app);
 
 double ms_since(Clock::time_point t0);

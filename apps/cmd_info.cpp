@@ -1,3 +1,5 @@
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -12,6 +14,72 @@ using json = nlohmann::ordered_json;
 struct InfoArgs {
   std::string path, format = "table";
 };
+
+json to_json(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index k = 0; k < v.size(); ++k) a.push_back(v[k]);
+  return a;
+}
+
+// What a person checks of one Gaussian of the model: its determinant and eigenvalues (ascending),
+// of the spatial part (without time, D × D) and of the whole (1+D) × (1+D) covariance.
+struct Spread {
+  double det_spatial, det;
+  Eigen::VectorXd eig_spatial, eig;
+};
+
+Spread spread(const Eigen::MatrixXd& sigma) {
+  const Eigen::Index D = sigma.rows() - 1;
+  const Eigen::MatrixXd spatial = sigma.bottomRightCorner(D, D);
+  Spread s;
+  s.det_spatial = spatial.partialPivLu().determinant();
+  s.det = sigma.partialPivLu().determinant();
+  s.eig_spatial =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(spatial, Eigen::EigenvaluesOnly).eigenvalues();
+  s.eig =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(sigma, Eigen::EigenvaluesOnly).eigenvalues();
+  return s;
+}
+
+// Per component (model order), its prior and per frame (model order) its mean and spread.
+json components_json(const Model& m) {
+  json out = json::array();
+  for (Eigen::Index i = 0; i < m.components(); ++i) {
+    json frames = json::array();
+    for (Eigen::Index j = 0; j < m.frames(); ++j) {
+      const Spread s = spread(m.sigma(j, i));
+      frames.push_back({{"mu", to_json(m.mu(j, i))},
+                        {"det_spatial", s.det_spatial},
+                        {"det", s.det},
+                        {"eig_spatial", to_json(s.eig_spatial)},
+                        {"eig", to_json(s.eig)}});
+    }
+    out.push_back({{"prior", m.priors()[i]}, {"per_frame", std::move(frames)}});
+  }
+  return out;
+}
+
+std::string list_text(const Eigen::VectorXd& v, int digits) {
+  std::string s;
+  for (Eigen::Index k = 0; k < v.size(); ++k) s += (k ? ", " : "") + fmt(v[k], digits);
+  return s;
+}
+
+// One row per component and frame, both numbered from 1.
+void components_table(const Model& m) {
+  std::cout << "\n| component | prior | frame | mean (t, y1..y" << m.dim()
+            << ") | det spatial | det (1+D) | eigenvalues spatial | eigenvalues (1+D) |\n"
+            << "|---:|---:|---:|---|---:|---:|---|---|\n";
+  for (Eigen::Index i = 0; i < m.components(); ++i) {
+    for (Eigen::Index j = 0; j < m.frames(); ++j) {
+      const Spread s = spread(m.sigma(j, i));
+      std::cout << "| " << i + 1 << " | " << (j == 0 ? fmt(m.priors()[i], 4) : std::string())
+                << " | " << j + 1 << " | " << list_text(m.mu(j, i), 4) << " | "
+                << fmt(s.det_spatial, 4) << " | " << fmt(s.det, 4) << " | "
+                << list_text(s.eig_spatial, 4) << " | " << list_text(s.eig, 4) << " |\n";
+    }
+  }
+}
 
 int run_info(const std::string& path, const std::string& format) {
   const auto s = tpgmm::read_skill(path);
@@ -31,7 +99,9 @@ int run_info(const std::string& path, const std::string& format) {
                  {"sample_count", s.memory.sample_count},
                  {"memory_demos", s.memory.demos.size()},
                  {"memory_demo_names", std::move(names)},
-                 {"history", std::move(ops)}};
+                 {"history", std::move(ops)},
+                 {"priors", to_json(s.model.priors())},
+                 {"components", components_json(s.model)}};
     std::cout << root.dump(1) << "\n";
   } else {
     std::cout << "| field | value |\n|---|---|\n"
@@ -52,6 +122,7 @@ int run_info(const std::string& path, const std::string& format) {
     for (Eigen::Index i = 0; i < s.model.components(); ++i)
       std::cout << " " << fmt(s.model.priors()[i], 4);
     std::cout << " |\n";
+    components_table(s.model);
   }
   return 0;
 }
@@ -61,7 +132,9 @@ int run_info(const std::string& path, const std::string& format) {
 Command add_info_command(CLI::App& app) {
   auto a = std::make_shared<InfoArgs>();
   auto* info = app.add_subcommand(
-      "info", "Show what a skill holds: K, frames, dim, fit report, memory, history");
+      "info",
+      "Show what a skill holds: K, frames, dim, fit report, memory, history, and per component "
+      "its prior and per frame its mean, covariance determinants and eigenvalues");
   info->add_option("SKILL", a->path, "skill file")->required();
   info->add_option("--format", a->format, "output: table (Markdown) or json")
       ->capture_default_str()

@@ -21,11 +21,12 @@ import json
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+# The drawing pieces shared with plot_skill.py (frames, their axis colours, a clear message when
+# numpy or matplotlib is missing); installed beside this script in <prefix>/share/tpgmm/experiments.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from figure_common import draw_frame, frame_legend_handles, frame_scale, np, plt  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 COLORS = {"existing": "#00bcd4", "generative": "#2ca02c", "addition": "#d62728",
           "direct": "#e377c2", "batch": "#1f3fbf"}
@@ -55,23 +56,12 @@ def error_of(m, demo):
     return np.nan
 
 
-def draw_frames(ax, frames, dim, scale):
-    for f in frames:
-        A = np.array(f["A"])
-        b = np.array(f["b"])
-        if A.ndim == 3:  # per-sample frames: draw the first
-            A, b = A[0], b[0]
-        if dim == 2:
-            ax.plot(b[0], b[1], "o", color="0.3", ms=3)
-            ax.annotate("", xy=b[:2] + scale * A[:2, 0], xytext=b[:2],
-                        arrowprops=dict(arrowstyle="->", color="#b22222", lw=1.2))
-            ax.annotate("", xy=b[:2] + scale * A[:2, 1], xytext=b[:2],
-                        arrowprops=dict(arrowstyle="->", color="#228b22", lw=1.2))
-        else:
-            ax.scatter([b[0]], [b[1]], [b[2]], color="0.3", s=8)
-            for c, col in zip(range(3), ("#b22222", "#228b22", "#1f3fbf")):
-                v = scale * A[:3, c]
-                ax.plot([b[0], b[0] + v[0]], [b[1], b[1] + v[1]], [b[2], b[2] + v[2]], color=col, lw=1.2)
+def draw_frames(ax, frames, dim, extent):
+    """The task parameters of a panel, the longest frame axis drawn as 12 % of the data's extent
+    (visible whatever the scale of A), each axis in its colour (frame_legend_handles)."""
+    scale = frame_scale(frames, extent, 2 if dim == 2 else 3)
+    for j, f in enumerate(frames):
+        draw_frame(ax, f, scale, three_d=dim != 2, lw=1.6, label=f"frame {j + 1}")
 
 
 def reproduction_panel(ax, exp, run, demo_name, title):
@@ -93,19 +83,30 @@ def reproduction_panel(ax, exp, run, demo_name, title):
             if r["demo"] == demo_name:
                 c, ls = LINES[name]
                 ax.plot(*pos(np.array(r["mean"])), color=c, ls=ls, lw=1.5, label=name)
-    draw_frames(ax, target["frames"], 2 if dim == 2 else 3, 0.08 * extent)
+    draw_frames(ax, target["frames"], 2 if dim == 2 else 3, extent)
     ax.set_title(title, fontsize=9)
+    handles, _ = ax.get_legend_handles_labels()
+    handles.append(Line2D([], [], color="0.8", lw=0.8, label="other demonstrations"))
+    handles += frame_legend_handles(2 if dim == 2 else 3)
     if dim == 2:
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x")
         ax.set_ylabel("y")
+        ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1),
+                  ncol=3, frameon=False)
     else:
         allpos = np.vstack(ys)[:, :3]
-        ax.set_box_aspect(np.maximum(np.ptp(allpos, axis=0), 0.05 * extent))
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_zlabel("z (m)")
-    ax.legend(fontsize=7, loc="best")
+        box = np.maximum(np.ptp(allpos, axis=0), 0.25 * extent)
+        ax.set_box_aspect(box, zoom=0.9)
+        # A short axis gets fewer ticks so that its labels do not run into each other.
+        for axis, length in zip((ax.xaxis, ax.yaxis, ax.zaxis), box / box.max()):
+            axis.set_major_locator(MaxNLocator(nbins=max(2, int(round(6 * length)))))
+        ax.tick_params(labelsize=7, pad=1)
+        ax.set_xlabel("x (m)", fontsize=8, labelpad=2)
+        ax.set_ylabel("y (m)", fontsize=8, labelpad=2)
+        ax.set_zlabel("z (m)", fontsize=8, labelpad=2)
+        ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+                  ncol=3, frameon=False)
 
 
 def plot_reproduction(exp, outdir):
@@ -114,7 +115,7 @@ def plot_reproduction(exp, outdir):
     panels = [(first, first["added"][0], f"{exp['experiment']}: {first['id']}, frames of {first['added'][0]}"),
               (last, exp["learn"][0], f"{exp['experiment']}: {last['id']}, frames of learned {exp['learn'][0]}")]
     dim = len(exp["demos"][0]["y"][0])
-    fig = plt.figure(figsize=(13, 5.5))
+    fig = plt.figure(figsize=(13, 6.5) if dim == 2 else (13, 7))
     for k, (run, demo, title) in enumerate(panels):
         ax = fig.add_subplot(1, 2, k + 1, projection=None if dim == 2 else "3d")
         reproduction_panel(ax, exp, run, demo, title)

@@ -1,0 +1,367 @@
+// `tpgmm plot SKILL [DEMOS] -o FIG.png|FIG.svg`: a figure of what a skill holds and does. This
+// file computes every number (the Gaussians of each frame in its own coordinates, the product
+// Gaussians in the global frame and the GMR reproduction with its covariance for one set of task
+// parameters, the demonstrations and their local data) through the library, writes them as a
+// `tpgmm.plot` JSON (docs/FORMATS.md) and runs experiments/plot_skill.py, which only draws.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <Eigen/LU>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "tpgmm/error.hpp"
+#include "tpgmm/io.hpp"
+#include "tpgmm/reproduce.hpp"
+
+namespace tpgmm::cli {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+// Exit status of experiments/plot_skill.py (and plot.py) when numpy or matplotlib cannot be
+// imported; the script has then printed one line saying what to install.
+constexpr int kScriptMissingModule = 3;
+
+struct PlotArgs {
+  std::string skill, demos, out, demo, json_path, script, python = "/usr/bin/python3";
+  int smooth = 1;
+  std::vector<int> coords = {1, 2};
+  bool no_draw = false;
+};
+
+// The task parameters and time samples the reproduction is drawn for, and where they came from.
+struct Chosen {
+  std::string name, source;  // source: the DEMOS path or "the skill's memory"
+  Eigen::VectorXd t;
+  TaskParameters frames;
+};
+
+json to_json(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index k = 0; k < v.size(); ++k) a.push_back(v[k]);
+  return a;
+}
+
+json to_json(const Eigen::MatrixXd& m) {
+  json a = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) a.push_back(to_json(Eigen::VectorXd(m.row(r))));
+  return a;
+}
+
+json to_json(const TaskParameters& frames) {
+  json a = json::array();
+  for (const auto& track : frames) {
+    if (track.is_constant()) {
+      a.push_back({{"A", to_json(track.samples[0].A)}, {"b", to_json(track.samples[0].b)}});
+    } else {
+      json A = json::array(), b = json::array();
+      for (const auto& f : track.samples) {
+        A.push_back(to_json(f.A));
+        b.push_back(to_json(f.b));
+      }
+      a.push_back({{"A", std::move(A)}, {"b", std::move(b)}});
+    }
+  }
+  return a;
+}
+
+std::string lower_extension(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+// DEMOS: a demonstrations file, or a situations file (entries with `t` and `frames` but no `y`).
+// Every entry's times and frames can be chosen for the reproduction; the trajectories are drawn
+// when every entry has its `y` (a demonstrations file).
+struct DemosFile {
+  std::vector<Situation> situations;
+  std::vector<Demonstration> demos;  // empty for a situations file
+};
+
+DemosFile read_demos_file(const Skill& skill, const PlotArgs& a) {
+  DemosFile f;
+  f.situations = tpgmm::read_situations(a.demos);
+  const auto& first = f.situations.front();
+  if (first.dim() != skill.model.dim()) {
+    throw InvalidInput(a.demos + ": dim " + std::to_string(first.dim()) +
+                       " does not match the skill's dim " + std::to_string(skill.model.dim()) +
+                       " (" + a.skill + ")");
+  }
+  if (first.frame_count() != skill.model.frames()) {
+    throw InvalidInput(a.demos + ": " + std::to_string(first.frame_count()) +
+                       " frames do not match the skill's " + std::to_string(skill.model.frames()) +
+                       " (" + a.skill + ")");
+  }
+  try {
+    f.demos = tpgmm::read_demonstrations(a.demos);
+  } catch (const InvalidInput&) {
+    // read_situations validated every y that is there: entries without y, nothing to draw.
+    f.demos.clear();
+  }
+  return f;
+}
+
+Chosen pick_situation(const Skill& skill, const std::vector<Situation>& situations,
+                      const PlotArgs& a) {
+  std::vector<std::string> names;
+  if (!a.demos.empty()) {
+    for (const auto& d : situations) {
+      if (a.demo.empty() || d.name == a.demo) return {d.name, a.demos, d.t, d.frames};
+      names.push_back(d.name);
+    }
+  } else {
+    for (const auto& d : skill.memory.demos) {
+      if (a.demo.empty() || d.name == a.demo) return {d.name, "the skill's memory", d.t, d.frames};
+      names.push_back(d.name);
+    }
+    if (names.empty()) {
+      throw InvalidInput(a.skill +
+                         ": the skill remembers no demonstration; give DEMOS for the frames");
+    }
+  }
+  std::string list;
+  for (std::size_t k = 0; k < names.size() && k < 10; ++k)
+    list += (k ? ", '" : "'") + names[k] + "'";
+  if (names.size() > 10) list += ", ...";
+  throw InvalidInput("plot: --demo '" + a.demo + "' is not in " +
+                     (a.demos.empty() ? a.skill + " (its memory)" : a.demos) + " (it has " + list +
+                     ")");
+}
+
+// The K product Gaussians (eq. 2) for the situation's frames: once when every frame is constant;
+// otherwise each component's product at the sample nearest its mean time.
+json products_json(const Model& model, const Chosen& s) {
+  bool constant = true;
+  for (const auto& f : s.frames) constant = constant && f.is_constant();
+  auto frames_at = [&](Eigen::Index n) {
+    std::vector<Frame> at;
+    for (const auto& f : s.frames) at.push_back(f.at(n));
+    return at;
+  };
+  std::vector<Gaussian> once;
+  if (constant) once = product_of_gaussians(model, frames_at(0));
+  json out = json::array();
+  for (Eigen::Index i = 0; i < model.components(); ++i) {
+    Gaussian g;
+    json at_t = nullptr;
+    if (constant) {
+      g = once[static_cast<std::size_t>(i)];
+    } else {
+      double t_mean = 0.0;
+      for (Eigen::Index j = 0; j < model.frames(); ++j) t_mean += model.mu(j, i)[0];
+      t_mean /= static_cast<double>(model.frames());
+      Eigen::Index n = 0;
+      (s.t.array() - t_mean).abs().minCoeff(&n);
+      g = product_of_gaussians(model, frames_at(n))[static_cast<std::size_t>(i)];
+      at_t = s.t[n];
+    }
+    out.push_back({{"mu", to_json(g.mu)}, {"sigma", to_json(g.sigma)}, {"frames_at_t", at_t}});
+  }
+  return out;
+}
+
+// y (T × D) of a demonstration in the local coordinates of each of its frames, x = A^-1 (y - b).
+json local_data_json(const Demonstration& d) {
+  json per_frame = json::array();
+  for (const auto& track : d.frames) {
+    Eigen::MatrixXd x(d.y.rows(), d.y.cols());
+    if (track.is_constant()) {
+      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(track.samples[0].A);
+      x = lu.solve((d.y.transpose().colwise() - track.samples[0].b)).transpose();
+    } else {
+      for (Eigen::Index n = 0; n < d.y.rows(); ++n) {
+        const Frame& f = track.at(n);
+        x.row(n) = f.A.partialPivLu().solve(d.y.row(n).transpose() - f.b).transpose();
+      }
+    }
+    per_frame.push_back(to_json(x));
+  }
+  return per_frame;
+}
+
+json plot_data(const Skill& skill, const std::vector<Demonstration>& demos, const Chosen& s,
+               const PlotArgs& a) {
+  const Model& m = skill.model;
+  json local = json::array();
+  for (Eigen::Index j = 0; j < m.frames(); ++j) {
+    json mu = json::array(), sigma = json::array();
+    for (Eigen::Index i = 0; i < m.components(); ++i) {
+      mu.push_back(to_json(m.mu(j, i)));
+      sigma.push_back(to_json(m.sigma(j, i)));
+    }
+    local.push_back({{"mu", std::move(mu)}, {"sigma", std::move(sigma)}});
+  }
+  ReproduceOptions o;
+  o.smooth = a.smooth;
+  const Trajectory traj = reproduce(m, s.frames, s.t, o);
+  json sig = json::array();
+  for (const auto& S : traj.sigma) sig.push_back(to_json(S));
+  json ds = json::array();
+  for (const auto& d : demos) {
+    json e = {{"name", d.name}, {"t", to_json(d.t)}, {"frames", to_json(d.frames)}};
+    if (d.y.size() > 0) {
+      e["y"] = to_json(d.y);
+      e["local"] = local_data_json(d);
+    }
+    ds.push_back(std::move(e));
+  }
+  return {{"format", "tpgmm.plot"},
+          {"version", 1},
+          {"skill", a.skill},
+          {"demos_file", a.demos.empty() ? json(nullptr) : json(a.demos)},
+          {"figure", a.out},
+          {"K", m.components()},
+          {"frames", m.frames()},
+          {"dim", m.dim()},
+          {"coords", a.coords},
+          {"priors", to_json(m.priors())},
+          {"local", std::move(local)},
+          {"situation", {{"name", s.name}, {"source", s.source}, {"frames", to_json(s.frames)}}},
+          {"products", products_json(m, s)},
+          {"reproduction",
+           {{"smooth", a.smooth},
+            {"t", to_json(traj.t)},
+            {"mean", to_json(traj.mean)},
+            {"sigma", std::move(sig)}}},
+          {"demos", std::move(ds)}};
+}
+
+// A unique temporary file name for the plot data (removed after drawing).
+std::string temp_json_path() {
+  std::string pattern = (std::filesystem::temp_directory_path() / "tpgmm-plot-XXXXXX").string();
+  const int fd = ::mkstemp(pattern.data());
+  if (fd < 0) throw std::runtime_error("plot: cannot create a temporary file in /tmp");
+  ::close(fd);
+  return pattern;
+}
+
+int draw(const PlotArgs& a, const std::string& data_path) {
+  const std::filesystem::path script = a.script.empty() ? find_resource("experiments/plot_skill.py")
+                                                        : std::filesystem::path(a.script);
+  if (script.empty() || !std::filesystem::is_regular_file(script)) {
+    std::cerr << "plot: the figure script experiments/plot_skill.py was not found"
+              << (a.script.empty() ? " beside this tpgmm" : " at " + a.script)
+              << "; give it with --plot-script\n";
+    return 1;
+  }
+  if (::access(a.python.c_str(), X_OK) != 0) {
+    std::cerr << "plot: " << a.python
+              << " not found; install Debian's python3 and python3-matplotlib "
+                 "(apt-get install python3-matplotlib)\n";
+    return 1;
+  }
+  const std::string cmd =
+      shell_quote(a.python) + " " + shell_quote(script.string()) + " " + shell_quote(data_path);
+  std::cout.flush();
+  const int status = std::system(cmd.c_str());
+  const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  // The script has said in one line which module is missing and what to install.
+  if (rc == kScriptMissingModule) return 1;
+  if (rc != 0) {
+    std::cerr << "plot: the figure script failed (status " << status << "): " << cmd << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+int run_plot(const PlotArgs& a) {
+  const std::filesystem::path out(a.out);
+  const std::string ext = lower_extension(out);
+  if (ext != ".png" && ext != ".svg") {
+    throw InvalidInput("plot: -o/--output '" + a.out + "': unknown figure format '" + ext +
+                       "' (expected .png or .svg)");
+  }
+  const auto dir = out.parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+    throw InvalidInput("plot: -o/--output '" + a.out + "': directory '" + dir.string() +
+                       "' does not exist");
+  }
+  if (a.no_draw && a.json_path.empty()) {
+    throw InvalidInput("plot: --no-draw needs --json PATH (the data it would draw)");
+  }
+  const auto skill = tpgmm::read_skill(a.skill);
+  for (const int c : a.coords) {
+    if (c < 1 || c > skill.model.dim() || a.coords[0] == a.coords[1]) {
+      throw InvalidInput("plot: --coords " + std::to_string(a.coords[0]) + "," +
+                         std::to_string(a.coords[1]) +
+                         ": expected two different spatial coordinates from 1 to " +
+                         std::to_string(skill.model.dim()) + " (the skill's dim)");
+    }
+  }
+  DemosFile file;
+  if (!a.demos.empty()) file = read_demos_file(skill, a);
+  const Chosen s = pick_situation(skill, file.situations, a);
+  const json data = plot_data(skill, file.demos, s, a);
+
+  const std::string data_path = a.json_path.empty() ? temp_json_path() : a.json_path;
+  {
+    std::ofstream f(data_path);
+    if (!f) throw InvalidInput("plot: --json '" + data_path + "': cannot be written");
+    f << data.dump() << "\n";
+    if (!f.flush()) throw std::runtime_error("plot: writing " + data_path + " failed");
+  }
+  if (a.no_draw) {
+    std::cout << "plot: data -> " << data_path << " (not drawn: --no-draw)\n";
+    return 0;
+  }
+  const int rc = draw(a, data_path);
+  if (a.json_path.empty()) std::filesystem::remove(data_path);
+  if (rc == 0) {
+    std::cout << "plot: " << a.out << " (frames of '" << s.name << "' from " << s.source << ")"
+              << (a.json_path.empty() ? "" : "; data -> " + a.json_path) << "\n";
+  }
+  return rc;
+}
+
+}  // namespace
+
+Command add_plot_command(CLI::App& app) {
+  auto a = std::make_shared<PlotArgs>();
+  auto* plot = app.add_subcommand(
+      "plot",
+      "Draw a skill: its Gaussians in each frame's coordinates, the product Gaussians and the "
+      "reproduction (GMR mean and covariance) for one set of frames, the demonstrations");
+  plot->footer(
+      "The reproduction uses the frames and time samples of the first demonstration of DEMOS "
+      "(or of the skill's first remembered demonstration without DEMOS); --demo NAME chooses "
+      "another. Skills with dim > 2 are drawn projected on their first two spatial coordinates "
+      "(--coords chooses others). "
+      "The numbers are computed here and written as a tpgmm.plot JSON (docs/FORMATS.md); "
+      "experiments/plot_skill.py draws them with Debian's /usr/bin/python3 and "
+      "python3-matplotlib.");
+  plot->add_option("SKILL", a->skill, "skill file")->required();
+  plot->add_option("DEMOS", a->demos,
+                   "demonstrations to draw, whose frames and time samples give the reproduction "
+                   "(or situations: entries without y, only their frames and times are used)");
+  plot->add_option("-o,--output", a->out, "figure to write: FIG.png or FIG.svg")->required();
+  plot->add_option("--demo", a->demo,
+                   "the demonstration (of DEMOS, else of the skill's memory) whose frames and "
+                   "times are reproduced (default: the first)");
+  plot->add_option("--smooth", a->smooth,
+                   "moving-average window on the reproduced mean (1 = none; the paper uses 2)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  plot->add_option("--coords", a->coords,
+                   "the two spatial coordinates drawn, 1-based (e.g. 1,3 for x and z)")
+      ->delimiter(',')
+      ->expected(2)
+      ->capture_default_str();
+  plot->add_option("--json", a->json_path,
+                   "also keep the numbers drawn (tpgmm.plot JSON) at this path");
+  plot->add_flag("--no-draw", a->no_draw, "write the --json data only, do not run the script");
+  plot->add_option("--plot-script", a->script,
+                   "the figure script (default: experiments/plot_skill.py shipped with tpgmm)");
+  plot->add_option("--python", a->python, "the Python interpreter with matplotlib")
+      ->capture_default_str();
+  return {plot, [a] { return run_plot(*a); }};
+}
+
+}  // namespace tpgmm::cli

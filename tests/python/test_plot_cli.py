@@ -1,0 +1,201 @@
+"""`tpgmm plot` and `tpgmm info` through the tool: bad input exits 2 with one line, the figure
+is written and is a real picture, missing Python pieces exit 1 saying what to install, the plot
+data agree with the library, and info's per-component figures agree with the skill file."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+
+import numpy as np
+import pytest
+
+import tpgmm
+
+
+def one_line(result):
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    return lines[0]
+
+
+def assert_picture(path):
+    """A PNG that matplotlib reads, of a real size and not a single colour."""
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(str(path))
+    assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 200, img.shape
+    flat = img.reshape(-1, img.shape[2])
+    assert np.unique(np.round(flat * 255).astype(np.uint8), axis=0).shape[0] > 20
+    assert flat.std(axis=0).max() > 0.05
+
+
+@pytest.fixture(scope="module")
+def skill_file(tmp_path_factory, cli, tpgmm01):
+    path = tmp_path_factory.mktemp("plot") / "skill.json"
+    cli("fit", tpgmm01 / "demos.json", "-k", 3, "-o", path)
+    return path
+
+
+# ---- bad input -------------------------------------------------------------------------------
+
+def test_unknown_figure_extension_exits_2_naming_the_option(cli, skill_file, tmp_path):
+    for name in ("fig.pdf", "fig", "fig.png.txt"):
+        r = cli("plot", skill_file, "-o", tmp_path / name, check=False)
+        assert r.returncode == 2
+        line = one_line(r)
+        assert "-o/--output" in line and ".png or .svg" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_skill_and_incompatible_demos_exit_2(cli, skill_file, tmp_path):
+    r = cli("plot", tmp_path / "none.json", "-o", tmp_path / "f.png", check=False)
+    assert r.returncode == 2 and "none.json" in one_line(r)
+    sweeping = tmp_path / "sweeping.json"  # 3 frames; the skill has 2
+    cli("generate", "sweeping", "-o", sweeping, "-q")
+    r = cli("plot", skill_file, sweeping, "-o", tmp_path / "f.png", check=False)
+    assert r.returncode == 2
+    line = one_line(r)
+    assert "sweeping.json" in line and "frames" in line
+    r = cli("plot", skill_file, "--demo", "demo99", "-o", tmp_path / "f.png", check=False)
+    assert r.returncode == 2
+    line = one_line(r)
+    assert "'demo99'" in line and "'demo01'" in line
+    r = cli("plot", skill_file, "-o", tmp_path / "nodir" / "f.png", check=False)
+    assert r.returncode == 2 and "does not exist" in one_line(r)
+    assert not (tmp_path / "f.png").exists()
+
+
+def test_missing_python_or_matplotlib_exits_1_saying_what_to_install(cli, skill_file, tmp_path):
+    r = cli("plot", skill_file, "-o", tmp_path / "f.png", "--python", tmp_path / "no-python",
+            check=False)
+    assert r.returncode == 1
+    assert "python3-matplotlib" in one_line(r)
+    # An interpreter that cannot import matplotlib: Debian's python3 without its site packages.
+    fake = tmp_path / "python-without-matplotlib"
+    fake.write_text('#!/bin/sh\nexec /usr/bin/python3 -S "$@"\n')
+    fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
+    r = cli("plot", skill_file, "-o", tmp_path / "f.png", "--python", fake, check=False)
+    assert r.returncode == 1
+    line = one_line(r)
+    assert "matplotlib" in line and "python3-matplotlib" in line
+    assert not (tmp_path / "f.png").exists()
+    assert not [p for p in os.listdir(tmp_path) if p.startswith("tpgmm-plot")]
+
+
+# ---- figures ----------------------------------------------------------------------------------
+
+def test_plot_writes_png_and_svg(cli, skill_file, tpgmm01, tmp_path):
+    png, svg = tmp_path / "skill.png", tmp_path / "skill.svg"
+    out = cli("plot", skill_file, tpgmm01 / "demos.json", "-o", png).stdout
+    assert str(png) in out and "demo01" in out
+    assert_picture(png)
+    cli("plot", skill_file, "--demo", "demo04", "-o", svg)  # frames from the skill's memory
+    text = svg.read_text()
+    assert text.lstrip().startswith("<?xml") and "<svg" in text and len(text) > 20000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["skill.png", "skill.svg"]
+
+
+def test_plot_of_a_3d_skill_with_orientation(cli, tmp_path):
+    demos, skill = tmp_path / "sleeve.json", tmp_path / "sleeve-skill.json"
+    cli("generate", "sleeve", "-o", demos, "--group", "learn", "-q")
+    cli("fit", demos, "-k", 4, "-o", skill)
+    data = tmp_path / "sleeve-plot.json"
+    cli("plot", skill, demos, "-o", tmp_path / "sleeve.png", "--json", data)
+    assert_picture(tmp_path / "sleeve.png")
+    d = json.loads(data.read_text())
+    assert d["dim"] == 7 and d["frames"] == 3 and len(d["products"]) == 4
+
+
+# ---- the numbers handed to the script are the library's ---------------------------------------
+
+def product_of_gaussians(mus, sigmas, frames):
+    """Eq. 2 in numpy for one component: mus[j], sigmas[j] in frame j; frames (A, b) spatial."""
+    precision, weighted = 0, 0
+    for mu, S, (A, b) in zip(mus, sigmas, frames):
+        D = A.shape[0]
+        Ab = np.eye(D + 1)
+        Ab[1:, 1:] = A
+        bb = np.concatenate([[0.0], b])
+        m = Ab @ mu + bb
+        C = Ab @ S @ Ab.T
+        Ci = np.linalg.inv(C)
+        precision = precision + Ci
+        weighted = weighted + Ci @ m
+    sigma = np.linalg.inv(precision)
+    return sigma @ weighted, sigma
+
+
+def test_plot_data_agree_with_the_library(cli, skill_file, tpgmm01, tmp_path):
+    data_path = tmp_path / "plot.json"
+    cli("plot", skill_file, tpgmm01 / "demos.json", "-o", tmp_path / "f.png", "--json",
+        data_path, "--no-draw", "--demo", "demo02")
+    assert not (tmp_path / "f.png").exists()
+    d = json.loads(data_path.read_text())
+    skill = tpgmm.load_skill(str(skill_file))
+    demo = tpgmm.load_demonstrations(tpgmm01 / "demos.json")[1]
+    assert d["situation"]["name"] == "demo02"
+    mean, sigma = tpgmm.reproduce(skill, demo.frames, demo.t)
+    np.testing.assert_allclose(d["reproduction"]["mean"], mean, rtol=0, atol=1e-12 * abs(mean).max())
+    np.testing.assert_allclose(d["reproduction"]["sigma"], sigma, rtol=0,
+                               atol=1e-12 * abs(sigma).max())
+    mu, sg = np.asarray(skill.model.mu), np.asarray(skill.model.sigma)  # P x K x ...
+    np.testing.assert_array_equal(np.array([f["mu"] for f in d["local"]]), mu)
+    np.testing.assert_array_equal(np.array([f["sigma"] for f in d["local"]]), sg)
+    frames = [(np.asarray(f.A), np.asarray(f.b)) for f in demo.frames]
+    for i, p in enumerate(d["products"]):
+        m, S = product_of_gaussians(mu[:, i], sg[:, i], frames)
+        np.testing.assert_allclose(p["mu"], m, rtol=0, atol=1e-9 * abs(m).max())
+        np.testing.assert_allclose(p["sigma"], S, rtol=0, atol=1e-9 * abs(S).max())
+
+
+# ---- info --------------------------------------------------------------------------------------
+
+def test_info_per_component_figures_agree_with_the_skill_file(cli, skill_file):
+    info = json.loads(cli("info", skill_file, "--format", "json").stdout)
+    stored = json.loads(skill_file.read_text())["model"]
+    for key in ("K", "frames", "dim", "iterations", "converged", "stop", "loglik", "reg",
+                "sample_count", "memory_demos", "memory_demo_names", "history"):
+        assert key in info
+    K, P, D = info["K"], info["frames"], info["dim"]
+    assert info["priors"] == stored["priors"]
+    assert abs(sum(info["priors"]) - 1.0) < 1e-12
+    assert len(info["components"]) == K
+    for i, c in enumerate(info["components"]):
+        assert c["prior"] == stored["priors"][i]
+        assert len(c["per_frame"]) == P
+        for j, f in enumerate(c["per_frame"]):
+            S = np.array(stored["sigma"][j][i])
+            assert f["mu"] == stored["mu"][j][i]
+            assert f["det"] == pytest.approx(np.linalg.det(S), rel=1e-10)
+            assert f["det_spatial"] == pytest.approx(np.linalg.det(S[1:, 1:]), rel=1e-10)
+            np.testing.assert_allclose(f["eig"], np.linalg.eigvalsh(S), rtol=1e-10)
+            np.testing.assert_allclose(f["eig_spatial"], np.linalg.eigvalsh(S[1:, 1:]), rtol=1e-10)
+            assert len(f["eig"]) == D + 1 and len(f["eig_spatial"]) == D
+
+    table = cli("info", skill_file).stdout
+    assert "| K | 3 |" in table
+    rows = [line for line in table.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [(r.split("|")[1].strip(), r.split("|")[3].strip()) for r in rows] == \
+        [(str(i + 1), str(j + 1)) for i in range(K) for j in range(P)]
+
+
+def test_plot_with_a_situations_file_and_chosen_coordinates(cli, skill_file, tpgmm01, tmp_path):
+    demos = json.loads((tpgmm01 / "demos.json").read_text())
+    for d in demos["demos"]:
+        del d["y"]  # a situations file: times and frames only
+    situations = tmp_path / "situations.json"
+    situations.write_text(json.dumps(demos))
+    data_path = tmp_path / "plot.json"
+    cli("plot", skill_file, situations, "--demo", "demo03", "-o", tmp_path / "s.png",
+        "--json", data_path, "--coords", "2,1")
+    assert_picture(tmp_path / "s.png")
+    d = json.loads(data_path.read_text())
+    assert d["situation"]["name"] == "demo03" and d["demos"] == [] and d["coords"] == [2, 1]
+    demo = tpgmm.load_demonstrations(tpgmm01 / "demos.json")[2]
+    mean, _ = tpgmm.reproduce(tpgmm.load_skill(str(skill_file)), demo.frames, demo.t)
+    np.testing.assert_allclose(d["reproduction"]["mean"], mean, rtol=0, atol=1e-12 * abs(mean).max())
+    for coords in ("1,1", "1,3", "0,2"):
+        r = cli("plot", skill_file, "--coords", coords, "-o", tmp_path / "c.png", check=False)
+        assert r.returncode == 2 and "--coords" in one_line(r)
