@@ -63,8 +63,18 @@ if(TPGMM_BUILD_TESTS)
   # PYTHONDONTWRITEBYTECODE keep the source tree clean.
   add_test(NAME python_pytest
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider tests/python
+                   --ignore=tests/python/test_pip_install.py
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(python_pytest PROPERTIES
     TIMEOUT 900
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>;TPGMM_DATA=${TPGMM_DATA};TPGMM_BUILD_DIR=${CMAKE_BINARY_DIR};TPGMM_CMAKE=${CMAKE_COMMAND};PYTHONDONTWRITEBYTECODE=1")
+  # `pip install .` of the repository into a fresh venv compiles the library and the module once
+  # more (pyproject.toml, setup.py; minutes): a test of its own with its own time limit.
+  add_test(NAME python_pip_install
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   tests/python/test_pip_install.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(python_pip_install PROPERTIES
+    TIMEOUT 1800
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TPGMM_DATA=${TPGMM_DATA};PYTHONDONTWRITEBYTECODE=1")
 endif()

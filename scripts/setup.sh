@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libnlopt-cxx-dev libnlopt-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-matplotlib python3-pytest
+  python3-setuptools python3-wheel python3-venv  # pip install . (pyproject.toml, setup.py)
   clang libclang-rt-14-dev
 )
 

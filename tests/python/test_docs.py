@@ -10,7 +10,7 @@ from conftest import REPO
 def test_the_tour_in_the_docs_runs(tmp_path, data_dir, monkeypatch):
     text = (REPO / "docs" / "PYTHON.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) == 2
+    assert len(blocks) == 3  # the tour, the estimator, the tasks
     # The tour reads data/ relative to the repository root and the blocks write skill.json
     # and sweeping.json in the current directory: run them in a temporary one, in order; they
     # share one namespace.

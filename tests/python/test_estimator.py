@@ -46,7 +46,7 @@ def frame_forms(demo):
     }
 
 
-# ---- fit ------------------------------------------------------------------------------------------
+# ---- fit ----------------------------------------------------------------------------------------
 
 
 def test_fit_equals_the_function_api_bit_for_bit(demos):
@@ -110,7 +110,7 @@ def test_demonstrations_as_dicts_tuples_or_a_path(demos, tpgmm01):
     assert names == ["demo01", "demo02", "demo03", "demo04"]
 
 
-# ---- predict / reproduce ----------------------------------------------------------------------------
+# ---- predict / reproduce ------------------------------------------------------------------------
 
 
 def test_predict_equals_reproduce_bit_for_bit(fitted, demos):
@@ -164,7 +164,7 @@ def test_as_frames_returns_the_canonical_pairs(demos):
     assert [(A.shape, b.shape) for A, b in out] == [((d.T, 2, 2), (d.T, 2))] * 2
 
 
-# ---- score / bic / error --------------------------------------------------------------------------
+# ---- score / bic / error ------------------------------------------------------------------------
 
 
 def numpy_mean_log_likelihood(est, demos):
@@ -229,7 +229,7 @@ def test_error_is_the_mean_of_eq17(fitted, demos):
     assert fitted.error(demos, smooth=2) == smoothed
 
 
-# ---- add ------------------------------------------------------------------------------------------
+# ---- add ----------------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("method", list(ADD_METHODS))
@@ -309,7 +309,7 @@ def test_sample_is_seeded(fitted, demos):
         fitted.sample(d.frames, d.t, n_samples=0)
 
 
-# ---- parameters -----------------------------------------------------------------------------------
+# ---- parameters ---------------------------------------------------------------------------------
 
 
 def test_get_params_set_params_round_trip(demos):
@@ -358,7 +358,7 @@ def test_from_skill_wraps_a_loaded_skill(fitted, demos, tmp_path):
     assert np.array_equal(again.predict(d.frames, d.t), fitted.predict(d.frames, d.t))
 
 
-# ---- errors -----------------------------------------------------------------------------------------
+# ---- errors -------------------------------------------------------------------------------------
 
 
 def bad_frames(demo):
