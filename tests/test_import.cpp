@@ -798,7 +798,7 @@ std::string situations_of(const std::string& demos_path) {
   return j.dump(1);
 }
 
-TEST(Situations, ReproduceFromSituationsEqualsReproduceFromDemonstrationsBitForBit) {
+TEST(ImportSituations, ReproduceFromSituationsEqualsReproduceFromDemonstrationsBitForBit) {
   const std::string demos = data_path("pbdlib-tpgmm01/demos.json");
   const std::string skill = tmp("skill.json"), sit = tmp("sit.json");
   ASSERT_EQ(cli("fit " + demos + " -k 3 -q -o " + skill).code, 0);
@@ -820,7 +820,7 @@ TEST(Situations, ReproduceFromSituationsEqualsReproduceFromDemonstrationsBitForB
   }
 }
 
-TEST(Situations, FitEvaluateAndAddRefuseThem) {
+TEST(ImportSituations, FitEvaluateAndAddRefuseThem) {
   const std::string demos = data_path("pbdlib-tpgmm01/demos.json");
   const std::string skill = tmp("skill.json"), sit = tmp("sit.json"), out = tmp("out.json");
   ASSERT_EQ(cli("fit " + demos + " -k 3 -q -o " + skill).code, 0);
@@ -839,7 +839,7 @@ TEST(Situations, FitEvaluateAndAddRefuseThem) {
   EXPECT_THROW(read_demonstrations(sit), InvalidInput);
 }
 
-TEST(Situations, WrittenFromPointsAndReproduced) {
+TEST(ImportSituations, WrittenFromPointsAndReproduced) {
   // A sweeping skill; a new situation given by its points only.
   TaskOptions o;
   o.samples = 60;
