@@ -100,7 +100,9 @@ def draw_frame(ax, frame, scale, *, three_d=False, lw=1.6, alpha=1.0, label=None
                     arrowprops=dict(arrowstyle="-|>", color=axis_color(k), lw=lw,
                                     alpha=alpha, shrinkA=0, shrinkB=0, mutation_scale=9))
     if label:
-        ax.annotate(label, o, xytext=(-4, -4), textcoords="offset points", ha="right",
+        # Centred below the origin: an origin near the left or right edge keeps its label
+        # inside the axes, off the tick labels.
+        ax.annotate(label, o, xytext=(0, -5), textcoords="offset points", ha="center",
                     va="top", fontsize=7, color=origin_color, zorder=zorder)
 
 

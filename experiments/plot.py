@@ -115,7 +115,7 @@ def plot_reproduction(exp, outdir):
     panels = [(first, first["added"][0], f"{exp['experiment']}: {first['id']}, frames of {first['added'][0]}"),
               (last, exp["learn"][0], f"{exp['experiment']}: {last['id']}, frames of learned {exp['learn'][0]}")]
     dim = len(exp["demos"][0]["y"][0])
-    fig = plt.figure(figsize=(13, 6.5) if dim == 2 else (13, 7))
+    fig = plt.figure(figsize=(13, 6) if dim == 2 else (13, 7))
     for k, (run, demo, title) in enumerate(panels):
         ax = fig.add_subplot(1, 2, k + 1, projection=None if dim == 2 else "3d")
         reproduction_panel(ax, exp, run, demo, title)
