@@ -15,6 +15,7 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -645,6 +646,9 @@ std::vector<ZipEntry> zip_directory(std::string_view b, const std::string& sourc
 std::vector<Demonstration> parse_npz(const std::string& bytes, const std::string& source) {
   const std::string_view b(bytes);
   std::vector<Demonstration> out;
+  // Members may not share bytes: overlapping entries would let a small archive expand one
+  // compressed block many times over.
+  std::map<std::uint64_t, std::uint64_t> spans;  // local header offset -> end of its data
   for (const ZipEntry& e : zip_directory(b, source)) {
     const std::string at = source + ": array " + squote(e.name);
     if (e.name.size() < 5 || e.name.compare(e.name.size() - 4, 4, ".npy") != 0) {
@@ -667,6 +671,13 @@ std::vector<Demonstration> parse_npz(const std::string& bytes, const std::string
       fail(where, "truncated: its " + std::to_string(e.compressed) +
                       " bytes of data run past the end of the file");
     }
+    const std::uint64_t end = data + e.compressed;
+    const auto next = spans.lower_bound(e.offset);
+    if ((next != spans.end() && next->first < end) ||
+        (next != spans.begin() && std::prev(next)->second > e.offset)) {
+      fail(where, "corrupted zip archive (its data overlap another member's)");
+    }
+    spans.emplace(e.offset, end);
     const std::string_view raw = b.substr(data, e.compressed);
     std::string content;
     if (e.method == 0) {

@@ -639,6 +639,17 @@ TEST(ImportBadInput, Npz) {
   // Claim 1 GB uncompressed in the central directory (offset 24 of its header).
   const std::size_t cd = bomb.size() - 22 - (46 + 5);
   bomb.replace(cd + 24, 4, le_bytes(1000000000, 4));
+  // Two directory entries for the one member: the second points at the same bytes.
+  std::string overlapping = good;
+  {
+    const std::size_t cd = good.size() - 22 - 51;
+    const std::string entry = good.substr(cd, 51);
+    overlapping = good.substr(0, cd) + entry + entry + good.substr(good.size() - 22);
+    const std::size_t eocd = overlapping.size() - 22;
+    overlapping.replace(eocd + 8, 2, le_bytes(2, 2));
+    overlapping.replace(eocd + 10, 2, le_bytes(2, 2));
+    overlapping.replace(eocd + 12, 4, le_bytes(102, 4));
+  }
   std::string bad_method = good;
   bad_method.replace(8, 2, le_bytes(12, 2));
   bad_method.replace(good.size() - 22 - 51 + 10, 2, le_bytes(12, 2));
@@ -658,6 +669,7 @@ TEST(ImportBadInput, Npz) {
        "",
        {"array 'b'", "truncated"}},
       {"not a zip", "a.npz", "just some text that is long enough", "", {"not a NumPy .npz"}},
+      {"overlapping members", "a.npz", overlapping, "", {"array 'a'", "overlap"}},
   };
   for (auto c : cases) {
     c.extra = "--frame object=0,0";
