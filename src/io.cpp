@@ -10,6 +10,8 @@
 #include <atomic>
 #include <cerrno>
 #include <cmath>
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -200,10 +202,28 @@ class ErrorLocator : public nlohmann::json_sax<json> {
   std::string location_;
 };
 
+// What a file that does not start like JSON looks like, for the message: a NumPy array or archive,
+// or a CSV table (a first line of comma-separated fields), which `tpgmm import` converts.
+std::string not_json_hint(const std::string& text, const std::string& source) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos || text[first] == '{' || text[first] == '[') return {};
+  if (text.compare(0, 6, "\x93NUMPY") == 0) return "a NumPy .npy array";
+  if (text.compare(0, 4, "PK\x03\x04") == 0) return "a zip archive (NumPy .npz?)";
+  const std::string line = text.substr(first, text.find('\n', first) - first);
+  const bool csv_name = source.size() > 4 && source.compare(source.size() - 4, 4, ".csv") == 0;
+  if (csv_name || line.find(',') != std::string::npos) return "a CSV table";
+  return {};
+}
+
 json parse_json(const std::string& text, const std::string& source) {
   try {
     return json::parse(text);
   } catch (const json::exception& e) {
+    if (const std::string hint = not_json_hint(text, source); !hint.empty()) {
+      throw InvalidInput(source + ": not a JSON file; it looks like " + hint +
+                         ". Convert trajectories to demonstrations with: tpgmm import " + source +
+                         " -o demos.json (docs/FORMATS.md)");
+    }
     ErrorLocator locator;
     json::sax_parse(text, &locator);
     const std::string at = locator.location().empty() ? source : source + ": " + locator.location();
@@ -372,7 +392,25 @@ std::string read_text_file(const std::string& path) {
   return ss.str();
 }
 
+namespace {
+
+// Crash points of write_file_atomic for the crash-safety test (tests/test_crash.cpp): with
+// TPGMM_CRASH_POINT=N in the environment the process kills itself with SIGKILL at step N of the
+// write (1 temporary file created, 2 half of it written, 3 all written, 4 flushed, 5 renamed),
+// so every step between "old file" and "new file" is tested deterministically. 0 = none.
+int crash_point() {
+  const char* v = std::getenv("TPGMM_CRASH_POINT");
+  return v == nullptr ? 0 : std::atoi(v);
+}
+
+void crash_here(int crash_at, int step) {
+  if (crash_at == step) ::raise(SIGKILL);
+}
+
+}  // namespace
+
 void write_file_atomic(const std::string& path, const std::string& content) {
+  const int crash_at = crash_point();
   // PATH.tmp.PID.N: a process killed before the rename leaves its temporary file behind (the
   // target is never touched). A later process may get the same pid; O_EXCL then fails with EEXIST
   // and the next N is tried, so a stale file never blocks a write and is never written into.
@@ -387,12 +425,15 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   if (fd < 0) {
     throw InvalidInput(path + ": cannot write (" + std::string(std::strerror(errno)) + ")");
   }
+  crash_here(crash_at, 1);  // the temporary file exists, empty
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0) ::fchmod(fd, st.st_mode & 07777);  // keep the old mode
   const char* p = content.data();
   std::size_t left = content.size();
   while (left > 0) {
-    const ssize_t n = ::write(fd, p, left);
+    // With a crash point at 2, stop after half the bytes: a torn temporary file.
+    const std::size_t chunk = crash_at == 2 && left == content.size() ? left / 2 + 1 : left;
+    const ssize_t n = ::write(fd, p, chunk);
     if (n < 0) {
       if (errno == EINTR) continue;
       const std::string err = std::strerror(errno);
@@ -402,17 +443,21 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     }
     p += n;
     left -= static_cast<std::size_t>(n);
+    crash_here(crash_at, 2);
   }
+  crash_here(crash_at, 3);  // every byte written, not yet flushed
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     const std::string err = std::strerror(errno);
     ::unlink(tmp.c_str());
     throw std::runtime_error(path + ": flush failed (" + err + "); the old file is unchanged");
   }
+  crash_here(crash_at, 4);  // flushed and closed, not renamed
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string err = std::strerror(errno);
     ::unlink(tmp.c_str());
     throw std::runtime_error(path + ": rename failed (" + err + "); the old file is unchanged");
   }
+  crash_here(crash_at, 5);  // renamed, directory not yet flushed
   // Make the rename itself durable.
   const auto slash = path.find_last_of('/');
   const std::string dir =
