@@ -211,6 +211,8 @@ def test_bic_is_the_hand_formula(fitted, demos):
     D, P = 2, 2
     n_params = (K - 1) + K * P * ((1 + D) + (1 + D) * (2 + D) // 2)
     assert n_params == 2 + 3 * 2 * (3 + 6) == fitted.n_parameters()
+    if hasattr(tpgmm, "parameter_count"):  # the library's count (`tpgmm fit -k auto`), if built
+        assert tpgmm.parameter_count(K, P, D) == n_params
     expected = -2 * N * fitted.score(demos) + n_params * math.log(N)
     assert math.isclose(fitted.bic(demos), expected, rel_tol=1e-12)
     # more components fit better but cost more parameters: the BIC is finite and comparable
