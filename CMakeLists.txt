@@ -65,6 +65,7 @@ add_library(tpgmm
   src/reproduce.cpp
   src/evaluate.cpp
   src/skill.cpp
+  src/model_selection.cpp
   src/io.cpp
   src/incremental.cpp
   src/tasks.cpp

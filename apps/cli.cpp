@@ -108,6 +108,16 @@ CLI::Validator positive_integer() {
       "POSITIVE INTEGER");
 }
 
+CLI::Validator positive_integer_or(std::string word) {
+  return CLI::Validator(
+      [word](std::string& v) -> std::string {
+        long x = 0;
+        if (v == word || (parse_long(v, x) && x >= 1)) return {};
+        return "must be a positive integer or " + word + ", got " + in_quotes(v);
+      },
+      "POSITIVE INTEGER or " + word);
+}
+
 CLI::Validator non_negative_integer() {
   return CLI::Validator(
       [](std::string& v) -> std::string {

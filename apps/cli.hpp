@@ -47,4 +47,47 @@ std::filesystem::path executable_dir();
 std::filesystem::path find_resource(const std::filesystem::path& rel);
 std::string shell_quote(const std::string& s);
 
+// Option checks whose messages say in words what is accepted: `-k/--components must be a positive
+// integer, got "three"` (main.cpp puts the option's names in front). Validators see the text as
+// typed, before conversion.
+CLI::Validator positive_integer();
+// A positive integer or the one word (-k auto).
+CLI::Validator positive_integer_or(std::string word);
+CLI::Validator non_negative_integer();
+CLI::Validator integer_in(long lo, long hi);
+CLI::Validator non_negative_number();
+CLI::Validator number_in(double lo, double hi);
+CLI::Validator one_of(std::vector<std::string> choices);
+
+// The name among `candidates` nearest to `typed` (case, dashes, prefixes, a few typos), or empty
+// when none is close: "--regularization" -> "--reg", "-K" -> "-k", "fti" -> "fit".
+std::string nearest_name(const std::string& typed, const std::vector<std::string>& candidates);
+
+// The one line printed for a command line that does not parse: names the subcommand and the
+// option with all its names ("tpgmm fit: -k/--components must be a positive integer, got
+// \"three\""), and suggests the nearest option or subcommand for an unknown one.
+std::string usage_message(CLI::App& app, const CLI::ParseError& e, int argc, char** argv);
+
+// Progress of long work on stderr: nothing during the first `delay_seconds` (short work stays
+// silent), then on a terminal one line rewritten in place (at most ~10 times a second), otherwise
+// a line at most every `quiet_seconds` (0: every update); finish() ends the line. Each line is
+// "LABEL: TEXT, ELAPSED s", or TEXT alone when the label is empty (TEXT carries its own times).
+class Progress {
+ public:
+  explicit Progress(std::string label, double delay_seconds = 1.0, double quiet_seconds = 5.0);
+  ~Progress();
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+  void update(const std::string& text);  // e.g. "120/20000 evaluations, eq. 13 = 0.0123"
+  void finish();
+
+ private:
+  std::string label_;
+  double delay_seconds_, quiet_seconds_;
+  bool tty_;
+  bool open_ = false;
+  std::size_t width_ = 0;
+  Clock::time_point start_, last_;
+};
+
 }  // namespace tpgmm::cli

@@ -4,24 +4,75 @@
 #include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/model_selection.hpp"
 
 namespace tpgmm::cli {
 namespace {
 
 struct FitArgs {
-  std::string demos, out, init = "time";
-  long K = 0;
+  std::string demos, out, init = "time", K, k_range;
   double reg = 1e-4, tol = 1e-5;
   int max_iter = 100, min_iter = 5;
   std::uint64_t seed = 1;
   bool open_last_bin = false, quiet = false;
 };
 
+// "A..B" -> {A, B}, both positive integers, A <= B.
+std::pair<long, long> parse_k_range(const std::string& text) {
+  const auto dots = text.find("..");
+  long lo = 0, hi = 0;
+  std::size_t used_lo = 0, used_hi = 0;
+  try {
+    if (dots != std::string::npos) {
+      lo = std::stol(text.substr(0, dots), &used_lo);
+      hi = std::stol(text.substr(dots + 2), &used_hi);
+    }
+  } catch (const std::exception&) {
+    used_lo = 0;
+  }
+  if (dots == std::string::npos || used_lo != dots || used_hi != text.size() - dots - 2 || lo < 1 ||
+      hi < lo) {
+    throw InvalidInput("--k-range must be A..B with integers 1 <= A <= B, got \"" + text + "\"");
+  }
+  return {lo, hi};
+}
+
+// -k auto: fit every K of the range, print the BIC table, keep the lowest BIC.
+tpgmm::Skill select_k(const std::vector<Demonstration>& demos, const FitArgs& a,
+                      const tpgmm::FitOptions& o, std::pair<long, long> range) {
+  const auto [lo, hi] = range;
+  const auto sel = tpgmm::select_components(demos, lo, hi, o);
+  if (!a.quiet) {
+    Eigen::Index N = 0;
+    for (const auto& d : demos) N += d.samples();
+    std::cout << "K by BIC = -2 N loglik + parameters ln N (N = " << N
+              << " samples; loglik = mean per sample of the fitted model):\n\n"
+              << "| K | loglik | parameters | BIC | EM iterations |\n|---:|---:|---:|---:|---:|\n";
+    for (const auto& c : sel.candidates) {
+      std::cout << "| " << c.K << (c.K == sel.best_K ? " (chosen)" : "") << " | ";
+      if (!c.failed.empty()) {
+        std::cout << "not fitted: " << c.failed << " | " << c.parameters << " | | |\n";
+        continue;
+      }
+      std::cout << fmt(c.loglik) << " | " << c.parameters << " | " << fmt(c.bic, 8) << " | "
+                << c.iterations << " |\n";
+    }
+    std::cout << "\n";
+  }
+  return sel.skill;
+}
+
 int run_fit(const FitArgs& a) {
   const auto t0 = Clock::now();
+  const bool auto_k = a.K == "auto";
+  if (!a.k_range.empty() && !auto_k) {
+    throw InvalidInput("--k-range is for -k auto (got -k " + a.K + ")");
+  }
+  const auto range =
+      auto_k ? parse_k_range(a.k_range.empty() ? "1..8" : a.k_range) : std::pair<long, long>{0, 0};
   const auto demos = tpgmm::read_demonstrations(a.demos);
   tpgmm::FitOptions o;
-  o.K = a.K;
+  o.K = auto_k ? 1 : std::stol(a.K);
   o.reg = a.reg;
   o.tol = a.tol;
   o.max_iter = a.max_iter;
@@ -38,7 +89,7 @@ int run_fit(const FitArgs& a) {
   }
   tpgmm::Skill skill;
   try {
-    skill = tpgmm::fit_skill(demos, o);
+    skill = auto_k ? select_k(demos, a, o, range) : tpgmm::fit_skill(demos, o);
   } catch (const tpgmm::InvalidInput& e) {
     throw tpgmm::InvalidInput(a.demos + ": " + e.what());
   }
@@ -46,10 +97,11 @@ int run_fit(const FitArgs& a) {
   tpgmm::write_skill(a.out, skill);
   if (!a.quiet) {
     std::cout << "fit: " << demos.size() << " demos, " << skill.memory.sample_count
-              << " samples, K=" << a.K << ", " << skill.model.frames() << " frames, dim "
-              << skill.model.dim() << ": " << skill.fit.iterations << " iterations ("
-              << tpgmm::to_string(skill.fit.stop) << "), mean loglik " << fmt(skill.fit.loglik)
-              << ", " << fmt(ms_since(t0), 3) << " ms -> " << a.out << "\n";
+              << " samples, K=" << skill.model.components() << ", " << skill.model.frames()
+              << " frames, dim " << skill.model.dim() << ": " << skill.fit.iterations
+              << " iterations (" << tpgmm::to_string(skill.fit.stop) << "), mean loglik "
+              << fmt(skill.fit.loglik) << ", " << fmt(ms_since(t0), 3) << " ms -> " << a.out
+              << "\n";
   }
   return 0;
 }
@@ -61,9 +113,11 @@ Command add_fit_command(CLI::App& app) {
   auto* fit = app.add_subcommand(
       "fit", "Learn a TP-GMM from demonstrations (time-based or k-means init, tensor EM)");
   fit->add_option("DEMOS", a->demos, "demonstrations file (tpgmm.demonstrations JSON)")->required();
-  fit->add_option("-k,--components", a->K, "number of Gaussian components K")
+  fit->add_option("-k,--components", a->K,
+                  "number of Gaussian components K, or auto: the lowest BIC over --k-range")
       ->required()
-      ->check(positive_integer());
+      ->check(positive_integer_or("auto"));
+  fit->add_option("--k-range", a->k_range, "with -k auto: the K to try, A..B (default 1..8)");
   fit->add_option("--reg", a->reg, "regularisation added to every covariance in each M-step")
       ->capture_default_str()
       ->check(non_negative_number());

@@ -138,7 +138,7 @@ Command add_info_command(CLI::App& app) {
   info->add_option("SKILL", a->path, "skill file")->required();
   info->add_option("--format", a->format, "output: table (Markdown) or json")
       ->capture_default_str()
-      ->check(CLI::IsMember({"table", "json"}));
+      ->check(one_of({"table", "json"}));
   return {info, [a] { return run_info(a->path, a->format); }};
 }
 

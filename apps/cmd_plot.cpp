@@ -348,7 +348,7 @@ Command add_plot_command(CLI::App& app) {
   plot->add_option("--smooth", a->smooth,
                    "moving-average window on the reproduced mean (1 = none; the paper uses 2)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   plot->add_option("--coords", a->coords,
                    "the two spatial coordinates drawn, 1-based (e.g. 1,3 for x and z)")
       ->delimiter(',')

@@ -58,7 +58,7 @@ Command add_reproduce_command(CLI::App& app) {
       ->add_option("--smooth", a->smooth,
                    "moving-average window on the mean (1 = none; the paper uses 2)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   repro->add_option("-o,--output", a->out, "trajectories file to write (tpgmm.trajectories JSON)")
       ->required();
   return {repro, [a] { return run_reproduce(*a); }};

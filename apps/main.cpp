@@ -39,14 +39,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    // CLI11 reports a mistyped subcommand only as "A subcommand is required": name it.
-    if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
-      std::cerr << "tpgmm: unknown subcommand '" << argv[1]
-                << "' (expected fit, add, reproduce, evaluate, info, generate or experiment; see "
-                   "tpgmm --help)\n";
-      return 2;
-    }
-    std::cerr << "tpgmm: " << e.what() << " (see tpgmm --help)\n";
+    std::cerr << usage_message(app, e, argc, argv) << "\n";
     return 2;
   }
 

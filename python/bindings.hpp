@@ -28,6 +28,7 @@ void init_core(py::module_& m);         // bindings_core.cpp: types, fit, reprod
 void init_io(py::module_& m);           // bindings_io.cpp: JSON files of DESIGN.md
 void init_incremental(py::module_& m);  // bindings_incremental.cpp: §4 techniques, batch refit
 void init_tasks(py::module_& m);        // bindings_tasks.cpp: Appendix A frames, task generators
+void init_model_selection(py::module_& m);  // bindings_model_selection.cpp: K by BIC
 
 /// A float64 matrix from a 2-D array-like; InvalidInput naming `what` otherwise.
 Eigen::MatrixXd to_matrix(py::handle h, const std::string& what);

@@ -44,4 +44,5 @@ PYBIND11_MODULE(_tpgmm, m) {
   tpgmm::python::init_io(m);
   tpgmm::python::init_incremental(m);
   tpgmm::python::init_tasks(m);
+  tpgmm::python::init_model_selection(m);
 }

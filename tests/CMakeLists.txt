@@ -31,6 +31,8 @@ tpgmm_test(test_threads NO_CLI)
 tpgmm_test(test_crash)
 tpgmm_test(test_numerics NO_CLI)
 tpgmm_test(test_regressions)
+tpgmm_test(test_progress)
+tpgmm_test(test_model_selection NO_CLI)
 tpgmm_test(test_plot)  # tpgmm plot --json: the numbers drawn are the library's
 tpgmm_test(test_import)
 target_link_libraries(test_import PRIVATE ZLIB::ZLIB)  # writes deflate members of .npz files

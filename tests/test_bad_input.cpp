@@ -469,9 +469,9 @@ TEST(BadUsage, OptionMessagesInWords) {
   };
   const std::vector<Case> cases = {
       {"fit " + d + " -k 0" + out,
-       {"tpgmm fit: -k/--components must be a positive integer, got \"0\""}},
+       {"tpgmm fit: -k/--components must be a positive integer or auto, got \"0\""}},
       {"fit " + d + " -k three" + out,
-       {"tpgmm fit: -k/--components must be a positive integer, got \"three\""}},
+       {"tpgmm fit: -k/--components must be a positive integer or auto, got \"three\""}},
       {"fit " + d + " -k 3 --reg -1" + out, {"--reg must be a finite number >= 0, got \"-1\""}},
       {"fit " + d + " -k 3 --tol=abc" + out, {"--tol must be a finite number >= 0, got \"abc\""}},
       {"fit " + d + " -k 3 --max-iter 0" + out, {"--max-iter must be a positive integer"}},

@@ -98,7 +98,7 @@ TEST(ReaderRegressions, EmptyRowsCannotReserveRowsTimesDim) {
   std::filesystem::remove(out);
   const auto r = run_limited("fit " + path + " -k 1 -o " + out, 400000, "regress_rows_alloc");
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("demo 'd': y[0]: has 0 entries, expected 1000"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("demo 'd': y[1]: has 0 entries, expected 1000"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

@@ -168,3 +168,8 @@ __all__ += [
     "situation_of",
 ]
 # ---- end of data in ------------------------------------------------------------------------------
+
+# ---- Choosing K by BIC (tpgmm/model_selection.hpp; `tpgmm fit -k auto`) ----------------------------
+from ._tpgmm import KCandidate, KSelection, parameter_count, select_components  # noqa: E402
+
+__all__ += ["KCandidate", "KSelection", "parameter_count", "select_components"]
