@@ -2,7 +2,7 @@
 // Shared declarations of the `_tpgmm` extension module: one init function per area and the
 // conversions between numpy / Python containers and the library's types.
 //
-// Conventions at the boundary (DESIGN.md): float64 everywhere, rows = samples. A demonstration's
+// Conventions at the boundary (docs/ALGORITHMS.md): float64 everywhere, rows = samples. A demonstration's
 // y is T × D, t is T; a frame is A (D × D) and b (D). Array arguments are taken as any object that
 // numpy can turn into a float64 array of the documented number of dimensions; anything else is a
 // ValueError (tpgmm::InvalidInput) whose message names the argument and the shape that came.
@@ -25,7 +25,7 @@ namespace tpgmm::python {
 namespace py = pybind11;
 
 void init_core(py::module_& m);         // bindings_core.cpp: types, fit, reproduce, evaluate
-void init_io(py::module_& m);           // bindings_io.cpp: JSON files of DESIGN.md
+void init_io(py::module_& m);           // bindings_io.cpp: JSON files of docs/FORMATS.md
 void init_incremental(py::module_& m);  // bindings_incremental.cpp: §4 techniques, batch refit
 void init_tasks(py::module_& m);        // bindings_tasks.cpp: Appendix A frames, task generators
 void init_model_selection(py::module_& m);  // bindings_model_selection.cpp: K by BIC

@@ -1,4 +1,4 @@
-// The JSON files of DESIGN.md: demonstrations and skills, from paths or from strings.
+// The JSON files of docs/FORMATS.md: demonstrations and skills, from paths or from strings.
 
 #include <pybind11/stl/filesystem.h>
 

@@ -1,5 +1,5 @@
 // Bad input through the CLI: every case writes a small bad file (the real demonstrations or a real
-// skill, parsed, broken in one place, dumped), runs `tpgmm` and checks the DESIGN.md contract:
+// skill, parsed, broken in one place, dumped), runs `tpgmm` and checks the tool's contract (README, docs/FORMATS.md):
 // exit code 2, exactly one line on stderr naming the file, the demonstration or frame where there
 // is one, and the problem; nothing on stdout and no output file written.
 

@@ -13,7 +13,7 @@
 //   * b = p1 (eq. 19). The object frame (A.1) and the elbow frame (A.2) have A = I.
 //   * A.2 (eq. 20-21): the state is [x y z qx qy qz qw] (dim 7); A = blockdiag(R, I_4) with R the
 //     3-D rotation above, b = [p1; q] with q the end-effector's orientation quaternion when the
-//     parameter was recorded. Time is never transformed (DESIGN.md), so eq. 18/21's leading 1 and
+//     parameter was recorded. Time is never transformed (docs/ALGORITHMS.md), so eq. 18/21's leading 1 and
 //     eq. 20's t are implicit.
 //
 // The generators use std::mt19937_64 and their own conversion to doubles (53 high bits), so a
@@ -100,7 +100,7 @@ TaskSet make_sleeve(const TaskOptions& options = {});
 TaskSet make_task(const std::string& name, const TaskOptions& options = {});
 std::vector<std::string> task_names();
 
-/// The demonstrations file of DESIGN.md with two extra top-level keys that readers ignore:
+/// The demonstrations file of docs/FORMATS.md with two extra top-level keys that readers ignore:
 /// "source" (the generator and seed) and "groups" {"learn", "add", "distant"} (names).
 std::string task_to_json(const TaskSet& set);
 
