@@ -67,9 +67,16 @@ add_library(tpgmm
   src/skill.cpp
   src/model_selection.cpp
   src/io.cpp
-  src/incremental.cpp
+  src/incremental/driver.cpp
+  src/incremental/generative.cpp
+  src/incremental/eq13.cpp
+  src/incremental/model_addition.cpp
+  src/incremental/direct_update.cpp
+  src/incremental/stats.cpp
+  src/incremental/batch.cpp
   src/tasks.cpp
   src/experiment.cpp
+  src/experiment_chained.cpp
   src/import.cpp
 )
 add_library(tpgmm::tpgmm ALIAS tpgmm)

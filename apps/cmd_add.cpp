@@ -1,48 +1,66 @@
 #include <iostream>
+#include <map>
 
 #include "cli.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace tpgmm::cli {
 namespace {
 
+// Every technique and its options come from the registry (include/tpgmm/techniques.hpp): a
+// technique added there is a --method choice here, with its options, without a change to this
+// file.
 struct AddArgs {
-  std::string skill, demos, out, method, optimizer = "lbfgs";
-  double f1 = 0.5, w0 = 0.45;
-  int smooth = 2, max_evals = 20000;
-  bool quiet = false;
+  std::string skill, demos, out, method;
+  std::map<std::string, std::string> values;  // flag -> text, for the options given
+  std::map<std::string, CLI::Option*> flags;
+  bool quiet = false, list = false;
 };
 
+OptionValue parse_value(const TechniqueOption& o, const std::string& text) {
+  if (std::holds_alternative<std::int64_t>(o.default_value)) return std::int64_t{std::stoll(text)};
+  if (std::holds_alternative<double>(o.default_value)) return std::stod(text);
+  if (std::holds_alternative<bool>(o.default_value))
+    return text == "true" || text == "1" || text == "yes";
+  return text;
+}
+
+std::string value_text(const OptionValue& v) {
+  if (const auto* i = std::get_if<std::int64_t>(&v)) return std::to_string(*i);
+  if (const auto* d = std::get_if<double>(&v)) return fmt(*d);
+  if (const auto* b = std::get_if<bool>(&v)) return *b ? "true" : "false";
+  return std::get<std::string>(v);
+}
+
 int run_add(const AddArgs& a) {
+  if (a.list) {
+    for (const auto& t : techniques()) std::cout << t.name << "\n";
+    return 0;
+  }
+  const Technique& technique = find_technique(a.method);
   const auto skill = tpgmm::read_skill(a.skill);
   const auto demos = tpgmm::read_demonstrations(a.demos);
+  AddSettings settings;
+  for (const auto& o : technique.options) {
+    const auto it = a.values.find(o.flag);
+    if (it != a.values.end() && a.flags.at(o.flag)->count() > 0)
+      settings.set(o.name, parse_value(o, it->second));
+  }
+  // The library calls this after its first second (long optimisations); Progress adds the
+  // elapsed time.
+  Progress progress("add: " + technique.name, 0.0);
+  if (!a.quiet) {
+    settings.progress = [&progress](int evals, double best, double) {
+      progress.update(std::to_string(evals) + " evaluations, best objective " + fmt(best));
+    };
+  }
   tpgmm::AddResult r;
   try {
-    if (a.method == "generative") {
-      tpgmm::GenerativeOptions o;
-      o.smooth = a.smooth;
-      r = tpgmm::add_generative(skill, demos, o);
-    } else if (a.method == "addition") {
-      tpgmm::ModelAdditionOptions o;
-      o.f1 = a.f1;
-      o.w0 = a.w0;
-      o.optimizer = tpgmm::optimizer_from_string(a.optimizer);
-      o.max_evaluations = a.max_evals;
-      // The library calls this after its first second; Progress adds the elapsed time.
-      Progress progress("add: model addition", 0.0);
-      if (!a.quiet) {
-        o.progress = [&progress, budget = a.max_evals](int evals, double best, double) {
-          progress.update(std::to_string(evals) + "/" + std::to_string(budget) +
-                          " evaluations, eq. 13 = " + fmt(best));
-        };
-      }
-      r = tpgmm::add_by_model_addition(skill, demos, o);
-      progress.finish();
-    } else {
-      r = tpgmm::add_by_direct_update(skill, demos, {});
-    }
+    r = technique.run(skill, demos, settings);
+    progress.finish();
   } catch (const tpgmm::InvalidInput& e) {
     throw tpgmm::InvalidInput(a.demos + ": " + e.what());
   }
@@ -51,21 +69,10 @@ int run_add(const AddArgs& a) {
     std::cout << "add: method " << r.report.method << ", " << r.report.demos_added
               << " demonstration(s) added (";
     for (std::size_t k = 0; k < demos.size(); ++k) std::cout << (k ? ", " : "") << demos[k].name;
-    std::cout << "), " << fmt(r.report.seconds * 1e3, 4) << " ms; ";
-    if (r.report.method == "addition") {
-      std::cout << "eq. 13 objective " << fmt(r.report.objective_before) << " -> "
-                << fmt(r.report.objective_after) << " in " << r.report.evaluations
-                << " evaluations ("
-                << (r.report.converged ? "converged" : "budget reached, best point returned")
-                << ")";
-    } else {
-      std::cout << "EM " << r.report.em.iterations << " iterations ("
-                << tpgmm::to_string(r.report.em.stop) << "), mean loglik "
-                << fmt(r.report.em.loglik);
-    }
+    std::cout << "), " << fmt(r.report.seconds * 1e3, 4) << " ms; " << r.report.summary;
     std::cout << "; memory " << r.skill.memory.demos.size() << " demos, "
               << r.skill.memory.sample_count << " samples -> " << a.out << "\n";
-    if (r.report.method == "addition" && !r.report.converged) {
+    if (r.report.eq13 && !r.report.eq13->converged) {
       std::cerr << "add: warning: " << r.report.message << "\n";
     }
   }
@@ -79,38 +86,53 @@ Command add_add_command(CLI::App& app) {
   auto* add = app.add_subcommand(
       "add", "Add demonstrations to a skill without its old trajectories (paper §4)");
   add->add_option(
-         "SKILL", a->skill,
-         "skill file to extend (never modified unless -o names it; then replaced atomically)")
-      ->required();
-  add->add_option("NEW", a->demos, "new demonstrations (tpgmm.demonstrations JSON)")->required();
-  add->add_option(
-         "--method", a->method,
-         "generative: replay remembered demos + refit (§4.1); addition: fit new, concatenate, "
-         "simplify by optimising the mixing matrix (§4.2); direct: EM merging stored statistics "
-         "(§4.3)")
-      ->required()
-      ->check(one_of({"generative", "addition", "direct"}));
-  add->add_option("--smooth", a->smooth,
-                  "generative: moving-average window of the replayed trajectories")
-      ->capture_default_str()
-      ->check(positive_integer());
-  add->add_option("--f1", a->f1,
-                  "addition: weight of the existing model in the concatenation (eq. 6)")
-      ->capture_default_str()
-      ->check(number_in(0.0, 1.0));
-  add->add_option("--w0", a->w0, "addition: initial mixing matrix w0 [I; I] (eq. 12)")
-      ->capture_default_str()
-      ->check(number_in(0.0, 1.0));
-  add->add_option(
-         "--optimizer", a->optimizer,
-         "addition: lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's)")
-      ->capture_default_str()
-      ->check(one_of({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
-  add->add_option("--max-evals", a->max_evals, "addition: evaluation budget of eq. 13")
-      ->capture_default_str()
-      ->check(positive_integer());
-  add->add_option("-o,--output", a->out, "skill file to write (atomically)")->required();
+      "SKILL", a->skill,
+      "skill file to extend (never modified unless -o names it; then replaced atomically)");
+  add->add_option("NEW", a->demos, "new demonstrations (tpgmm.demonstrations JSON)");
+  std::string method_help, names;
+  std::vector<std::string> choices;
+  for (const auto& t : techniques()) {
+    method_help += (method_help.empty() ? "" : "; ") + t.name + ": " + t.summary + " (" +
+                   t.section + "; needs memory." + to_string(t.needs) + ")";
+    choices.push_back(t.name);
+  }
+  auto* method = add->add_option("--method", a->method, method_help)->check(one_of(choices));
+  // The options of every technique, each flag once (its help names the techniques using it).
+  std::map<std::string, std::string> help;
+  for (const auto& t : techniques()) {
+    for (const auto& o : t.options) {
+      auto& h = help[o.flag];
+      h += (h.empty() ? "" : "; ") + t.name + ": " + o.help;
+    }
+  }
+  for (const auto& t : techniques()) {
+    for (const auto& o : t.options) {
+      if (a->flags.count(o.flag) != 0) continue;
+      auto* opt = add->add_option("--" + o.flag, a->values[o.flag], help[o.flag])
+                      ->default_str(value_text(o.default_value));
+      if (!o.choices.empty()) {
+        opt->check(one_of(o.choices));
+      } else if (std::holds_alternative<std::int64_t>(o.default_value)) {
+        opt->check(o.min >= 1 ? positive_integer() : non_negative_integer());
+      } else if (std::holds_alternative<double>(o.default_value)) {
+        opt->check(o.max < 1e299 ? number_in(o.min, o.max) : non_negative_number());
+      }
+      a->flags[o.flag] = opt;
+    }
+  }
+  auto* out = add->add_option("-o,--output", a->out, "skill file to write (atomically)");
   add->add_flag("-q,--quiet", a->quiet, "print nothing on success");
+  add->add_flag("--list-methods", a->list,
+                "print the name of every technique, one a line, and exit");
+  // SKILL, NEW, --method and -o are required unless --list-methods is given.
+  add->callback([a, add, method, out] {
+    if (a->list) return;
+    if (a->skill.empty()) throw CLI::RequiredError("SKILL");
+    if (a->demos.empty()) throw CLI::RequiredError("NEW");
+    if (method->count() == 0) throw CLI::RequiredError("--method");
+    if (out->count() == 0) throw CLI::RequiredError("-o,--output");
+    (void)add;
+  });
   return {add, [a] { return run_add(*a); }};
 }
 

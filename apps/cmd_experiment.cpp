@@ -27,7 +27,7 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   o.K = a.K;
   o.reg = a.reg;
   o.smooth = a.smooth;
-  o.addition.optimizer = tpgmm::optimizer_from_string(a.optimizer);
+  o.techniques.set("optimizer", a.optimizer);
   // One updating line on a terminal; every step's line otherwise (a log keeps them all).
   Progress progress("", 0.0, 0.0);
   o.progress = [&progress](const std::string& line) { progress.update(line); };
@@ -41,7 +41,8 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   // The pbdlib demonstrations: --data is a data directory or a demonstrations file; by default
   // the data/ that ships with tpgmm (the source tree's, or <prefix>/share/tpgmm/data installed).
   const bool needs_pbdlib =
-      std::find(names.begin(), names.end(), std::string("pbdlib")) != names.end();
+      std::find(names.begin(), names.end(), std::string("pbdlib")) != names.end() ||
+      a.name == "chained";
   std::filesystem::path data =
       a.data.empty() ? find_resource("data") : std::filesystem::path(a.data);
   if (std::filesystem::is_directory(data)) data = data / "pbdlib-tpgmr01" / "demos.json";
@@ -54,6 +55,15 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   o.pbdlib_demos = data.string();
 
   std::vector<std::string> written;
+  // chained additions (issue 10): every technique, one addition at a time, batch at every step.
+  if (a.name == "chained") {
+    const auto results = tpgmm::run_chained_all(o);
+    tpgmm::write_chained(a.out, results);
+    progress.finish();
+    std::cout << tpgmm::chained_markdown(results) << "\n";
+    names.clear();
+    written.push_back("chained");
+  }
   for (const auto& n : names) {
     const auto r = tpgmm::run_experiment(n, o);
     tpgmm::write_experiment(a.out, r);
@@ -101,9 +111,11 @@ Command add_experiment_command(CLI::App& app) {
   auto* exp = app.add_subcommand("experiment",
                                  "Run the paper's experiments: existing skill, each technique, "
                                  "batch; eq. 17 tables and figures");
-  exp->add_option("NAME", a->name, "sweeping, grid, sleeve, distant, pbdlib or all")
+  exp->add_option("NAME", a->name,
+                  "sweeping, grid, sleeve, distant, pbdlib, all, or chained (additions one at a "
+                  "time by every technique, batch at every step; not part of all)")
       ->required()
-      ->check(one_of({"sweeping", "grid", "sleeve", "distant", "pbdlib", "all"}));
+      ->check(one_of({"sweeping", "grid", "sleeve", "distant", "pbdlib", "all", "chained"}));
   exp->add_option("--out", a->out, "directory for NAME.md, NAME.csv, NAME.json and figures/")
       ->required();
   exp->add_option("--seed", a->seed, "seed of the task generators")->capture_default_str();

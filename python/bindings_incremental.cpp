@@ -5,6 +5,7 @@
 #include "bindings.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/incremental.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace tpgmm::python {
 
@@ -89,6 +90,20 @@ void init_incremental(py::module_& m) {
       .def_readonly("evaluations", &AddReport::evaluations, "model addition: evaluations of eq. 13")
       .def_readonly("converged", &AddReport::converged,
                     "model addition: False if the evaluation budget ran out")
+      .def_readonly("summary", &AddReport::summary, "the technique's one-line account")
+      .def_property_readonly(
+          "eq13",
+          [](const AddReport& r) -> py::object {
+            if (!r.eq13) return py::none();
+            py::dict d;
+            d["optimizer"] = r.eq13->optimizer;
+            d["before"] = r.eq13->before;
+            d["after"] = r.eq13->after;
+            d["evaluations"] = r.eq13->evaluations;
+            d["converged"] = r.eq13->converged;
+            return d;
+          },
+          "model addition: dict(optimizer, before, after, evaluations, converged); else None")
       .def_readonly("message", &AddReport::message)
       .def("__repr__", [](const AddReport& r) {
         return "AddReport(method='" + r.method + "', demos_added=" + std::to_string(r.demos_added) +
@@ -235,6 +250,83 @@ void init_incremental(py::module_& m) {
       "The batch re-estimate the incremental techniques are judged against: fit() on the old\n"
       "and new trajectories together (lists of Demonstration, y T x D each). It needs the old\n"
       "trajectories, so it is an evaluation reference, not a product path.");
+
+  // The registry: every technique by name, with its options, as the tool's --method.
+  m.def(
+      "techniques",
+      [] {
+        py::list out;
+        for (const auto& t : techniques()) {
+          py::list options;
+          for (const auto& o : t.options) {
+            py::dict d;
+            d["name"] = o.name;
+            d["help"] = o.help;
+            std::visit([&](const auto& v) { d["default"] = v; }, o.default_value);
+            if (!o.choices.empty()) d["choices"] = o.choices;
+            options.append(d);
+          }
+          py::dict d;
+          d["name"] = t.name;
+          d["section"] = t.section;
+          d["summary"] = t.summary;
+          d["needs"] = std::string(to_string(t.needs));
+          d["options"] = options;
+          out.append(d);
+        }
+        return out;
+      },
+      "Every registered incremental technique (the tool's `tpgmm add --method` choices), in\n"
+      "order: a list of dicts with name, section, summary, needs ('demos' or 'sample_count':\n"
+      "what it needs from the skill's memory) and options (name, help, default, choices).");
+
+  m.def(
+      "add",
+      [](const Skill& skill, const std::vector<Demonstration>& new_demos, const std::string& method,
+         std::optional<double> reg, py::object progress, py::kwargs options) {
+        const Technique& t = find_technique(method);
+        AddSettings settings;
+        settings.reg = reg;
+        for (const auto& [key, value] : options) {
+          const std::string name = py::str(key);
+          const TechniqueOption* known = nullptr;
+          for (const auto& o : t.options)
+            if (o.name == name) known = &o;
+          if (known == nullptr) {
+            std::string list;
+            for (const auto& o : t.options) list += (list.empty() ? "" : ", ") + o.name;
+            throw InvalidInput(method + ": unknown option '" + name + "' (its options: " +
+                               (list.empty() ? std::string("none") : list) + ")");
+          }
+          if (std::holds_alternative<bool>(known->default_value))
+            settings.set(name, value.cast<bool>());
+          else if (std::holds_alternative<std::int64_t>(known->default_value))
+            settings.set(name, value.cast<std::int64_t>());
+          else if (std::holds_alternative<double>(known->default_value))
+            settings.set(name, value.cast<double>());
+          else
+            settings.set(name, value.cast<std::string>());
+        }
+        if (!progress.is_none() && !PyCallable_Check(progress.ptr())) {
+          throw InvalidInput(method + ": option progress must be callable or None");
+        }
+        ProgressBridge bridge(std::move(progress));
+        settings.progress = bridge.function();
+        AddResult result;
+        try {
+          py::gil_scoped_release nogil;
+          result = t.run(skill, new_demos, settings);
+        } catch (const ProgressBridge::Stop&) {
+          // Stopped from Python: the kept error says why.
+        }
+        bridge.rethrow();
+        return result;
+      },
+      py::arg("skill"), py::arg("new_demos"), py::arg("method"), py::kw_only(),
+      py::arg("reg") = py::none(), py::arg("progress") = py::none(),
+      "Adds new_demos to the skill by the registered technique `method` (see techniques()),\n"
+      "with its options as keywords (e.g. add(skill, new, 'addition', optimizer='bobyqa')).\n"
+      "reg: regularisation, default the skill's. progress: as add_by_model_addition's.");
 
   const char* eq13_doc =
       "Eq. 13: sum over the targets m (a list of Demonstration, y T x D each) of\n"

@@ -45,7 +45,8 @@ struct Workspace {
 };
 
 // E-step: h (N × K) responsibilities by log-sum-exp; returns the mean log-likelihood per sample.
-double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::MatrixXd& h) {
+double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::MatrixXd& h,
+              Eigen::VectorXd* per_sample = nullptr) {
   const Eigen::Index K = model.components();
   const Eigen::Index var = data.D + 1;
   const double log_2pi = std::log(2.0 * std::numbers::pi);
@@ -97,6 +98,7 @@ double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::M
     ws.colsum += h.col(i);
   }
   for (Eigen::Index i = 0; i < K; ++i) h.col(i).array() /= ws.colsum.array();
+  if (per_sample != nullptr) *per_sample = ws.colmax.array() + ws.colsum.array().log();
   return (ws.colmax.array() + ws.colsum.array().log()).sum() / static_cast<double>(data.N);
 }
 
@@ -104,7 +106,6 @@ double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::M
 void m_step(const LocalData& data, const Eigen::MatrixXd& h, double reg, Workspace& ws,
             Model& model) {
   const Eigen::Index K = model.components();
-  const Eigen::Index var = data.D + 1;
   const double N = static_cast<double>(data.N);
   for (Eigen::Index i = 0; i < K; ++i) {
     const double w = h.col(i).sum();
@@ -118,30 +119,38 @@ void m_step(const LocalData& data, const Eigen::MatrixXd& h, double reg, Workspa
       const auto& X = data.X[static_cast<std::size_t>(j)];
       Eigen::VectorXd& mu = model.mu(j, i);
       mu.noalias() = X.transpose() * ws.g;
-      // Weighted scatter about the new mean: the upper triangle accumulated one block of samples
-      // at a time (the centred block stays in cache), then mirrored.
       Eigen::MatrixXd& sigma = model.sigma(j, i);
-      sigma.setZero();
-      for (Eigen::Index n0 = 0; n0 < data.N; n0 += kBlock) {
-        const Eigen::Index B = std::min(kBlock, data.N - n0);
-        auto diff = ws.diff.topRows(B);
-        diff.noalias() = X.middleRows(n0, B).rowwise() - mu.transpose();
-        const auto g = ws.g.segment(n0, B).array();
-        for (Eigen::Index a = 0; a < var; ++a) {
-          for (Eigen::Index b = a; b < var; ++b) {
-            sigma(a, b) += (diff.col(a).array() * diff.col(b).array() * g).sum();
-          }
-        }
-      }
-      for (Eigen::Index a = 0; a < var; ++a) {
-        for (Eigen::Index b = a + 1; b < var; ++b) sigma(b, a) = sigma(a, b);
-        sigma(a, a) += reg;
-      }
+      detail::weighted_scatter(X, ws.g, mu, ws.diff, sigma);
+      sigma.diagonal().array() += reg;
     }
   }
 }
 
 }  // namespace
+
+void detail::weighted_scatter(const Eigen::MatrixXd& X, const Eigen::VectorXd& g,
+                              const Eigen::VectorXd& mu, Eigen::MatrixXd& diff_block,
+                              Eigen::MatrixXd& sigma) {
+  const Eigen::Index N = X.rows(), var = X.cols();
+  if (diff_block.rows() != kBlock || diff_block.cols() != var) diff_block.resize(kBlock, var);
+  // The upper triangle accumulated one block of samples at a time (the centred block stays in
+  // cache), then mirrored.
+  sigma.setZero(var, var);
+  for (Eigen::Index n0 = 0; n0 < N; n0 += kBlock) {
+    const Eigen::Index B = std::min(kBlock, N - n0);
+    auto diff = diff_block.topRows(B);
+    diff.noalias() = X.middleRows(n0, B).rowwise() - mu.transpose();
+    const auto w = g.segment(n0, B).array();
+    for (Eigen::Index a = 0; a < var; ++a) {
+      for (Eigen::Index b = a; b < var; ++b) {
+        sigma(a, b) += (diff.col(a).array() * diff.col(b).array() * w).sum();
+      }
+    }
+  }
+  for (Eigen::Index a = 0; a < var; ++a) {
+    for (Eigen::Index b = a + 1; b < var; ++b) sigma(b, a) = sigma(a, b);
+  }
+}
 
 const char* to_string(StopReason reason) {
   switch (reason) {
@@ -164,6 +173,16 @@ double responsibilities(const LocalData& data, const Model& model, Eigen::Matrix
   Workspace ws(model.components(), data.P, data.D + 1, data.N);
   h.resize(data.N, model.components());
   return e_step(data, model, ws, h);
+}
+
+double detail::responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h,
+                                Eigen::VectorXd& per_sample) {
+  if (model.frames() != data.P || model.dim() != data.D) {
+    throw InvalidInput("log-likelihood: the model does not match the data's frames and dim");
+  }
+  Workspace ws(model.components(), data.P, data.D + 1, data.N);
+  h.resize(data.N, model.components());
+  return e_step(data, model, ws, h, &per_sample);
 }
 
 double mean_log_likelihood(const LocalData& data, const Model& model) {

@@ -1,11 +1,23 @@
 #pragma once
 // The reference's EM iteration and stopping rule, shared by the tensor EM and the direct update.
 
+#include <Eigen/Core>
 #include <string>
 
 #include "tpgmm/fit.hpp"
 
 namespace tpgmm::detail {
+
+/// The EM's weighted scatter (M-step): sigma = sum_n g[n] (X[n] - mu)(X[n] - mu)^T over the rows
+/// of X (N × (1+D)), accumulated a block of samples at a time (exactly symmetric). diff_block is
+/// a workspace (resized as needed). Shared by the tensor EM and the direct update (eq. 16).
+void weighted_scatter(const Eigen::MatrixXd& X, const Eigen::VectorXd& g, const Eigen::VectorXd& mu,
+                      Eigen::MatrixXd& diff_block, Eigen::MatrixXd& sigma);
+
+/// The E-step (eq. 15) with each sample's log-likelihood log sum_i pi_i prod_j N(...) into
+/// per_sample (N); returns their mean.
+double responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h,
+                        Eigen::VectorXd& per_sample);
 
 /// Runs `step()` (one E-step + M-step, returning the mean log-likelihood computed in its E-step,
 /// i.e. of the model before the M-step) under the rule of pbdlib's EM_tensorGMM: after step n

@@ -231,18 +231,14 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
   FitOptions fo;
   fo.K = s.K;
   fo.reg = o.reg;
-  GenerativeOptions go = o.generative;
-  go.reg = o.reg;
-  ModelAdditionOptions ao = o.addition;
-  ao.reg = o.reg;
-  DirectUpdateOptions dopt = o.direct;
-  dopt.reg = o.reg;
+  AddSettings settings = o.techniques;
+  settings.reg = o.reg;
 
   std::vector<std::vector<Demonstration>> adds;
   if (s.singles)
     for (const auto& d : s.candidates) adds.push_back({d});
   if (!s.singles || s.candidates.size() > 1) adds.push_back(s.candidates);
-  const int steps = 1 + 4 * static_cast<int>(adds.size());
+  const int steps = 1 + (static_cast<int>(techniques().size()) + 1) * static_cast<int>(adds.size());
   int step = 0;
   auto counter = [&] { return "[" + std::to_string(++step) + "/" + std::to_string(steps) + "] "; };
 
@@ -264,26 +260,16 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
     run.methods.push_back(
         measure("existing", existing.model, fit_seconds, fit_note, res.demos, plotted, o.smooth));
 
-    using Technique = std::function<AddResult()>;
-    const std::vector<std::pair<std::string, Technique>> techniques = {
-        {"generative", [&] { return add_generative(existing, nd, go); }},
-        {"addition", [&] { return add_by_model_addition(existing, nd, ao); }},
-        {"direct", [&] { return add_by_direct_update(existing, nd, dopt); }},
-        {"batch", [&] { return batch_refit(s.learn, nd, fo); }},
-    };
-    for (const auto& [method, technique] : techniques) {
+    // Every registered technique, then the batch re-estimate.
+    std::vector<std::pair<std::string, std::function<AddResult()>>> runs;
+    for (const auto& t : techniques())
+      runs.emplace_back(t.name, [&] { return t.run(existing, nd, settings); });
+    runs.emplace_back("batch", [&] { return batch_refit(s.learn, nd, fo); });
+    for (const auto& [method, technique] : runs) {
       const auto t0 = Clock::now();
       try {
         const AddResult r = technique();
-        std::string note;
-        if (method == "addition") {
-          note = "eq. 13 " + fmt(r.report.objective_before) + " -> " +
-                 fmt(r.report.objective_after) + " in " + std::to_string(r.report.evaluations) +
-                 " evaluations" + (r.report.converged ? "" : " (budget reached)");
-        } else {
-          note = std::to_string(r.report.em.iterations) + " EM iterations (" +
-                 to_string(r.report.em.stop) + ")";
-        }
+        const std::string note = r.report.summary;
         run.methods.push_back(
             measure(method, r.skill.model, r.report.seconds, note, res.demos, plotted, o.smooth));
         const auto& m = run.methods.back();

@@ -796,6 +796,54 @@ Skill parse_skill(const std::string& text, const std::string& source) {
     r.frames = task_parameters(field(d, "frames", dw), s.model.dim(), s.model.frames(), dw);
     s.memory.demos.push_back(std::move(r));
   }
+  // memory.stats (version 2, optional): per-demonstration sufficient statistics.
+  if (mem.contains("stats")) {
+    const json& st = array(mem["stats"], mw + ".stats");
+    const Eigen::Index P = s.model.frames(), var = s.model.dim() + 1;
+    for (std::size_t k = 0; k < st.size(); ++k) {
+      const std::string pw = mw + ".stats[" + std::to_string(k + 1) + "]";
+      const json& p = st[k];
+      StatPiece piece;
+      const json& demo = field(p, "demo", pw);
+      if (!demo.is_string()) fail(pw + ": demo", "expected a string");
+      piece.demo = demo.get<std::string>();
+      const json& count = field(p, "count", pw);
+      if (!count.is_number() || !(count.get<double>() > 0.0))
+        fail(pw + ": count", "expected a positive number");
+      piece.count = count.get<double>();
+      const json& mean = array(field(p, "mean", pw), pw + ": mean");
+      const json& cov = array(field(p, "cov", pw), pw + ": cov");
+      if (static_cast<Eigen::Index>(mean.size()) != P || static_cast<Eigen::Index>(cov.size()) != P)
+        fail(pw, "expected mean and cov for each of the " + std::to_string(P) + " frames");
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const auto jj = static_cast<std::size_t>(j);
+        const json& m = array(mean[jj], pw + ": mean");
+        const json& c = array(cov[jj], pw + ": cov");
+        if (static_cast<Eigen::Index>(m.size()) != var ||
+            static_cast<Eigen::Index>(c.size()) != var)
+          fail(pw, "mean and cov must have 1 + dim = " + std::to_string(var) + " entries per row");
+        Eigen::VectorXd mu(var);
+        Eigen::MatrixXd sg(var, var);
+        for (Eigen::Index a = 0; a < var; ++a) {
+          const auto aa = static_cast<std::size_t>(a);
+          if (!m[aa].is_number()) fail(pw + ": mean", "expected numbers");
+          mu[a] = m[aa].get<double>();
+          const json& row = array(c[aa], pw + ": cov");
+          if (static_cast<Eigen::Index>(row.size()) != var)
+            fail(pw + ": cov", "expected a square matrix");
+          for (Eigen::Index b = 0; b < var; ++b) {
+            const auto bb = static_cast<std::size_t>(b);
+            if (!row[bb].is_number()) fail(pw + ": cov", "expected numbers");
+            sg(a, b) = row[bb].get<double>();
+          }
+        }
+        if (!mu.allFinite() || !sg.allFinite()) fail(pw, "values must be finite");
+        piece.mean.push_back(std::move(mu));
+        piece.cov.push_back(std::move(sg));
+      }
+      s.memory.stats.push_back(std::move(piece));
+    }
+  }
   const json& hist = array(field(root, "history", source), source + ": history");
   for (std::size_t h = 0; h < hist.size(); ++h) {
     const std::string hw = source + ": history[" + std::to_string(h + 1) + "]";
@@ -846,6 +894,25 @@ std::string skill_to_json(const Skill& s) {
                  : to_json(d.t);
     demos.push_back({{"name", d.name}, {"t", std::move(t)}, {"frames", to_json(d.frames)}});
   }
+  json memory = {{"sample_count", s.memory.sample_count}, {"demos", std::move(demos)}};
+  if (!s.memory.stats.empty()) {  // version 2
+    json stats = json::array();
+    for (const auto& p : s.memory.stats) {
+      json mean = json::array(), cov = json::array();
+      for (const auto& m : p.mean) mean.push_back(to_json(m));
+      for (const auto& c : p.cov) {
+        json rows = json::array();
+        for (Eigen::Index a = 0; a < c.rows(); ++a)
+          rows.push_back(to_json(Eigen::VectorXd(c.row(a).transpose())));
+        cov.push_back(std::move(rows));
+      }
+      stats.push_back({{"demo", p.demo},
+                       {"count", p.count},
+                       {"mean", std::move(mean)},
+                       {"cov", std::move(cov)}});
+    }
+    memory["stats"] = std::move(stats);
+  }
   json history = json::array();
   for (const auto& h : s.history) {
     json options = json::object();
@@ -856,7 +923,7 @@ std::string skill_to_json(const Skill& s) {
                {"version", kSkillVersion},
                {"model", model_to_json(s.model)},
                {"fit", std::move(fit)},
-               {"memory", {{"sample_count", s.memory.sample_count}, {"demos", std::move(demos)}}},
+               {"memory", std::move(memory)},
                {"history", std::move(history)}};
   return root.dump(1) + "\n";
 }

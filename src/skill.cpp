@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "tpgmm/error.hpp"
+#include "tpgmm/local_data.hpp"
 
 namespace tpgmm {
 
@@ -10,8 +11,34 @@ bool RememberedDemo::operator==(const RememberedDemo& o) const {
   return name == o.name && t.size() == o.t.size() && t == o.t && frames == o.frames;
 }
 
+bool StatPiece::operator==(const StatPiece& o) const {
+  return demo == o.demo && count == o.count && mean == o.mean && cov == o.cov;
+}
+
 bool Memory::operator==(const Memory& o) const {
-  return sample_count == o.sample_count && demos == o.demos;
+  return sample_count == o.sample_count && demos == o.demos && stats == o.stats;
+}
+
+std::vector<StatPiece> summarise(const Demonstration& d) {
+  const LocalData data = to_local({d});
+  const Eigen::Index n = std::min<Eigen::Index>(kStatPieces, std::max<Eigen::Index>(1, data.N / 2));
+  std::vector<StatPiece> out;
+  for (Eigen::Index b = 0; b < n; ++b) {
+    const Eigen::Index lo = b * data.N / n, hi = (b + 1) * data.N / n;
+    StatPiece p;
+    p.demo = d.name;
+    p.count = static_cast<double>(hi - lo);
+    for (Eigen::Index j = 0; j < data.P; ++j) {
+      const auto X = data.X[static_cast<std::size_t>(j)].middleRows(lo, hi - lo);
+      const Eigen::VectorXd mu = X.colwise().mean().transpose();
+      const Eigen::MatrixXd c = X.rowwise() - mu.transpose();
+      Eigen::MatrixXd cov = c.transpose() * c / p.count;
+      p.mean.push_back(mu);
+      p.cov.push_back(0.5 * (cov + cov.transpose()));
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
 }
 
 bool HistoryEntry::operator==(const HistoryEntry& o) const {
@@ -23,6 +50,8 @@ Memory remember(const std::vector<Demonstration>& demos) {
   for (const auto& d : demos) {
     m.sample_count += d.samples();
     m.demos.push_back({d.name, d.t, d.frames});
+    const auto pieces = summarise(d);
+    m.stats.insert(m.stats.end(), pieces.begin(), pieces.end());
   }
   return m;
 }

@@ -26,6 +26,7 @@ tpgmm_test(test_properties)
 tpgmm_test(test_bad_input)
 tpgmm_test(test_incremental)
 target_include_directories(test_incremental PRIVATE ${PROJECT_SOURCE_DIR}/src)  # internal checks
+target_compile_definitions(test_incremental PRIVATE TPGMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/pinned
 tpgmm_test(test_tasks)
 tpgmm_test(test_threads NO_CLI)
 tpgmm_test(test_crash)

@@ -5,6 +5,8 @@
 
 #include <Eigen/Eigenvalues>
 #include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "incremental_detail.hpp"
 #include "synthetic.hpp"
@@ -13,6 +15,8 @@
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/tasks.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace tpgmm::test {
 namespace {
@@ -313,6 +317,70 @@ TEST(DirectUpdate, SampleCountBookkeeping) {
   EXPECT_EQ(r.skill.memory.sample_count, 800);
   EXPECT_EQ(r.report.method, "direct");
   EXPECT_GE(r.report.em.iterations, 1);
+}
+
+// ---- pinned results ---------------------------------------------------------------------------
+
+// Each technique's result on pbdlib-tpgmm01 (K = 3, learn demo01-03, add demo04) and on the
+// generated sweeping task (seed 1, K = 4, learn demo01-06, add demo07), recorded to full precision
+// by the single-file implementation before the restructuring into src/incremental/ (issue 10):
+// tests/pinned/incremental.json. Every prior, mean and covariance entry must agree within 1e-12
+// relative (of the largest entry of its kind), and the EM iterations, eq. 13 evaluations and
+// objectives must be the same.
+void expect_pinned(const nlohmann::json& pin, const AddResult& r, const std::string& what) {
+  const Model& m = r.skill.model;
+  std::vector<double> mu, sg;
+  for (Eigen::Index f = 0; f < m.frames(); ++f)
+    for (Eigen::Index i = 0; i < m.components(); ++i) {
+      for (Eigen::Index a = 0; a <= m.dim(); ++a) mu.push_back(m.mu(f, i)[a]);
+      for (Eigen::Index a = 0; a <= m.dim(); ++a)
+        for (Eigen::Index b = 0; b <= m.dim(); ++b) sg.push_back(m.sigma(f, i)(a, b));
+    }
+  const std::vector<double> pri(m.priors().data(), m.priors().data() + m.priors().size());
+  double worst = 0.0;
+  for (const auto& [key, got] : {std::pair{"priors", pri}, {"mu", mu}, {"sigma", sg}}) {
+    const std::vector<double> want = pin.at(key).get<std::vector<double>>();
+    ASSERT_EQ(want.size(), got.size()) << what << " " << key;
+    double scale = 0.0;
+    for (double v : want) scale = std::max(scale, std::abs(v));
+    for (std::size_t k = 0; k < want.size(); ++k) {
+      worst = std::max(worst, std::abs(got[k] - want[k]) / scale);
+      EXPECT_LE(std::abs(got[k] - want[k]), 1e-12 * scale) << what << " " << key << "[" << k << "]";
+    }
+  }
+  std::printf("pinned %-22s largest relative difference %.3g\n", what.c_str(), worst);
+  EXPECT_EQ(r.report.em.iterations, pin.at("em_iterations").get<int>()) << what;
+  EXPECT_NEAR(r.report.em.loglik, pin.at("em_loglik").get<double>(),
+              1e-12 * std::abs(pin.at("em_loglik").get<double>()))
+      << what;
+  EXPECT_EQ(r.report.evaluations, pin.at("evaluations").get<int>()) << what;
+  EXPECT_NEAR(r.report.objective_after, pin.at("objective_after").get<double>(),
+              1e-12 * std::abs(pin.at("objective_after").get<double>()))
+      << what;
+  EXPECT_EQ(r.skill.memory.sample_count, pin.at("sample_count").get<Eigen::Index>()) << what;
+}
+
+TEST(PinnedResults, EveryTechniqueAsRecordedBeforeTheRestructuring) {
+  std::ifstream f(std::string(TPGMM_SOURCE_DIR) + "/tests/pinned/incremental.json");
+  ASSERT_TRUE(f) << "tests/pinned/incremental.json";
+  const nlohmann::json pin = nlohmann::json::parse(f);
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+  const TaskSet sweep = make_sweeping({});
+  const std::vector<
+      std::tuple<std::string, std::vector<Demonstration>, std::vector<Demonstration>, Eigen::Index>>
+      cases = {{"pbdlib", {all.begin(), all.begin() + 3}, {all.begin() + 3, all.end()}, 3},
+               {"sweeping", sweep.select(sweep.learn), sweep.select({sweep.add.front()}), 4}};
+  for (const auto& [name, old, added, K] : cases) {
+    const Skill s = fit_skill(old, k_options(K));
+    const auto& p = pin.at(name);
+    expect_pinned(p.at("generative"), add_generative(s, added), name + " generative");
+    expect_pinned(p.at("addition"), add_by_model_addition(s, added), name + " addition");
+    expect_pinned(p.at("direct"), add_by_direct_update(s, added), name + " direct");
+    expect_pinned(p.at("batch"), batch_refit(old, added, k_options(K)), name + " batch");
+    // The registry runs the same functions: the same results through tpgmm::add.
+    for (const char* m : {"generative", "addition", "direct"})
+      expect_pinned(p.at(m), tpgmm::add(s, added, m), name + " registry " + m);
+  }
 }
 
 // ---- the tool ---------------------------------------------------------------------------------

@@ -10,6 +10,7 @@
 #include "tpgmm/experiment.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/tasks.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace {
 
@@ -232,9 +233,11 @@ TEST(Experiment, SweepingTablesCompleteAndFinite) {
   const auto r = tpgmm::run_experiment("sweeping", o);
   EXPECT_EQ(r.K, 4);
   ASSERT_EQ(r.runs.size(), 5u);  // demo07, 08, 09, 10 alone, then together
-  EXPECT_EQ(lines, 1 + 4 * 5 + 1);
-  const std::vector<std::string> methods = {"existing", "generative", "addition", "direct",
-                                            "batch"};
+  // The existing skill, every registered technique, the batch re-estimate.
+  std::vector<std::string> methods = {"existing"};
+  for (const auto& name : tpgmm::technique_names()) methods.push_back(name);
+  methods.push_back("batch");
+  EXPECT_EQ(lines, 1 + static_cast<int>(methods.size() - 1) * 5 + 1);
   for (const auto& run : r.runs) {
     ASSERT_EQ(run.methods.size(), methods.size()) << run.id;
     for (std::size_t m = 0; m < methods.size(); ++m) {
@@ -251,7 +254,7 @@ TEST(Experiment, SweepingTablesCompleteAndFinite) {
     }
   }
   const auto summary = r.summary();
-  EXPECT_EQ(summary.size(), 10u);
+  EXPECT_EQ(summary.size(), 2 * methods.size());
   for (const auto& s : summary) {
     EXPECT_TRUE(std::isfinite(s.learned) && std::isfinite(s.added) && std::isfinite(s.seconds))
         << s.method;
@@ -261,7 +264,8 @@ TEST(Experiment, SweepingTablesCompleteAndFinite) {
   EXPECT_NE(md.find("| one at a time | addition |"), std::string::npos);
   EXPECT_EQ(md.find("n/a"), std::string::npos);
   const std::string csv = tpgmm::experiment_csv(r);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 5 * 5 * 10);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'),
+            1 + 5 * static_cast<long>(methods.size()) * 10);
   EXPECT_EQ(csv.find("nan"), std::string::npos);
   const auto j = nlohmann::json::parse(tpgmm::experiment_json(r));
   EXPECT_EQ(j["format"], "tpgmm.experiment");

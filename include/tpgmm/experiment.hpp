@@ -18,6 +18,7 @@
 #include "tpgmm/demonstration.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/incremental.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace tpgmm {
 
@@ -28,15 +29,15 @@ struct ExperimentOptions {
   double reg = 1e-4;         ///< EM regularisation of every fit
   int smooth = 2;            ///< moving average of every reproduction that is measured (paper §5)
   std::string pbdlib_demos;  ///< the pbdlib demonstrations file (experiment "pbdlib")
-  ModelAdditionOptions addition;
-  GenerativeOptions generative;
-  DirectUpdateOptions direct;
+  /// Options of the techniques (every registered technique runs; each reads its own, e.g.
+  /// set("optimizer", "bobyqa") for model addition). reg is the experiment's.
+  AddSettings techniques;
   std::function<void(const std::string&)> progress;  ///< one line per step
 };
 
 /// One model of one run: how it was obtained and how well it reproduces each demonstration.
 struct MethodResult {
-  std::string method;  ///< "existing", "generative", "addition", "direct" or "batch"
+  std::string method;  ///< "existing", a registered technique (techniques()) or "batch"
   bool failed = false;
   double seconds = 0.0;  ///< wall time of the fit or addition that produced this model
   std::string note;      ///< what the method reported (EM iterations, eq. 13 objective, failure)
@@ -96,5 +97,60 @@ std::string experiment_csv(const ExperimentResult& result);
 std::string experiment_json(const ExperimentResult& result);
 /// Writes DIR/NAME.md, DIR/NAME.csv and DIR/NAME.json (creating DIR).
 void write_experiment(const std::string& dir, const ExperimentResult& result);
+
+// ---- chained additions (issue 10) ---------------------------------------------------------------
+//
+// Learn a few demonstrations, then add the rest one at a time, each addition starting from the
+// previous skill, by every registered technique, with the batch re-estimate on the same
+// demonstrations at every step. Tasks:
+//   grid      learn 3 of the inner 3 x 3, add 10 one at a time (the other inner 6, then 4 outer)
+//   sweeping  a long generated sequence (seeds 1 and 2, 20 demonstrations): learn 3, add 10
+//   pbdlib    the real demonstrations (--data): learn demo01, add demo02-04
+
+/// One technique (or the batch re-estimate) after one step of the chain.
+struct ChainedMethod {
+  std::string method;
+  bool failed = false;
+  std::string note;
+  double seconds = 0.0;  ///< this addition's wall time
+  double error = 0.0;    ///< mean eq. 17 error (smoothed) over every demonstration seen so far
+  double ratio = 0.0;    ///< error / the batch re-estimate's error at this step
+  /// Drift of the model against the batch re-estimate, components matched by their time mean in
+  /// frame 1: the largest |pi_i - pi_batch_i|, and the mean over components and frames of
+  /// log(det Sigma / det Sigma_batch) (negative: covariances shrink).
+  double prior_drift = 0.0;
+  double logdet_drift = 0.0;
+};
+
+struct ChainedStep {
+  int additions = 0;                   ///< 1 .. n
+  std::string added;                   ///< the demonstration added at this step
+  std::vector<ChainedMethod> methods;  ///< every technique, then "batch"
+};
+
+struct ChainedResult {
+  std::string task, description;
+  Eigen::Index K = 0;
+  double reg = 0.0;
+  int smooth = 2;
+  std::vector<std::string> learn, added;
+  std::vector<ChainedStep> steps;
+  double seconds = 0.0;
+};
+
+/// grid, sweeping, pbdlib.
+std::vector<std::string> chained_tasks();
+/// One chained run (InvalidInput for an unknown task or a missing pbdlib file).
+ChainedResult run_chained(const std::string& task, const ExperimentOptions& options);
+/// Every chained task: the experiment `tpgmm experiment chained`.
+std::vector<ChainedResult> run_chained_all(const ExperimentOptions& options);
+/// A table per task: one row per step, per technique error / batch and the drift.
+std::string chained_markdown(const std::vector<ChainedResult>& results);
+/// Long format: task,step,added,method,error,ratio,prior_drift,logdet_drift,seconds,failed.
+std::string chained_csv(const std::vector<ChainedResult>& results);
+/// {"format": "tpgmm.chained", "version": 1, "tasks": [...]}: what experiments/plot.py reads.
+std::string chained_json(const std::vector<ChainedResult>& results);
+/// Writes DIR/chained.md, DIR/chained.csv, DIR/chained.json.
+void write_chained(const std::string& dir, const std::vector<ChainedResult>& results);
 
 }  // namespace tpgmm

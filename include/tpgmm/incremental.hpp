@@ -14,20 +14,35 @@
 
 namespace tpgmm {
 
-/// What an addition did, for printing and for the experiments' tables.
+/// Model addition's own account: eq. 13 at w0 and at the optimum, the evaluations it took, and
+/// whether the optimiser stopped by its tolerances (false: the evaluation budget ran out; the
+/// best point found is returned).
+struct Eq13Report {
+  std::string optimizer;
+  double before = 0.0;
+  double after = 0.0;
+  int evaluations = 0;
+  bool converged = true;
+};
+
+/// What an addition did, for printing and for the experiments' tables. Each technique fills what
+/// is its own: `em` is the report of the EM that produced the model (generative, direct, moments,
+/// batch; for model addition the EM of the new demonstrations' model, step 1), `eq13` is set by
+/// model addition only; `summary` is the technique's one-line account in its own words.
 struct AddReport {
-  std::string method;  ///< "generative", "addition" or "direct"
+  std::string method;  ///< the registry name: "generative", "addition", "direct", ...
   int demos_added = 0;
   double seconds = 0.0;  ///< wall time of the whole addition
-  // EM-based techniques (generative, direct): the report of the final EM.
   FitReport em;
-  // Model addition: eq. 13 at w0 and at the optimum, evaluations, whether the optimiser stopped by
-  // its tolerances (false: the evaluation budget ran out; the best point found is returned).
+  std::optional<Eq13Report> eq13;
+  std::string summary;
+  std::string message;
+  // Model addition's eq. 13 fields as before eq13 existed (kept for existing callers; the same
+  // values as *eq13; zero / true for the other techniques).
   double objective_before = 0.0;
   double objective_after = 0.0;
   int evaluations = 0;
   bool converged = true;
-  std::string message;
 };
 
 struct AddResult {
@@ -76,6 +91,11 @@ struct ModelAdditionOptions {
   std::optional<double> reg;  ///< EM regularisation of the new-demonstration model
   FitOptions em;              ///< the new-demonstration model's EM (K is the skill's)
   AdditionProgress progress;  ///< called about twice a second after the first second
+  /// When progress is first called and how often: after progress_after seconds, then at most
+  /// once every progress_every seconds (0 and 0: at every evaluation). A progress hook that
+  /// throws stops the optimisation (any optimiser) and add_by_model_addition rethrows it.
+  double progress_after = 1.0;
+  double progress_every = 0.5;
   void validate() const;
 };
 AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,

@@ -14,7 +14,7 @@
 namespace tpgmm {
 
 inline constexpr int kDemonstrationsVersion = 1;
-inline constexpr int kSkillVersion = 1;
+inline constexpr int kSkillVersion = 2;  // 2: memory.stats; version 1 is still read
 inline constexpr int kTrajectoriesVersion = 1;
 
 /// {"format": "tpgmm.demonstrations", "version": 1, "dim": D, "frames": P, "demos": [...]}.

@@ -23,9 +23,27 @@ struct RememberedDemo {
   bool operator==(const RememberedDemo& other) const;
 };
 
+/// Sufficient statistics of a run of consecutive samples of one demonstration (skill format
+/// version 2): their count and, in every frame, their local mean and covariance (about the mean,
+/// normalised by the count). What the "stats" technique re-weights under the current model
+/// instead of the old trajectories; kStatPieces per demonstration, equal runs of samples.
+struct StatPiece {
+  std::string demo;                   ///< the demonstration's name
+  double count = 0.0;                 ///< samples summarised
+  std::vector<Eigen::VectorXd> mean;  ///< P vectors of 1+D (time first)
+  std::vector<Eigen::MatrixXd> cov;   ///< P matrices (1+D) × (1+D)
+  bool operator==(const StatPiece& other) const;
+};
+inline constexpr int kStatPieces = 20;
+
+/// The statistics pieces of one demonstration (kStatPieces runs, fewer if it has fewer samples).
+std::vector<StatPiece> summarise(const Demonstration& demo);
+
 struct Memory {
   Eigen::Index sample_count = 0;  ///< N, the samples the model was estimated from (§4.3, eq. 14)
   std::vector<RememberedDemo> demos;
+  /// Per-demonstration statistics (format version 2; empty in a version-1 skill).
+  std::vector<StatPiece> stats;
   bool operator==(const Memory& other) const;
 };
 

@@ -173,3 +173,8 @@ __all__ += [
 from ._tpgmm import KCandidate, KSelection, parameter_count, select_components  # noqa: E402
 
 __all__ += ["KCandidate", "KSelection", "parameter_count", "select_components"]
+
+# ---- The incremental techniques as a registry (tpgmm/techniques.hpp; `tpgmm add --method`) -------
+from ._tpgmm import add, techniques  # noqa: E402
+
+__all__ += ["add", "techniques"]

@@ -1,0 +1,73 @@
+#pragma once
+// The incremental techniques as a family: a registry that the tool (`tpgmm add --method`,
+// `--list-methods`), the experiments and the Python package iterate instead of naming techniques.
+// Each technique is one file in src/incremental/ behind one shared driver (checks of the skill
+// against the new demonstrations, replay of remembered task parameters, timing, memory and history
+// update); adding one is that file and one line in the registry (src/incremental/driver.cpp).
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "tpgmm/incremental.hpp"
+
+namespace tpgmm {
+
+/// What a technique needs from the skill's memory.
+enum class MemoryNeed {
+  SampleCount,  ///< memory.sample_count only (direct update)
+  Demos,        ///< also the remembered task parameters and time samples (memory.demos)
+  Stats,        ///< the per-demonstration sufficient statistics (memory.stats, format version 2)
+};
+const char* to_string(MemoryNeed need);
+
+/// One option of a technique: `name` is Python's keyword and the history's key, `flag` the tool's
+/// long option (without "--"), the default's type is the option's type. Numbers are checked to
+/// lie in [min, max]; a string option with `choices` must be one of them.
+struct TechniqueOption {
+  std::string name;
+  std::string flag;
+  std::string help;
+  OptionValue default_value;
+  double min = -1e300, max = 1e300;
+  std::vector<std::string> choices;
+};
+
+/// What every technique takes: the EM options and regularisation they share, a progress hook
+/// (long optimisations call it; when it throws, the addition stops and the exception propagates:
+/// cancellation), and named options. A technique reads its own options and ignores the others,
+/// so one settings serves every technique (the experiments run all of them with one).
+struct AddSettings {
+  std::optional<double> reg;  ///< default: the skill's
+  FitOptions em;              ///< init and stopping rule of the technique's EM (K is the skill's)
+  AdditionProgress progress;
+  std::vector<std::pair<std::string, OptionValue>> options;
+
+  /// The option's value, or nullptr if not given.
+  const OptionValue* find(const std::string& name) const;
+  /// Sets (or replaces) an option.
+  AddSettings& set(const std::string& name, OptionValue value);
+};
+
+struct Technique {
+  std::string name;     ///< e.g. "addition": `tpgmm add --method NAME`, report.method, history
+  std::string section;  ///< where it comes from: "§4.2", or "this library" for the fourth
+  std::string summary;  ///< one line for help texts
+  MemoryNeed needs = MemoryNeed::Demos;
+  std::vector<TechniqueOption> options;
+  std::function<AddResult(const Skill&, const std::vector<Demonstration>&, const AddSettings&)> run;
+};
+
+/// Every registered technique, in the order the tool and the tables list them.
+const std::vector<Technique>& techniques();
+std::vector<std::string> technique_names();
+/// The technique called `name` (InvalidInput listing the names otherwise).
+const Technique& find_technique(const std::string& name);
+
+/// Adds by the technique called `method` with `settings`.
+AddResult add(const Skill& skill, const std::vector<Demonstration>& new_demos,
+              const std::string& method, const AddSettings& settings = {});
+
+}  // namespace tpgmm

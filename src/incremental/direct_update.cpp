@@ -1,0 +1,101 @@
+// §4.3 direct update: EM on the new data only, merging the old model's statistics in the M-step
+// (eq. 14-16).
+
+#include <cmath>
+
+#include "../em_loop.hpp"
+#include "driver.hpp"
+#include "tpgmm/error.hpp"
+
+namespace tpgmm {
+
+void DirectUpdateOptions::validate() const {
+  if (reg && (!std::isfinite(*reg) || *reg < 0))
+    throw InvalidInput("direct update: option reg must be finite and >= 0");
+}
+
+AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                               const DirectUpdateOptions& options) {
+  return detail::drive(
+      skill, new_demos, "direct", "direct update", MemoryNeed::SampleCount,
+      [&] { options.validate(); },
+      [&] {
+        const FitOptions fo = detail::em_options(skill, options.em, options.reg);
+        fo.validate();
+        const Model& old = skill.model;
+        const Eigen::Index K = old.components(), P = old.frames(), var = old.dim() + 1;
+        const double N_old = static_cast<double>(skill.memory.sample_count);
+        const Eigen::VectorXd E = N_old * old.priors();  // eq. 14
+
+        const LocalData data = to_local(new_demos);
+        const double N_new = static_cast<double>(data.N);
+        Model cur = initialise(data, K, fo.init);  // time-based init on the new data
+        Eigen::MatrixXd h, diff, scatter(var, var);
+        Eigen::VectorXd g(data.N);
+
+        FitReport rep = detail::iterate(fo, [&] {
+          const double ll = responsibilities(data, cur, h);  // eq. 15 with the current estimate
+          for (Eigen::Index i = 0; i < K; ++i) {
+            const double En = h.col(i).sum();  // eq. 16: E~_i
+            const double Et = E[i] + En;
+            cur.priors()[i] = Et / (N_old + N_new);
+            g = h.col(i);
+            for (Eigen::Index j = 0; j < P; ++j) {
+              const auto& X = data.X[static_cast<std::size_t>(j)];
+              // Updated mean: old statistics weighted by E_i plus the new data in frame j.
+              const Eigen::VectorXd mu = (E[i] * old.mu(j, i) + X.transpose() * g) / Et;
+              // s1: the old scatter moved to the updated mean; s2: the new data's scatter about
+              // it, the EM's weighted scatter with the unnormalised responsibilities.
+              const Eigen::VectorXd dm = old.mu(j, i) - mu;
+              Eigen::MatrixXd s = E[i] * (old.sigma(j, i) + dm * dm.transpose());
+              detail::weighted_scatter(X, g, mu, diff, scatter);
+              s += scatter;
+              cur.mu(j, i) = mu;
+              cur.sigma(j, i) = s / Et;
+              cur.sigma(j, i).diagonal().array() += fo.reg;
+            }
+          }
+          cur.priors() /= cur.priors().sum();
+          return ll;
+        });
+        rep.loglik = mean_log_likelihood(data, cur);
+        rep.message = "direct update on " + std::to_string(data.N) +
+                      " new samples: " + rep.message +
+                      "; loglik is that of the added demonstrations";
+        cur.validate("direct update result");
+
+        detail::Outcome o;
+        o.report.em = rep;
+        o.report.message = rep.message;
+        o.report.summary =
+            "EM on the new data merging stored statistics: " + std::to_string(rep.iterations) +
+            " iterations (" + to_string(rep.stop) + "), mean loglik of the new data " +
+            std::to_string(rep.loglik);
+        o.options = describe(fo);
+        o.options.insert(o.options.begin(), {"method", std::string("direct")});
+        o.sample_count = skill.memory.sample_count + data.N;
+        o.fit = rep;
+        o.model = std::move(cur);
+        return o;
+      });
+}
+
+namespace detail {
+
+Technique direct_update_technique() {
+  Technique t;
+  t.name = "direct";
+  t.section = "§4.3";
+  t.summary = "EM on the new data merging the stored statistics E_i = N pi_i (eq. 14-16)";
+  t.needs = MemoryNeed::SampleCount;
+  t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
+    DirectUpdateOptions o;
+    o.reg = s.reg;
+    o.em = s.em;
+    return add_by_direct_update(skill, demos, o);
+  };
+  return t;
+}
+
+}  // namespace detail
+}  // namespace tpgmm

@@ -1,0 +1,71 @@
+// §4.1 generative: replay the remembered demonstrations from the current model, refit on the
+// replays and the new demonstrations (eq. 3).
+
+#include <cmath>
+
+#include "driver.hpp"
+#include "tpgmm/error.hpp"
+
+namespace tpgmm {
+
+void GenerativeOptions::validate() const {
+  if (smooth < 1) throw InvalidInput("generative: option smooth must be at least 1");
+  if (reg && (!std::isfinite(*reg) || *reg < 0))
+    throw InvalidInput("generative: option reg must be finite and >= 0");
+}
+
+AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                         const GenerativeOptions& options) {
+  return detail::drive(
+      skill, new_demos, "generative", "generative", MemoryNeed::Demos, [&] { options.validate(); },
+      [&] {
+        const FitOptions fo = detail::em_options(skill, options.em, options.reg);
+        // eq. 3: the replayed trajectories with their frames, then the new ones.
+        std::vector<Demonstration> all = detail::replay(skill, options.smooth);
+        all.insert(all.end(), new_demos.begin(), new_demos.end());
+        FitResult r = fit(all, fo);
+        detail::Outcome o;
+        o.report.em = r.report;
+        o.report.message = "refit on " + std::to_string(all.size() - new_demos.size()) +
+                           " replayed + " + std::to_string(new_demos.size()) +
+                           " new demonstrations: " + r.report.message;
+        o.report.summary = "EM on replayed + new: " + std::to_string(r.report.iterations) +
+                           " iterations (" + to_string(r.report.stop) + "), mean loglik " +
+                           std::to_string(r.report.loglik);
+        o.options = describe(fo);
+        o.options.insert(o.options.begin(), {"method", std::string("generative")});
+        o.options.emplace_back("smooth", static_cast<std::int64_t>(options.smooth));
+        o.sample_count = detail::total_samples(all);
+        o.fit = r.report;
+        o.model = std::move(r.model);
+        return o;
+      });
+}
+
+namespace detail {
+
+Technique generative_technique() {
+  Technique t;
+  t.name = "generative";
+  t.section = "§4.1";
+  t.summary = "replay remembered demos from the model (mean only), refit with the new ones";
+  t.needs = MemoryNeed::Demos;
+  t.options = {{"smooth",
+                "smooth",
+                "moving-average window of the replayed trajectories",
+                std::int64_t{2},
+                1,
+                1e9,
+                {}}};
+  t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
+    GenerativeOptions o;
+    o.smooth = static_cast<int>(option_int(s, "smooth", o.smooth));
+    o.reg = s.reg;
+    o.em = s.em;
+    return add_generative(skill, demos, o);
+  };
+  return t;
+}
+
+}  // namespace detail
+}  // namespace tpgmm

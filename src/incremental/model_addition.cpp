@@ -1,0 +1,385 @@
+// §4.2 model addition: fit the new demonstrations, concatenate (eq. 6), simplify back to K
+// components by a mixing matrix (eq. 7-9) that minimises eq. 13 from eq. 12's start.
+
+#include <cmath>
+#include <exception>
+#include <nlopt.hpp>
+#include <random>
+
+#include "../incremental_detail.hpp"
+#include "driver.hpp"
+#include "eq13.hpp"
+#include "tpgmm/error.hpp"
+
+namespace tpgmm {
+
+using detail::Clock;
+using detail::Eq13Gradient;
+using detail::Eq13Targets;
+using detail::seconds_since;
+using detail::Simplifier;
+
+void ModelAdditionOptions::validate() const {
+  if (!(f1 > 0.0 && f1 < 1.0)) {
+    throw InvalidInput("model addition: option f1 must be in (0, 1) (got " + std::to_string(f1) +
+                       ")");
+  }
+  if (!(w0 > 0.0 && w0 <= 1.0)) throw InvalidInput("model addition: option w0 must be in (0, 1]");
+  if (max_evaluations < 1)
+    throw InvalidInput("model addition: option max_evaluations must be at least 1");
+  if (!(ftol_rel >= 0.0) || !(xtol_rel >= 0.0))
+    throw InvalidInput("model addition: tolerances must be >= 0");
+  if (reg && (!std::isfinite(*reg) || *reg < 0))
+    throw InvalidInput("model addition: option reg must be finite and >= 0");
+}
+
+const char* to_string(Optimizer o) {
+  switch (o) {
+    case Optimizer::NelderMead:
+      return "neldermead";
+    case Optimizer::Sbplx:
+      return "sbplx";
+    case Optimizer::Bobyqa:
+      return "bobyqa";
+    case Optimizer::Lbfgs:
+      return "lbfgs";
+  }
+  return "unknown";
+}
+
+Optimizer optimizer_from_string(const std::string& name) {
+  for (Optimizer o :
+       {Optimizer::NelderMead, Optimizer::Sbplx, Optimizer::Bobyqa, Optimizer::Lbfgs}) {
+    if (name == to_string(o)) return o;
+  }
+  throw InvalidInput("unknown optimizer '" + name +
+                     "' (expected neldermead, sbplx, bobyqa or lbfgs)");
+}
+
+namespace {
+
+struct ObjectiveState {
+  const Simplifier* simplifier;
+  const Eq13Targets* targets;
+  const Eq13Gradient* gradient;  // exact gradient, when every target has constant frames
+  Model work;
+  std::vector<double> best_x;
+  double best = HUGE_VAL;
+  int evaluations = 0;
+  Clock::time_point start;
+  double last_report = 0.0;
+  const AdditionProgress* progress;
+  double penalty = 1e30;
+  double progress_after = 1.0, progress_every = 0.5;
+  std::exception_ptr stopped;  // what the progress hook threw: the caller's cancellation
+
+  double eval(const double* x, std::size_t n) {
+    ++evaluations;
+    double f = penalty;
+    if (simplifier->simplify(x, work)) {
+      try {
+        f = (*targets)(work);
+      } catch (const NumericalError&) {
+        f = penalty;
+      }
+      if (!std::isfinite(f)) f = penalty;
+    }
+    if (f < best) {
+      best = f;
+      best_x.assign(x, x + n);
+    }
+    report();
+    return f;
+  }
+
+  // The progress hook, after progress_after seconds at most once every progress_every seconds:
+  // called from both the derivative-free and the gradient path (every optimiser reports). When
+  // the hook throws (cancellation: Ctrl-C in Python, a caller's stop), the exception is kept,
+  // NLopt is stopped, and add_by_model_addition rethrows it.
+  void report() {
+    if (progress != nullptr && *progress && !stopped) {
+      const double s = seconds_since(start);
+      if (s >= progress_after && s - last_report >= progress_every) {
+        last_report = s;
+        try {
+          (*progress)(evaluations, best, s);
+        } catch (...) {
+          stopped = std::current_exception();
+          throw nlopt::forced_stop();
+        }
+      }
+    }
+  }
+};
+
+double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
+  auto* st = static_cast<ObjectiveState*>(data);
+  if (grad != nullptr && st->gradient != nullptr && st->gradient->usable()) {
+    double f = st->penalty;
+    ++st->evaluations;
+    if (!(*st->gradient)(x, st->work, f, grad) || !std::isfinite(f)) {
+      f = st->penalty;
+      for (unsigned k = 0; k < n; ++k) grad[k] = 0.0;
+    }
+    if (f < st->best) {
+      st->best = f;
+      st->best_x.assign(x, x + n);
+    }
+    st->report();
+    return f;
+  }
+  const double f = st->eval(x, n);
+  if (grad != nullptr) {
+    // Forward differences, step scaled to the variable (w in [0, 1]).
+    std::vector<double> xp(x, x + n);
+    for (unsigned k = 0; k < n; ++k) {
+      const double h = 1e-7 * std::max(1.0, std::abs(x[k]));
+      const double keep = xp[k];
+      xp[k] = keep + h <= 1.0 ? keep + h : keep - h;
+      const double step = xp[k] - keep;
+      grad[k] = (st->eval(xp.data(), n) - f) / step;
+      xp[k] = keep;
+    }
+  }
+  return f;
+}
+
+nlopt::algorithm nlopt_algorithm(Optimizer o) {
+  switch (o) {
+    case Optimizer::NelderMead:
+      return nlopt::LN_NELDERMEAD;
+    case Optimizer::Sbplx:
+      return nlopt::LN_SBPLX;
+    case Optimizer::Bobyqa:
+      return nlopt::LN_BOBYQA;
+    case Optimizer::Lbfgs:
+      return nlopt::LD_LBFGS;
+  }
+  return nlopt::LN_BOBYQA;
+}
+
+}  // namespace
+
+double detail::eq13_gradient_error(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                                   std::uint64_t seed) {
+  FitOptions fo;
+  fo.K = skill.model.components();
+  fo.reg = skill.fit.reg;
+  const FitResult added = fit(new_demos, fo);
+  std::vector<Demonstration> targets = detail::replay(skill, 1);
+  targets.insert(targets.end(), new_demos.begin(), new_demos.end());
+  const Simplifier simplifier(skill.model, added.model, 0.5);
+  const Eq13Gradient gradient(simplifier, targets);
+  const auto n = static_cast<std::size_t>(simplifier.rows() * simplifier.cols());
+  std::mt19937_64 rng(seed);
+  std::vector<double> w(n), grad(n), none;
+  for (auto& v : w) v = 0.05 + 0.9 * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  Model work(skill.model.components(), skill.model.frames(), skill.model.dim());
+  double f = 0.0;
+  if (!gradient(w.data(), work, f, grad.data())) throw NumericalError("gradient check: invalid w");
+  double worst = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double h = 1e-6, keep = w[k];
+    double fp = 0.0, fm = 0.0;
+    w[k] = keep + h;
+    gradient(w.data(), work, fp, nullptr);
+    w[k] = keep - h;
+    gradient(w.data(), work, fm, nullptr);
+    w[k] = keep;
+    const double fd = (fp - fm) / (2.0 * h);
+    worst = std::max(worst, std::abs(grad[k] - fd) / std::max(1.0, std::abs(fd)));
+  }
+  return worst;
+}
+
+AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                                const ModelAdditionOptions& options) {
+  const auto t0 = Clock::now();
+  return detail::drive(
+      skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
+      [&] { options.validate(); },
+      [&] {
+        const Eigen::Index K = skill.model.components();
+
+        // Step 1: the model of the new demonstrations (time-based init + EM), K components.
+        const FitOptions fo = detail::em_options(skill, options.em, options.reg);
+        const FitResult added = fit(new_demos, fo);
+
+        // Eq. 13 targets: the existing model's reproductions of the remembered demonstrations,
+        // and the new demonstrations themselves.
+        std::vector<Demonstration> targets = detail::replay(skill, 1);
+        targets.insert(targets.end(), new_demos.begin(), new_demos.end());
+
+        // Steps 2-3: concatenate (eq. 6) and simplify (eq. 7-9) by optimising w from eq. 12.
+        const Simplifier simplifier(skill.model, added.model, options.f1);
+        const auto n = static_cast<std::size_t>(simplifier.rows() * simplifier.cols());
+        std::vector<double> x(n, 0.0);
+        for (Eigen::Index l = 0; l < K; ++l) {
+          x[static_cast<std::size_t>(l * simplifier.rows() + l)] = options.w0;  // w0 I (existing)
+          x[static_cast<std::size_t>(l * simplifier.rows() + K + l)] = options.w0;  // w0 I (new)
+        }
+        const Eq13Targets eq13(targets, K);
+        const Eq13Gradient gradient(simplifier, targets);
+        ObjectiveState st{&simplifier,
+                          &eq13,
+                          &gradient,
+                          Model(K, skill.model.frames(), skill.model.dim()),
+                          {},
+                          HUGE_VAL,
+                          0,
+                          t0,
+                          0.0,
+                          &options.progress,
+                          1e30,
+                          options.progress_after,
+                          options.progress_every,
+                          nullptr};
+        const double f_before = st.eval(x.data(), n);
+        st.penalty = std::max(1e30, 1e6 * f_before);
+
+        nlopt::opt opt(nlopt_algorithm(options.optimizer), static_cast<unsigned>(n));
+        opt.set_lower_bounds(std::vector<double>(n, 0.0));
+        opt.set_upper_bounds(std::vector<double>(n, 1.0));
+        opt.set_min_objective(nlopt_objective, &st);
+        opt.set_maxeval(options.max_evaluations);
+        opt.set_ftol_rel(options.ftol_rel);
+        opt.set_xtol_rel(options.xtol_rel);
+        if (options.optimizer != Optimizer::Lbfgs)
+          opt.set_initial_step(std::vector<double>(n, 0.1));
+        double fmin = f_before;
+        std::string stop;
+        bool converged = true;
+        try {
+          const nlopt::result r = opt.optimize(x, fmin);
+          if (r == nlopt::MAXEVAL_REACHED || st.evaluations >= options.max_evaluations) {
+            converged = false;
+            stop = "evaluation budget of " + std::to_string(options.max_evaluations) +
+                   " reached before convergence; returning the best point found";
+          } else {
+            stop = r == nlopt::FTOL_REACHED   ? "converged (ftol)"
+                   : r == nlopt::XTOL_REACHED ? "converged (xtol)"
+                                              : "converged";
+          }
+        } catch (const nlopt::roundoff_limited&) {
+          stop = "stopped by round-off; returning the best point found";
+        } catch (const std::exception& e) {
+          if (st.stopped) std::rethrow_exception(st.stopped);  // cancelled by the caller
+          converged = false;
+          stop = std::string("optimizer failed (") + e.what() + "); returning the best point found";
+        }
+        if (st.stopped) std::rethrow_exception(st.stopped);
+        if (st.evaluations > options.max_evaluations) converged = false;
+
+        Model result(K, skill.model.frames(), skill.model.dim());
+        if (st.best_x.empty() || !simplifier.simplify(st.best_x.data(), result)) {
+          throw NumericalError("model addition: no valid mixing matrix found");
+        }
+        result.validate("model addition result");
+
+        detail::Outcome o;
+        AddReport& rep = o.report;
+        Eq13Report eq;
+        eq.optimizer = to_string(options.optimizer);
+        eq.before = f_before;
+        eq.after = st.best;
+        eq.evaluations = st.evaluations;
+        eq.converged = converged;
+        rep.eq13 = eq;
+        rep.objective_before = f_before;
+        rep.objective_after = st.best;
+        rep.evaluations = st.evaluations;
+        rep.converged = converged;
+        rep.em = added.report;
+        rep.message = std::string(to_string(options.optimizer)) + ": eq. 13 " +
+                      std::to_string(f_before) + " -> " + std::to_string(st.best) + " in " +
+                      std::to_string(st.evaluations) + " evaluations; " + stop;
+        rep.summary = "eq. 13 objective " + std::to_string(f_before) + " -> " +
+                      std::to_string(st.best) + " in " + std::to_string(st.evaluations) +
+                      " evaluations (" +
+                      (converged ? "converged" : "budget reached, best point returned") + ")";
+
+        // The skill's fit report is that of an estimation by optimisation, not EM: no EM
+        // iterations (the evaluations are in the history's report), the log-likelihood of the
+        // added demonstrations under the result.
+        FitReport fr;
+        fr.iterations = 0;
+        fr.converged = converged;
+        fr.stop = converged ? StopReason::Converged : StopReason::MaxIterations;
+        fr.reg = fo.reg;
+        fr.loglik = mean_log_likelihood(to_local(new_demos), result);
+        fr.message =
+            "model addition (" + rep.message + "); loglik is that of the added demonstrations";
+        o.fit = std::move(fr);
+        o.options = {{"method", std::string("addition")},
+                     {"f1", options.f1},
+                     {"w0", options.w0},
+                     {"optimizer", std::string(to_string(options.optimizer))},
+                     {"max_evaluations", static_cast<std::int64_t>(options.max_evaluations)},
+                     {"ftol_rel", options.ftol_rel},
+                     {"xtol_rel", options.xtol_rel},
+                     {"reg", fo.reg}};
+        o.sample_count = skill.memory.sample_count + detail::total_samples(new_demos);
+        o.model = std::move(result);
+        return o;
+      });
+}
+
+namespace detail {
+
+Technique model_addition_technique() {
+  Technique t;
+  t.name = "addition";
+  t.section = "§4.2";
+  t.summary = "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13)";
+  t.needs = MemoryNeed::Demos;
+  const ModelAdditionOptions d;
+  t.options = {
+      {"f1", "f1", "weight of the existing model in the concatenation (eq. 6)", d.f1, 0.0, 1.0, {}},
+      {"w0", "w0", "initial mixing matrix w0 [I; I] (eq. 12)", d.w0, 0.0, 1.0, {}},
+      {"optimizer",
+       "optimizer",
+       "lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's)",
+       std::string(to_string(d.optimizer)),
+       -1e300,
+       1e300,
+       {"neldermead", "sbplx", "bobyqa", "lbfgs"}},
+      {"max_evaluations",
+       "max-evals",
+       "evaluation budget of eq. 13",
+       static_cast<std::int64_t>(d.max_evaluations),
+       1,
+       1e15,
+       {}},
+      {"ftol_rel",
+       "ftol-rel",
+       "stop when eq. 13 changes by less than this (relative)",
+       d.ftol_rel,
+       0.0,
+       1e300,
+       {}},
+      {"xtol_rel",
+       "xtol-rel",
+       "stop when w changes by less than this (relative)",
+       d.xtol_rel,
+       0.0,
+       1e300,
+       {}},
+  };
+  t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
+    ModelAdditionOptions o;
+    o.f1 = option_double(s, "f1", o.f1);
+    o.w0 = option_double(s, "w0", o.w0);
+    o.optimizer = optimizer_from_string(option_string(s, "optimizer", to_string(o.optimizer)));
+    o.max_evaluations = static_cast<int>(option_int(s, "max_evaluations", o.max_evaluations));
+    o.ftol_rel = option_double(s, "ftol_rel", o.ftol_rel);
+    o.xtol_rel = option_double(s, "xtol_rel", o.xtol_rel);
+    o.reg = s.reg;
+    o.em = s.em;
+    o.progress = s.progress;
+    return add_by_model_addition(skill, demos, o);
+  };
+  return t;
+}
+
+}  // namespace detail
+}  // namespace tpgmm
