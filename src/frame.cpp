@@ -11,11 +11,6 @@ bool Frame::operator==(const Frame& other) const {
          A == other.A && b == other.b;
 }
 
-Frame make_frame(const Eigen::Ref<const Eigen::MatrixXd>& A,
-                 const Eigen::Ref<const Eigen::VectorXd>& b) {
-  return Frame{A, b};
-}
-
 namespace {
 
 void validate_frame(const Frame& f, Eigen::Index dim, const std::string& where) {

@@ -305,13 +305,12 @@ Trajectory reproduce(const Model& model, const TaskParameters& frames,
     if (options.covariance) gmr.covariance(out.sigma);
     return out;
   }
+  // Some frame moves: the products at every sample.
   Eigen::MatrixXd mean_cols(D, T);  // one sample per column while filling
   Reproducer r(model);
   for (Eigen::Index k = 0; k < T; ++k) {
-    if (k == 0 || !all_constant) {
-      for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(k);
-      r.set_frames(at);
-    }
+    for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(k);
+    r.set_frames(at);
     r.at(t[k], mean_cols.col(k),
          options.covariance ? &out.sigma[static_cast<std::size_t>(k)] : nullptr);
   }

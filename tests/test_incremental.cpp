@@ -255,6 +255,41 @@ TEST(ModelAddition, EveryOptimizerLowersTheObjective) {
   }
 }
 
+// The progress hook fires with the default optimiser (L-BFGS, the gradient path) and with every
+// other one; a hook that throws cancels the addition with any optimiser and its exception comes
+// out of add_by_model_addition (what Ctrl-C in Python and a caller's cancel rely on).
+TEST(ModelAddition, ProgressAndCancellationWithEveryOptimizer) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 1, {1.0, -0.6}, 0.15, 13);
+  const Skill skill = fit_skill(old, k_options(4));
+  struct Cancelled {};
+  for (Optimizer opt :
+       {Optimizer::Lbfgs, Optimizer::NelderMead, Optimizer::Sbplx, Optimizer::Bobyqa}) {
+    ModelAdditionOptions o;
+    o.optimizer = opt;
+    o.max_evaluations = 400;
+    o.progress_after = 0.0;  // the test hook: at every evaluation
+    o.progress_every = 0.0;
+    int calls = 0, last = 0;
+    o.progress = [&](int evaluations, double best, double seconds) {
+      ++calls;
+      EXPECT_GE(evaluations, last);
+      EXPECT_TRUE(std::isfinite(best));
+      EXPECT_GE(seconds, 0.0);
+      last = evaluations;
+    };
+    const AddResult r = add_by_model_addition(skill, added, o);
+    EXPECT_GT(calls, 0) << to_string(opt);
+    EXPECT_EQ(last, r.report.evaluations) << to_string(opt);
+    int before_stop = 0;
+    o.progress = [&](int, double, double) {
+      if (++before_stop == 3) throw Cancelled{};
+    };
+    EXPECT_THROW(add_by_model_addition(skill, added, o), Cancelled) << to_string(opt);
+    EXPECT_EQ(before_stop, 3) << to_string(opt);
+  }
+}
+
 // A problem that does not converge in the evaluation budget returns the best point found, says
 // so, and is still a valid skill that is no worse than w0.
 TEST(ModelAddition, BudgetExhaustedReturnsBestPoint) {

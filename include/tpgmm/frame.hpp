@@ -42,8 +42,4 @@ using TaskParameters = std::vector<FrameTrack>;
 void validate_task_parameters(const TaskParameters& frames, Eigen::Index dim, Eigen::Index P,
                               Eigen::Index T, const std::string& where);
 
-/// A constant frame from a position and an orientation matrix: A = R, b = p.
-Frame make_frame(const Eigen::Ref<const Eigen::MatrixXd>& A,
-                 const Eigen::Ref<const Eigen::VectorXd>& b);
-
 }  // namespace tpgmm
