@@ -13,6 +13,7 @@
 #include "test_util.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
+#include "tpgmm/experiment.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/tasks.hpp"
@@ -416,6 +417,170 @@ TEST(PinnedResults, EveryTechniqueAsRecordedBeforeTheRestructuring) {
     for (const char* m : {"generative", "addition", "direct"})
       expect_pinned(p.at(m), tpgmm::add(s, added, m), name + " registry " + m);
   }
+}
+
+// ---- eq. 14-16 against an independent computation ----------------------------------------------
+
+// One step of the direct update (min_iter 0, max_iter 1) from the time-based init on the new
+// data equals eq. 14-16 computed here sample by sample: E_i = N pi_i, h from eq. 15 under the
+// init, pi_i = (E_i + sum h)/(N + N~), mu = (E_i mu_old + sum h x)/(E_i + E~_i),
+// Sigma = (E_i (Sigma_old + (mu_old - mu)(mu_old - mu)^T) + sum h (x - mu)(x - mu)^T)/(E_i + E~_i)
+// + reg I. Tolerance 1e-12 relative to the largest entry.
+TEST(DirectUpdate, OneStepEqualsTheClosedFormOfEq14To16) {
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+  const std::vector<Demonstration> old(all.begin(), all.begin() + 3),
+      added(all.begin() + 3, all.end());
+  const Skill skill = fit_skill(old, k_options(3));
+  DirectUpdateOptions o;
+  o.em.min_iter = 0;
+  o.em.max_iter = 1;
+  const Model got = add_by_direct_update(skill, added, o).skill.model;
+
+  const Model& m0 = skill.model;
+  const Eigen::Index K = 3, P = m0.frames(), var = m0.dim() + 1;
+  const double N = static_cast<double>(skill.memory.sample_count), reg = skill.fit.reg;
+  const LocalData data = to_local(added);
+  const Model init = init_time_based(data, K);
+  Eigen::MatrixXd h;
+  responsibilities(data, init, h);
+  Model want(K, P, m0.dim());
+  for (Eigen::Index i = 0; i < K; ++i) {
+    const double E = N * m0.priors()[i], En = h.col(i).sum();
+    want.priors()[i] = (E + En) / (N + static_cast<double>(data.N));
+    for (Eigen::Index j = 0; j < P; ++j) {
+      const auto& X = data.X[static_cast<std::size_t>(j)];
+      Eigen::VectorXd mu = E * m0.mu(j, i);
+      for (Eigen::Index n = 0; n < data.N; ++n) mu += h(n, i) * X.row(n).transpose();
+      mu /= E + En;
+      const Eigen::VectorXd dm = m0.mu(j, i) - mu;
+      Eigen::MatrixXd S = E * (m0.sigma(j, i) + dm * dm.transpose());
+      for (Eigen::Index n = 0; n < data.N; ++n) {
+        const Eigen::VectorXd d = X.row(n).transpose() - mu;
+        S += h(n, i) * d * d.transpose();
+      }
+      want.mu(j, i) = mu;
+      want.sigma(j, i) = S / (E + En) + reg * Eigen::MatrixXd::Identity(var, var);
+    }
+  }
+  want.priors() /= want.priors().sum();
+  EXPECT_LE((got.priors() - want.priors()).cwiseAbs().maxCoeff(), 1e-12);
+  for (Eigen::Index j = 0; j < P; ++j)
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const double smu = want.mu(j, i).cwiseAbs().maxCoeff();
+      const double ssg = want.sigma(j, i).cwiseAbs().maxCoeff();
+      EXPECT_LE((got.mu(j, i) - want.mu(j, i)).cwiseAbs().maxCoeff(), 1e-12 * smu);
+      EXPECT_LE((got.sigma(j, i) - want.sigma(j, i)).cwiseAbs().maxCoeff(), 1e-12 * ssg);
+    }
+}
+
+// ---- the fourth technique and the skill format version 2 -------------------------------------
+
+// The statistics of a demonstration: kStatPieces runs whose counts add up to T and whose means
+// and covariances are those of the local data of the run, computed here directly (1e-12).
+TEST(Stats, PiecesAreTheLocalStatisticsOfTheirRuns) {
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+  const auto pieces = summarise(all[0]);
+  ASSERT_EQ(pieces.size(), static_cast<std::size_t>(kStatPieces));
+  const LocalData data = to_local({all[0]});
+  Eigen::Index start = 0;
+  double total = 0;
+  for (const auto& p : pieces) {
+    const auto n = static_cast<Eigen::Index>(p.count);
+    for (Eigen::Index j = 0; j < data.P; ++j) {
+      const Eigen::MatrixXd X = data.X[static_cast<std::size_t>(j)].middleRows(start, n);
+      Eigen::VectorXd mu = Eigen::VectorXd::Zero(X.cols());
+      for (Eigen::Index k = 0; k < n; ++k) mu += X.row(k).transpose() / static_cast<double>(n);
+      Eigen::MatrixXd C = Eigen::MatrixXd::Zero(X.cols(), X.cols());
+      for (Eigen::Index k = 0; k < n; ++k) {
+        const Eigen::VectorXd d = X.row(k).transpose() - mu;
+        C += d * d.transpose() / static_cast<double>(n);
+      }
+      EXPECT_LE((p.mean[static_cast<std::size_t>(j)] - mu).cwiseAbs().maxCoeff(),
+                1e-12 * mu.cwiseAbs().maxCoeff());
+      EXPECT_LE((p.cov[static_cast<std::size_t>(j)] - C).cwiseAbs().maxCoeff(),
+                1e-12 * C.cwiseAbs().maxCoeff());
+    }
+    start += n;
+    total += p.count;
+  }
+  EXPECT_EQ(total, static_cast<double>(all[0].samples()));
+}
+
+// A skill with statistics round-trips through its file (version 2) bit for bit; the same skill
+// written as version 1 (no memory.stats) is still read, every technique but stats works on it,
+// and stats says what it needs.
+TEST(Stats, SkillFormatVersion2RoundTripAndVersion1Read) {
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+  const Skill skill = fit_skill({all.begin(), all.begin() + 3}, k_options(3));
+  const AddResult r = tpgmm::add(skill, {all.begin() + 3, all.end()}, "stats");
+  EXPECT_EQ(r.skill.memory.stats.size(), 4u * kStatPieces);
+  const std::string text = skill_to_json(r.skill);
+  const Skill back = parse_skill(text, "round trip");
+  EXPECT_TRUE(back.memory == r.skill.memory);
+  EXPECT_TRUE(back.model == r.skill.model);
+  EXPECT_EQ(nlohmann::json::parse(text)["version"], 2);
+
+  nlohmann::json v1 = nlohmann::json::parse(skill_to_json(skill));
+  v1["version"] = 1;
+  v1["memory"].erase("stats");
+  const Skill old = parse_skill(v1.dump(), "version 1");
+  EXPECT_TRUE(old.memory.stats.empty());
+  EXPECT_TRUE(old.model == skill.model);
+  EXPECT_EQ(old.memory.demos.size(), 3u);
+  try {
+    tpgmm::add(old, {all.begin() + 3, all.end()}, "stats");
+    FAIL() << "no exception";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("memory.stats"), std::string::npos) << e.what();
+  }
+  // Direct update on the version-1 skill: a valid skill, still without statistics.
+  const AddResult d = add_by_direct_update(old, {all.begin() + 3, all.end()});
+  EXPECT_TRUE(d.skill.memory.stats.empty());
+}
+
+// ---- chained additions -------------------------------------------------------------------------
+
+// The chained experiment's tables are complete and finite, the batch column is 1, and the fourth
+// technique holds within 1.02 x batch at every step on grid and pbdlib (measured 1.010 and 0.923
+// at worst; docs/RESULTS.md), in under 10 ms per addition on average.
+TEST(Chained, TablesCompleteFiniteAndStatsWithinTwoPercentOfBatch) {
+  ExperimentOptions o;
+  o.pbdlib_demos = data_path("pbdlib-tpgmr01/demos.json");
+  std::vector<ChainedResult> results;
+  for (const char* task : {"grid", "pbdlib"}) results.push_back(run_chained(task, o));
+  const std::size_t methods = techniques().size() + 1;
+  std::size_t rows = 0;
+  for (const auto& r : results) {
+    ASSERT_EQ(r.steps.size(), r.added.size()) << r.task;
+    EXPECT_EQ(r.steps.size(), r.task == "grid" ? 10u : 3u);
+    double stats_seconds = 0;
+    for (const auto& s : r.steps) {
+      ASSERT_EQ(s.methods.size(), methods);
+      EXPECT_EQ(s.methods.back().method, "batch");
+      EXPECT_EQ(s.methods.back().ratio, 1.0);
+      for (const auto& m : s.methods) {
+        EXPECT_FALSE(m.failed) << r.task << " " << m.method << ": " << m.note;
+        EXPECT_TRUE(std::isfinite(m.error) && std::isfinite(m.ratio) &&
+                    std::isfinite(m.prior_drift) && std::isfinite(m.logdet_drift))
+            << r.task << " step " << s.additions << " " << m.method;
+        if (m.method == "stats") {
+          EXPECT_LE(m.ratio, 1.02) << r.task << " step " << s.additions;
+          stats_seconds += m.seconds;
+        }
+      }
+      rows += s.methods.size();
+    }
+    EXPECT_LT(stats_seconds / static_cast<double>(r.steps.size()), 0.010) << r.task;
+  }
+  const std::string csv = chained_csv(results);
+  EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')), 1 + rows);
+  EXPECT_EQ(csv.find("nan"), std::string::npos);
+  const std::string md = chained_markdown(results);
+  EXPECT_EQ(md.find("n/a"), std::string::npos);
+  EXPECT_NE(md.find("stats / batch"), std::string::npos);
+  const auto j = nlohmann::json::parse(chained_json(results));
+  EXPECT_EQ(j["format"], "tpgmm.chained");
+  EXPECT_EQ(j["tasks"].size(), 2u);
 }
 
 // ---- the tool ---------------------------------------------------------------------------------
