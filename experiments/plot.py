@@ -254,5 +254,56 @@ def main():
     return 0
 
 
+# ---- chained additions (`tpgmm experiment chained`, DIR/chained.json) --------------------------
+def plot_chained(doc, outdir):
+    """Per task: error / batch error against the number of additions for every technique, and
+    the drift of the model against batch (largest prior difference, mean log det ratio)."""
+    colors = dict(COLORS, stats="#ff7f0e")
+    tasks = doc["tasks"]
+    fig, axes = plt.subplots(3, len(tasks), figsize=(4.2 * len(tasks), 9.5), squeeze=False)
+    for c, task in enumerate(tasks):
+        steps = task["steps"]
+        x = [s["additions"] for s in steps]
+        names = [m["method"] for m in steps[0]["methods"] if m["method"] != "batch"]
+        for row, key, label in ((0, "ratio", "error / batch error"),
+                                (1, "prior_drift", "largest |prior - batch prior|"),
+                                (2, "logdet_drift", "mean log det(Sigma / Sigma_batch)")):
+            ax = axes[row][c]
+            for name in names:
+                y = [next(m for m in s["methods"] if m["method"] == name)[key] for s in steps]
+                y = [np.nan if v is None else v for v in y]
+                ax.plot(x, y, "o-", color=colors.get(name, None), label=name, ms=3)
+            ax.axhline(1.0 if key == "ratio" else 0.0, color=COLORS["batch"], ls=":", lw=1,
+                       label="batch")
+            if key == "ratio":
+                ax.axhline(1.02, color="0.6", ls="--", lw=0.8, label="1.02 x batch")
+                ax.set_title(f"{task['task']} (K = {task['K']})")
+            ax.set_ylabel(label)
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+            if row == 2:
+                ax.set_xlabel("additions (chained, one demonstration each)")
+        axes[0][c].legend(fontsize=7)
+    fig.tight_layout()
+    save(fig, outdir, "chained")
+
+
+def main_with_chained():
+    """main(), and the chained figure when DIR holds chained.json (then main() only if DIR also
+    holds tpgmm.experiment files)."""
+    args = [a for a in sys.argv[1:]]
+    directory = next((a for a in args if not a.startswith("-")), None)
+    out = args[args.index("--out") + 1] if "--out" in args else None
+    path = os.path.join(directory, "chained.json") if directory else None
+    if not path or not os.path.exists(path):
+        return main()
+    with open(path) as f:
+        doc = json.load(f)
+    outdir = out or os.path.join(directory, "figures")
+    os.makedirs(outdir, exist_ok=True)
+    plot_chained(doc, outdir)
+    others = [p for p in glob.glob(os.path.join(directory, "*.json")) if p != path]
+    return main() if others else 0
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main_with_chained())
