@@ -72,18 +72,10 @@ void Reproducer::set_components(const Eigen::VectorXd& priors,
   dm_.resize(D_);
   for (Eigen::Index i = 0; i < K_; ++i) {
     const Gaussian& g = components[static_cast<std::size_t>(i)];
-    const double var_t = g.sigma(0, 0);
-    if (!(var_t > 0.0))
+    if (!(g.sigma(0, 0) > 0.0))
       throw NumericalError("GMR: component " + std::to_string(i + 1) + " has no variance in time");
-    mu_t_[i] = g.mu[0];
-    inv_var_t_[i] = 1.0 / var_t;
-    log_norm_[i] = std::log(priors[i]) - 0.5 * std::log(2.0 * std::numbers::pi * var_t);
-    mu_y_.col(i) = g.mu.tail(D_);
-    const Eigen::VectorXd s_yt = g.sigma.col(0).tail(D_);
-    gain_.col(i) = s_yt / var_t;
-    // Conditional covariance Sigma_yy - Sigma_yt Sigma_tt^{-1} Sigma_ty.
-    cond_cov_[static_cast<std::size_t>(i)] =
-        g.sigma.bottomRightCorner(D_, D_) - s_yt * s_yt.transpose() / var_t;
+    detail::condition_on_time(g.mu, g.sigma, priors[i], i, log_norm_, mu_t_, inv_var_t_, mu_y_,
+                              gain_, cond_cov_[static_cast<std::size_t>(i)]);
   }
 }
 
@@ -223,14 +215,8 @@ const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
   for (Eigen::Index i = 0; i < K_; ++i) {
     product_.compute(model, i, Ab_, bb_, mu_p_, sigma_p_);
     // GMR on time: the component's weight as a function of t and its conditional mean.
-    const double var_t = sigma_p_(0, 0);
-    mu_t_[i] = mu_p_[0];
-    inv_var_t_[i] = 1.0 / var_t;
-    log_norm_[i] = std::log(model.priors()[i]) - 0.5 * std::log(2.0 * std::numbers::pi * var_t);
-    mu_y_.col(i) = mu_p_.tail(D_);
-    gain_.col(i) = sigma_p_.col(0).tail(D_) / var_t;
-    cond_cov_[static_cast<std::size_t>(i)] =
-        sigma_p_.bottomRightCorner(D_, D_) - sigma_p_.col(0).tail(D_) * gain_.col(i).transpose();
+    condition_on_time(mu_p_, sigma_p_, model.priors()[i], i, log_norm_, mu_t_, inv_var_t_, mu_y_,
+                      gain_, cond_cov_[static_cast<std::size_t>(i)]);
   }
   for (Eigen::Index i = 0; i < K_; ++i) {
     w_.col(i).array() = log_norm_[i] - 0.5 * inv_var_t_[i] * (t_.array() - mu_t_[i]).square();

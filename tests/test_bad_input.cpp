@@ -1,7 +1,7 @@
 // Bad input through the CLI: every case writes a small bad file (the real demonstrations or a real
-// skill, parsed, broken in one place, dumped), runs `tpgmm` and checks the tool's contract (README, docs/FORMATS.md):
-// exit code 2, exactly one line on stderr naming the file, the demonstration or frame where there
-// is one, and the problem; nothing on stdout and no output file written.
+// skill, parsed, broken in one place, dumped), runs `tpgmm` and checks the tool's contract (README,
+// docs/FORMATS.md): exit code 2, exactly one line on stderr naming the file, the demonstration or
+// frame where there is one, and the problem; nothing on stdout and no output file written.
 
 #include <gtest/gtest.h>
 
@@ -285,9 +285,9 @@ TEST(BadSkill, UnknownFormat) {
 
 TEST(BadSkill, NewerVersion) {
   json s = skill_json();
-  s["version"] = 2;
-  expect_skill_rejected(write_temp("skill.json", s),
-                        {temp_path("skill.json"), "version 2", "newer"});
+  s["version"] = tpgmm::kSkillVersion + 1;  // 3: version 2 (memory.stats) is read
+  const std::string v = "version " + std::to_string(tpgmm::kSkillVersion + 1);
+  expect_skill_rejected(write_temp("skill.json", s), {temp_path("skill.json"), v, "newer"});
 }
 
 TEST(BadSkill, TruncatedJson) {
@@ -483,7 +483,7 @@ TEST(BadUsage, OptionMessagesInWords) {
        {"--init must be time or kmeans, got \"kmean\"", "did you mean kmeans?"}},
       {"fit " + d + out, {"-k/--components is required", "tpgmm fit --help"}},
       {"add s.json n.json --method foo" + out,
-       {"tpgmm add: --method must be generative, addition or direct, got \"foo\""}},
+       {"tpgmm add: --method must be generative, addition, direct or stats, got \"foo\""}},
       {"add s.json n.json --method addition --f1 2" + out,
        {"--f1 must be a number from 0 to 1, got \"2\""}},
       {"reproduce s.json d.json --smooth 0" + out, {"--smooth must be a positive integer"}},

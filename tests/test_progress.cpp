@@ -10,6 +10,7 @@
 #include <string>
 
 #include "test_util.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace {
 
@@ -29,10 +30,15 @@ TEST(Progress, ExperimentStepsAreLinesWhenStderrIsAFile) {
                           " > /dev/null 2> " + err;
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const std::string text = read_all(err);
-  // 5 steps (existing, three techniques, batch) and "done": one line each, no carriage return.
-  EXPECT_EQ(count(text, '\n'), 6) << text;
+  // The steps (existing, every registered technique, batch) and "done": one line each, no
+  // carriage return.
+  const long steps = 2 + static_cast<long>(tpgmm::techniques().size());
+  EXPECT_EQ(count(text, '\n'), steps + 1) << text;
   EXPECT_EQ(count(text, '\r'), 0) << text;
-  EXPECT_NE(text.find("[5/5]"), std::string::npos) << text;
+  const std::string n = std::to_string(steps);
+  std::string last("[");
+  last.append(n).append("/").append(n).append("]");
+  EXPECT_NE(text.find(last), std::string::npos) << text;
 }
 
 TEST(Progress, ExperimentIsOneUpdatingLineOnATerminal) {
