@@ -1,5 +1,5 @@
-// JSON formats of DESIGN.md. Every reader checks types, shapes, finiteness and ranges and names the
-// file, the demonstration or frame and the field in its message.
+// JSON formats of docs/FORMATS.md. Every reader checks types, shapes, finiteness and ranges and
+// names the file, the demonstration or frame and the field in its message.
 
 #include "tpgmm/io.hpp"
 

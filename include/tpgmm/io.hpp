@@ -1,5 +1,5 @@
 #pragma once
-// JSON readers and writers for the fixed file formats of DESIGN.md: demonstrations, skills,
+// JSON readers and writers for the fixed file formats of docs/FORMATS.md: demonstrations, skills,
 // trajectories. Readers validate everything and throw InvalidInput with a message that names the
 // file, the demonstration or frame, the field and the problem.
 
