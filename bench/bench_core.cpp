@@ -13,8 +13,7 @@
 namespace {
 
 std::vector<tpgmm::Demonstration> tpgmr01() {
-  auto demos =
-      tpgmm::read_demonstrations(std::string(TPGMM_DATA) + "/pbdlib-tpgmr01/demos.json");
+  auto demos = tpgmm::read_demonstrations(std::string(TPGMM_DATA) + "/pbdlib-tpgmr01/demos.json");
   for (auto& d : demos) d.t = d.t * 0.1;  // demo_TPGMR01's time scale
   return demos;
 }

@@ -2,10 +2,11 @@
 // Shared declarations of the `_tpgmm` extension module: one init function per area and the
 // conversions between numpy / Python containers and the library's types.
 //
-// Conventions at the boundary (docs/ALGORITHMS.md): float64 everywhere, rows = samples. A demonstration's
-// y is T × D, t is T; a frame is A (D × D) and b (D). Array arguments are taken as any object that
-// numpy can turn into a float64 array of the documented number of dimensions; anything else is a
-// ValueError (tpgmm::InvalidInput) whose message names the argument and the shape that came.
+// Conventions at the boundary (docs/ALGORITHMS.md): float64 everywhere, rows = samples. A
+// demonstration's y is T × D, t is T; a frame is A (D × D) and b (D). Array arguments are taken as
+// any object that numpy can turn into a float64 array of the documented number of dimensions;
+// anything else is a ValueError (tpgmm::InvalidInput) whose message names the argument and the
+// shape that came.
 
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>

@@ -919,12 +919,9 @@ std::string skill_to_json(const Skill& s) {
     for (const auto& [k, v] : h.options) options[k] = option_to_json(v);
     history.push_back({{"op", h.op}, {"demos", h.demos}, {"options", std::move(options)}});
   }
-  json root = {{"format", "tpgmm.skill"},
-               {"version", kSkillVersion},
-               {"model", model_to_json(s.model)},
-               {"fit", std::move(fit)},
-               {"memory", std::move(memory)},
-               {"history", std::move(history)}};
+  json root = {{"format", "tpgmm.skill"},         {"version", kSkillVersion},
+               {"model", model_to_json(s.model)}, {"fit", std::move(fit)},
+               {"memory", std::move(memory)},     {"history", std::move(history)}};
   return root.dump(1) + "\n";
 }
 

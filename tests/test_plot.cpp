@@ -24,8 +24,8 @@ PlotData plot_data(const std::string& tag, const std::string& demos_path,
   const std::string skill = dir + "/skill.json", data = dir + "/plot.json";
   const auto fit = run_cli("fit " + demos_path + " -k 3 -o " + skill, tag);
   EXPECT_EQ(fit.code, 0) << fit.err;
-  const auto plot = run_cli("plot " + skill + " " + demos_path + " -o " + dir +
-                                "/fig.png --json " + data + " --no-draw " + extra,
+  const auto plot = run_cli("plot " + skill + " " + demos_path + " -o " + dir + "/fig.png --json " +
+                                data + " --no-draw " + extra,
                             tag);
   EXPECT_EQ(plot.code, 0) << plot.err;
   return {read_skill(skill), read_demonstrations(demos_path), load_json(data)};

@@ -27,8 +27,8 @@
 namespace tpgmm {
 namespace {
 
-using test::load_json;
 using test::data_path;
+using test::load_json;
 
 std::vector<Demonstration> tpgmm01() {
   return read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));

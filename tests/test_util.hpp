@@ -15,9 +15,7 @@
 
 namespace tpgmm::test {
 
-inline std::string data_path(const std::string& rel) {
-  return std::string(TPGMM_DATA) + "/" + rel;
-}
+inline std::string data_path(const std::string& rel) { return std::string(TPGMM_DATA) + "/" + rel; }
 
 inline nlohmann::json load_json(const std::string& path) {
   std::ifstream in(path);

@@ -13,8 +13,8 @@
 //   * b = p1 (eq. 19). The object frame (A.1) and the elbow frame (A.2) have A = I.
 //   * A.2 (eq. 20-21): the state is [x y z qx qy qz qw] (dim 7); A = blockdiag(R, I_4) with R the
 //     3-D rotation above, b = [p1; q] with q the end-effector's orientation quaternion when the
-//     parameter was recorded. Time is never transformed (docs/ALGORITHMS.md), so eq. 18/21's leading 1 and
-//     eq. 20's t are implicit.
+//     parameter was recorded. Time is never transformed (docs/ALGORITHMS.md), so eq. 18/21's
+//     leading 1 and eq. 20's t are implicit.
 //
 // The generators use std::mt19937_64 and their own conversion to doubles (53 high bits), so a
 // seed gives the same demonstrations, bit for bit, on every platform.
