@@ -60,6 +60,10 @@ ADD_METHODS: Dict[str, Callable[..., Any]] = {
     "addition": _core.add_by_model_addition,
     "direct": _core.add_by_direct_update,
 }
+#: Every registered technique (tpgmm/techniques.hpp, `tpgmm add --list-methods`), in the
+#: registry's order. Those of ADD_METHODS run through their functions (which take the estimator's
+#: EM options); the others through the registry's :func:`tpgmm.add` (with reg_covar as reg).
+TECHNIQUES: Tuple[str, ...] = tuple(t["name"] for t in _core.techniques())
 
 
 # ---- argument conversion ------------------------------------------------------------------------
@@ -368,8 +372,8 @@ class TaskParameterizedGMM:
     last_add_report_ : the :class:`tpgmm.AddReport` of the last :meth:`add` (None after fit).
     """
 
-    #: The techniques :meth:`add` takes (the keys of :data:`ADD_METHODS`).
-    add_methods: Tuple[str, ...] = tuple(ADD_METHODS)
+    #: The techniques :meth:`add` takes: every registered one (:data:`TECHNIQUES`).
+    add_methods: Tuple[str, ...] = TECHNIQUES
 
     def __init__(self, n_components: int = 4, reg_covar: float = 1e-4, max_iter: int = 100,
                  tol: float = 1e-5, init: str = "time", *, min_iter: int = 5,
@@ -507,22 +511,27 @@ class TaskParameterizedGMM:
 
         new: demonstrations (a list, a path, ...; the fitted D and P). Unnamed ones get names
         the skill's memory does not hold yet.
-        method: one of :data:`ADD_METHODS` -- ``"generative"`` (§4.1,
-        :func:`tpgmm.add_generative`), ``"addition"`` (§4.2, :func:`tpgmm.add_by_model_addition`)
-        or ``"direct"`` (§4.3, :func:`tpgmm.add_by_direct_update`): the names of ``tpgmm add
-        --method``.
+        method: one of :data:`TECHNIQUES`, the names of ``tpgmm add --method`` --
+        ``"generative"`` (§4.1, :func:`tpgmm.add_generative`), ``"addition"`` (§4.2,
+        :func:`tpgmm.add_by_model_addition`), ``"direct"`` (§4.3,
+        :func:`tpgmm.add_by_direct_update`), or another registered one (e.g. ``"stats"``, run by
+        :func:`tpgmm.add` with ``reg=reg_covar`` and its own options).
         options: keywords of that function (e.g. ``optimizer="neldermead"``, ``f1``, ``smooth``).
         The EM keywords default to the estimator's parameters (reg_covar, min_iter, max_iter,
         tol, init, init_reg, close_last_bin, random_state, kmeans_max_iter); with the default
         parameters the result is the function's with its defaults, bit for bit.
         """
         self._check_fitted("add")
-        if method not in ADD_METHODS:
+        if method not in TECHNIQUES:
             raise InvalidInput(f"add: method {method!r} is not one of "
-                               f"{', '.join(repr(m) for m in ADD_METHODS)}")
-        kw = self._em_options("add")
-        kw.update(options)
-        result = ADD_METHODS[method](self.skill_, self._demos(new, "add", new=True), **kw)
+                               f"{', '.join(repr(m) for m in TECHNIQUES)}")
+        demos = self._demos(new, "add", new=True)
+        if method in ADD_METHODS:
+            kw = self._em_options("add")
+            kw.update(options)
+            result = ADD_METHODS[method](self.skill_, demos, **kw)
+        else:
+            result = _core.add(self.skill_, demos, method, reg=self.reg_covar, **options)
         self._set_skill(result.skill)
         self.last_add_report_ = result.report
         return self
@@ -617,4 +626,4 @@ class TaskParameterizedGMM:
         return float(_core.mean_error(errors))
 
 
-__all__ = ["ADD_METHODS", "NotFittedError", "TaskParameterizedGMM", "as_frames"]
+__all__ = ["ADD_METHODS", "NotFittedError", "TECHNIQUES", "TaskParameterizedGMM", "as_frames"]

@@ -262,17 +262,25 @@ def test_add_passes_options_and_names_unnamed_demonstrations(demos):
 
 
 def test_add_methods_are_the_tools(cli):
-    """The names add() takes are those of `tpgmm add --method`."""
-    help_text = cli("add", "--help").stdout
-    assert tpgmm.TaskParameterizedGMM.add_methods == ("generative", "addition", "direct")
-    for name in ADD_METHODS:
-        assert name in help_text
+    """The names add() takes are the registry's, those of `tpgmm add --list-methods`."""
+    listed = tuple(cli("add", "--list-methods").stdout.split())
+    assert tpgmm.TaskParameterizedGMM.add_methods == listed
+    assert listed[:3] == ("generative", "addition", "direct") and "stats" in listed
+
+
+def test_add_by_a_registry_technique_equals_tpgmm_add(demos):
+    """A technique without its own function (stats) runs through tpgmm.add, bit for bit."""
+    est = tpgmm.TaskParameterizedGMM(n_components=K).fit(demos[:3])
+    expected = tpgmm.add(tpgmm.fit(demos[:3], K=K), demos[3:], "stats", reg=1e-4)
+    est.add(demos[3:], method="stats")
+    assert est.skill_.model == expected.skill.model
+    assert est.last_add_report_.method == "stats"
 
 
 def test_add_rejects_an_unknown_method(fitted, demos):
     with pytest.raises(tpgmm.InvalidInput,
                        match=r"add: method 'batch' is not one of 'generative', 'addition', "
-                             r"'direct'"):
+                             r"'direct', 'stats'"):
         fitted.add(demos[3:], method="batch")
 
 
