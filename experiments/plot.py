@@ -29,10 +29,21 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 COLORS = {"existing": "#00bcd4", "generative": "#2ca02c", "addition": "#d62728",
-          "direct": "#e377c2", "batch": "#1f3fbf"}
+          "direct": "#e377c2", "stats": "#ff7f0e", "batch": "#1f3fbf"}
 LINES = {"existing": ("k", "--"), "generative": ("#2ca02c", "--"), "addition": ("#d62728", "--"),
-         "direct": ("#e377c2", "-."), "batch": ("#1f3fbf", ":")}
-METHODS = ["existing", "generative", "addition", "direct", "batch"]
+         "direct": ("#e377c2", "-."), "stats": ("#ff7f0e", "-"), "batch": ("#1f3fbf", ":")}
+METHODS = ["existing", "generative", "addition", "direct", "stats", "batch"]
+
+
+def register_methods(exps):
+    """The techniques come from the library's registry (tpgmm add --list-methods): one this
+    script does not know yet is drawn too, before batch, in a neutral style."""
+    for exp in exps:
+        for row in exp["summary"]:
+            m = row["method"]
+            if m not in METHODS:
+                METHODS.insert(METHODS.index("batch"), m)
+                LINES.setdefault(m, ("0.35", "-"))
 
 
 def save(fig, outdir, name):
@@ -243,6 +254,7 @@ def main():
         print(f"plot: no tpgmm.experiment JSON in {a.dir}", file=sys.stderr)
         return 2
     exps.sort(key=lambda e: order.index(e["experiment"]) if e["experiment"] in order else 99)
+    register_methods(exps)
     outdir = a.out or os.path.join(a.dir, "figures")
     os.makedirs(outdir, exist_ok=True)
     for exp in exps:
@@ -258,7 +270,7 @@ def main():
 def plot_chained(doc, outdir):
     """Per task: error / batch error against the number of additions for every technique, and
     the drift of the model against batch (largest prior difference, mean log det ratio)."""
-    colors = dict(COLORS, stats="#ff7f0e")
+    colors = COLORS
     tasks = doc["tasks"]
     fig, axes = plt.subplots(3, len(tasks), figsize=(4.2 * len(tasks), 9.5), squeeze=False)
     for c, task in enumerate(tasks):
