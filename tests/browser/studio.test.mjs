@@ -1,0 +1,446 @@
+// End-to-end test of the teaching studio in a real browser (issue 11, docs/STUDIO.md).
+//
+//   TPGMM_TOOL=build/tpgmm node tests/browser/studio.test.mjs
+//
+// Starts `$TPGMM_TOOL studio --port 0`, drives the page in the system Chromium (env CHROMIUM,
+// default /usr/bin/chromium) through playwright-core with real mouse events, and checks what a
+// person teaching the sweeping task would see. Screenshots of the main states go to
+// $TPGMM_SCREENSHOTS (default ./studio-screenshots). Exit code 0 when every check passes.
+import { spawn, execFileSync } from 'node:child_process';
+import { mkdtempSync, mkdirSync, rmSync, readFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import path from 'node:path';
+import assert from 'node:assert/strict';
+import { createInterface } from 'node:readline';
+import { chromium } from 'playwright-core';
+
+const TOOL = process.env.TPGMM_TOOL;
+const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+const SHOTS = path.resolve(process.env.TPGMM_SCREENSHOTS || './studio-screenshots');
+const WATCHDOG_S = Number(process.env.TPGMM_STUDIO_TEST_TIMEOUT || 150);
+
+// Tolerances, in workspace units (the workspace is 2.6 x 1.8).
+const TOL_START = 0.06;   // the reproduction's first sample from the start marker
+const TOL_END = 0.06;     // its last sample from the dustpan marker
+const TOL_OBJECT = 0.08;  // its nearest sample from the object marker
+const SAMPLES = 200;
+
+if (!TOOL) {
+  console.error('studio.test.mjs: set TPGMM_TOOL to the tpgmm binary (e.g. TPGMM_TOOL=build/tpgmm)');
+  process.exit(2);
+}
+
+const t0 = Date.now();
+const log = (msg) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1).padStart(5)} s] ${msg}`);
+let server = null, context = null, userDataDir = null, failed = false;
+
+const watchdog = setTimeout(() => {
+  console.error(`studio.test.mjs: timed out after ${WATCHDOG_S} s`);
+  if (server) server.kill('SIGKILL');
+  process.exit(1);
+}, WATCHDOG_S * 1000);
+
+// ---------------------------------------------------------------- the server
+function startServer() {
+  return new Promise((resolve, reject) => {
+    const child = spawn(TOOL, ['studio', '--port', '0'], { stdio: ['ignore', 'pipe', 'pipe'] });
+    server = child;
+    const exited = new Promise((res) => child.on('exit', (code, signal) => res({ code, signal })));
+    child.exited = exited;
+    child.stderr.on('data', (d) => process.stderr.write(`[server] ${d}`));
+    const lines = createInterface({ input: child.stdout });
+    let first = true;
+    lines.on('line', (line) => {
+      if (first) {
+        first = false;
+        const m = /^tpgmm studio: (http:\/\/[^/\s]+\/)$/.exec(line);
+        if (!m) reject(new Error(`the server's first line is not 'tpgmm studio: http://HOST:PORT/': ${JSON.stringify(line)}`));
+        else resolve(m[1]);
+      } else {
+        process.stdout.write(`[server] ${line}\n`);
+      }
+    });
+    child.on('error', reject);
+    exited.then(({ code, signal }) => { if (first) reject(new Error(`the server exited (code ${code}, signal ${signal}) before printing its URL`)); });
+    setTimeout(() => reject(new Error('no URL from the server within 10 s')), 10000);
+  });
+}
+
+// ---------------------------------------------------------------- geometry
+const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
+function nearest(line, p) {
+  let best = Infinity, at = null, k = -1;
+  line.forEach((q, i) => { const d = dist(q, p); if (d < best) { best = d; at = q; k = i; } });
+  return { d: best, at, k };
+}
+// A sweeping stroke: start -> object -> dustpan, two quadratic Bezier arcs bulging by b1, b2
+// (fractions of each segment's length, to the left of travel), n points per arc.
+function sweep(S, O, D, b1, b2, n = 18) {
+  const arc = (A, B, bulge, first) => {
+    const m = [(A[0] + B[0]) / 2, (A[1] + B[1]) / 2];
+    const d = [B[0] - A[0], B[1] - A[1]];
+    const c = [m[0] - d[1] * bulge, m[1] + d[0] * bulge];
+    const pts = [];
+    for (let i = first ? 0 : 1; i <= n; i++) {
+      const s = i / n, u = 1 - s;
+      pts.push([u * u * A[0] + 2 * u * s * c[0] + s * s * B[0], u * u * A[1] + 2 * u * s * c[1] + s * s * B[1]]);
+    }
+    return pts;
+  };
+  return arc(S, O, b1, true).concat(arc(O, D, b2, false));
+}
+
+// ---------------------------------------------------------------- the page
+async function main() {
+  mkdirSync(SHOTS, { recursive: true });
+  const url = await startServer();
+  log(`server at ${url}`);
+
+  userDataDir = mkdtempSync(path.join(tmpdir(), 'tpgmm-studio-chromium-'));
+  context = await chromium.launchPersistentContext(userDataDir, {
+    executablePath: CHROMIUM,
+    headless: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+           '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+    viewport: { width: 1440, height: 900 },
+    deviceScaleFactor: 1,
+    acceptDownloads: true,
+  });
+  const page = context.pages()[0] || await context.newPage();
+  const pageErrors = [];
+  page.on('pageerror', (e) => pageErrors.push(e.message));
+  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
+  page.on('dialog', (d) => d.accept());
+  // concurrency of /api/reproduce as the browser sees it
+  let reproInFlight = 0, reproMaxInFlight = 0, reproCount = 0;
+  page.on('request', (r) => { if (r.url().endsWith('/api/reproduce')) { reproCount++; reproInFlight++; reproMaxInFlight = Math.max(reproMaxInFlight, reproInFlight); } });
+  const reproDone = (r) => { if (r.url().endsWith('/api/reproduce')) reproInFlight--; };
+  page.on('requestfinished', reproDone);
+  page.on('requestfailed', reproDone);
+
+  await page.goto(url);
+  await page.waitForFunction(() => window.studioState && window.studioState.info && window.studioState.idle);
+  const info = (await page.evaluate(() => window.studioState)).info;
+  const techniques = info.techniques.map((t) => t.name);
+  log(`page up; techniques ${techniques.join(', ')}`);
+  assert.ok(techniques.length >= 3, 'the registry lists the techniques');
+  const methodOptions = await page.$$eval('#method option', (os) => os.map((o) => o.value));
+  assert.deepEqual(methodOptions, techniques, 'the page lists every technique of /api/info');
+
+  const S = () => page.evaluate(() => window.studioState);
+  const idle = () => page.waitForFunction(() => window.studioState.idle, null, { timeout: 20000 });
+  const toClient = (p) => page.evaluate(([x, y]) => window.studioView.worldToClient(x, y), p);
+  const shot = async (name) => { await page.screenshot({ path: path.join(SHOTS, name) }); log(`screenshot ${name}`); };
+  // wait until the drawn reproduction is the one for the page's current markers
+  const reproductionCurrent = () => page.waitForFunction(() => {
+    const s = window.studioState;
+    if (!s.idle || !s.reproduction) return false;
+    return JSON.stringify(s.reproduction.markers) === JSON.stringify(s.markers);
+  }, null, { timeout: 20000 });
+
+  async function dragMarker(key, to, { hold = null } = {}) {
+    const s = await S();
+    const from = await toClient(s.markers[key].at);
+    const target = await toClient(to);
+    await page.mouse.move(from[0], from[1]);
+    await page.mouse.down();
+    await page.mouse.move(target[0], target[1], { steps: 12 });
+    if (hold) await hold();
+    await page.mouse.up();
+    const after = (await S()).markers[key].at;
+    assert.ok(dist(after, to) < 0.004, `${key} marker dragged to ${to} (is at ${after})`);
+  }
+  async function turnMarker(key, angle) {
+    const handle = await page.locator(`[data-testid=marker-${key}-handle]`).boundingBox();
+    const s = await S();
+    const at = s.markers[key].at;
+    const target = await toClient([at[0] + 0.25 * Math.cos(angle), at[1] + 0.25 * Math.sin(angle)]);
+    await page.mouse.move(handle.x + handle.width / 2, handle.y + handle.height / 2);
+    await page.mouse.down();
+    await page.mouse.move(target[0], target[1], { steps: 8 });
+    await page.mouse.up();
+    const got = (await S()).markers[key].angle;
+    assert.ok(Math.abs(Math.atan2(Math.sin(got - angle), Math.cos(got - angle))) < 0.03, `${key} turned to ${angle} (is ${got})`);
+  }
+  async function drawStroke(points, { shift = false } = {}) {
+    const before = (await S()).demos.length;
+    const c = [];
+    for (const p of points) c.push(await toClient(p));
+    if (shift) await page.keyboard.down('Shift');
+    await page.mouse.move(c[0][0], c[0][1]);
+    await page.mouse.down();
+    for (let i = 1; i < c.length; i++) await page.mouse.move(c[i][0], c[i][1], { steps: 2 });
+    await page.mouse.up();
+    if (shift) await page.keyboard.up('Shift');
+    await page.waitForFunction((n) => window.studioState.demos.length === n + 1 || (window.studioState.message || {}).kind === 'error', before, { timeout: 10000 });
+    await idle();
+    const s = await S();
+    assert.equal(s.demos.length, before + 1, `the stroke became a demonstration (message: ${JSON.stringify(s.message)})`);
+    return s.demos[s.demos.length - 1];
+  }
+  // place the markers by dragging, then draw start -> object -> dustpan
+  async function demonstrate(situation, shape, opts) {
+    const { start, object, dustpan } = situation;
+    await dragMarker('object', object);
+    await dragMarker('start', start);
+    await dragMarker('dustpan', dustpan);
+    // a person starts the stroke beside the start marker (pressing on it would move it), or on
+    // it with Shift held
+    const begin = opts && opts.shift ? start : [start[0] - 0.05, start[1] - 0.04];
+    const demo = await drawStroke(sweep(begin, object, dustpan, shape[0], shape[1]), opts);
+    const s = await S();
+    // snapping: start to the stroke's first sample, dustpan to its last; the object stays
+    assert.ok(dist(s.markers.start.at, begin) < 0.01, `start snapped to the stroke's start (${s.markers.start.at} vs ${begin})`);
+    assert.ok(dist(s.markers.dustpan.at, dustpan) < 0.01, `dustpan snapped to the stroke's end (${s.markers.dustpan.at} vs ${dustpan})`);
+    assert.ok(dist(s.markers.object.at, object) < 0.004, 'the object marker stays');
+    assert.equal(demo.y.length, SAMPLES, 'resampled to 200 samples');
+    assert.equal(demo.t[0], 0); assert.equal(demo.t[SAMPLES - 1], 1);
+    assert.equal(demo.frames.length, 3);
+    assert.ok(dist(demo.frames[1].b, object) < 1e-9, 'object frame at the object marker');
+    assert.ok(dist(demo.y[0], begin) < 0.01 && dist(demo.y[SAMPLES - 1], dustpan) < 0.01, 'the demonstration runs from the stroke start to its end');
+    return demo;
+  }
+  function checkPasses(repro, markers, label) {
+    const m = repro.mean;
+    const dStart = dist(m[0], markers.start.at), dEnd = dist(m[m.length - 1], markers.dustpan.at);
+    const near = nearest(m, markers.object.at);
+    log(`${label}: start ${dStart.toFixed(4)}, object ${near.d.toFixed(4)} (sample ${near.k + 1}), dustpan ${dEnd.toFixed(4)}`);
+    assert.ok(dStart < TOL_START, `${label}: the reproduction starts within ${TOL_START} of the start marker (${dStart})`);
+    assert.ok(near.d < TOL_OBJECT, `${label}: the reproduction passes within ${TOL_OBJECT} of the object (${near.d})`);
+    assert.ok(dEnd < TOL_END, `${label}: the reproduction ends within ${TOL_END} of the dustpan (${dEnd})`);
+    return near;
+  }
+
+  // ------------------------------------------------------------ 1. four demonstrations
+  const situations = [
+    { start: [-0.95, -0.35], object: [-0.15, 0.30], dustpan: [0.85, -0.20] },
+    { start: [-0.85, -0.05], object: [0.10, 0.42], dustpan: [0.95, -0.40] },
+    { start: [-1.05, -0.50], object: [0.00, 0.12], dustpan: [0.75, -0.05] },
+    { start: [-0.80, -0.20], object: [0.25, 0.30], dustpan: [1.00, -0.15] },
+  ];
+  const shapes = [[0.18, 0.22], [0.10, 0.30], [0.25, 0.15], [0.15, 0.25]];
+  await turnMarker('start', 0.3);
+  await turnMarker('dustpan', 2.9);
+  await dragMarker('object', situations[0].object);
+  await shot('01-markers.png');
+  for (let i = 0; i < 4; i++) {
+    await demonstrate(situations[i], shapes[i], { shift: i % 2 === 0 });
+    log(`demonstration ${i + 1} drawn`);
+  }
+  let s = await S();
+  assert.deepEqual(s.demos.map((d) => d.status), ['new', 'new', 'new', 'new']);
+  await shot('02-demonstrations.png');
+
+  // ------------------------------------------------------------ 2. learn, reproduce
+  assert.equal(await page.inputValue('#k'), '4', 'K defaults to 4 (the paper\'s)');
+  await page.click('#learn');
+  await page.waitForFunction(() => window.studioState.skill !== null, null, { timeout: 20000 });
+  await reproductionCurrent();
+  s = await S();
+  assert.equal(s.skill.model.priors.length, 4, 'K = 4');
+  assert.deepEqual(s.demos.map((d) => d.status), ['learned', 'learned', 'learned', 'learned']);
+  assert.ok(s.demos.every((d) => typeof d.error === 'number' && d.error < 0.1), `eq. 17 errors listed: ${s.demos.map((d) => d.error)}`);
+  assert.equal(s.reproduction.mean.length, SAMPLES);
+  assert.equal(s.reproduction.products.length, 4, 'four product Gaussians');
+  assert.equal(await page.locator('[data-testid^=product-]').count(), 4, 'the product Gaussians are drawn');
+  assert.ok(await page.locator('.repro-ellipse').count() >= 19, 'GMR ellipses along the reproduction');
+  // a new situation inside the demonstrated ones: drag every marker there
+  const fresh = { start: [-0.9, -0.3], object: [0.05, 0.3], dustpan: [0.9, -0.2] };
+  await dragMarker('start', fresh.start);
+  await dragMarker('dustpan', fresh.dustpan);
+  await dragMarker('object', fresh.object);
+  await reproductionCurrent();
+  s = await S();
+  const before = checkPasses(s.reproduction, s.markers, 'new situation');
+  // the line drawn is the reproduction in the state
+  const drawn = await page.getAttribute('[data-testid=repro-path]', 'd');
+  const firstDrawn = drawn.slice(1).split('L')[0].split(',').map(Number);
+  assert.ok(dist(firstDrawn, s.reproduction.mean[0]) < 1e-4, 'the drawn line is the reproduction');
+  await shot('03-learned.png');
+
+  // ------------------------------------------------------------ 3. drag the object: live reproduction
+  const moved = [fresh.object[0] + 0.18, fresh.object[1] - 0.12];
+  const countBefore = reproCount;
+  reproMaxInFlight = 0;
+  let mid = null;
+  await dragMarker('object', moved, {
+    hold: async () => {
+      // while the mouse is still down, the reproduction has followed
+      await page.waitForFunction((m) => {
+        const r = window.studioState.reproduction;
+        return r && Math.hypot(r.markers.object.at[0] - m[0], r.markers.object.at[1] - m[1]) < 1e-3;
+      }, moved, { timeout: 5000 });
+      mid = (await S()).reproduction;
+    },
+  });
+  assert.ok(mid, 'the reproduction updated while the marker was held');
+  await reproductionCurrent();
+  s = await S();
+  const after = checkPasses(s.reproduction, s.markers, 'object dragged');
+  const delta = [moved[0] - fresh.object[0], moved[1] - fresh.object[1]];
+  const shift = [after.at[0] - before.at[0], after.at[1] - before.at[1]];
+  const along = (shift[0] * delta[0] + shift[1] * delta[1]) / Math.hypot(...delta);
+  log(`object moved by ${Math.hypot(...delta).toFixed(3)}; the nearest sample moved ${along.toFixed(3)} along it; ${reproCount - countBefore} reproduce requests, at most ${reproMaxInFlight} in flight`);
+  assert.ok(along > 0.6 * Math.hypot(...delta), `the reproduction's point nearest the object follows it (${along} of ${Math.hypot(...delta)})`);
+  assert.ok(reproMaxInFlight <= 1, `at most one reproduce request in flight (saw ${reproMaxInFlight})`);
+  assert.ok(reproCount - countBefore >= 2, 'several reproductions during one drag');
+  await shot('04-object-dragged.png');
+
+  // ------------------------------------------------------------ 4. a fifth demonstration elsewhere
+  const fifth = { start: [-0.75, 0.45], object: [0.15, -0.35], dustpan: [0.95, 0.25] };
+  const demo5 = await demonstrate(fifth, [-0.15, -0.2]);
+  await idle();
+  s = await S();
+  const d5 = s.demos.find((d) => d.name === demo5.name);
+  assert.equal(d5.status, 'new');
+  const existingError = d5.error;
+  assert.equal(typeof existingError, 'number');
+  const listed = Number(await page.getAttribute(`[data-testid=demo-error-${demo5.name}]`, 'data-value'));
+  assert.equal(listed, existingError, 'the list shows the existing skill\'s error on the new demonstration');
+  log(`${demo5.name}: the existing skill's error ${existingError.toFixed(4)}`);
+  await reproductionCurrent();
+  await shot('05-fifth-demonstration.png');
+  const baseSkill = JSON.stringify(s.skill);
+
+  // ------------------------------------------------------------ 5. compare every technique + batch
+  await page.click('#compare');
+  await page.waitForSelector('[data-testid=compare-result]:not(.hidden)', { timeout: 30000 });
+  await reproductionCurrent();
+  s = await S();
+  assert.ok(s.compare, 'comparison shown');
+  const keys = s.compare.entries.map((e) => e.key);
+  assert.deepEqual(keys, ['existing', ...techniques, 'batch']);
+  const cell = async (demo, key) => Number(await page.getAttribute(`[data-testid=cmp-${demo}-${key}]`, 'data-value'));
+  assert.equal(await cell(demo5.name, 'existing'), existingError, 'the table\'s existing column');
+  const compared = {};
+  for (const key of [...techniques, 'batch']) {
+    const e = s.compare.entries.find((x) => x.key === key);
+    assert.equal(e.error, null, `${key} ran (${e.error})`);
+    compared[key] = await cell(demo5.name, key);
+    log(`compare: ${key} error on ${demo5.name} ${compared[key].toFixed(4)} (existing ${existingError.toFixed(4)}), ${e.ms.toFixed(0)} ms`);
+    assert.ok(compared[key] < existingError, `${key}: the added demonstration's error in the table (${compared[key]}) falls below the existing skill's (${existingError})`);
+    assert.ok(e.reproduction && e.reproduction.mean.length === SAMPLES, `${key}: its reproduction is drawn`);
+    assert.equal(await page.locator(`[data-testid=compare-path-${key}]`).count(), 1, `${key}: overlaid line`);
+    assert.equal(await page.locator(`[data-testid=legend-${key}]`).count(), 1, `${key}: in the legend`);
+  }
+  for (const d of s.compare.learnedNames) assert.ok(Number.isFinite(await cell(d, 'batch')), `learned row ${d}`);
+  await shot('06-compare.png');
+  await page.click('#compare-close');
+
+  // ------------------------------------------------------------ 6. add by each technique, undo
+  for (const key of techniques) {
+    await page.selectOption('#method', key);
+    const hist = (await S()).history.length;
+    await page.click('#add');
+    await page.waitForFunction((n) => window.studioState.history.length === n + 1 || (window.studioState.message || {}).kind === 'error', hist, { timeout: 30000 });
+    await idle();
+    s = await S();
+    assert.equal(s.history.length, hist + 1, `added by ${key} (message: ${JSON.stringify(s.message)})`);
+    const h = s.history[s.history.length - 1];
+    assert.ok(h.method.includes(key) && h.demos.includes(demo5.name) && Number.isFinite(h.ms), `history entry ${JSON.stringify(h)}`);
+    const row = s.demos.find((d) => d.name === demo5.name);
+    assert.equal(row.status, 'added');
+    assert.ok(row.error < existingError, `${key}: error ${row.error} below the existing skill's ${existingError}`);
+    assert.ok(Math.abs(row.error - compared[key]) < 1e-9, `${key}: the same skill as in the comparison (${row.error} vs ${compared[key]})`);
+    assert.notEqual(JSON.stringify(s.skill), baseSkill);
+    log(`add by ${key}: error ${row.error.toFixed(4)}, ${h.ms.toFixed(0)} ms`);
+    if (key === techniques[techniques.length - 1]) await shot('07-added.png');
+    await page.click('#undo');
+    await page.waitForFunction((n) => window.studioState.history.length === n, hist);
+    await idle();
+    s = await S();
+    assert.equal(JSON.stringify(s.skill), baseSkill, `undo after ${key} restores the previous skill (same JSON)`);
+    assert.equal(s.demos.find((d) => d.name === demo5.name).status, 'new');
+  }
+
+  // ------------------------------------------------------------ 7. keep one addition, save, tpgmm info
+  const keep = techniques.includes('generative') ? 'generative' : techniques[0];
+  await page.selectOption('#method', keep);
+  await page.click('#add');
+  await page.waitForFunction(() => window.studioState.history.length === 2, null, { timeout: 30000 });
+  await idle();
+  s = await S();
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#save-skill')]);
+  const dl = mkdtempSync(path.join(tmpdir(), 'tpgmm-studio-dl-'));
+  const file = path.join(dl, download.suggestedFilename());
+  await download.saveAs(file);
+  assert.deepEqual(JSON.parse(readFileSync(file, 'utf8')), s.skill, 'the downloaded file is the page\'s skill');
+  const summary = JSON.parse(execFileSync(TOOL, ['info', file, '--format', 'json'], { encoding: 'utf8' }));
+  log(`tpgmm info ${path.basename(file)}: K ${summary.K}, memory_demos ${summary.memory_demos}, sample_count ${summary.sample_count}`);
+  assert.equal(summary.K, 4);
+  assert.equal(summary.frames, 3);
+  assert.equal(summary.dim, 2);
+  assert.equal(summary.memory_demos, 5, 'the skill remembers the five demonstrations');
+  assert.equal(summary.sample_count, 5 * SAMPLES);
+  rmSync(dl, { recursive: true, force: true });
+
+  // ------------------------------------------------------------ 8. a failing request keeps everything
+  const skillBefore = JSON.stringify(s.skill);
+  const demosBefore = JSON.stringify(s.demos.map((d) => d.y));
+  await page.fill('#k', '1000');
+  await page.click('#learn');
+  await page.waitForSelector('[data-testid=message]:not(.hidden)', { timeout: 10000 });
+  await idle();
+  const shown = await page.textContent('[data-testid=message-text]');
+  const direct = await fetch(new URL('api/fit', url), {
+    method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ demonstrations: { format: 'tpgmm.demonstrations', version: 1, dim: 2, frames: 3,
+      demos: s.demos.map(({ name, t, y, frames }) => ({ name, t, y, frames })) }, k: 1000, reg: Number(await page.inputValue('#reg')) }),
+  });
+  const answer = await direct.json();
+  log(`K = 1000: ${direct.status} ${JSON.stringify(answer.error)}; the page shows ${JSON.stringify(shown)}`);
+  assert.equal(direct.status, 400);
+  assert.equal(shown, answer.error, 'the page shows the server\'s message verbatim');
+  assert.ok(await page.isVisible('[data-testid=message]'));
+  s = await S();
+  assert.equal(s.message.kind, 'error');
+  assert.equal(s.demos.length, 5, 'the demonstrations are kept');
+  assert.equal(JSON.stringify(s.demos.map((d) => d.y)), demosBefore);
+  assert.equal(JSON.stringify(s.skill), skillBefore, 'the skill is kept');
+  await shot('08-error.png');
+  await page.fill('#k', '4');
+
+  // a stroke whose request fails stays on the page and can be sent again
+  await page.route('**/api/demonstration', (route) => route.fulfill({ status: 500, contentType: 'application/json', body: '{"error": "injected failure"}' }));
+  const c = [];
+  for (const p of sweep([-0.9, -0.1], [0.0, 0.2], [0.8, -0.1], 0.2, 0.2)) c.push(await toClient(p));
+  await page.mouse.move(c[0][0], c[0][1]); await page.mouse.down();
+  for (let i = 1; i < c.length; i++) await page.mouse.move(c[i][0], c[i][1], { steps: 2 });
+  await page.mouse.up();
+  await page.waitForFunction(() => window.studioState.strokes.some((x) => x.status === 'failed'));
+  s = await S();
+  assert.equal(await page.textContent('[data-testid=message-text]'), 'injected failure');
+  assert.equal(s.demos.length, 5);
+  await page.unroute('**/api/demonstration');
+  await page.click('[data-testid^=stroke-retry-]');
+  await page.waitForFunction(() => window.studioState.demos.length === 6 && window.studioState.strokes.length === 0);
+  await idle();
+
+  assert.deepEqual(pageErrors, [], 'no errors in the page\'s console');
+  log('all checks passed');
+}
+
+async function cleanup() {
+  try { if (context) await context.close(); } catch (e) { console.error(`closing the browser: ${e.message}`); failed = true; }
+  if (userDataDir) rmSync(userDataDir, { recursive: true, force: true });
+  if (server && server.exitCode === null) {
+    server.kill('SIGTERM');
+    const timer = setTimeout(() => server.kill('SIGKILL'), 5000);
+    const { code, signal } = await server.exited;
+    clearTimeout(timer);
+    log(`server stopped by SIGTERM: exit code ${code}${signal ? ', signal ' + signal : ''}`);
+    if (code !== 0) { console.error(`the server did not exit 0 on SIGTERM (code ${code}, signal ${signal})`); failed = true; }
+  }
+}
+
+try {
+  await main();
+} catch (e) {
+  failed = true;
+  console.error(`FAILED: ${e.stack || e.message}`);
+} finally {
+  await cleanup();
+  clearTimeout(watchdog);
+  log(failed ? 'studio browser test FAILED' : 'studio browser test passed');
+  process.exit(failed ? 1 : 0);
+}
