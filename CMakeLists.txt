@@ -34,6 +34,10 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+# The studio's HTTP server (apps/cmd_studio.cpp): Debian's libcpp-httplib-dev, compiled library.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # .npz archives written by np.savez_compressed (src/import.cpp)
 
 function(tpgmm_warnings target)
@@ -78,6 +82,7 @@ add_library(tpgmm
   src/experiment.cpp
   src/experiment_chained.cpp
   src/import.cpp
+  src/spline.cpp
 )
 add_library(tpgmm::tpgmm ALIAS tpgmm)
 target_include_directories(tpgmm PUBLIC
@@ -101,11 +106,15 @@ set(TPGMM_CLI_SOURCES
   apps/cmd_generate.cpp
   apps/cmd_experiment.cpp
   apps/cmd_plot.cpp
-  apps/cmd_import.cpp)
+  apps/cmd_import.cpp
+  apps/cmd_studio.cpp
+  apps/studio_api.cpp)
 list(TRANSFORM TPGMM_CLI_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_executable(tpgmm_cli ${TPGMM_CLI_SOURCES})
 set_target_properties(tpgmm_cli PROPERTIES OUTPUT_NAME tpgmm)
-target_link_libraries(tpgmm_cli PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(tpgmm_cli PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json
+                      PkgConfig::HTTPLIB Threads::Threads)
+target_compile_definitions(tpgmm_cli PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
 tpgmm_warnings(tpgmm_cli)
 
 install(TARGETS tpgmm EXPORT tpgmmTargets
@@ -117,6 +126,7 @@ install(DIRECTORY include/tpgmm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # What the tool finds beside itself (apps/cli.hpp find_resource): the shipped data and the figure
 # script, under <prefix>/share/tpgmm.
 install(DIRECTORY data DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm)
+install(DIRECTORY studio DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm)
 install(FILES experiments/plot.py experiments/plot_skill.py experiments/figure_common.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm/experiments)
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/tpgmm)

@@ -31,6 +31,7 @@ Command add_generate_command(CLI::App& app);
 Command add_experiment_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
 Command add_import_command(CLI::App& app);
+Command add_studio_command(CLI::App& app);
 
 double ms_since(Clock::time_point t0);
 std::string fmt(double v, int digits = 6);

@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
       "  tpgmm generate sweeping -o demos.json         the paper's tasks as demonstrations\n"
       "  tpgmm experiment sweeping --out out/sweeping  the paper's experiments: tables, figures\n"
       "  tpgmm plot skill.json demos.json -o fig.png   draw a skill: frames, products, GMR\n"
-      "  tpgmm import a.csv --frame start -o demos.json  CSV / NumPy data as demonstrations\n\n"
+      "  tpgmm import a.csv --frame start -o demos.json  CSV / NumPy data as demonstrations\n"
+      "  tpgmm studio                                  teach with the mouse in a web page\n\n"
       "File formats: docs/FORMATS.md. Exit codes: 0 ok, 2 bad usage or input, 1 other errors."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "tpgmm 0.1.0");
@@ -28,7 +29,8 @@ int main(int argc, char** argv) {
   const std::vector<Command> commands = {
       add_fit_command(app),        add_add_command(app),  add_reproduce_command(app),
       add_evaluate_command(app),   add_info_command(app), add_generate_command(app),
-      add_experiment_command(app), add_plot_command(app), add_import_command(app)};
+      add_experiment_command(app), add_plot_command(app), add_import_command(app),
+      add_studio_command(app)};
 
   try {
     app.parse(argc, argv);

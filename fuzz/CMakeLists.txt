@@ -16,7 +16,8 @@ tpgmm_fuzzer(fuzz_skill fuzz_skill.cpp)
 # The tool's own source, with its main renamed so the fuzz target can call it in process.
 add_library(tpgmm_cli_fuzz OBJECT ${TPGMM_CLI_SOURCES})
 target_compile_definitions(tpgmm_cli_fuzz PRIVATE main=tpgmm_cli_main)
-target_link_libraries(tpgmm_cli_fuzz PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(tpgmm_cli_fuzz PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json
+                      PkgConfig::HTTPLIB Threads::Threads)
 tpgmm_warnings(tpgmm_cli_fuzz)
 tpgmm_fuzzer(fuzz_cli fuzz_cli.cpp $<TARGET_OBJECTS:tpgmm_cli_fuzz>)
-target_link_libraries(fuzz_cli PRIVATE CLI11::CLI11)
+target_link_libraries(fuzz_cli PRIVATE CLI11::CLI11 PkgConfig::HTTPLIB Threads::Threads)

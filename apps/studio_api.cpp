@@ -1,0 +1,538 @@
+#include "studio_api.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "cli.hpp"
+#include "tpgmm/error.hpp"
+#include "tpgmm/evaluate.hpp"
+#include "tpgmm/io.hpp"
+#include "tpgmm/reproduce.hpp"
+#include "tpgmm/spline.hpp"
+#include "tpgmm/tasks.hpp"
+#include "tpgmm/techniques.hpp"
+
+#ifndef TPGMM_VERSION
+#define TPGMM_VERSION "unknown"
+#endif
+
+namespace tpgmm::studio {
+namespace {
+
+using json = nlohmann::json;
+
+// Thrown by the progress hook of a cancelled addition: becomes 409.
+struct Cancelled : std::exception {
+  const char* what() const noexcept override { return "addition cancelled"; }
+};
+
+// Coordinates of markers and strokes: the workspace is about 2.6 x 1.8; anything beyond this is a
+// mistake (and would make the frames' solves meaningless), not a place.
+constexpr double kCoordinateLimit = 100.0;
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+json parse_body(const std::string& body) {
+  if (body.empty()) throw InvalidInput("request: the body is empty; a JSON object was expected");
+  json j;
+  try {
+    j = json::parse(body);
+  } catch (const json::parse_error& e) {
+    throw InvalidInput(std::string("request: malformed JSON: ") + e.what());
+  }
+  if (!j.is_object()) throw InvalidInput("request: the body must be a JSON object");
+  return j;
+}
+
+const json& field(const json& body, const char* name) {
+  const auto it = body.find(name);
+  if (it == body.end()) throw InvalidInput(std::string("request: missing field \"") + name + "\"");
+  return *it;
+}
+
+int integer_field(const json& body, const char* name, int fallback, int lo, int hi) {
+  const auto it = body.find(name);
+  if (it == body.end() || it->is_null()) return fallback;
+  const bool integral = it->is_number_integer() ||
+                        (it->is_number_float() && std::isfinite(it->get<double>()) &&
+                         std::floor(it->get<double>()) == it->get<double>());
+  if (!integral || it->get<double>() < lo || it->get<double>() > hi) {
+    throw InvalidInput(std::string("request: \"") + name + "\" must be an integer in [" +
+                       std::to_string(lo) + ", " + std::to_string(hi) + "], got " + it->dump());
+  }
+  return static_cast<int>(it->get<double>());
+}
+
+double number_field(const json& body, const char* name, double fallback, double lo, double hi) {
+  const auto it = body.find(name);
+  if (it == body.end() || it->is_null()) return fallback;
+  if (!it->is_number() || !std::isfinite(it->get<double>()) || it->get<double>() < lo ||
+      it->get<double>() > hi) {
+    throw InvalidInput(std::string("request: \"") + name + "\" must be a number in [" +
+                       cli::fmt(lo) + ", " + cli::fmt(hi) + "], got " + it->dump());
+  }
+  return it->get<double>();
+}
+
+double finite_number(const json& j, const std::string& where) {
+  if (!j.is_number() || !std::isfinite(j.get<double>())) {
+    throw InvalidInput("request: " + where + " must be a finite number, got " + j.dump());
+  }
+  return j.get<double>();
+}
+
+Eigen::Vector2d point(const json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 2) {
+    throw InvalidInput("request: " + where + " must be [x, y], got " + j.dump());
+  }
+  Eigen::Vector2d p(finite_number(j[0], where + "[1]"), finite_number(j[1], where + "[2]"));
+  if (p.cwiseAbs().maxCoeff() > kCoordinateLimit) {
+    throw InvalidInput("request: " + where + " lies outside the workspace (|x|, |y| <= " +
+                       cli::fmt(kCoordinateLimit) + "), got " + j.dump());
+  }
+  return p;
+}
+
+// The embedded files: the library's readers, naming the field as the source.
+Skill skill_field(const json& body) { return parse_skill(field(body, "skill").dump(), "skill"); }
+
+std::vector<Demonstration> demos_field(const json& body) {
+  return parse_demonstrations(field(body, "demonstrations").dump(), "demonstrations");
+}
+
+// Markers -> the sweeping task's frames (start, object, dustpan), by the A.1 builders.
+std::vector<Frame> marker_frames(const json& markers) {
+  if (!markers.is_object()) throw InvalidInput("request: \"markers\" must be an object");
+  const auto oriented = [&](const char* name) {
+    const json& m = field(markers, name);
+    const std::string where = std::string("markers.") + name;
+    if (!m.is_object()) throw InvalidInput("request: " + where + " must be an object");
+    const Eigen::Vector2d at = point(field(m, "at"), where + ".at");
+    const double angle = finite_number(field(m, "angle"), where + ".angle");
+    return frame_from_points(at, at + Eigen::Vector2d(std::cos(angle), std::sin(angle)));
+  };
+  const json& object = field(markers, "object");
+  if (!object.is_object()) throw InvalidInput("request: markers.object must be an object");
+  return {oriented("start"), identity_frame(point(field(object, "at"), "markers.object.at")),
+          oriented("dustpan")};
+}
+
+std::vector<Frame> frames_field(const json& body, const Model& model) {
+  std::vector<Frame> frames;
+  if (body.contains("markers")) {
+    if (model.dim() != 2 || model.frames() != 3) {
+      throw InvalidInput("request: markers are the sweeping task's (dim 2, 3 frames); this skill "
+                         "has dim " + std::to_string(model.dim()) + " and " +
+                         std::to_string(model.frames()) + " frames: give \"frames\" instead");
+    }
+    frames = marker_frames(body["markers"]);
+  } else {
+    // A list of frames, read by the library's frames reader (shapes and conditioning checked).
+    const auto parsed =
+        parse_frames_file(json{{"frames", field(body, "frames")}}.dump(), "request");
+    for (const auto& track : parsed.front().second) {
+      if (track.samples.size() != 1) {
+        throw InvalidInput("request: each of \"frames\" must be one constant frame {A, b}");
+      }
+      frames.push_back(track.samples.front());
+    }
+    if (static_cast<Eigen::Index>(frames.size()) != model.frames()) {
+      throw InvalidInput("request: " + std::to_string(frames.size()) +
+                         " frames do not match the skill's " + std::to_string(model.frames()));
+    }
+    for (const auto& f : frames) {
+      if (f.b.size() != model.dim()) {
+        throw InvalidInput("request: a frame of dim " + std::to_string(f.b.size()) +
+                           " does not match the skill's dim " + std::to_string(model.dim()));
+      }
+    }
+  }
+  return frames;
+}
+
+json vector_json(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return json(std::vector<double>(v.data(), v.data() + v.size()));
+}
+
+json matrix_json(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  json rows = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vector_json(m.row(r).transpose()));
+  return rows;
+}
+
+json frame_json(const Frame& f) { return {{"A", matrix_json(f.A)}, {"b", vector_json(f.b)}}; }
+
+json option_value_json(const OptionValue& v) {
+  return std::visit([](const auto& x) { return json(x); }, v);
+}
+
+json technique_json(const Technique& t) {
+  json options = json::array();
+  for (const auto& o : t.options) {
+    options.push_back({{"name", o.name},
+                       {"flag", o.flag},
+                       {"help", o.help},
+                       {"default", option_value_json(o.default_value)},
+                       {"min", o.min},
+                       {"max", o.max},
+                       {"choices", o.choices}});
+  }
+  return {{"name", t.name},
+          {"section", t.section},
+          {"summary", t.summary},
+          {"needs", to_string(t.needs)},
+          {"options", options}};
+}
+
+json em_report_json(const FitReport& r) {
+  return {{"iterations", r.iterations},
+          {"converged", r.converged},
+          {"stop", to_string(r.stop)},
+          {"loglik", r.loglik},
+          {"reg", r.reg}};
+}
+
+json add_report_json(const AddReport& r) {
+  json j = {{"method", r.method},
+            {"demos_added", r.demos_added},
+            {"seconds", r.seconds},
+            {"ms", r.seconds * 1e3},
+            {"summary", r.summary},
+            {"message", r.message},
+            {"em", em_report_json(r.em)},
+            {"eq13", nullptr}};
+  if (r.eq13) {
+    j["eq13"] = {{"optimizer", r.eq13->optimizer},
+                 {"before", r.eq13->before},
+                 {"after", r.eq13->after},
+                 {"evaluations", r.eq13->evaluations},
+                 {"converged", r.eq13->converged}};
+  }
+  return j;
+}
+
+// {"skill": <the skill file>, "report": ...}: the skill is spliced in as the writer prints it, so
+// the page saves exactly what `tpgmm` would write.
+std::string skill_answer(const Skill& skill, const json& report) {
+  return "{\"skill\": " + skill_to_json(skill) + ", \"report\": " + report.dump() + "}";
+}
+
+// The named options of a technique from the request, checked against the registry's types,
+// ranges and choices.
+void read_options(const Technique& t, const json& options, AddSettings& settings) {
+  if (options.is_null()) return;
+  if (!options.is_object()) throw InvalidInput("request: \"options\" must be an object");
+  for (const auto& [key, value] : options.items()) {
+    const TechniqueOption* o = nullptr;
+    for (const auto& c : t.options) {
+      if (c.name == key) o = &c;
+    }
+    if (o == nullptr) {
+      std::string names;
+      for (const auto& c : t.options) names += (names.empty() ? "" : ", ") + c.name;
+      throw InvalidInput("request: technique " + t.name + " has no option \"" + key + "\" (" +
+                         (names.empty() ? "it has none" : "its options: " + names) + ")");
+    }
+    const std::string where = "options." + key;
+    if (std::holds_alternative<bool>(o->default_value)) {
+      if (!value.is_boolean()) throw InvalidInput("request: " + where + " must be true or false");
+      settings.set(key, value.get<bool>());
+    } else if (std::holds_alternative<std::string>(o->default_value)) {
+      if (!value.is_string()) throw InvalidInput("request: " + where + " must be a string");
+      const auto s = value.get<std::string>();
+      if (!o->choices.empty() &&
+          std::find(o->choices.begin(), o->choices.end(), s) == o->choices.end()) {
+        std::string list;
+        for (const auto& c : o->choices) list += (list.empty() ? "" : ", ") + c;
+        throw InvalidInput("request: " + where + " must be one of " + list + ", got \"" + s + "\"");
+      }
+      settings.set(key, s);
+    } else {
+      const double x = finite_number(value, where);
+      if (x < o->min || x > o->max) {
+        throw InvalidInput("request: " + where + " must lie in [" + cli::fmt(o->min) + ", " +
+                           cli::fmt(o->max) + "], got " + value.dump());
+      }
+      if (std::holds_alternative<std::int64_t>(o->default_value)) {
+        if (std::floor(x) != x) throw InvalidInput("request: " + where + " must be an integer");
+        settings.set(key, static_cast<std::int64_t>(x));
+      } else {
+        settings.set(key, x);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+Answer error_answer(int status, const std::string& message) {
+  return {status, json{{"error", message}}.dump()};
+}
+
+std::shared_ptr<std::atomic<bool>> Jobs::start(const std::string& job) {
+  auto flag = std::make_shared<std::atomic<bool>>(false);
+  if (job.empty()) return flag;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (running_.count(job) != 0) {
+    throw InvalidInput("request: an addition named \"" + job + "\" is already running");
+  }
+  running_[job] = flag;
+  return flag;
+}
+
+void Jobs::release(const std::string& job) {
+  if (job.empty()) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  running_.erase(job);
+}
+
+bool Jobs::cancel(const std::string& job) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = running_.find(job);
+  if (it == running_.end()) return false;
+  it->second->store(true);
+  return true;
+}
+
+Answer Api::handle(const std::string& route, const std::string& body) {
+  try {
+    if (route == "info") return info();
+    if (route == "demonstration") return demonstration(body);
+    if (route == "fit") return fit(body);
+    if (route == "reproduce") return reproduce(body);
+    if (route == "evaluate") return evaluate(body);
+    if (route == "add") return add(body);
+    if (route == "batch") return batch(body);
+    if (route == "cancel") return cancel(body);
+    return error_answer(404, "no API route /api/" + route);
+  } catch (const Cancelled& e) {
+    return error_answer(409, e.what());
+  } catch (const InvalidInput& e) {
+    return error_answer(400, e.what());
+  } catch (const std::exception& e) {
+    return error_answer(500, std::string("internal error: ") + e.what());
+  }
+}
+
+Answer Api::info() const {
+  json list = json::array();
+  for (const auto& t : techniques()) list.push_back(technique_json(t));
+  const json j = {{"tool", "tpgmm"},
+                  {"version", TPGMM_VERSION},
+                  {"techniques", list},
+                  {"defaults", {{"k", 4}, {"reg", 1e-4}, {"samples", 200}, {"smooth", 1}}},
+                  {"limits",
+                   {{"body_bytes", limits_.body_bytes},
+                    {"k_max", limits_.k_max},
+                    {"samples_max", limits_.samples_max},
+                    {"stroke_points_max", limits_.stroke_points_max}}},
+                  {"dir", has_dir_}};
+  return {200, j.dump()};
+}
+
+Answer Api::demonstration(const std::string& text) const {
+  const json body = parse_body(text);
+  const json& name = field(body, "name");
+  if (!name.is_string() || name.get<std::string>().empty()) {
+    throw InvalidInput("request: \"name\" must be a non-empty string");
+  }
+  const int T = integer_field(body, "samples", 200, 10, limits_.samples_max);
+  const Eigen::Vector2d object = point(field(body, "object"), "object");
+  const json& stroke = field(body, "stroke");
+  if (!stroke.is_array()) throw InvalidInput("request: \"stroke\" must be a list of [time_ms, x, y]");
+  if (stroke.size() > static_cast<std::size_t>(limits_.stroke_points_max)) {
+    throw InvalidInput("request: the stroke has " + std::to_string(stroke.size()) +
+                       " points, more than the limit of " +
+                       std::to_string(limits_.stroke_points_max));
+  }
+  // Points in drawing order; a point at the time of the one before is dropped (mouse events of
+  // one frame), a time that goes back is an error.
+  std::vector<double> times;
+  std::vector<Eigen::Vector2d> xy;
+  for (std::size_t k = 0; k < stroke.size(); ++k) {
+    const std::string where = "stroke point " + std::to_string(k + 1);
+    const json& p = stroke[k];
+    if (!p.is_array() || p.size() != 3) {
+      throw InvalidInput("request: " + where + " must be [time_ms, x, y], got " + p.dump());
+    }
+    const double t = finite_number(p[0], where + " time");
+    const Eigen::Vector2d q = point(json{p[1], p[2]}, where);
+    if (!times.empty() && t < times.back()) {
+      throw InvalidInput("request: " + where + ": time " + cli::fmt(t) +
+                         " goes back (the point before is at " + cli::fmt(times.back()) + ")");
+    }
+    if (!times.empty() && t == times.back()) continue;
+    times.push_back(t);
+    xy.push_back(q);
+  }
+  // The person presses before moving and stops before releasing: the demonstration is the
+  // movement, from the last still point at the start to the first still point at the end.
+  std::size_t first = 0, last = xy.size();
+  while (first + 1 < xy.size() && xy[first + 1] == xy[first]) ++first;
+  while (last > first + 1 && xy[last - 1] == xy[last - 2]) --last;
+  const auto n = static_cast<Eigen::Index>(last - first);
+  if (n < 4) {
+    throw InvalidInput("request: a stroke needs at least 4 points at distinct times while moving, "
+                       "got " + std::to_string(n));
+  }
+  Eigen::VectorXd s(n);
+  Eigen::MatrixXd points(n, 2);
+  double length = 0.0;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    s(k) = times[first + k] - times[first];
+    points.row(k) = xy[first + k].transpose();
+    if (k > 0) length += (points.row(k) - points.row(k - 1)).norm();
+  }
+  if (length < 1e-3) {
+    throw InvalidInput("request: the stroke is " + cli::fmt(length) +
+                       " long; draw a path (at least 0.001)");
+  }
+  Demonstration d;
+  d.name = name.get<std::string>();
+  d.y = resample_spline(s, points, T);
+  d.t = Eigen::VectorXd::LinSpaced(T, 0.0, 1.0);
+  // A.1 as `tpgmm generate sweeping` takes it: start and dustpan oriented by the sample 3 away.
+  if ((d.y.row(3) - d.y.row(0)).norm() == 0.0 || (d.y.row(T - 4) - d.y.row(T - 1)).norm() == 0.0) {
+    throw InvalidInput("request: the stroke does not move at its start or its end");
+  }
+  d.frames = {FrameTrack(frame_from_trajectory(d.y, 0, 3)), FrameTrack(identity_frame(object)),
+              FrameTrack(frame_from_trajectory(d.y, T - 1, -3))};
+  validate_demonstration(d, 2, 3);
+  const json file = json::parse(demonstrations_to_json({d}));
+  const auto angle = [&](Eigen::Index from, Eigen::Index to) {
+    const Eigen::RowVector2d v = d.y.row(to) - d.y.row(from);
+    return std::atan2(v.y(), v.x());
+  };
+  const json j = {{"demonstration", file["demos"][0]},
+                  {"markers",
+                   {{"start", {{"at", vector_json(d.y.row(0).transpose())}, {"angle", angle(0, 3)}}},
+                    {"object", {{"at", vector_json(object)}}},
+                    {"dustpan",
+                     {{"at", vector_json(d.y.row(T - 1).transpose())},
+                      {"angle", angle(T - 1, T - 4)}}}}}};
+  return {200, j.dump()};
+}
+
+Answer Api::fit(const std::string& text) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const json body = parse_body(text);
+  const auto demos = demos_field(body);
+  FitOptions o;
+  o.K = integer_field(body, "k", 4, 1, limits_.k_max);
+  o.reg = number_field(body, "reg", 1e-4, 0.0, 1e3);
+  const Skill skill = fit_skill(demos, o);
+  json report = em_report_json(skill.fit);
+  report["ms"] = ms_since(t0);
+  return {200, skill_answer(skill, report)};
+}
+
+Answer Api::reproduce(const std::string& text) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const json body = parse_body(text);
+  const Skill skill = skill_field(body);
+  const int T = integer_field(body, "samples", 200, 2, limits_.samples_max);
+  ReproduceOptions o;
+  o.smooth = integer_field(body, "smooth", 1, 1, T);
+  const std::vector<Frame> frames = frames_field(body, skill.model);
+  TaskParameters tracks;
+  for (const auto& f : frames) tracks.emplace_back(f);
+  const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(T, 0.0, 1.0);
+  const Trajectory traj = tpgmm::reproduce(skill.model, tracks, t, o);
+  const auto products = product_of_gaussians(skill.model, frames);
+  const Eigen::Index D = skill.model.dim();
+  json sigma = json::array(), prods = json::array(), fr = json::array();
+  for (const auto& s : traj.sigma) sigma.push_back(matrix_json(s));
+  for (std::size_t i = 0; i < products.size(); ++i) {
+    const auto& g = products[i];
+    prods.push_back({{"prior", skill.model.priors()(static_cast<Eigen::Index>(i))},
+                     {"t", g.mu(0)},
+                     {"mu", vector_json(g.mu.tail(D))},
+                     {"sigma", matrix_json(g.sigma.bottomRightCorner(D, D))}});
+  }
+  for (const auto& f : frames) fr.push_back(frame_json(f));
+  const json j = {{"t", vector_json(t)},     {"mean", matrix_json(traj.mean)},
+                  {"sigma", sigma},          {"products", prods},
+                  {"frames", fr},            {"ms", ms_since(t0)}};
+  return {200, j.dump()};
+}
+
+Answer Api::evaluate(const std::string& text) const {
+  const json body = parse_body(text);
+  const Skill skill = skill_field(body);
+  const auto demos = demos_field(body);
+  cli::check_compatible(skill, demos, "skill", "demonstrations");
+  const int smooth = integer_field(body, "smooth", 1, 1, limits_.samples_max);
+  const auto errors = tpgmm::evaluate(skill.model, demos, smooth);
+  json list = json::array();
+  double sum = 0.0;
+  for (const auto& e : errors) {
+    list.push_back({{"name", e.name}, {"error", e.error}});
+    sum += e.error;
+  }
+  return {200, json{{"errors", list}, {"mean", sum / static_cast<double>(errors.size())}}.dump()};
+}
+
+Answer Api::add(const std::string& text) {
+  const json body = parse_body(text);
+  const Skill skill = skill_field(body);
+  const auto demos = demos_field(body);
+  cli::check_compatible(skill, demos, "skill", "demonstrations");
+  const json& method = field(body, "method");
+  if (!method.is_string()) throw InvalidInput("request: \"method\" must be a string");
+  const Technique& technique = find_technique(method.get<std::string>());
+  AddSettings settings;
+  read_options(technique, body.value("options", json()), settings);
+  std::string job;
+  if (body.contains("job")) {
+    if (!body["job"].is_string() || body["job"].get<std::string>().size() > 64) {
+      throw InvalidInput("request: \"job\" must be a string of at most 64 characters");
+    }
+    job = body["job"].get<std::string>();
+  }
+  const auto cancelled = jobs_.start(job);
+  // Long optimisations call the hook; a cancelled job throws from inside the optimiser, which
+  // abandons the addition (the skill the page holds is unchanged).
+  settings.progress = [cancelled](int, double, double) {
+    if (cancelled->load()) throw Cancelled();
+  };
+  AddResult r;
+  try {
+    r = technique.run(skill, demos, settings);
+  } catch (...) {
+    jobs_.release(job);
+    throw;
+  }
+  jobs_.release(job);
+  return {200, skill_answer(r.skill, add_report_json(r.report))};
+}
+
+Answer Api::batch(const std::string& text) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const json body = parse_body(text);
+  const Skill skill = skill_field(body);
+  const auto demos = demos_field(body);
+  cli::check_compatible(skill, demos, "skill", "demonstrations");
+  FitOptions o;
+  o.K = static_cast<int>(skill.model.components());
+  if (skill.fit.reg > 0.0) o.reg = skill.fit.reg;
+  const Skill refit = fit_skill(demos, o);
+  json report = {{"method", "batch"},
+                 {"demos", demos.size()},
+                 {"em", em_report_json(refit.fit)},
+                 {"ms", ms_since(t0)}};
+  return {200, skill_answer(refit, report)};
+}
+
+Answer Api::cancel(const std::string& text) {
+  const json body = parse_body(text);
+  const json& job = field(body, "job");
+  if (!job.is_string()) throw InvalidInput("request: \"job\" must be a string");
+  return {200, json{{"cancelled", jobs_.cancel(job.get<std::string>())}}.dump()};
+}
+
+}  // namespace tpgmm::studio
