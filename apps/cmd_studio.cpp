@@ -5,7 +5,9 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -127,7 +129,7 @@ studio::Answer put_file(const fs::path& dir, const std::string& name, const std:
   json j;
   try {
     j = json::parse(body);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     return studio::error_answer(400, name + ": malformed JSON: " + e.what());
   }
   const std::string format = j.is_object() ? j.value("format", "") : "";
@@ -175,6 +177,12 @@ int run_studio(const StudioArgs& a) {
   studio::Api api(limits, !dir.empty());
   httplib::Server server;
   server.set_payload_max_length(limits.body_bytes);
+  // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, with which a second studio on a
+  // busy port would bind too and share its connections instead of failing.
+  server.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   server.set_error_handler(httplib::Server::HandlerWithResponse(
       [&](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
@@ -262,14 +270,21 @@ int run_studio(const StudioArgs& a) {
   std::cerr << "tpgmm studio: serving " << root.string()
             << (dir.empty() ? "" : "; files in " + dir.string()) << "; Ctrl-C stops" << std::endl;
 
-  std::thread stopper([&server, stop_signals] {
+  // httplib's stop() does nothing before listen has started, so a signal that arrives early
+  // waits for the server to be running (or for listen to have given up).
+  std::atomic<bool> listen_returned{false};
+  std::thread stopper([&server, &listen_returned, stop_signals] {
     int sig = 0;
     sigwait(&stop_signals, &sig);
+    while (!listen_returned.load() && !server.is_running()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
     server.stop();
   });
   const bool ok = server.listen_after_bind();
   // listen returned: either a signal stopped it (the stopper is done) or the socket failed; in
   // the latter case wake the stopper with a signal of its own.
+  listen_returned.store(true);
   pthread_kill(stopper.native_handle(), SIGTERM);
   stopper.join();
   std::cerr << "tpgmm studio: stopped" << std::endl;

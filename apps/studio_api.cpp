@@ -42,7 +42,7 @@ json parse_body(const std::string& body) {
   json j;
   try {
     j = json::parse(body);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax, and numbers beyond double (1e999)
     throw InvalidInput(std::string("request: malformed JSON: ") + e.what());
   }
   if (!j.is_object()) throw InvalidInput("request: the body must be a JSON object");

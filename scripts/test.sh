@@ -34,14 +34,15 @@ run_stage() {  # name, then the commands run by the stage function
 }
 
 stage_release() {
-  cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release
+  cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DTPGMM_REQUIRE_BROWSER_TESTS=ON
   cmake --build "$BUILD" -j "$JOBS"
   ctest --test-dir "$BUILD" --output-on-failure -j "$JOBS"
 }
 
 stage_asan() {
   cmake -S . -B build-asan -G Ninja -DCMAKE_CXX_COMPILER="$SAN_CXX" -DTPGMM_SANITIZE=address,undefined \
-    -DTPGMM_BUILD_PYTHON=OFF -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    -DTPGMM_BUILD_PYTHON=OFF -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DTPGMM_REQUIRE_BROWSER_TESTS=ON
   cmake --build build-asan -j "$JOBS"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
@@ -50,7 +51,8 @@ stage_asan() {
 
 stage_tsan() {
   cmake -S . -B build-tsan -G Ninja -DCMAKE_CXX_COMPILER="$SAN_CXX" -DTPGMM_SANITIZE=thread \
-    -DTPGMM_BUILD_PYTHON=OFF -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    -DTPGMM_BUILD_PYTHON=OFF -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DTPGMM_REQUIRE_BROWSER_TESTS=ON
   cmake --build build-tsan -j "$JOBS" --target test_threads
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 build-tsan/tests/test_threads
 }

@@ -50,3 +50,34 @@ endif()
 add_test(NAME consumer_find_package
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${consumer_args})
 set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 900)
+
+# The studio (docs/STUDIO.md). Its HTTP API, against a running `tpgmm studio` (pytest with the
+# system Python, no tpgmm module needed, so the sanitizer stages run it against their server too).
+find_program(TPGMM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(TPGMM_PYTHON3)
+  add_test(NAME studio_api
+           COMMAND ${TPGMM_PYTHON3} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_api.py)
+  set_tests_properties(studio_api PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
+endif()
+# The page in a real browser: Debian's chromium driven by playwright-core (npm ci from the
+# committed package-lock.json; scripts/setup.sh installs both). Without them the test is not
+# registered (a warning says so), unless TPGMM_REQUIRE_BROWSER_TESTS is ON, as in
+# scripts/test.sh, where their absence is an error.
+option(TPGMM_REQUIRE_BROWSER_TESTS "fail the configure step when the browser tests cannot run" OFF)
+find_program(TPGMM_NODE node)
+find_program(TPGMM_CHROMIUM NAMES chromium chromium-browser)
+set(_playwright "${PROJECT_SOURCE_DIR}/node_modules/playwright-core/package.json")
+if(TPGMM_NODE AND TPGMM_CHROMIUM AND EXISTS "${_playwright}")
+  add_test(NAME studio_browser
+           COMMAND ${TPGMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio.test.mjs)
+  set_tests_properties(studio_browser PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "TPGMM_TOOL=$<TARGET_FILE:tpgmm_cli>;TPGMM_SCREENSHOTS=${CMAKE_BINARY_DIR}/studio-screenshots;CHROMIUM=${TPGMM_CHROMIUM}")
+elseif(TPGMM_REQUIRE_BROWSER_TESTS)
+  message(FATAL_ERROR "the studio's browser tests need node (${TPGMM_NODE}), chromium "
+          "(${TPGMM_CHROMIUM}) and ${_playwright}: run scripts/setup.sh")
+else()
+  message(WARNING "studio browser tests not registered: they need node, chromium and "
+          "node_modules/playwright-core (scripts/setup.sh installs them)")
+endif()

@@ -1,0 +1,480 @@
+"""The studio's HTTP API (docs/STUDIO.md) against a running `tpgmm studio --port 0 --dir DIR`.
+
+Every answer is checked against an independent computation: the tool's own subcommands on the
+same files (fit, reproduce, evaluate, add: the same numbers to 1e-12 relative, since both run the
+library's code on the same input), or a closed form (the spline of a straight stroke, the A.1
+frames). Then every bad-input class gets its status and message, path traversal in static and
+--dir requests is refused, 100 concurrent reproductions are all answered correctly, and a long
+model addition is cancelled.
+
+Run by ctest (tests/CMakeLists.txt) with TPGMM_CLI = the tool; by hand:
+    TPGMM_CLI=build/tpgmm python3 -m pytest -q tests/studio
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import http.client
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import tempfile
+import threading
+import time
+from pathlib import Path
+from urllib.parse import urlparse
+
+import pytest
+
+TOOL = os.environ.get("TPGMM_CLI", "build/tpgmm")
+REL = 1e-12  # the API and the tool run the same library code on the same numbers
+
+
+def start_studio(*args: str) -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen([TOOL, "studio", "--port", "0", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    line = proc.stdout.readline()
+    assert line.startswith("tpgmm studio: http://"), line + proc.stderr.read()
+    return proc, line.split(": ", 1)[1].strip()
+
+
+def stop(proc: subprocess.Popen) -> int:
+    proc.send_signal(signal.SIGTERM)
+    return proc.wait(timeout=20)
+
+
+@pytest.fixture(scope="module")
+def files_dir():
+    with tempfile.TemporaryDirectory() as d:
+        yield Path(d)
+
+
+@pytest.fixture(scope="module")
+def server(files_dir):
+    proc, url = start_studio("--dir", str(files_dir))
+    u = urlparse(url)
+    yield u.hostname, u.port
+    assert stop(proc) == 0, "SIGTERM must stop the studio cleanly (exit 0)"
+
+
+def request(server, method: str, path: str, body=None, raw: bytes | None = None,
+            timeout: float = 60.0):
+    host, port = server
+    conn = http.client.HTTPConnection(host, port, timeout=timeout)
+    data = raw if raw is not None else (None if body is None else json.dumps(body).encode())
+    conn.request(method, path, body=data, headers={"Content-Type": "application/json"})
+    res = conn.getresponse()
+    text = res.read().decode()
+    conn.close()
+    try:
+        return res.status, json.loads(text)
+    except json.JSONDecodeError:
+        return res.status, text
+
+
+def post(server, route: str, body):
+    return request(server, "POST", "/api/" + route, body)
+
+
+def raw_get(server, target: str) -> int:
+    """GET with the target sent byte for byte (no client-side normalisation of '..')."""
+    host, port = server
+    with socket.create_connection((host, port), timeout=10) as s:
+        s.sendall(f"GET {target} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n".encode())
+        head = s.recv(4096).decode(errors="replace")
+    return int(head.split()[1])
+
+
+def run_tool(*args: str) -> str:
+    r = subprocess.run([TOOL, *args], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+def close(a, b, rel=REL) -> bool:
+    return math.isclose(a, b, rel_tol=rel, abs_tol=rel)
+
+
+def flat(x):
+    if isinstance(x, dict):
+        for k in sorted(x):
+            yield from flat(x[k])
+    elif isinstance(x, list):
+        for v in x:
+            yield from flat(v)
+    else:
+        yield x
+
+
+def all_close(a, b, rel=REL) -> bool:
+    fa, fb = list(flat(a)), list(flat(b))
+    return len(fa) == len(fb) and all(close(x, y, rel) for x, y in zip(fa, fb))
+
+
+# --- strokes: the sweeping generator's demonstrations, drawn as a person would send them ---------
+
+
+@pytest.fixture(scope="module")
+def sweeping(tmp_path_factory):
+    path = tmp_path_factory.mktemp("gen") / "sweeping.json"
+    run_tool("generate", "sweeping", "-o", str(path))
+    return json.loads(path.read_text())
+
+
+def stroke_of(demo) -> list:
+    # One point every 10 ms along the generated path.
+    return [[10.0 * k, y[0], y[1]] for k, y in enumerate(demo["y"])]
+
+
+@pytest.fixture(scope="module")
+def drawn(server, sweeping):
+    """Demonstrations made by POST /api/demonstration from the first 7 generated paths."""
+    out = []
+    for demo in sweeping["demos"][:7]:
+        status, a = post(server, "demonstration",
+                         {"name": demo["name"], "stroke": stroke_of(demo),
+                          "object": demo["frames"][1]["b"], "samples": 100})
+        assert status == 200, a
+        out.append(a)
+    return out
+
+
+def demos_file(entries) -> dict:
+    return {"format": "tpgmm.demonstrations", "version": 1, "dim": 2, "frames": 3,
+            "demos": entries}
+
+
+@pytest.fixture(scope="module")
+def learned(server, drawn, tmp_path_factory):
+    d = tmp_path_factory.mktemp("learned")
+    demos = demos_file([a["demonstration"] for a in drawn[:5]])
+    (d / "demos.json").write_text(json.dumps(demos))
+    status, a = post(server, "fit", {"demonstrations": demos, "k": 4, "reg": 1e-4})
+    assert status == 200, a
+    return {"dir": d, "demos": demos, "skill": a["skill"], "report": a["report"]}
+
+
+# --- answers against independent computations --------------------------------------------------
+
+
+def test_info_lists_the_registry(server):
+    status, info = request(server, "GET", "/api/info")
+    assert status == 200
+    names = run_tool("add", "--list-methods").split()
+    assert [t["name"] for t in info["techniques"]] == names
+    assert info["defaults"]["k"] == 4 and info["dir"] is True
+    assert info["limits"]["body_bytes"] == 8 * 1024 * 1024
+
+
+def test_straight_stroke_is_resampled_exactly(server):
+    # Points on a line at uniform times: the natural spline is that line, so sample k of T lies
+    # at start + k/(T-1) (end - start) (tolerance 1e-12); the A.1 frames are rotations by the
+    # line's angle with b the end points.
+    a0, a1 = (-0.8, -0.3), (0.6, 0.1)
+    pts = [[20.0 * k, a0[0] + (a1[0] - a0[0]) * k / 9, a0[1] + (a1[1] - a0[1]) * k / 9]
+           for k in range(10)]
+    status, a = post(server, "demonstration",
+                     {"name": "line", "stroke": pts, "object": [0, 0.2], "samples": 50})
+    assert status == 200, a
+    d = a["demonstration"]
+    assert len(d["y"]) == 50 and d["t"][0] == 0 and d["t"][-1] == 1
+    for k, y in enumerate(d["y"]):
+        assert close(y[0], a0[0] + (a1[0] - a0[0]) * k / 49)
+        assert close(y[1], a0[1] + (a1[1] - a0[1]) * k / 49)
+    ang = math.atan2(a1[1] - a0[1], a1[0] - a0[0])
+    c, s = math.cos(ang), math.sin(ang)
+    assert all_close(d["frames"][0]["A"], [[c, -s], [s, c]])
+    assert all_close(d["frames"][0]["b"], list(a0))
+    assert all_close(d["frames"][1]["A"], [[1, 0], [0, 1]])
+    assert all_close(d["frames"][2]["A"], [[-c, s], [-s, -c]])
+    assert all_close(d["frames"][2]["b"], list(a1))
+    assert close(a["markers"]["start"]["angle"], ang)
+    assert close(a["markers"]["dustpan"]["angle"], math.atan2(-(a1[1] - a0[1]), -(a1[0] - a0[0])))
+
+
+def test_curved_stroke_follows_the_curve(server):
+    # A quarter circle drawn at 41 uniform times, resampled to 200: the natural end conditions
+    # (zero curvature) cost O(h^2) near the ends (measured 7.6e-5 off the circle), O(h^4) inside
+    # (tolerances 2e-4 and 1e-6 on the middle 80 %).
+    pts = [[5.0 * k, math.cos(math.pi / 2 * k / 40), math.sin(math.pi / 2 * k / 40)]
+           for k in range(41)]
+    status, a = post(server, "demonstration",
+                     {"name": "arc", "stroke": pts, "object": [0, 0], "samples": 200})
+    assert status == 200, a
+    off = [abs(math.hypot(*y) - 1) for y in a["demonstration"]["y"]]
+    assert max(off) < 2e-4
+    assert max(off[20:180]) < 1e-6
+
+
+def test_still_points_at_the_ends_are_trimmed(server):
+    line = [[10.0 * k, -0.5 + 0.1 * k, 0.0] for k in range(8)]
+    paused = [[0.0, -0.5, 0.0], [100.0, -0.5, 0.0]] + [[p[0] + 200, p[1], p[2]] for p in line] + \
+             [[400.0, line[-1][1], 0.0], [900.0, line[-1][1], 0.0]]
+    _, a = post(server, "demonstration",
+                {"name": "l", "stroke": line, "object": [0, 0], "samples": 30})
+    _, b = post(server, "demonstration",
+                {"name": "l", "stroke": paused, "object": [0, 0], "samples": 30})
+    assert all_close(a["demonstration"]["y"], b["demonstration"]["y"])
+
+
+def test_fit_equals_the_tool(server, learned):
+    d = learned["dir"]
+    run_tool("fit", str(d / "demos.json"), "-k", "4", "-o", str(d / "tool.json"), "-q")
+    tool = json.loads((d / "tool.json").read_text())
+    assert all_close(learned["skill"]["model"], tool["model"])
+    assert learned["report"]["iterations"] == tool["fit"]["iterations"]
+
+
+def test_reproduce_equals_the_tool(server, learned, drawn):
+    # Markers at the first demonstration's frames (angle = the direction of A's first column):
+    # the same reproduction as `tpgmm reproduce` for that demonstration (mean and covariance).
+    d = learned["dir"]
+    demo = drawn[0]["demonstration"]
+    (d / "skill.json").write_text(json.dumps(learned["skill"]))
+    one = demos_file([demo])
+    (d / "one.json").write_text(json.dumps(one))
+    run_tool("reproduce", str(d / "skill.json"), str(d / "one.json"), "-o", str(d / "r.json"))
+    tool = json.loads((d / "r.json").read_text())["trajectories"][0]
+    status, a = post(server, "reproduce",
+                     {"skill": learned["skill"], "markers": drawn[0]["markers"], "samples": 100})
+    assert status == 200, a
+    assert all_close(a["t"], tool["t"])
+    assert all_close(a["mean"], tool["mean"], 1e-9)  # frames rebuilt from the angle: 1e-9
+    assert all_close(a["sigma"], tool["sigma"], 1e-9)
+    assert len(a["products"]) == 4 and close(sum(p["prior"] for p in a["products"]), 1.0, 1e-9)
+    # the same through explicit frames
+    status, b = post(server, "reproduce",
+                     {"skill": learned["skill"], "frames": demo["frames"], "samples": 100})
+    assert status == 200 and all_close(b["mean"], tool["mean"])
+
+
+def test_evaluate_equals_the_tool(server, learned):
+    d = learned["dir"]
+    (d / "skill.json").write_text(json.dumps(learned["skill"]))
+    tool = json.loads(run_tool("evaluate", str(d / "skill.json"), str(d / "demos.json"),
+                               "--format", "json"))
+    status, a = post(server, "evaluate",
+                     {"skill": learned["skill"], "demonstrations": learned["demos"]})
+    assert status == 200, a
+    want = {e["name"]: e["error"] for e in tool["demos"]}
+    assert {e["name"] for e in a["errors"]} == set(want)
+    for e in a["errors"]:
+        assert close(e["error"], want[e["name"]])
+
+
+@pytest.mark.parametrize("method", ["generative", "addition", "direct", "stats"])
+def test_add_equals_the_tool(server, learned, drawn, method):
+    d = learned["dir"]
+    (d / "skill.json").write_text(json.dumps(learned["skill"]))
+    new = demos_file([drawn[5]["demonstration"]])
+    (d / "new.json").write_text(json.dumps(new))
+    run_tool("add", str(d / "skill.json"), str(d / "new.json"), "--method", method, "-o",
+             str(d / f"added-{method}.json"), "-q")
+    tool = json.loads((d / f"added-{method}.json").read_text())
+    status, a = post(server, "add",
+                     {"skill": learned["skill"], "demonstrations": new, "method": method})
+    assert status == 200, a
+    assert a["report"]["method"] == method and a["report"]["demos_added"] == 1
+    assert all_close(a["skill"]["model"], tool["model"])
+    assert a["skill"]["history"][-1]["op"] == tool["history"][-1]["op"]
+
+
+def test_batch_equals_a_fit_on_all(server, learned, drawn):
+    every = demos_file(learned["demos"]["demos"] + [drawn[5]["demonstration"]])
+    status, a = post(server, "batch", {"skill": learned["skill"], "demonstrations": every})
+    assert status == 200, a
+    status, f = post(server, "fit", {"demonstrations": every, "k": 4, "reg": 1e-4})
+    assert all_close(a["skill"]["model"], f["skill"]["model"])
+
+
+# --- bad input: status and message --------------------------------------------------------------
+
+
+@pytest.mark.parametrize("route,body,status,words", [
+    ("fit", b"{not json", 400, "malformed JSON"),
+    ("fit", b"", 400, "empty"),
+    ("fit", b"[1, 2]", 400, "JSON object"),
+    ("fit", b'{"k": 4}', 400, 'missing field "demonstrations"'),
+    ("demonstration", b'{"name": "a", "object": [0, 0], "stroke": [[0, 1e999, 0]]}', 400,
+     "number overflow"),
+    ("demonstration", b'{"name": "a", "object": [0, 0], "stroke": [[0, 1e300, 0]]}', 400,
+     "workspace"),
+    ("demonstration", b'{"name": "a", "object": [0, 0], "stroke": [[0, 0], [1, 1]]}', 400,
+     "[time_ms, x, y]"),
+    ("demonstration", b'{"name": "a", "object": [0, 0], "stroke": [[0, 0, 0], [1, 1, 1]]}', 400,
+     "at least 4 points"),
+    ("demonstration",
+     b'{"name": "a", "object": [0, 0], "stroke": [[5, 0, 0], [4, 1, 1], [6, 2, 2], [7, 3, 3]]}',
+     400, "goes back"),
+    ("demonstration", b'{"name": "a", "object": [1000, 0], "stroke": []}', 400, "workspace"),
+    ("reproduce", b'{"skill": {"format": "tpgmm.skill"}, "markers": {}}', 400, "skill"),
+    ("nothing", b"{}", 404, "no API route"),
+])
+def test_bad_requests(server, route, body, status, words):
+    got, a = request(server, "POST", "/api/" + route, raw=body)
+    assert got == status, a
+    assert words in a["error"], a
+
+
+def test_bad_shapes_and_limits(server, learned, drawn):
+    demos = json.loads(json.dumps(learned["demos"]))
+    demos["demos"][0]["y"] = demos["demos"][0]["y"][:-1]  # one sample short of t
+    got, a = post(server, "fit", {"demonstrations": demos, "k": 4})
+    assert got == 400 and "demonstrations" in a["error"], a
+    got, a = post(server, "fit", {"demonstrations": learned["demos"], "k": 1000})
+    assert got == 400 and '"k" must be an integer in [1, 50]' in a["error"], a
+    got, a = post(server, "fit", {"demonstrations": learned["demos"], "k": 30, "reg": -1})
+    assert got == 400 and '"reg"' in a["error"], a
+    got, a = post(server, "add", {"skill": learned["skill"], "method": "nope",
+                                  "demonstrations": demos_file([drawn[5]["demonstration"]])})
+    assert got == 400 and "generative" in a["error"], a  # the message lists the techniques
+    got, a = post(server, "add", {"skill": learned["skill"], "method": "addition",
+                                  "demonstrations": demos_file([drawn[5]["demonstration"]]),
+                                  "options": {"f1": 3}})
+    assert got == 400 and "options.f1" in a["error"], a
+    got, a = post(server, "add", {"skill": learned["skill"], "method": "direct",
+                                  "demonstrations": demos_file([drawn[5]["demonstration"]]),
+                                  "options": {"nope": 1}})
+    assert got == 400 and 'no option "nope"' in a["error"], a
+    got, a = post(server, "reproduce", {"skill": learned["skill"], "frames": [{"A": [[1, 0], [0, 1]],
+                                                                              "b": [0, 0]}]})
+    assert got == 400 and "1 frames do not match the skill's 3" in a["error"], a
+
+
+def test_body_over_the_limit_is_413(server):
+    got, a = request(server, "POST", "/api/fit", raw=b" " * (8 * 1024 * 1024 + 1))
+    assert got == 413, a
+    assert "limit" in a["error"]
+
+
+def test_unknown_paths_are_404(server):
+    assert request(server, "GET", "/api/nothing")[0] == 404
+    assert request(server, "GET", "/nothing.html")[0] == 404
+    assert request(server, "DELETE", "/api/fit")[0] == 404
+    status, page = request(server, "GET", "/")
+    assert status == 200 and "<html" in page.lower()
+
+
+@pytest.mark.parametrize("target", [
+    "/../CMakeLists.txt", "/..%2fCMakeLists.txt", "/%2e%2e/README.md", "/studio/../README.md",
+    "/.hidden", "/%2e%2e%2f%2e%2e%2fetc%2fpasswd", "/api/files/..%2fescape.json",
+    "/api/files/%2e%2e%2fREADME.md"])
+def test_traversal_is_refused(server, target):
+    assert raw_get(server, target) in (400, 404)
+
+
+# --- files in --dir -----------------------------------------------------------------------------
+
+
+def test_files_round_trip(server, files_dir, learned):
+    skill = json.dumps(learned["skill"]).encode()
+    assert request(server, "PUT", "/api/files/sweep.skill.json", raw=skill)[0] == 201
+    got, a = request(server, "PUT", "/api/files/sweep.skill.json", raw=skill)
+    assert got == 409 and "overwrite" in a["error"]
+    assert request(server, "PUT", "/api/files/sweep.skill.json?overwrite=1", raw=skill)[0] == 201
+    info = run_tool("info", str(files_dir / "sweep.skill.json"))
+    assert "| K | 4 |" in info and "| memory_demos | 5 |" in info, info
+    status, listing = request(server, "GET", "/api/files")
+    assert status == 200
+    assert {"name": "sweep.skill.json", "bytes": len(skill), "format": "tpgmm.skill"} in \
+        listing["files"]
+    status, back = request(server, "GET", "/api/files/sweep.skill.json")
+    assert status == 200 and back == learned["skill"]
+    # not a tool file, not a plain name, not JSON: refused, nothing written
+    for name, body, code in [("x.json", b'{"format": "other"}', 400),
+                             ("x.json", b'{"format": "tpgmm.skill", "version": 2}', 400),
+                             ("x.json", b"{oops", 400), ("x.txt", skill, 400),
+                             (".x.json", skill, 400), ("a%2fb.json", skill, 400),
+                             ("..%2fup.json", skill, 400)]:
+        got, a = request(server, "PUT", "/api/files/" + name, raw=body)
+        assert got == code, (name, a)
+    assert sorted(p.name for p in files_dir.iterdir()) == ["sweep.skill.json"]
+    assert not (files_dir.parent / "up.json").exists()
+
+
+def test_symlinks_in_dir_are_not_followed(server, files_dir, tmp_path):
+    outside = tmp_path / "secret.json"
+    outside.write_text('{"format": "tpgmm.skill"}')
+    (files_dir / "link.json").symlink_to(outside)
+    try:
+        assert request(server, "GET", "/api/files/link.json")[0] == 404
+        names = [f["name"] for f in request(server, "GET", "/api/files")[1]["files"]]
+        assert "link.json" not in names
+    finally:
+        (files_dir / "link.json").unlink()
+
+
+# --- concurrency, cancellation, the command line -------------------------------------------------
+
+
+def test_100_concurrent_reproductions(server, learned, drawn):
+    bodies = [{"skill": learned["skill"], "markers": drawn[k % 7]["markers"], "samples": 100}
+              for k in range(100)]
+    want = [post(server, "reproduce", bodies[k])[1]["mean"] for k in range(7)]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=16) as pool:
+        answers = list(pool.map(lambda b: post(server, "reproduce", b), bodies))
+    for k, (status, a) in enumerate(answers):
+        assert status == 200, a
+        assert a["mean"] == want[k % 7]  # bit for bit: the same computation
+
+
+def test_a_long_addition_is_cancelled(server, learned, drawn):
+    # Nelder-Mead with no tolerance and a budget of a million evaluations runs for about a
+    # minute; the cancel lands at the next progress call (about twice a second after the first
+    # second), so the answer must come within 10 s as 409.
+    body = {"skill": learned["skill"], "method": "addition", "job": "long-one",
+            "demonstrations": demos_file([drawn[5]["demonstration"]]),
+            "options": {"optimizer": "neldermead", "max_evaluations": 1000000,
+                        "ftol_rel": 0, "xtol_rel": 0}}
+    result = {}
+
+    def run():
+        result["answer"] = post(server, "add", body)
+        result["at"] = time.monotonic()
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    time.sleep(0.5)
+    t0 = time.monotonic()
+    status, a = post(server, "cancel", {"job": "long-one"})
+    assert status == 200 and a["cancelled"] is True, a
+    worker.join(timeout=30)
+    assert not worker.is_alive()
+    status, a = result["answer"]
+    assert status == 409 and a["error"] == "addition cancelled", a
+    assert result["at"] - t0 < 10
+    assert post(server, "cancel", {"job": "long-one"})[1]["cancelled"] is False
+
+
+def test_a_signal_at_once_still_stops_it():
+    # SIGTERM right after the first line, before the server may be listening: still exit 0.
+    for _ in range(5):
+        proc, _ = start_studio()
+        assert stop(proc) == 0
+
+
+def test_busy_port_and_non_loopback_host():
+    proc, url = start_studio()
+    try:
+        port = urlparse(url).port
+        r = subprocess.run([TOOL, "studio", "--port", str(port)], capture_output=True, text=True,
+                           timeout=20)
+        assert r.returncode == 1
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and f"cannot listen on 127.0.0.1:{port}" in lines[0], r.stderr
+        assert "--port 0" in lines[0]
+    finally:
+        assert stop(proc) == 0
+    proc = subprocess.Popen([TOOL, "studio", "--port", "0", "--host", "0.0.0.0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().startswith("tpgmm studio: http://0.0.0.0:")
+        warning = proc.stderr.readline()
+        assert "warning" in warning and "no authentication" in warning, warning
+    finally:
+        assert stop(proc) == 0
+    r = subprocess.run([TOOL, "studio", "--port", "70000"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--port" in r.stderr
