@@ -41,3 +41,30 @@ def test_install_into_a_prefix_and_import_through_a_pth_file(tmp_path, tpgmm01):
                          capture_output=True, text=True).stdout.split()
     assert out[0] == str(package / "__init__.py")
     assert int(out[1]) > 0
+
+
+def test_installed_studio_serves_its_page_from_the_prefix(tmp_path):
+    """`<prefix>/bin/tpgmm studio` finds its page in `<prefix>/share/tpgmm/studio`, not in the
+    source tree (the stderr line names the folder it serves)."""
+    import signal
+    import urllib.request
+
+    build = os.environ.get("TPGMM_BUILD_DIR")
+    cmake = os.environ.get("TPGMM_CMAKE", "cmake")
+    if not build:
+        pytest.skip("TPGMM_BUILD_DIR is not set (ctest sets it)")
+    prefix = tmp_path / "prefix"
+    subprocess.run([cmake, "--install", build, "--prefix", str(prefix)], check=True,
+                   capture_output=True)
+    proc = subprocess.Popen([str(prefix / "bin" / "tpgmm"), "studio", "--port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    try:
+        url = proc.stdout.readline().split(": ", 1)[1].strip()
+        serving = proc.stderr.readline()
+        assert str(prefix / "share" / "tpgmm" / "studio") in serving, serving
+        for path, words in [("", "<html"), ("studio.js", "/api/")]:
+            with urllib.request.urlopen(url + path, timeout=10) as r:
+                assert r.status == 200 and words in r.read().decode().lower()
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=20) == 0
