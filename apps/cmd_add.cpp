@@ -72,6 +72,22 @@ int run_add(const AddArgs& a) {
     std::cout << "), " << fmt(r.report.seconds * 1e3, 4) << " ms; " << r.report.summary;
     std::cout << "; memory " << r.skill.memory.demos.size() << " demos, "
               << r.skill.memory.sample_count << " samples -> " << a.out << "\n";
+    if (r.report.grow) {
+      const auto& g = *r.report.grow;
+      std::cout << "grow: K by BIC = -2 N loglik + parameters ln N on the replayed + new data (N = "
+                << g.samples << "), K " << g.K_before << " -> " << g.K_after << "\n"
+                << "| K | loglik | parameters | BIC | eq. 13 evaluations |\n"
+                << "|---:|---:|---:|---:|---:|\n";
+      for (const auto& c : g.candidates) {
+        const std::string k = std::to_string(c.K) + (c.K == g.K_after ? " (chosen)" : "");
+        std::cout << "| " << k << " | "
+                  << (c.failed.empty()
+                          ? fmt(c.loglik) + " | " + std::to_string(c.parameters) + " | " +
+                                fmt(c.bic, 8) + " | " + std::to_string(c.iterations) + " |"
+                          : "failed: " + c.failed + " | | | |")
+                  << "\n";
+      }
+    }
     if (r.report.eq13 && !r.report.eq13->converged) {
       std::cerr << "add: warning: " << r.report.message << "\n";
     }
@@ -108,6 +124,13 @@ Command add_add_command(CLI::App& app) {
   for (const auto& t : techniques()) {
     for (const auto& o : t.options) {
       if (a->flags.count(o.flag) != 0) continue;
+      if (std::holds_alternative<bool>(o.default_value)) {
+        // A yes/no option is a flag (e.g. --grow): given means true.
+        a->values[o.flag] = "true";
+        const std::string& description = help[o.flag];  // const: CLI11's description overload
+        a->flags[o.flag] = add->add_flag("--" + o.flag, description);
+        continue;
+      }
       auto* opt = add->add_option("--" + o.flag, a->values[o.flag], help[o.flag])
                       ->default_str(value_text(o.default_value));
       if (!o.choices.empty()) {

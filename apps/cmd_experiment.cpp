@@ -16,7 +16,7 @@ struct ExperimentArgs {
   int samples = 200, smooth = 2;
   long K = 0;
   double reg = 1e-4;
-  bool no_plot = false;
+  bool no_plot = false, grow = false;
 };
 
 int run_experiment_cmd(const ExperimentArgs& a) {
@@ -28,6 +28,7 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   o.reg = a.reg;
   o.smooth = a.smooth;
   o.techniques.set("optimizer", a.optimizer);
+  if (a.grow) o.techniques.set("grow", true);
   // One updating line on a terminal; every step's line otherwise (a log keeps them all).
   Progress progress("", 0.0, 0.0);
   o.progress = [&progress](const std::string& line) { progress.update(line); };
@@ -135,6 +136,9 @@ Command add_experiment_command(CLI::App& app) {
   exp->add_option("--optimizer", a->optimizer, "model addition: neldermead, sbplx, bobyqa or lbfgs")
       ->capture_default_str()
       ->check(one_of({"neldermead", "sbplx", "bobyqa", "lbfgs"}));
+  exp->add_flag("--grow", a->grow,
+                "model addition may grow K by BIC (tpgmm add --grow); the other techniques "
+                "ignore it");
   exp->add_option("--data", a->data,
                   "pbdlib: a data directory (holding pbdlib-tpgmr01/demos.json) or a "
                   "demonstrations file; default the data/ shipped with tpgmm");

@@ -104,6 +104,34 @@ void init_incremental(py::module_& m) {
             return d;
           },
           "model addition: dict(optimizer, before, after, evaluations, converged); else None")
+      .def_property_readonly(
+          "grow",
+          [](const AddReport& r) -> py::object {
+            if (!r.grow) return py::none();
+            py::list rows;
+            for (const auto& c : r.grow->candidates) {
+              py::dict d;
+              d["K"] = c.K;
+              d["parameters"] = c.parameters;
+              if (c.failed.empty()) {
+                d["loglik"] = c.loglik;
+                d["bic"] = c.bic;
+                d["evaluations"] = c.iterations;
+              } else {
+                d["failed"] = c.failed;
+              }
+              rows.append(d);
+            }
+            py::dict d;
+            d["K_before"] = r.grow->K_before;
+            d["K_after"] = r.grow->K_after;
+            d["samples"] = r.grow->samples;
+            d["candidates"] = rows;
+            return d;
+          },
+          "model addition with grow=True: dict(K_before, K_after, samples (N of the BIC: the\n"
+          "replayed + new samples), candidates: one dict per K' with K, loglik, parameters, bic,\n"
+          "evaluations (of eq. 13), or failed); else None")
       .def_readonly("message", &AddReport::message)
       .def("__repr__", [](const AddReport& r) {
         return "AddReport(method='" + r.method + "', demos_added=" + std::to_string(r.demos_added) +
@@ -159,11 +187,12 @@ void init_incremental(py::module_& m) {
          const std::string& optimizer, int max_evaluations, double ftol_rel, double xtol_rel,
          std::optional<double> reg, int min_iter, int max_iter, double tol, const std::string& init,
          double init_reg, bool close_last_bin, std::uint64_t seed, int kmeans_max_iter,
-         py::object progress) {
+         py::object progress, bool grow) {
         if (!progress.is_none() && !PyCallable_Check(progress.ptr())) {
           throw InvalidInput("model addition: option progress must be callable or None");
         }
         ModelAdditionOptions o;
+        o.grow = grow;
         o.f1 = f1;
         o.w0 = w0;
         o.optimizer = optimizer_from_string(optimizer);
@@ -189,7 +218,7 @@ void init_incremental(py::module_& m) {
       py::arg("w0") = add.w0, py::arg("optimizer") = to_string(add.optimizer),
       py::arg("max_evaluations") = add.max_evaluations, py::arg("ftol_rel") = add.ftol_rel,
       py::arg("xtol_rel") = add.xtol_rel, py::arg("reg") = py::none(), TPGMM_EM_KEYWORDS(d),
-      py::arg("progress") = py::none(),
+      py::arg("progress") = py::none(), py::arg("grow") = add.grow,
       (std::string(
            "§4.2: fits a K-component model on new_demos (a list of Demonstration, y T x D each,\n"
            "the skill's D and P), concatenates it with the skill's model with weights f1 and\n"
@@ -203,6 +232,8 @@ void init_incremental(py::module_& m) {
            "progress: None or a callable(evaluations, best_objective, seconds), called about\n"
            "twice a second after the first second; an exception it raises (or Ctrl-C) stops the\n"
            "optimisation and is re-raised.\n"
+           "grow: K may grow: keep K' - K of the new components, K' = K..2K with the lowest\n"
+           "BIC on the replayed + new data (report.grow; the history records K_before, K_after).\n"
            "reg: EM regularisation of the new demonstrations' model, default the skill's.\n") +
        kEmKeywordsDoc)
           .c_str());

@@ -16,6 +16,9 @@
 #include "tpgmm/experiment.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/local_data.hpp"
+#include "tpgmm/model_selection.hpp"
+#include "tpgmm/reproduce.hpp"
 #include "tpgmm/tasks.hpp"
 #include "tpgmm/techniques.hpp"
 
@@ -590,6 +593,160 @@ TEST(Chained, TablesCompleteFiniteAndStatsWithinTwoPercentOfBatch) {
   const auto j = nlohmann::json::parse(chained_json(results));
   EXPECT_EQ(j["format"], "tpgmm.chained");
   EXPECT_EQ(j["tasks"].size(), 2u);
+}
+
+// ---- model addition's --grow -------------------------------------------------------------------
+
+// The data --grow's BIC is computed on: the skill's replay of its remembered demonstrations (GMR
+// mean, no smoothing: eq. 13's targets) and the new demonstrations.
+std::vector<Demonstration> grow_data(const Skill& skill, const std::vector<Demonstration>& added) {
+  std::vector<Demonstration> out;
+  ReproduceOptions ro;
+  ro.covariance = false;
+  for (const auto& r : skill.memory.demos)
+    out.push_back({r.name, r.t, reproduce(skill.model, r.frames, r.t, ro).mean, r.frames});
+  out.insert(out.end(), added.begin(), added.end());
+  return out;
+}
+
+// With grow: the candidates are K' = K .. 2K; each BIC equals -2 N loglik + p ln N computed here
+// (p = (K'-1) + K' P (v + v (v+1) / 2), v = 1 + D, by hand; N the replayed + new samples;
+// 1e-9 relative); the kept K' is the lowest BIC; the K' = K candidate is the plain addition's
+// model (its loglik recomputed from grow=false's model, 1e-12); the model has K' components, its
+// eq. 13 is the reported one (1e-12), and the history records grow, K_before and K_after. If K
+// is kept, the skill is grow=false's bit for bit.
+TEST(ModelAdditionGrow, BicChoosesAmongKToTwoKAndTheHistoryRecordsIt) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 2, {-1.0, -0.9}, 0.15, 13);
+  const Eigen::Index K = 4;
+  const Skill skill = fit_skill(old, k_options(K));
+  ModelAdditionOptions plain_o, grow_o;
+  grow_o.grow = true;
+  const AddResult plain = add_by_model_addition(skill, added, plain_o);
+  const AddResult r = add_by_model_addition(skill, added, grow_o);
+  ASSERT_TRUE(r.report.grow.has_value());
+  EXPECT_FALSE(plain.report.grow.has_value());
+  const GrowReport& g = *r.report.grow;
+  const auto data = grow_data(skill, added);
+  const LocalData local = to_local(data);
+  Eigen::Index N = 0;
+  for (const auto& d : data) N += d.samples();
+  EXPECT_EQ(g.samples, N);
+  EXPECT_EQ(g.K_before, K);
+  ASSERT_EQ(g.candidates.size(), static_cast<std::size_t>(K + 1));
+  const Eigen::Index P = skill.model.frames(), v = 1 + skill.model.dim();
+  Eigen::Index lowest_K = 0;
+  double lowest = HUGE_VAL;
+  for (std::size_t c = 0; c < g.candidates.size(); ++c) {
+    const KCandidate& k = g.candidates[c];
+    EXPECT_EQ(k.K, K + static_cast<Eigen::Index>(c));
+    EXPECT_EQ(k.parameters, (k.K - 1) + k.K * P * (v + v * (v + 1) / 2));
+    ASSERT_TRUE(k.failed.empty()) << k.failed;
+    const double by_hand = -2.0 * static_cast<double>(N) * k.loglik +
+                           static_cast<double>(k.parameters) * std::log(static_cast<double>(N));
+    EXPECT_NEAR(k.bic, by_hand, 1e-9 * std::abs(by_hand));
+    if (k.bic < lowest) {
+      lowest = k.bic;
+      lowest_K = k.K;
+    }
+    std::printf("grow candidate K' = %ld: loglik %.6f, BIC %.3f, %d evaluations\n",
+                static_cast<long>(k.K), k.loglik, k.bic, k.iterations);
+  }
+  EXPECT_NEAR(g.candidates.front().loglik, mean_log_likelihood(local, plain.skill.model), 1e-12);
+  EXPECT_EQ(g.K_after, lowest_K);
+  EXPECT_EQ(r.skill.model.components(), g.K_after);
+  expect_valid_model(r.skill.model);
+  EXPECT_NEAR(eq13_objective(r.skill.model, data), r.report.objective_after,
+              1e-12 * r.report.objective_after);
+  const double chosen_loglik = g.candidates[static_cast<std::size_t>(g.K_after - K)].loglik;
+  EXPECT_NEAR(mean_log_likelihood(local, r.skill.model), chosen_loglik, 1e-12);
+  const HistoryEntry& h = r.skill.history.back();
+  auto option = [&](const std::string& key) -> const OptionValue* {
+    for (const auto& [k, val] : h.options)
+      if (k == key) return &val;
+    return nullptr;
+  };
+  ASSERT_NE(option("grow"), nullptr);
+  EXPECT_EQ(std::get<bool>(*option("grow")), true);
+  EXPECT_EQ(std::get<std::int64_t>(*option("K_before")), K);
+  EXPECT_EQ(std::get<std::int64_t>(*option("K_after")), g.K_after);
+  EXPECT_EQ(plain.skill.history.back().options.size() + 3, h.options.size());
+  if (g.K_after == K) {
+    EXPECT_EQ(r.skill.model, plain.skill.model);
+  }
+  // Demonstrations the skill does not explain (another frame position): K grows here.
+  EXPECT_GT(g.K_after, K);
+  std::printf(
+      "grow: K %ld -> %ld; eq. 17 on the added: plain %.4f, grow %.4f; learned: %.4f, %.4f\n",
+      static_cast<long>(K), static_cast<long>(g.K_after), error_on(plain.skill.model, added),
+      error_on(r.skill.model, added), error_on(plain.skill.model, old),
+      error_on(r.skill.model, old));
+  // Through the registry (the tool's and Python's path): the same skill.
+  AddSettings s;
+  s.set("grow", true);
+  EXPECT_EQ(tpgmm::add(skill, added, "addition", s).skill.model, r.skill.model);
+}
+
+// A grown skill is a skill: its file round-trips, reproduce and evaluate work with K' components,
+// and every technique adds to it (K' kept; model addition with grow may grow it again, up to 2K').
+TEST(ModelAdditionGrow, TheGrownSkillIsWrittenReproducedEvaluatedAndAddedTo) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 2, {-1.0, -0.9}, 0.15, 13);
+  const auto later = synthetic_set("later", 1, {0.2, 1.4}, 0.15, 17);
+  ModelAdditionOptions o;
+  o.grow = true;
+  const Skill grown = add_by_model_addition(fit_skill(old, k_options(4)), added, o).skill;
+  const Eigen::Index K = grown.model.components();
+  ASSERT_GT(K, 4);
+  const std::string path = ::testing::TempDir() + "/grown_skill.json";
+  write_skill(path, grown);
+  const Skill back = read_skill(path);
+  EXPECT_EQ(back.model, grown.model);
+  EXPECT_EQ(back.memory, grown.memory);
+  EXPECT_EQ(back.history, grown.history);
+  const auto errors = evaluate(back.model, later, 2);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_TRUE(std::isfinite(errors[0].error));
+  const auto rep = reproduce(back.model, later[0].frames, later[0].t);
+  EXPECT_EQ(rep.mean.rows(), later[0].samples());
+  EXPECT_TRUE(rep.mean.allFinite());
+  for (const auto& name : technique_names()) {
+    const AddResult r = tpgmm::add(back, later, name);
+    EXPECT_EQ(r.skill.model.components(), K) << name;
+    expect_valid_model(r.skill.model);
+    EXPECT_EQ(r.skill.memory.demos.size(), 9u) << name;
+  }
+  AddSettings s;
+  s.set("grow", true);
+  const AddResult again = tpgmm::add(back, later, "addition", s);
+  ASSERT_TRUE(again.report.grow.has_value());
+  EXPECT_EQ(again.report.grow->K_before, K);
+  EXPECT_EQ(again.report.grow->candidates.back().K, 2 * K);
+  EXPECT_EQ(again.skill.model.components(), again.report.grow->K_after);
+  expect_valid_model(again.skill.model);
+}
+
+// The tool: --grow is a flag of `tpgmm add`; the skill it writes has the K the report chose, the
+// table is printed, and the result equals the library's.
+TEST(AddCli, GrowFlagWritesTheGrownSkillAndPrintsTheBicTable) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  const auto added = synthetic_set("new", 2, {-1.0, -0.9}, 0.15, 13);
+  const std::string dir = ::testing::TempDir();
+  const Skill skill = fit_skill(old, k_options(4));
+  write_skill(dir + "/grow_skill.json", skill);
+  write_demonstrations(dir + "/grow_new.json", added);
+  const auto r = run_cli("add " + dir + "/grow_skill.json " + dir +
+                             "/grow_new.json --method addition --grow -o " + dir + "/grown.json",
+                         "add_grow");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("grow: K by BIC"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(chosen)"), std::string::npos) << r.out;
+  ModelAdditionOptions o;
+  o.grow = true;
+  const AddResult lib = add_by_model_addition(read_skill(dir + "/grow_skill.json"), added, o);
+  const Skill tool = read_skill(dir + "/grown.json");
+  EXPECT_EQ(tool.model.components(), lib.skill.model.components());
+  EXPECT_EQ(tool.model, lib.skill.model);
 }
 
 // ---- the tool ---------------------------------------------------------------------------------

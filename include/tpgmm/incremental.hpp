@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "tpgmm/demonstration.hpp"
+#include "tpgmm/model_selection.hpp"
 #include "tpgmm/skill.hpp"
 
 namespace tpgmm {
@@ -25,6 +26,18 @@ struct Eq13Report {
   bool converged = true;
 };
 
+/// Model addition's --grow: the candidate component counts K' = K .. K + K_new and the one kept.
+/// Each candidate keeps K' - K of the new demonstrations' components as components of their own
+/// (those farthest, by KL divergence, from every existing component first) and minimises eq. 13
+/// over a (K + K_new) × K' mixing matrix; its BIC (model_selection.hpp) is computed on the data
+/// the technique has, the replayed and the new demonstrations (N samples); the lowest is kept
+/// (ties: the smaller K'). KCandidate::iterations holds the candidate's eq. 13 evaluations.
+struct GrowReport {
+  Eigen::Index K_before = 0, K_after = 0;
+  Eigen::Index samples = 0;  ///< N of the BIC
+  std::vector<KCandidate> candidates;
+};
+
 /// What an addition did, for printing and for the experiments' tables. Each technique fills what
 /// is its own: `em` is the report of the EM that produced the model (generative, direct, moments,
 /// batch; for model addition the EM of the new demonstrations' model, step 1), `eq13` is set by
@@ -35,6 +48,7 @@ struct AddReport {
   double seconds = 0.0;  ///< wall time of the whole addition
   FitReport em;
   std::optional<Eq13Report> eq13;
+  std::optional<GrowReport> grow;  ///< model addition with grow only
   std::string summary;
   std::string message;
   // Model addition's eq. 13 fields as before eq13 existed (kept for existing callers; the same
@@ -96,6 +110,10 @@ struct ModelAdditionOptions {
   /// throws stops the optimisation (any optimiser) and add_by_model_addition rethrows it.
   double progress_after = 1.0;
   double progress_every = 0.5;
+  /// Opt-in: K may grow. Instead of simplifying back to K, keep K' - K of the new components,
+  /// K' = K .. K + K_new chosen by BIC on the replayed + new data (GrowReport; docs/ALGORITHMS.md).
+  /// The history entry records grow, K_before and K_after. Off: today's K components exactly.
+  bool grow = false;
   void validate() const;
 };
 AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,

@@ -56,11 +56,13 @@ class Eq13Targets {
   std::vector<std::unique_ptr<ConstantFramesMean>> fast_;
 };
 
-// The concatenated model (eq. 6) and the simplification by a mixing matrix (eq. 7-9).
+// The concatenated model (eq. 6) and the simplification by a mixing matrix (eq. 7-9) to `K`
+// components (default: the existing model's; model addition's --grow asks for more, up to
+// K1 + K2).
 class Simplifier {
  public:
-  Simplifier(const Model& existing, const Model& added, double f1)
-      : K_(existing.components()),
+  Simplifier(const Model& existing, const Model& added, double f1, Eigen::Index K = 0)
+      : K_(K > 0 ? K : existing.components()),
         P_(existing.frames()),
         K12_(existing.components() + added.components()),
         beta_(K12_),

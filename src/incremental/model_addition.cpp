@@ -1,6 +1,9 @@
 // §4.2 model addition: fit the new demonstrations, concatenate (eq. 6), simplify back to K
-// components by a mixing matrix (eq. 7-9) that minimises eq. 13 from eq. 12's start.
+// components by a mixing matrix (eq. 7-9) that minimises eq. 13 from eq. 12's start; with grow
+// (opt-in), also to K + 1 .. K + K_new components, the lowest BIC on the replayed + new data kept.
 
+#include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <nlopt.hpp>
@@ -10,6 +13,7 @@
 #include "driver.hpp"
 #include "eq13.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/model_selection.hpp"
 
 namespace tpgmm {
 
@@ -192,6 +196,142 @@ double detail::eq13_gradient_error(const Skill& skill, const std::vector<Demonst
   return worst;
 }
 
+namespace {
+
+// One simplification of the concatenated model to Kout components: eq. 13 minimised over the
+// mixing matrix from x (the start), by the options' optimiser.
+struct Simplified {
+  Model model;
+  Eq13Report eq;
+  std::string stop;
+};
+
+Simplified simplify_by_eq13(const Skill& skill, const Model& added,
+                            const std::vector<Demonstration>& targets, Eigen::Index Kout,
+                            std::vector<double> x, const ModelAdditionOptions& options,
+                            Clock::time_point t0) {
+  const Simplifier simplifier(skill.model, added, options.f1, Kout);
+  const auto n = static_cast<std::size_t>(simplifier.rows() * simplifier.cols());
+  const Eq13Targets eq13(targets, Kout);
+  const Eq13Gradient gradient(simplifier, targets);
+  ObjectiveState st{&simplifier,
+                    &eq13,
+                    &gradient,
+                    Model(Kout, skill.model.frames(), skill.model.dim()),
+                    {},
+                    HUGE_VAL,
+                    0,
+                    t0,
+                    0.0,
+                    &options.progress,
+                    1e30,
+                    options.progress_after,
+                    options.progress_every,
+                    nullptr};
+  const double f_before = st.eval(x.data(), n);
+  st.penalty = std::max(1e30, 1e6 * f_before);
+
+  nlopt::opt opt(nlopt_algorithm(options.optimizer), static_cast<unsigned>(n));
+  opt.set_lower_bounds(std::vector<double>(n, 0.0));
+  opt.set_upper_bounds(std::vector<double>(n, 1.0));
+  opt.set_min_objective(nlopt_objective, &st);
+  opt.set_maxeval(options.max_evaluations);
+  opt.set_ftol_rel(options.ftol_rel);
+  opt.set_xtol_rel(options.xtol_rel);
+  if (options.optimizer != Optimizer::Lbfgs) opt.set_initial_step(std::vector<double>(n, 0.1));
+  double fmin = f_before;
+  std::string stop;
+  bool converged = true;
+  try {
+    const nlopt::result r = opt.optimize(x, fmin);
+    if (r == nlopt::MAXEVAL_REACHED || st.evaluations >= options.max_evaluations) {
+      converged = false;
+      stop = "evaluation budget of " + std::to_string(options.max_evaluations) +
+             " reached before convergence; returning the best point found";
+    } else {
+      stop = r == nlopt::FTOL_REACHED   ? "converged (ftol)"
+             : r == nlopt::XTOL_REACHED ? "converged (xtol)"
+                                        : "converged";
+    }
+  } catch (const nlopt::roundoff_limited&) {
+    stop = "stopped by round-off; returning the best point found";
+  } catch (const std::exception& e) {
+    if (st.stopped) std::rethrow_exception(st.stopped);  // cancelled by the caller
+    converged = false;
+    stop = std::string("optimizer failed (") + e.what() + "); returning the best point found";
+  }
+  if (st.stopped) std::rethrow_exception(st.stopped);
+  if (st.evaluations > options.max_evaluations) converged = false;
+
+  Simplified out{Model(Kout, skill.model.frames(), skill.model.dim()), {}, std::move(stop)};
+  if (st.best_x.empty() || !simplifier.simplify(st.best_x.data(), out.model)) {
+    throw NumericalError("model addition: no valid mixing matrix found");
+  }
+  out.model.validate("model addition result");
+  out.eq.optimizer = to_string(options.optimizer);
+  out.eq.before = f_before;
+  out.eq.after = st.best;
+  out.eq.evaluations = st.evaluations;
+  out.eq.converged = converged;
+  return out;
+}
+
+// KL(N(m0, S0) || N(m1, S1)) in closed form.
+double kl_divergence(const Eigen::VectorXd& m0, const Eigen::MatrixXd& S0,
+                     const Eigen::VectorXd& m1, const Eigen::MatrixXd& S1) {
+  const Eigen::LLT<Eigen::MatrixXd> l0(S0), l1(S1);
+  const auto d = static_cast<double>(m0.size());
+  const Eigen::VectorXd dm = m1 - m0;
+  const double logdet0 = 2.0 * l0.matrixL().toDenseMatrix().diagonal().array().log().sum();
+  const double logdet1 = 2.0 * l1.matrixL().toDenseMatrix().diagonal().array().log().sum();
+  return 0.5 * (l1.solve(S0).trace() + dm.dot(l1.solve(dm)) - d + logdet1 - logdet0);
+}
+
+// The new components in the order --grow keeps them: farthest first from every existing
+// component, the distance of new component i to existing component k being the KL divergence of
+// their products over the frames (the sum of the per-frame divergences); ties keep the index order.
+std::vector<Eigen::Index> novelty_order(const Model& existing, const Model& added) {
+  const Eigen::Index K = existing.components(), Kn = added.components();
+  std::vector<double> novelty(static_cast<std::size_t>(Kn));
+  for (Eigen::Index i = 0; i < Kn; ++i) {
+    double nearest = HUGE_VAL;
+    for (Eigen::Index k = 0; k < K; ++k) {
+      double d = 0.0;
+      for (Eigen::Index j = 0; j < existing.frames(); ++j)
+        d += kl_divergence(added.mu(j, i), added.sigma(j, i), existing.mu(j, k),
+                           existing.sigma(j, k));
+      nearest = std::min(nearest, d);
+    }
+    novelty[static_cast<std::size_t>(i)] = nearest;
+  }
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(Kn));
+  for (Eigen::Index i = 0; i < Kn; ++i) order[static_cast<std::size_t>(i)] = i;
+  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
+    return novelty[static_cast<std::size_t>(a)] > novelty[static_cast<std::size_t>(b)];
+  });
+  return order;
+}
+
+// Eq. 12's start for K + kept.size() columns: w0 on old component l and new component l in
+// column l (w0 [I; I]), except that a kept new component is alone, with w0, in a column of its own.
+std::vector<double> start_point(Eigen::Index K, Eigen::Index Kn,
+                                const std::vector<Eigen::Index>& kept, double w0) {
+  const Eigen::Index rows = K + Kn, cols = K + static_cast<Eigen::Index>(kept.size());
+  std::vector<double> x(static_cast<std::size_t>(rows * cols), 0.0);
+  auto at = [&](Eigen::Index r, Eigen::Index c) -> double& {
+    return x[static_cast<std::size_t>(c * rows + r)];
+  };
+  for (Eigen::Index l = 0; l < K; ++l) {
+    at(l, l) = w0;  // existing
+    if (l < Kn && std::find(kept.begin(), kept.end(), l) == kept.end()) at(K + l, l) = w0;  // new
+  }
+  for (std::size_t c = 0; c < kept.size(); ++c)
+    at(K + kept[c], K + static_cast<Eigen::Index>(c)) = w0;
+  return x;
+}
+
+}  // namespace
+
 AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
                                 const ModelAdditionOptions& options) {
   const auto t0 = Clock::now();
@@ -211,92 +351,80 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
         targets.insert(targets.end(), new_demos.begin(), new_demos.end());
 
         // Steps 2-3: concatenate (eq. 6) and simplify (eq. 7-9) by optimising w from eq. 12.
-        const Simplifier simplifier(skill.model, added.model, options.f1);
-        const auto n = static_cast<std::size_t>(simplifier.rows() * simplifier.cols());
-        std::vector<double> x(n, 0.0);
-        for (Eigen::Index l = 0; l < K; ++l) {
-          x[static_cast<std::size_t>(l * simplifier.rows() + l)] = options.w0;  // w0 I (existing)
-          x[static_cast<std::size_t>(l * simplifier.rows() + K + l)] = options.w0;  // w0 I (new)
-        }
-        const Eq13Targets eq13(targets, K);
-        const Eq13Gradient gradient(simplifier, targets);
-        ObjectiveState st{&simplifier,
-                          &eq13,
-                          &gradient,
-                          Model(K, skill.model.frames(), skill.model.dim()),
-                          {},
-                          HUGE_VAL,
-                          0,
-                          t0,
-                          0.0,
-                          &options.progress,
-                          1e30,
-                          options.progress_after,
-                          options.progress_every,
-                          nullptr};
-        const double f_before = st.eval(x.data(), n);
-        st.penalty = std::max(1e30, 1e6 * f_before);
+        Simplified best = simplify_by_eq13(skill, added.model, targets, K,
+                                           start_point(K, K, {}, options.w0), options, t0);
 
-        nlopt::opt opt(nlopt_algorithm(options.optimizer), static_cast<unsigned>(n));
-        opt.set_lower_bounds(std::vector<double>(n, 0.0));
-        opt.set_upper_bounds(std::vector<double>(n, 1.0));
-        opt.set_min_objective(nlopt_objective, &st);
-        opt.set_maxeval(options.max_evaluations);
-        opt.set_ftol_rel(options.ftol_rel);
-        opt.set_xtol_rel(options.xtol_rel);
-        if (options.optimizer != Optimizer::Lbfgs)
-          opt.set_initial_step(std::vector<double>(n, 0.1));
-        double fmin = f_before;
-        std::string stop;
-        bool converged = true;
-        try {
-          const nlopt::result r = opt.optimize(x, fmin);
-          if (r == nlopt::MAXEVAL_REACHED || st.evaluations >= options.max_evaluations) {
-            converged = false;
-            stop = "evaluation budget of " + std::to_string(options.max_evaluations) +
-                   " reached before convergence; returning the best point found";
-          } else {
-            stop = r == nlopt::FTOL_REACHED   ? "converged (ftol)"
-                   : r == nlopt::XTOL_REACHED ? "converged (xtol)"
-                                              : "converged";
+        // --grow: K' = K .. K + K_new, the lowest BIC on the replayed + new data.
+        std::optional<GrowReport> grow;
+        if (options.grow) {
+          GrowReport g;
+          g.K_before = K;
+          const LocalData data = to_local(targets);
+          g.samples = data.N;
+          const Eigen::Index Kn = added.model.components(), P = skill.model.frames(),
+                             D = skill.model.dim();
+          auto candidate = [&](const Simplified& s) {
+            KCandidate c;
+            c.K = s.model.components();
+            c.parameters = parameter_count(c.K, P, D);
+            c.loglik = mean_log_likelihood(data, s.model);
+            c.bic = tpgmm::bic(c.loglik, data.N, c.parameters);
+            c.iterations = s.eq.evaluations;
+            return c;
+          };
+          g.candidates.push_back(candidate(best));
+          double lowest = g.candidates.back().bic;
+          g.K_after = K;
+          const std::vector<Eigen::Index> order = novelty_order(skill.model, added.model);
+          for (Eigen::Index m = 1; m <= Kn; ++m) {
+            const std::vector<Eigen::Index> kept(order.begin(), order.begin() + m);
+            try {
+              Simplified s = simplify_by_eq13(skill, added.model, targets, K + m,
+                                              start_point(K, Kn, kept, options.w0), options, t0);
+              KCandidate c = candidate(s);
+              if (std::isfinite(c.bic) && c.bic < lowest) {  // ties keep the smaller K'
+                lowest = c.bic;
+                g.K_after = K + m;
+                best = std::move(s);
+              }
+              g.candidates.push_back(std::move(c));
+            } catch (const NumericalError& e) {
+              KCandidate c;
+              c.K = K + m;
+              c.parameters = parameter_count(c.K, P, D);
+              c.failed = e.what();
+              g.candidates.push_back(std::move(c));
+            }
           }
-        } catch (const nlopt::roundoff_limited&) {
-          stop = "stopped by round-off; returning the best point found";
-        } catch (const std::exception& e) {
-          if (st.stopped) std::rethrow_exception(st.stopped);  // cancelled by the caller
-          converged = false;
-          stop = std::string("optimizer failed (") + e.what() + "); returning the best point found";
+          grow = std::move(g);
         }
-        if (st.stopped) std::rethrow_exception(st.stopped);
-        if (st.evaluations > options.max_evaluations) converged = false;
-
-        Model result(K, skill.model.frames(), skill.model.dim());
-        if (st.best_x.empty() || !simplifier.simplify(st.best_x.data(), result)) {
-          throw NumericalError("model addition: no valid mixing matrix found");
-        }
-        result.validate("model addition result");
+        Model result = std::move(best.model);
+        const Eq13Report& eq = best.eq;
+        const bool converged = eq.converged;
 
         detail::Outcome o;
         AddReport& rep = o.report;
-        Eq13Report eq;
-        eq.optimizer = to_string(options.optimizer);
-        eq.before = f_before;
-        eq.after = st.best;
-        eq.evaluations = st.evaluations;
-        eq.converged = converged;
         rep.eq13 = eq;
-        rep.objective_before = f_before;
-        rep.objective_after = st.best;
-        rep.evaluations = st.evaluations;
+        rep.objective_before = eq.before;
+        rep.objective_after = eq.after;
+        rep.evaluations = eq.evaluations;
         rep.converged = converged;
         rep.em = added.report;
         rep.message = std::string(to_string(options.optimizer)) + ": eq. 13 " +
-                      std::to_string(f_before) + " -> " + std::to_string(st.best) + " in " +
-                      std::to_string(st.evaluations) + " evaluations; " + stop;
-        rep.summary = "eq. 13 objective " + std::to_string(f_before) + " -> " +
-                      std::to_string(st.best) + " in " + std::to_string(st.evaluations) +
+                      std::to_string(eq.before) + " -> " + std::to_string(eq.after) + " in " +
+                      std::to_string(eq.evaluations) + " evaluations; " + best.stop;
+        rep.summary = "eq. 13 objective " + std::to_string(eq.before) + " -> " +
+                      std::to_string(eq.after) + " in " + std::to_string(eq.evaluations) +
                       " evaluations (" +
                       (converged ? "converged" : "budget reached, best point returned") + ")";
+        if (grow) {
+          rep.summary += "; grow: K " + std::to_string(grow->K_before) + " -> " +
+                         std::to_string(grow->K_after) +
+                         " by BIC over K' = " + std::to_string(grow->K_before) + ".." +
+                         std::to_string(grow->candidates.back().K) +
+                         " (N = " + std::to_string(grow->samples) + " replayed + new samples)";
+          rep.grow = grow;
+        }
 
         // The skill's fit report is that of an estimation by optimisation, not EM: no EM
         // iterations (the evaluations are in the history's report), the log-likelihood of the
@@ -318,6 +446,11 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
                      {"ftol_rel", options.ftol_rel},
                      {"xtol_rel", options.xtol_rel},
                      {"reg", fo.reg}};
+        if (grow) {
+          o.options.emplace_back("grow", true);
+          o.options.emplace_back("K_before", static_cast<std::int64_t>(grow->K_before));
+          o.options.emplace_back("K_after", static_cast<std::int64_t>(grow->K_after));
+        }
         o.sample_count = skill.memory.sample_count + detail::total_samples(new_demos);
         o.model = std::move(result);
         return o;
@@ -364,6 +497,14 @@ Technique model_addition_technique() {
        0.0,
        1e300,
        {}},
+      {"grow",
+       "grow",
+       "keep some of the new demonstrations' components: K' = K..2K, the lowest BIC on the "
+       "replayed + new data (recorded in the history as K_before, K_after)",
+       d.grow,
+       -1e300,
+       1e300,
+       {}},
   };
   t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
     ModelAdditionOptions o;
@@ -373,6 +514,7 @@ Technique model_addition_technique() {
     o.max_evaluations = static_cast<int>(option_int(s, "max_evaluations", o.max_evaluations));
     o.ftol_rel = option_double(s, "ftol_rel", o.ftol_rel);
     o.xtol_rel = option_double(s, "xtol_rel", o.xtol_rel);
+    o.grow = option_bool(s, "grow", o.grow);
     o.reg = s.reg;
     o.em = s.em;
     o.progress = s.progress;

@@ -596,3 +596,34 @@ except KeyboardInterrupt:
         child.wait()
     assert out.startswith("interrupted"), out
     assert float(out.split()[1]) < 10.0
+
+
+def test_model_addition_grow_keeps_the_bic_choice_and_records_it(tpgmr01_split):
+    # grow=True through every Python path: the function's keyword, the registry's tpgmm.add and
+    # the estimator; each gives the same skill, with the K the report's BIC table chose (the
+    # lowest BIC among K' = K..2K), recorded in the history.
+    old, new = tpgmr01_split
+    skill = tpgmm.fit(old, K=3)
+    result = tpgmm.add_by_model_addition(skill, new, grow=True)
+    g = result.report.grow
+    assert g is not None and g["K_before"] == 3
+    assert [c["K"] for c in g["candidates"]] == [3, 4, 5, 6]
+    fitted = [c for c in g["candidates"] if "bic" in c]
+    assert g["K_after"] == min(fitted, key=lambda c: c["bic"])["K"]
+    assert result.skill.model.K == g["K_after"]
+    assert g["samples"] == 800  # 3 replayed + 1 new demonstration of 200 samples
+    for c in fitted:  # BIC = -2 N loglik + parameters ln N, parameters by hand (P = 2, D = 2)
+        assert c["parameters"] == (c["K"] - 1) + c["K"] * 2 * (3 + 6)
+        assert c["bic"] == pytest.approx(-2 * 800 * c["loglik"] + c["parameters"] * np.log(800),
+                                         rel=1e-9)
+    h = result.skill.history[-1].options
+    assert h["grow"] is True and h["K_before"] == 3 and h["K_after"] == g["K_after"]
+    assert tpgmm.add(skill, new, "addition", grow=True).skill.model == result.skill.model
+    assert tpgmm.add_by_model_addition(skill, new).report.grow is None
+    est = tpgmm.TaskParameterizedGMM(n_components=3).fit(old)
+    est.add(new, method="addition", grow=True)
+    assert est.skill_.model == result.skill.model
+    assert len(est.weights_) == g["K_after"]
+    grow = [o for t in tpgmm.techniques() if t["name"] == "addition" for o in t["options"]
+            if o["name"] == "grow"]
+    assert grow and grow[0]["default"] is False
