@@ -460,18 +460,19 @@
       sel.textContent = '';
       for (const t of techniques()) {
         const o = document.createElement('option'); o.value = t.name;
-        o.textContent = `${t.name}${t.section ? ' (' + t.section + ')' : ''}`;
+        o.textContent = t.section && t.section.length <= 8 ? `${t.name} (${t.section})` : t.name;
+        if (t.section) o.title = t.section;
         sel.appendChild(o);
       }
       if (names.includes(keep)) sel.value = keep;
       renderOptions();
     }
     const t = techniques().find((x) => x.name === sel.value);
-    $('method-summary').textContent = t ? t.summary || '' : '';
+    $('method-summary').textContent = t ? `${t.summary || ''}${t.section && t.section.length > 8 ? ` (${t.section})` : ''}` : '';
     const n = newDemos().length;
     const running = state.jobs.length > 0 || !!state.busy;
     $('add').disabled = !state.skill || n === 0 || running;
-    $('add').textContent = n ? `Add ${n} new` : 'Add';
+    $('add').textContent = n && state.skill ? `Add ${n} new` : 'Add';
     $('add').title = !state.skill ? 'learn a skill first' : n === 0 ? 'draw new demonstrations first' : `add ${namesText(newDemos().map((d) => d.name))}`;
     $('compare').disabled = !state.skill || n === 0 || running;
     $('learn').disabled = running || state.demos.length === 0;
@@ -490,21 +491,29 @@
       label.title = o.help || '';
       label.append(o.name + ' ');
       let input;
-      if (Array.isArray(o.choices) && o.choices.length) {
-        input = document.createElement('select');
-        for (const c of o.choices) { const op = document.createElement('option'); op.value = String(c); op.textContent = String(c); input.appendChild(op); }
-      } else {
+      const current = store[o.name] !== undefined ? store[o.name] : o.default;
+      if (typeof o.default === 'boolean') {
         input = document.createElement('input');
-        input.type = typeof o.default === 'number' ? 'number' : 'text';
-        if (typeof o.min === 'number') input.min = o.min;
-        if (typeof o.max === 'number') input.max = o.max;
-        if (typeof o.default === 'number') input.step = Number.isInteger(o.default) ? '1' : 'any';
+        input.type = 'checkbox';
+        input.checked = !!current;
+        input.addEventListener('change', () => { store[o.name] = input.checked; });
+      } else {
+        if (Array.isArray(o.choices) && o.choices.length) {
+          input = document.createElement('select');
+          for (const c of o.choices) { const op = document.createElement('option'); op.value = String(c); op.textContent = String(c); input.appendChild(op); }
+        } else {
+          input = document.createElement('input');
+          input.type = typeof o.default === 'number' ? 'number' : 'text';
+          if (typeof o.min === 'number' && Math.abs(o.min) < 1e9) input.min = o.min;
+          if (typeof o.max === 'number' && Math.abs(o.max) < 1e9) input.max = o.max;
+          if (typeof o.default === 'number') input.step = Number.isInteger(o.default) ? '1' : 'any';
+        }
+        input.value = String(current);
+        input.addEventListener('change', () => {
+          store[o.name] = typeof o.default === 'number' && input.value.trim() !== '' ? Number(input.value) : input.value;
+        });
       }
-      input.value = String(store[o.name] !== undefined ? store[o.name] : o.default);
       input.dataset.testid = `option-${o.name}`;
-      input.addEventListener('change', () => {
-        store[o.name] = typeof o.default === 'number' && input.value.trim() !== '' ? Number(input.value) : input.value;
-      });
       label.appendChild(input);
       box.appendChild(label);
     }
@@ -640,6 +649,7 @@
   }
   function afterSkillChange() {
     state.reproduction = null;
+    $('add-status').textContent = '';
     renderAll();
     requestReproduction();
     evaluateAll();
@@ -697,6 +707,7 @@
       if (state.skill !== base) { showInfo('the skill changed while the addition ran; its answer was not used'); return; }
       const ms = reportMs(r.report, performance.now() - t0);
       setSkill(r.skill, { op: 'add', method: `add by ${method}`, demos: news.map((d) => d.name), ms }, null);
+      $('add-status').dataset.testid = 'add-status';
       $('add-status').textContent = `added ${namesText(news.map((d) => d.name))} by ${method} in ${fmtMs(ms)}`;
     } catch (e) {
       if (e.status === 409) showInfo(e.message); else showError(e.message);
@@ -1044,7 +1055,7 @@
       skill: state.skill,
       history: state.history,
       undoDepth: state.stack.length,
-      reproduction: r ? { markers: r.markers, t: r.t, mean: r.mean, sigma: r.sigma, products: r.products, ms: r.ms } : null,
+      reproduction: r ? { markers: r.markers, t: r.t, mean: r.mean, sigma: r.sigma, products: r.products, ms: r.ms, roundTrip: r.roundTrip } : null,
       meanError: errs ? errs.mean : null,
       compare: state.compare ? {
         newNames: state.compare.newNames, learnedNames: state.compare.learnedNames,

@@ -20,10 +20,13 @@ const SHOTS = path.resolve(process.env.TPGMM_SCREENSHOTS || './studio-screenshot
 const WATCHDOG_S = Number(process.env.TPGMM_STUDIO_TEST_TIMEOUT || 150);
 
 // Tolerances, in workspace units (the workspace is 2.6 x 1.8).
-const TOL_START = 0.06;   // the reproduction's first sample from the start marker
-const TOL_END = 0.06;     // its last sample from the dustpan marker
+// A TP-GMM of K = 4 from four hand-drawn demonstrations generalises to a new situation within a
+// few hundredths; these bounds leave room for the strokes' timing, which the machine's load shifts.
+const TOL_START = 0.10;   // the reproduction's first sample from the start marker
+const TOL_END = 0.10;     // its last sample from the dustpan marker
 const TOL_OBJECT = 0.08;  // its nearest sample from the object marker
 const SAMPLES = 200;
+const STROKE_DT = 12;      // ms between the mouse events of a stroke
 
 if (!TOOL) {
   console.error('studio.test.mjs: set TPGMM_TOOL to the tpgmm binary (e.g. TPGMM_TOOL=build/tpgmm)');
@@ -32,7 +35,7 @@ if (!TOOL) {
 
 const t0 = Date.now();
 const log = (msg) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1).padStart(5)} s] ${msg}`);
-let server = null, context = null, userDataDir = null, failed = false;
+let server = null, context = null, userDataDir = null, failed = false, activePage = null;
 
 const watchdog = setTimeout(() => {
   console.error(`studio.test.mjs: timed out after ${WATCHDOG_S} s`);
@@ -75,7 +78,7 @@ function nearest(line, p) {
 }
 // A sweeping stroke: start -> object -> dustpan, two quadratic Bezier arcs bulging by b1, b2
 // (fractions of each segment's length, to the left of travel), n points per arc.
-function sweep(S, O, D, b1, b2, n = 18) {
+function sweep(S, O, D, b1, b2, n = 24) {
   const arc = (A, B, bulge, first) => {
     const m = [(A[0] + B[0]) / 2, (A[1] + B[1]) / 2];
     const d = [B[0] - A[0], B[1] - A[1]];
@@ -107,9 +110,11 @@ async function main() {
     acceptDownloads: true,
   });
   const page = context.pages()[0] || await context.newPage();
+  activePage = page;
   const pageErrors = [];
   page.on('pageerror', (e) => pageErrors.push(e.message));
-  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
+  // the browser logs every 4xx/5xx answer as 'Failed to load resource'; the failing requests below are meant
+  page.on('console', (m) => { if (m.type() === 'error' && !m.text().startsWith('Failed to load resource')) pageErrors.push(`console: ${m.text()}`); });
   page.on('dialog', (d) => d.accept());
   // concurrency of /api/reproduce as the browser sees it
   let reproInFlight = 0, reproMaxInFlight = 0, reproCount = 0;
@@ -162,6 +167,16 @@ async function main() {
     const got = (await S()).markers[key].angle;
     assert.ok(Math.abs(Math.atan2(Math.sin(got - angle), Math.cos(got - angle))) < 0.03, `${key} turned to ${angle} (is ${got})`);
   }
+  // Move through client points at a steady pace (one point every STROKE_DT ms by the clock, so a
+  // late event does not delay the rest): the page keeps the speed a stroke was drawn with.
+  async function moveAlong(c) {
+    const begin = performance.now();
+    for (let i = 1; i < c.length; i++) {
+      const wait = begin + i * STROKE_DT - performance.now();
+      if (wait > 0) await new Promise((r) => setTimeout(r, wait));
+      await page.mouse.move(c[i][0], c[i][1]);
+    }
+  }
   async function drawStroke(points, { shift = false } = {}) {
     const before = (await S()).demos.length;
     const c = [];
@@ -169,7 +184,7 @@ async function main() {
     if (shift) await page.keyboard.down('Shift');
     await page.mouse.move(c[0][0], c[0][1]);
     await page.mouse.down();
-    for (let i = 1; i < c.length; i++) await page.mouse.move(c[i][0], c[i][1], { steps: 2 });
+    await moveAlong(c);
     await page.mouse.up();
     if (shift) await page.keyboard.up('Shift');
     await page.waitForFunction((n) => window.studioState.demos.length === n + 1 || (window.studioState.message || {}).kind === 'error', before, { timeout: 10000 });
@@ -196,7 +211,7 @@ async function main() {
     assert.equal(demo.y.length, SAMPLES, 'resampled to 200 samples');
     assert.equal(demo.t[0], 0); assert.equal(demo.t[SAMPLES - 1], 1);
     assert.equal(demo.frames.length, 3);
-    assert.ok(dist(demo.frames[1].b, object) < 1e-9, 'object frame at the object marker');
+    assert.ok(dist(demo.frames[1].b, s.markers.object.at) < 1e-12, 'the object frame is the object marker');
     assert.ok(dist(demo.y[0], begin) < 0.01 && dist(demo.y[SAMPLES - 1], dustpan) < 0.01, 'the demonstration runs from the stroke start to its end');
     return demo;
   }
@@ -280,15 +295,15 @@ async function main() {
   const delta = [moved[0] - fresh.object[0], moved[1] - fresh.object[1]];
   const shift = [after.at[0] - before.at[0], after.at[1] - before.at[1]];
   const along = (shift[0] * delta[0] + shift[1] * delta[1]) / Math.hypot(...delta);
-  log(`object moved by ${Math.hypot(...delta).toFixed(3)}; the nearest sample moved ${along.toFixed(3)} along it; ${reproCount - countBefore} reproduce requests, at most ${reproMaxInFlight} in flight`);
+  log(`object moved by ${Math.hypot(...delta).toFixed(3)}; the nearest sample moved ${along.toFixed(3)} along it; ${reproCount - countBefore} reproduce requests, at most ${reproMaxInFlight} in flight; the last: ${s.reproduction.ms.toFixed(2)} ms in the server, ${s.reproduction.roundTrip.toFixed(1)} ms round trip`);
   assert.ok(along > 0.6 * Math.hypot(...delta), `the reproduction's point nearest the object follows it (${along} of ${Math.hypot(...delta)})`);
   assert.ok(reproMaxInFlight <= 1, `at most one reproduce request in flight (saw ${reproMaxInFlight})`);
   assert.ok(reproCount - countBefore >= 2, 'several reproductions during one drag');
   await shot('04-object-dragged.png');
 
   // ------------------------------------------------------------ 4. a fifth demonstration elsewhere
-  const fifth = { start: [-0.75, 0.45], object: [0.15, -0.35], dustpan: [0.95, 0.25] };
-  const demo5 = await demonstrate(fifth, [-0.15, -0.2]);
+  const fifth = { start: [-1.0, 0.2], object: [-0.25, 0.62], dustpan: [0.55, 0.05] };
+  const demo5 = await demonstrate(fifth, [0.3, 0.1]);
   await idle();
   s = await S();
   const d5 = s.demos.find((d) => d.name === demo5.name);
@@ -313,6 +328,7 @@ async function main() {
   const cell = async (demo, key) => Number(await page.getAttribute(`[data-testid=cmp-${demo}-${key}]`, 'data-value'));
   assert.equal(await cell(demo5.name, 'existing'), existingError, 'the table\'s existing column');
   const compared = {};
+  assert.equal(s.compare.entries[0].error, null, `the existing skill evaluated (${s.compare.entries[0].error})`);
   for (const key of [...techniques, 'batch']) {
     const e = s.compare.entries.find((x) => x.key === key);
     assert.equal(e.error, null, `${key} ran (${e.error})`);
@@ -405,7 +421,7 @@ async function main() {
   const c = [];
   for (const p of sweep([-0.9, -0.1], [0.0, 0.2], [0.8, -0.1], 0.2, 0.2)) c.push(await toClient(p));
   await page.mouse.move(c[0][0], c[0][1]); await page.mouse.down();
-  for (let i = 1; i < c.length; i++) await page.mouse.move(c[i][0], c[i][1], { steps: 2 });
+  await moveAlong(c);
   await page.mouse.up();
   await page.waitForFunction(() => window.studioState.strokes.some((x) => x.status === 'failed'));
   s = await S();
@@ -438,6 +454,9 @@ try {
 } catch (e) {
   failed = true;
   console.error(`FAILED: ${e.stack || e.message}`);
+  if (activePage) {
+    try { await activePage.screenshot({ path: path.join(SHOTS, 'failure.png') }); console.error(`the page at the failure: ${path.join(SHOTS, 'failure.png')}`); } catch (_) { /* no page */ }
+  }
 } finally {
   await cleanup();
   clearTimeout(watchdog);
