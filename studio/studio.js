@@ -509,9 +509,11 @@
           if (typeof o.default === 'number') input.step = Number.isInteger(o.default) ? '1' : 'any';
         }
         input.value = String(current);
-        input.addEventListener('change', () => {
+        const keep = () => {
           store[o.name] = typeof o.default === 'number' && input.value.trim() !== '' ? Number(input.value) : input.value;
-        });
+        };
+        input.addEventListener('input', keep);
+        input.addEventListener('change', keep);
       }
       input.dataset.testid = `option-${o.name}`;
       label.appendChild(input);

@@ -35,6 +35,7 @@ if (!TOOL) {
 
 const t0 = Date.now();
 const log = (msg) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1).padStart(5)} s] ${msg}`);
+const others = [];
 let server = null, context = null, userDataDir = null, failed = false, activePage = null;
 
 const watchdog = setTimeout(() => {
@@ -44,10 +45,10 @@ const watchdog = setTimeout(() => {
 }, WATCHDOG_S * 1000);
 
 // ---------------------------------------------------------------- the server
-function startServer() {
+function startServer(extra = [], main = true) {
   return new Promise((resolve, reject) => {
-    const child = spawn(TOOL, ['studio', '--port', '0'], { stdio: ['ignore', 'pipe', 'pipe'] });
-    server = child;
+    const child = spawn(TOOL, ['studio', '--port', '0', ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
+    if (main) server = child; else others.push(child);
     const exited = new Promise((res) => child.on('exit', (code, signal) => res({ code, signal })));
     child.exited = exited;
     child.stderr.on('data', (d) => process.stderr.write(`[server] ${d}`));
@@ -58,7 +59,7 @@ function startServer() {
         first = false;
         const m = /^tpgmm studio: (http:\/\/[^/\s]+\/)$/.exec(line);
         if (!m) reject(new Error(`the server's first line is not 'tpgmm studio: http://HOST:PORT/': ${JSON.stringify(line)}`));
-        else resolve(m[1]);
+        else resolve(main ? m[1] : { url: m[1], child });
       } else {
         process.stdout.write(`[server] ${line}\n`);
       }
@@ -68,6 +69,13 @@ function startServer() {
     setTimeout(() => reject(new Error('no URL from the server within 10 s')), 10000);
   });
 }
+
+async function stopServer({ child }) {
+  child.kill('SIGTERM');
+  const { code, signal } = await child.exited;
+  assert.equal(code, 0, `the --dir server exits 0 on SIGTERM (code ${code}, signal ${signal})`);
+}
+async function shot2(p, name) { await p.screenshot({ path: path.join(SHOTS, name) }); log(`screenshot ${name}`); }
 
 // ---------------------------------------------------------------- geometry
 const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
@@ -388,7 +396,13 @@ async function main() {
   assert.equal(summary.dim, 2);
   assert.equal(summary.memory_demos, 5, 'the skill remembers the five demonstrations');
   assert.equal(summary.sample_count, 5 * SAMPLES);
-  rmSync(dl, { recursive: true, force: true });
+  const [demosDownload] = await Promise.all([page.waitForEvent('download'), page.click('#save-demos')]);
+  const demosFile = path.join(dl, demosDownload.suggestedFilename());
+  await demosDownload.saveAs(demosFile);
+  const savedDemos = JSON.parse(readFileSync(demosFile, 'utf8'));
+  assert.equal(savedDemos.format, 'tpgmm.demonstrations');
+  assert.equal(savedDemos.demos.length, 5);
+  const savedSkill = s.skill;
 
   // ------------------------------------------------------------ 8. a failing request keeps everything
   const skillBefore = JSON.stringify(s.skill);
@@ -432,11 +446,76 @@ async function main() {
   await page.waitForFunction(() => window.studioState.demos.length === 6 && window.studioState.strokes.length === 0);
   await idle();
 
+  // ------------------------------------------------------------ 9. cancel a running addition
+  // model addition by Nelder-Mead with no tolerance runs for minutes: cancel it from the page
+  s = await S();
+  const skillBeforeCancel = JSON.stringify(s.skill);
+  const histBeforeCancel = s.history.length;
+  await page.selectOption('#method', 'addition');
+  await page.selectOption('[data-testid=option-optimizer]', 'neldermead');
+  await page.fill('[data-testid=option-max_evaluations]', '1000000');
+  await page.fill('[data-testid=option-ftol_rel]', '0');
+  await page.fill('[data-testid=option-xtol_rel]', '0');
+  await page.click('#add');
+  await page.waitForSelector('#cancel:not(.hidden)');
+  await page.waitForTimeout(300);
+  await page.click('#cancel');
+  await page.waitForFunction(() => window.studioState.jobs.length === 0, null, { timeout: 20000 });
+  await idle();
+  s = await S();
+  log(`cancelled: the page says ${JSON.stringify(s.message)}`);
+  assert.equal(s.message && s.message.text, 'addition cancelled', 'the server\'s 409 message is shown');
+  assert.equal(JSON.stringify(s.skill), skillBeforeCancel, 'a cancelled addition leaves the skill');
+  assert.equal(s.history.length, histBeforeCancel);
+  assert.equal(s.demos.find((d) => d.name === 'demo06').status, 'new');
+
+  // ------------------------------------------------------------ 10. files: upload, --dir save/overwrite/open
+  const dir = mkdtempSync(path.join(tmpdir(), 'tpgmm-studio-dir-'));
+  const second = await startServer(['--dir', dir], false);
+  const page2 = await context.newPage();
+  const dialogs = [];
+  page2.on('dialog', (d) => { dialogs.push(d.message()); d.accept(); });
+  page2.on('pageerror', (e) => pageErrors.push(e.message));
+  await page2.goto(second.url);
+  await page2.waitForFunction(() => window.studioState && window.studioState.info && window.studioState.idle);
+  assert.ok(await page2.isVisible('[data-testid=server-files]'), 'with --dir the page shows the server\'s files');
+  const S2 = () => page2.evaluate(() => window.studioState);
+  const idle2 = () => page2.waitForFunction(() => window.studioState.idle, null, { timeout: 20000 });
+  await page2.setInputFiles('#open-file', [demosFile]);
+  await page2.waitForFunction(() => window.studioState.demos.length === 5);
+  await page2.setInputFiles('#open-file', [file]);
+  await page2.waitForFunction(() => window.studioState.skill !== null);
+  await idle2();
+  let s2 = await S2();
+  assert.deepEqual(s2.skill, savedSkill, 'the uploaded skill');
+  assert.deepEqual(s2.demos.map((d) => d.status), ['learned', 'learned', 'learned', 'learned', 'added'], 'states from the skill\'s history');
+  assert.ok(s2.reproduction, 'the uploaded skill reproduces');
+  await page2.fill('#server-name', 'sweep.skill.json');
+  await page2.click('#server-save-skill');
+  await page2.waitForSelector('[data-testid="server-file-sweep.skill.json"]');
+  assert.equal(dialogs.length, 0, 'a new name needs no confirmation');
+  await page2.click('#server-save-skill');
+  await page2.waitForFunction(() => (window.studioState.message || {}).text === 'saved sweep.skill.json on the server');
+  assert.equal(dialogs.length, 1, 'overwriting asks first');
+  assert.match(dialogs[0], /sweep\.skill\.json/);
+  assert.deepEqual(JSON.parse(readFileSync(path.join(dir, 'sweep.skill.json'), 'utf8')), savedSkill, 'the file on the server');
+  await page2.click('[data-testid="server-open-sweep.skill.json"]');
+  await page2.waitForFunction(() => window.studioState.history.length === 2);
+  await idle2();
+  s2 = await S2();
+  assert.deepEqual(s2.skill, savedSkill, 'opened from the server');
+  await shot2(page2, '09-files.png');
+  await page2.close();
+  await stopServer(second);
+  rmSync(dir, { recursive: true, force: true });
+  rmSync(dl, { recursive: true, force: true });
+
   assert.deepEqual(pageErrors, [], 'no errors in the page\'s console');
   log('all checks passed');
 }
 
 async function cleanup() {
+  for (const c of others) if (c.exitCode === null && c.signalCode === null) c.kill('SIGKILL');
   try { if (context) await context.close(); } catch (e) { console.error(`closing the browser: ${e.message}`); failed = true; }
   if (userDataDir) rmSync(userDataDir, { recursive: true, force: true });
   if (server && server.exitCode === null) {
