@@ -44,9 +44,7 @@ struct Chosen {
 };
 
 json to_json(const Eigen::VectorXd& v) {
-  json a = json::array();
-  for (Eigen::Index k = 0; k < v.size(); ++k) a.push_back(v[k]);
-  return a;
+  return std::vector<double>(v.data(), v.data() + v.size());
 }
 
 json to_json(const Eigen::MatrixXd& m) {
@@ -55,22 +53,8 @@ json to_json(const Eigen::MatrixXd& m) {
   return a;
 }
 
-json to_json(const TaskParameters& frames) {
-  json a = json::array();
-  for (const auto& track : frames) {
-    if (track.is_constant()) {
-      a.push_back({{"A", to_json(track.samples[0].A)}, {"b", to_json(track.samples[0].b)}});
-    } else {
-      json A = json::array(), b = json::array();
-      for (const auto& f : track.samples) {
-        A.push_back(to_json(f.A));
-        b.push_back(to_json(f.b));
-      }
-      a.push_back({{"A", std::move(A)}, {"b", std::move(b)}});
-    }
-  }
-  return a;
-}
+// The frames as the demonstrations file writes them (one implementation, in io).
+json to_json(const TaskParameters& frames) { return json::parse(tpgmm::frames_to_json(frames)); }
 
 std::string lower_extension(const std::filesystem::path& p) {
   std::string e = p.extension().string();

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "experiment_detail.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
@@ -16,22 +17,20 @@
 
 namespace tpgmm {
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
-using json = nlohmann::ordered_json;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-std::string fmt(double v, int digits = 4) {
+std::string detail::fmt(double v, int digits) {
   if (!std::isfinite(v)) return "n/a";
   std::ostringstream s;
   s.precision(digits);
   s << v;
   return s.str();
 }
+
+namespace {
+
+using detail::Clock;
+using detail::fmt;
+using detail::seconds_since;
+using json = nlohmann::ordered_json;
 
 std::string percent(double v) {
   if (!std::isfinite(v)) return "n/a";

@@ -11,6 +11,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "experiment_detail.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/experiment.hpp"
@@ -20,20 +21,10 @@
 namespace tpgmm {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using detail::Clock;
+using detail::fmt;
+using detail::seconds_since;
 using json = nlohmann::ordered_json;
-
-double since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-std::string fmt(double v, int digits = 4) {
-  if (!std::isfinite(v)) return "n/a";
-  std::ostringstream s;
-  s.precision(digits);
-  s << v;
-  return s.str();
-}
 
 struct ChainSetup {
   std::string description;
@@ -146,7 +137,7 @@ ChainedResult run_chained(const std::string& task, const ExperimentOptions& o) {
     seen.push_back(s.add[step]);
     ChainedMethod b;
     b.method = "batch";
-    b.seconds = since(t0);
+    b.seconds = seconds_since(t0);
     b.note = batch.report.summary;
     b.error = mean_error(evaluate(batch.skill.model, seen, o.smooth));
     b.ratio = 1.0;
@@ -170,7 +161,7 @@ ChainedResult run_chained(const std::string& task, const ExperimentOptions& o) {
         } catch (const NumericalError& e) {
           failed[k] = true;
           r.failed = true;
-          r.seconds = since(t1);
+          r.seconds = seconds_since(t1);
           r.note = std::string("failed: ") + e.what();
         }
       }
@@ -190,7 +181,7 @@ ChainedResult run_chained(const std::string& task, const ExperimentOptions& o) {
     }
     res.steps.push_back(std::move(cs));
   }
-  res.seconds = since(t_all);
+  res.seconds = seconds_since(t_all);
   return res;
 }
 

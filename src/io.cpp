@@ -584,6 +584,8 @@ std::vector<Demonstration> read_demonstrations(const std::string& path) {
   return parse_demonstrations(read_text_file(path), path);
 }
 
+std::string frames_to_json(const TaskParameters& frames) { return to_json(frames).dump(); }
+
 std::string demonstrations_to_json(const std::vector<Demonstration>& demos) {
   validate_demonstrations(demos);
   json list = json::array();

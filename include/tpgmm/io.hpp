@@ -23,6 +23,9 @@ std::vector<Demonstration> parse_demonstrations(const std::string& text, const s
 std::vector<Demonstration> read_demonstrations(const std::string& path);
 std::string demonstrations_to_json(const std::vector<Demonstration>& demos);
 void write_demonstrations(const std::string& path, const std::vector<Demonstration>& demos);
+/// Task parameters as the "frames" array of a demonstrations file (docs/FORMATS.md): per frame
+/// {"A": D × D, "b": D} when constant, else {"A": [T matrices], "b": [T vectors]}.
+std::string frames_to_json(const TaskParameters& frames);
 
 /// A situation: the time samples and task parameters of a reproduction, without a trajectory. A
 /// demonstrations file whose entries have no "y" is a file of situations: `tpgmm reproduce` (and
