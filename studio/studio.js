@@ -326,7 +326,13 @@
       }
       el('title', {}, body).textContent = key === 'object' ? 'object: drag to move' : `${key}: drag to move`;
       if (labels) {
-        const t = el('text', { x: P(m.at[0] - 0.03), y: P(-m.at[1] - 0.055), class: 'marker-label' }, labels);
+        // the label sits opposite the axes (away from v1 + v2), so it never covers them
+        const bx = -(Math.cos(angle) - Math.sin(angle)), by = -(Math.sin(angle) + Math.cos(angle));
+        const n = Math.hypot(bx, by) || 1;
+        const ux = bx / n, uy = by / n;
+        const lx = m.at[0] + 0.06 * ux, ly = m.at[1] + 0.06 * uy;
+        const anchor = ux > 0.38 ? 'start' : ux < -0.38 ? 'end' : 'middle';
+        const t = el('text', { x: P(lx), y: P(-ly + 0.014), class: 'marker-label', 'text-anchor': anchor }, labels);
         t.textContent = names[key];
       }
     }

@@ -36,6 +36,7 @@ if (!TOOL) {
 const t0 = Date.now();
 const log = (msg) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1).padStart(5)} s] ${msg}`);
 const others = [];
+const dirsToRemove = [];
 let server = null, context = null, userDataDir = null, failed = false, activePage = null;
 
 const watchdog = setTimeout(() => {
@@ -70,11 +71,6 @@ function startServer(extra = [], main = true) {
   });
 }
 
-async function stopServer({ child }) {
-  child.kill('SIGTERM');
-  const { code, signal } = await child.exited;
-  assert.equal(code, 0, `the --dir server exits 0 on SIGTERM (code ${code}, signal ${signal})`);
-}
 async function shot2(p, name) { await p.screenshot({ path: path.join(SHOTS, name) }); log(`screenshot ${name}`); }
 
 // ---------------------------------------------------------------- geometry
@@ -506,8 +502,8 @@ async function main() {
   assert.deepEqual(s2.skill, savedSkill, 'opened from the server');
   await shot2(page2, '09-files.png');
   await page2.close();
-  await stopServer(second);
-  rmSync(dir, { recursive: true, force: true });
+  // (stopped after the browser: an idle keep-alive connection holds the server's stop for 5 s)
+  dirsToRemove.push(dir);
   rmSync(dl, { recursive: true, force: true });
 
   assert.deepEqual(pageErrors, [], 'no errors in the page\'s console');
@@ -515,9 +511,17 @@ async function main() {
 }
 
 async function cleanup() {
-  for (const c of others) if (c.exitCode === null && c.signalCode === null) c.kill('SIGKILL');
   try { if (context) await context.close(); } catch (e) { console.error(`closing the browser: ${e.message}`); failed = true; }
   if (userDataDir) rmSync(userDataDir, { recursive: true, force: true });
+  for (const c of others) {
+    if (c.exitCode !== null || c.signalCode !== null) continue;
+    c.kill('SIGTERM');
+    const timer = setTimeout(() => c.kill('SIGKILL'), 5000);
+    const { code, signal } = await c.exited;
+    clearTimeout(timer);
+    if (code !== 0) { console.error(`the --dir server did not exit 0 on SIGTERM (code ${code}, signal ${signal})`); failed = true; }
+  }
+  for (const d of dirsToRemove) rmSync(d, { recursive: true, force: true });
   if (server && server.exitCode === null) {
     server.kill('SIGTERM');
     const timer = setTimeout(() => server.kill('SIGKILL'), 5000);
