@@ -2,6 +2,8 @@
 // the source tree or the install prefix) and the JSON API of apps/studio_api.cpp, served by
 // cpp-httplib; plus, with --dir, files in one directory. Stops cleanly on SIGINT and SIGTERM.
 
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <pthread.h>
 #include <signal.h>
 
@@ -179,10 +181,16 @@ int run_studio(const StudioArgs& a) {
   server.set_payload_max_length(limits.body_bytes);
   // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, with which a second studio on a
   // busy port would bind too and share its connections instead of failing.
+  // TCP_NODELAY (accepted sockets inherit it): httplib writes an answer's headers and body
+  // separately, and on a kept-alive connection Nagle + the browser's delayed ACK held every answer
+  // ~40 ms (a live drag at 20 frames a second). A 1 s keep-alive: an idle browser connection
+  // held a SIGTERM stop for httplib's default 5 s.
   server.set_socket_options([](socket_t sock) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
   });
+  server.set_keep_alive_timeout(1);
   server.set_error_handler(httplib::Server::HandlerWithResponse(
       [&](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
