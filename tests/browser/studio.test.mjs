@@ -17,7 +17,7 @@ import { chromium } from 'playwright-core';
 const TOOL = process.env.TPGMM_TOOL;
 const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 const SHOTS = path.resolve(process.env.TPGMM_SCREENSHOTS || './studio-screenshots');
-const WATCHDOG_S = Number(process.env.TPGMM_STUDIO_TEST_TIMEOUT || 150);
+const WATCHDOG_S = Number(process.env.TPGMM_STUDIO_TEST_TIMEOUT || 300);
 
 // Tolerances, in workspace units (the workspace is 2.6 x 1.8).
 // A TP-GMM of K = 4 from four hand-drawn demonstrations generalises to a new situation within a
@@ -464,6 +464,13 @@ async function main() {
   assert.equal(JSON.stringify(s.skill), skillBeforeCancel, 'a cancelled addition leaves the skill');
   assert.equal(s.history.length, histBeforeCancel);
   assert.equal(s.demos.find((d) => d.name === 'demo06').status, 'new');
+
+  // a demonstration is removed from the page by its button
+  await page.click('[data-testid=demo-remove-demo06]');
+  await idle();
+  s = await S();
+  assert.deepEqual(s.demos.map((d) => d.name), ['demo01', 'demo02', 'demo03', 'demo04', 'demo05'], 'demo06 removed');
+  assert.equal(JSON.stringify(s.skill), skillBeforeCancel, 'removing a demonstration leaves the skill');
 
   // ------------------------------------------------------------ 10. files: upload, --dir save/overwrite/open
   const dir = mkdtempSync(path.join(tmpdir(), 'tpgmm-studio-dir-'));
