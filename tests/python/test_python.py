@@ -624,6 +624,8 @@ def test_model_addition_grow_keeps_the_bic_choice_and_records_it(tpgmr01_split):
     est.add(new, method="addition", grow=True)
     assert est.skill_.model == result.skill.model
     assert len(est.weights_) == g["K_after"]
+    kept = [c for c in g["candidates"] if c["K"] == g["K_after"]][0]
+    assert est.n_parameters() == kept["parameters"]  # the estimator counts the grown K
     grow = [o for t in tpgmm.techniques() if t["name"] == "addition" for o in t["options"]
             if o["name"] == "grow"]
     assert grow and grow[0]["default"] is False
