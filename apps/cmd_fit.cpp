@@ -12,7 +12,7 @@ namespace {
 struct FitArgs {
   std::string demos, out, init = "time", K, k_range;
   double reg = 1e-4, tol = 1e-5;
-  int max_iter = 100, min_iter = 5;
+  int max_iter = 100, min_iter = 5, threads = 1;
   std::uint64_t seed = 1;
   bool open_last_bin = false, quiet = false;
 };
@@ -77,6 +77,7 @@ int run_fit(const FitArgs& a) {
   o.tol = a.tol;
   o.max_iter = a.max_iter;
   o.min_iter = a.min_iter;
+  o.threads = a.threads;
   o.init.method = a.init == "kmeans" ? tpgmm::InitMethod::KMeans : tpgmm::InitMethod::TimeBased;
   o.init.seed = a.seed;
   o.init.close_last_bin = !a.open_last_bin;
@@ -134,6 +135,11 @@ Command add_fit_command(CLI::App& app) {
   fit->add_option("--tol", a->tol, "stop when the mean log-likelihood gains less than this")
       ->capture_default_str()
       ->check(non_negative_number());
+  fit->add_option("--threads", a->threads,
+                  "threads of the EM's pass over the samples (the same count gives the same skill "
+                  "bit for bit; another count changes it at rounding level)")
+      ->capture_default_str()
+      ->check(positive_integer());
   fit->add_option("--seed", a->seed, "seed of the k-means initialisation")->capture_default_str();
   fit->add_flag("--open-last-bin", a->open_last_bin,
                 "time init as pbdlib: samples at t_max in no bin");

@@ -1,5 +1,6 @@
 // Speed of the core: fit and reproduction on pbdlib-tpgmr01 (the data the C++ PbDlib was measured
-// on), and one EM iteration at N = 1e5, K = 10, P = 3, D = 3. Run:
+// on), one EM iteration at N = 1e5, K = 10, P = 3, D = 3, and a plain GMM (one identity frame)
+// at N = 1e6, three variables, K = 4: one em() call of one iteration, with 1 and 2 threads. Run:
 //   build/bench/bench_core --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 
 #include <benchmark/benchmark.h>
@@ -72,6 +73,17 @@ void BM_ReproducerStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ReproducerStep)->Unit(benchmark::kNanosecond);
 
+// FitOptions::threads / final_loglik where the library has them (the same file builds against
+// the library before they existed, for before/after runs side by side).
+template <class O>
+void set_threads(O& o, int threads) {
+  if constexpr (requires { o.threads = threads; }) o.threads = threads;
+}
+template <class O>
+void set_final_loglik(O& o, bool on) {
+  if constexpr (requires { o.final_loglik = on; }) o.final_loglik = on;
+}
+
 // One E+M step at N = 1e5 samples, K = 10, P = 3 frames, D = 3.
 void BM_EmIteration_N1e5_K10_P3_D3(benchmark::State& state) {
   const Eigen::Index N = 100000, K = 10, P = 3, D = 3;
@@ -94,6 +106,9 @@ void BM_EmIteration_N1e5_K10_P3_D3(benchmark::State& state) {
   tpgmm::FitOptions o;
   o.K = K;
   o.max_iter = 1;
+  // final_loglik = 1: the call as before (the iteration + the returned model's log-likelihood);
+  // 0: the iteration only (a library without the option always computes it).
+  set_final_loglik(o, state.range(0) != 0);
   for (auto _ : state) {
     auto r = tpgmm::em(data, init, o);
     benchmark::DoNotOptimize(r.model.priors().data());
@@ -101,7 +116,56 @@ void BM_EmIteration_N1e5_K10_P3_D3(benchmark::State& state) {
   state.counters["samples_per_s"] =
       benchmark::Counter(static_cast<double>(N), benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_EmIteration_N1e5_K10_P3_D3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EmIteration_N1e5_K10_P3_D3)
+    ->Arg(1)
+    ->Arg(0)
+    ->ArgName("final_loglik")
+    ->Unit(benchmark::kMillisecond);
+
+// A plain GMM in three variables (P = 1, D = 2): four Gaussian clusters, N = 1e6.
+const tpgmm::LocalData& plain_gmm_1e6() {
+  static const tpgmm::LocalData data = [] {
+    const Eigen::Index N = 1000000;
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> g(0.0, 1.0);
+    tpgmm::LocalData d;
+    d.P = 1;
+    d.D = 2;
+    d.N = N;
+    d.t = Eigen::VectorXd::LinSpaced(N, 0.0, 1.0);
+    Eigen::MatrixXd X(N, 3);
+    for (Eigen::Index n = 0; n < N; ++n) {
+      const double c = static_cast<double>(n % 4);
+      X(n, 0) = c + 0.3 * g(rng);
+      X(n, 1) = 2.0 * std::sin(c) + 0.5 * g(rng);
+      X(n, 2) = -c + 0.4 * g(rng) + 0.2 * X(n, 0);
+    }
+    d.X.push_back(std::move(X));
+    return d;
+  }();
+  return data;
+}
+
+// One whole em() call making one iteration (as Armadillo's gmm_full with one iteration), the
+// returned model's log-likelihood not asked for; range(0) = threads.
+void BM_PlainGmm_EmCall_N1e6_K4(benchmark::State& state) {
+  const auto& data = plain_gmm_1e6();
+  const tpgmm::Model init = tpgmm::init_kmeans(data, 4);
+  tpgmm::FitOptions o;
+  o.K = 4;
+  o.max_iter = 1;
+  set_threads(o, static_cast<int>(state.range(0)));
+  set_final_loglik(o, false);
+  for (auto _ : state) {
+    auto r = tpgmm::em(data, init, o);
+    benchmark::DoNotOptimize(r.model.priors().data());
+  }
+}
+BENCHMARK(BM_PlainGmm_EmCall_N1e6_K4)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -496,9 +496,11 @@ void init_core(py::module_& m) {
       "fit",
       [](const std::vector<Demonstration>& demos, Eigen::Index K, double reg,
          const std::string& init, int min_iter, int max_iter, double tol, double init_reg,
-         bool close_last_bin, std::uint64_t seed, int kmeans_max_iter) {
-        const FitOptions o = fit_options(K, reg, init, min_iter, max_iter, tol, init_reg,
-                                         close_last_bin, seed, kmeans_max_iter);
+         bool close_last_bin, std::uint64_t seed, int kmeans_max_iter, int threads) {
+        FitOptions o = fit_options(K, reg, init, min_iter, max_iter, tol, init_reg,
+                                   close_last_bin, seed, kmeans_max_iter);
+        o.threads = threads;
+        o.validate();
         py::gil_scoped_release nogil;
         return fit_skill(demos, o);
       },
@@ -509,6 +511,7 @@ void init_core(py::module_& m) {
       py::arg("close_last_bin") = defaults.init.close_last_bin,
       py::arg("seed") = defaults.init.seed,
       py::arg("kmeans_max_iter") = defaults.init.kmeans_max_iter,
+      py::arg("threads") = defaults.threads,
       "Learns a TP-GMM with K components from demonstrations (a list of Demonstration, all\n"
       "with the same D and P; y of each is T x D) by the tensor EM of the paper's §3, and returns\n"
       "the Skill (model, fit report, memory of the demonstrations' times and frames, history).\n"
@@ -517,7 +520,9 @@ void init_core(py::module_& m) {
       "paper's data time-division) or 'kmeans' (seeded by `seed`). init_reg: added to the\n"
       "initial covariances. close_last_bin: put the sample(s) at t_max in the last time bin\n"
       "(False: as pbdlib, in none). EM: at least min_iter, at most max_iter - 1 iterations;\n"
-      "stop when the mean log-likelihood gains less than tol (or decreases).");
+      "stop when the mean log-likelihood gains less than tol (or decreases). threads: threads of\n"
+      "the EM's pass over the samples (the same count gives the same skill bit for bit, another\n"
+      "count changes it at rounding level).");
 
   // ---- reproduce / evaluate -------------------------------------------------------------------
   const std::string reproduce_doc =

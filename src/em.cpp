@@ -1,10 +1,15 @@
-// Tensor EM (paper §3; pbdlib-matlab EM_tensorGMM), in the log domain.
+// Tensor EM (paper §3; pbdlib-matlab EM_tensorGMM), in the log domain, one pass over the data per
+// iteration: per block of samples the E-step's responsibilities feed the M-step's moments
+// directly, so neither an N × K responsibility matrix nor a second pass exists.
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <numbers>
+#include <thread>
 #include <vector>
 
 #include "em_loop.hpp"
@@ -15,115 +20,368 @@ namespace tpgmm {
 
 namespace {
 
-// Samples per block of the E-step: a block of every column fits in the L1/L2 caches.
-constexpr Eigen::Index kBlock = 1024;
+// Samples per block: a block of every frame's columns and its K log-densities stay in L1/L2.
+constexpr Eigen::Index kBlock = 512;
+// Lanes of the moment sums: sample n adds into lane n % kLanes (vectorisable, and a fixed order).
+constexpr int kLanes = 4;
 
-// Buffers reused across iterations so the loop does not allocate. Samples run down the rows:
-// every pass over the N samples works on contiguous, vectorisable columns.
-struct Workspace {
-  Eigen::MatrixXd logp;  // N × K: log pi_i + sum_j log N(X_j[n] | mu(j,i), sigma(j,i))
-  Eigen::MatrixXd I;     // (1+D) × (1+D) identity
-  std::vector<Eigen::MatrixXd> Linv;  // P·K: L^{-1} of each component in each frame
-  std::vector<Eigen::VectorXd> c;     // P·K: L^{-1} mu, the whitened means
-  Eigen::VectorXd offset;             // P·K: log det L + (1+D)/2 log 2 pi
-  Eigen::VectorXd z;                  // kBlock: one whitened coordinate of a block of samples
-  Eigen::VectorXd colmax;             // N
-  Eigen::VectorXd colsum;             // N
-  Eigen::VectorXd g;                  // N, normalised responsibilities of one component
-  Eigen::MatrixXd diff;  // kBlock × (1+D), a block of samples about one component's mean
-  Workspace(Eigen::Index K, Eigen::Index P, Eigen::Index var, Eigen::Index N)
-      : logp(N, K),
-        I(Eigen::MatrixXd::Identity(var, var)),
-        Linv(static_cast<std::size_t>(K * P), Eigen::MatrixXd(var, var)),
-        c(static_cast<std::size_t>(K * P), Eigen::VectorXd(var)),
-        offset(K * P),
-        z(kBlock),
-        colmax(N),
-        colsum(N),
-        g(N),
-        diff(kBlock, var) {}
+// What a pass computes besides the log-likelihood.
+enum class Mode {
+  Moments,           // the M-step's moments of every component in every frame
+  LogLik,            // the log-likelihood only
+  Responsibilities,  // h (N × K) and each sample's log-likelihood written out
 };
 
-// E-step: h (N × K) responsibilities by log-sum-exp; returns the mean log-likelihood per sample.
-double e_step(const LocalData& data, const Model& model, Workspace& ws, Eigen::MatrixXd& h,
-              Eigen::VectorXd* per_sample = nullptr) {
-  const Eigen::Index K = model.components();
-  const Eigen::Index var = data.D + 1;
+}  // namespace
+
+// Per component and frame (index q = j K + i): the whitening of the current model, and per thread
+// the block buffers and the moment sums.
+struct EmWorkspace::Impl {
+  Eigen::Index K = 0, P = 0, var = 0;
+  std::vector<Eigen::MatrixXd> Linv;   // P·K: L^{-1}, lower triangular, of sigma(j,i) = L L^T
+  std::vector<Eigen::VectorXd> shift;  // P·K: the current means, the shift of the scatter sums
+  Eigen::VectorXd offset;              // P·K: log det L + (1+D)/2 log 2 pi
+  Eigen::VectorXd log_prior;           // K
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  struct Thread {
+    Eigen::MatrixXd logp;  // kBlock × K: log densities, then responsibilities, of one block
+    Eigen::ArrayXd colmax, colsum, z;  // kBlock
+    Eigen::MatrixXd y;                 // kBlock × (1+D): a block about one shift (dynamic path)
+    Eigen::VectorXd W;                 // K: sum of responsibilities
+    // P·K · moments · lanes: per (j,i) the first moments then the upper triangle of the second
+    // moments (row by row) of x - shift, each in kLanes partial sums.
+    std::vector<double> mom;
+    std::vector<double> x_minus_s;  // 1+D: one sample about one shift (dynamic path)
+    double ll = 0.0;
+    std::exception_ptr error;
+  };
+  std::vector<Thread> threads;
+
+  Eigen::Index moments() const { return var + var * (var + 1) / 2; }
+
+  // Sizes everything for the problem; allocates only when a size changes.
+  void reserve(Eigen::Index K_, Eigen::Index P_, Eigen::Index var_, int nthreads) {
+    if (K_ != K || P_ != P || var_ != var) {
+      K = K_;
+      P = P_;
+      var = var_;
+      Linv.assign(static_cast<std::size_t>(K * P), Eigen::MatrixXd(var, var));
+      shift.assign(static_cast<std::size_t>(K * P), Eigen::VectorXd(var));
+      offset.resize(K * P);
+      log_prior.resize(K);
+      threads.clear();
+    }
+    if (threads.size() != static_cast<std::size_t>(nthreads)) {
+      threads.resize(static_cast<std::size_t>(nthreads));
+      for (Thread& t : threads) {
+        t.logp.resize(kBlock, K);
+        t.colmax.resize(kBlock);
+        t.colsum.resize(kBlock);
+        t.z.resize(kBlock);
+        t.y.resize(kBlock, var);
+        t.W.resize(K);
+        t.mom.resize(static_cast<std::size_t>(K * P * moments() * kLanes));
+        t.x_minus_s.resize(static_cast<std::size_t>(var));
+      }
+    }
+  }
+};
+
+EmWorkspace::EmWorkspace() : impl_(std::make_unique<Impl>()) {}
+EmWorkspace::~EmWorkspace() = default;
+EmWorkspace::EmWorkspace(EmWorkspace&&) noexcept = default;
+EmWorkspace& EmWorkspace::operator=(EmWorkspace&&) noexcept = default;
+
+namespace {
+
+using Impl = EmWorkspace::Impl;
+
+// The whitening of `model` into the workspace: one Cholesky factor per component and frame.
+void prepare(const Model& model, Impl& ws) {
   const double log_2pi = std::log(2.0 * std::numbers::pi);
-  // One Cholesky factor per component and frame per iteration: L^{-1}, L^{-1} mu and log det.
-  for (Eigen::Index j = 0; j < data.P; ++j) {
-    for (Eigen::Index i = 0; i < K; ++i) {
-      const Eigen::LLT<Eigen::MatrixXd> llt(model.sigma(j, i));
-      if (llt.info() != Eigen::Success) {
+  for (Eigen::Index j = 0; j < ws.P; ++j) {
+    for (Eigen::Index i = 0; i < ws.K; ++i) {
+      ws.llt.compute(model.sigma(j, i));
+      if (ws.llt.info() != Eigen::Success) {
         throw NumericalError("EM: covariance of component " + std::to_string(i + 1) + " in frame " +
                              std::to_string(j + 1) + " is not positive definite (increase reg)");
       }
-      const auto q = static_cast<std::size_t>(j * K + i);
-      ws.Linv[q] = llt.matrixL().solve(ws.I);
-      ws.c[q].noalias() = ws.Linv[q] * model.mu(j, i);
-      ws.offset[static_cast<Eigen::Index>(q)] =
-          llt.matrixLLT().diagonal().array().log().sum() + 0.5 * static_cast<double>(var) * log_2pi;
+      const auto q = static_cast<std::size_t>(j * ws.K + i);
+      ws.Linv[q].setIdentity();
+      ws.llt.matrixL().solveInPlace(ws.Linv[q]);
+      ws.shift[q] = model.mu(j, i);
+      ws.offset[static_cast<Eigen::Index>(q)] = ws.llt.matrixLLT().diagonal().array().log().sum() +
+                                                0.5 * static_cast<double>(ws.var) * log_2pi;
     }
   }
-  // The Mahalanobis terms ||L^{-1}(x - mu)||^2 in vectorised passes over contiguous columns,
-  // a block of samples at a time so that the block stays in cache across components and frames.
-  for (Eigen::Index n0 = 0; n0 < data.N; n0 += kBlock) {
-    const Eigen::Index B = std::min(kBlock, data.N - n0);
-    auto z = ws.z.head(B).array();
+  ws.log_prior = model.priors().array().log();
+}
+
+// lp[n] -= 0.5 ||L^{-1}(x_n - s)||^2 + offset over one block of frame j's samples, for a
+// compile-time dimension V (one fused sweep the compiler vectorises) or any (V = 0: a sweep per
+// coordinate over contiguous columns).
+template <int V>
+void mahalanobis(const Eigen::MatrixXd& X, Eigen::Index n0, Eigen::Index B,
+                 const Eigen::MatrixXd& L, const Eigen::VectorXd& s, double offset,
+                 Impl::Thread& th, double* lp) {
+  if constexpr (V > 0) {
+    std::array<const double*, V> x;
+    std::array<double, V> sv;
+    std::array<double, V * V> Lv;
+    for (int c = 0; c < V; ++c) {
+      x[c] = X.col(c).data() + n0;
+      sv[c] = s[c];
+      for (int r = 0; r < V; ++r) Lv[r * V + c] = L(r, c);
+    }
+    for (Eigen::Index n = 0; n < B; ++n) {
+      std::array<double, V> y;
+      for (int c = 0; c < V; ++c) y[c] = x[c][n] - sv[c];
+      double m = 0.0;
+      for (int r = 0; r < V; ++r) {
+        double z = Lv[r * V] * y[0];
+        for (int c = 1; c <= r; ++c) z += Lv[r * V + c] * y[c];
+        m += z * z;
+      }
+      lp[n] -= 0.5 * m + offset;
+    }
+  } else {
+    const Eigen::Index var = X.cols();
+    auto y = th.y.topRows(B);
+    y = X.middleRows(n0, B).rowwise() - s.transpose();
+    auto z = th.z.head(B);
+    Eigen::Map<Eigen::ArrayXd> l(lp, B);
+    l -= offset;
+    for (Eigen::Index r = 0; r < var; ++r) {
+      z = L(r, 0) * y.col(0).array();
+      for (Eigen::Index c = 1; c <= r; ++c) z += L(r, c) * y.col(c).array();
+      l -= 0.5 * z.square();
+    }
+  }
+}
+
+// The moments of x - s weighted by h over one block of frame j's samples into kLanes partial
+// sums each: mom[k kLanes + l] += sum over n = l mod kLanes of the k-th moment's term.
+template <int V>
+void moments(const Eigen::MatrixXd& X, Eigen::Index n0, Eigen::Index B, const Eigen::VectorXd& s,
+             const double* h, Impl::Thread& th, double* mom) {
+  const int var = V > 0 ? V : static_cast<int>(X.cols());
+  constexpr int kMaxFixed = V > 0 ? V : 1;
+  auto add = [&](Eigen::Index n, int l, auto& y) {
+    const double w = h[n];
+    int k = 0;
+    for (int a = 0; a < var; ++a) {
+      const double wy = w * y[a];
+      mom[k++ * kLanes + l] += wy;
+      for (int b = a; b < var; ++b) mom[k++ * kLanes + l] += wy * y[b];
+    }
+  };
+  if constexpr (V > 0) {
+    std::array<const double*, kMaxFixed> x;
+    std::array<double, kMaxFixed> sv;
+    for (int c = 0; c < V; ++c) {
+      x[c] = X.col(c).data() + n0;
+      sv[c] = s[c];
+    }
+    // Four samples at a time into the four lanes: the same operations on independent lanes.
+    constexpr int NM = V + V * (V + 1) / 2;
+    std::array<double, NM * kLanes> acc;
+    std::copy(mom, mom + NM * kLanes, acc.begin());
+    Eigen::Index n = 0;
+    for (; n + kLanes <= B; n += kLanes) {
+      std::array<double, V * kLanes> y;
+      std::array<double, kLanes> w;
+      for (int l = 0; l < kLanes; ++l) w[l] = h[n + l];
+      for (int c = 0; c < V; ++c)
+        for (int l = 0; l < kLanes; ++l) y[c * kLanes + l] = x[c][n + l] - sv[c];
+      int k = 0;
+      for (int a = 0; a < V; ++a) {
+        std::array<double, kLanes> wy;
+        for (int l = 0; l < kLanes; ++l) wy[l] = w[l] * y[a * kLanes + l];
+        for (int l = 0; l < kLanes; ++l) acc[k * kLanes + l] += wy[l];
+        ++k;
+        for (int b = a; b < V; ++b, ++k)
+          for (int l = 0; l < kLanes; ++l) acc[k * kLanes + l] += wy[l] * y[b * kLanes + l];
+      }
+    }
+    std::copy(acc.begin(), acc.end(), mom);
+    for (; n < B; ++n) {
+      std::array<double, kMaxFixed> y;
+      for (int c = 0; c < V; ++c) y[c] = x[c][n] - sv[c];
+      add(n, static_cast<int>(n % kLanes), y);
+    }
+  } else {
+    std::vector<double>& y = th.x_minus_s;
+    for (Eigen::Index n = 0; n < B; ++n) {
+      for (int c = 0; c < var; ++c) y[static_cast<std::size_t>(c)] = X(n0 + n, c) - s[c];
+      add(n, static_cast<int>(n % kLanes), y);
+    }
+  }
+}
+
+// One pass over the blocks [b0, b1) into thread th's sums (which it first clears).
+template <int V>
+void pass_range(const LocalData& data, const Impl& ws, Impl::Thread& th, Eigen::Index b0,
+                Eigen::Index b1, Mode mode, Eigen::MatrixXd* h_out, Eigen::VectorXd* ll_out) {
+  const Eigen::Index K = ws.K, P = ws.P;
+  const auto NM = static_cast<std::size_t>(ws.moments() * kLanes);
+  th.ll = 0.0;
+  th.W.setZero();
+  std::fill(th.mom.begin(), th.mom.end(), 0.0);
+  for (Eigen::Index b = b0; b < b1; ++b) {
+    const Eigen::Index n0 = b * kBlock, B = std::min(kBlock, data.N - n0);
+    auto logp = th.logp.topRows(B);
     for (Eigen::Index i = 0; i < K; ++i) {
-      auto lp = ws.logp.col(i).segment(n0, B).array();
-      lp = std::log(model.priors()[i]);
-      for (Eigen::Index j = 0; j < data.P; ++j) {
-        const auto& X = data.X[static_cast<std::size_t>(j)];
+      logp.col(i).setConstant(ws.log_prior[i]);
+      for (Eigen::Index j = 0; j < P; ++j) {
         const auto q = static_cast<std::size_t>(j * K + i);
-        const Eigen::MatrixXd& Linv = ws.Linv[q];
-        lp -= ws.offset[static_cast<Eigen::Index>(q)];
-        for (Eigen::Index r = 0; r < var; ++r) {
-          z = Linv(r, 0) * X.col(0).segment(n0, B).array() - ws.c[q][r];
-          for (Eigen::Index c = 1; c <= r; ++c) z += Linv(r, c) * X.col(c).segment(n0, B).array();
-          lp -= 0.5 * z.square();
-        }
+        mahalanobis<V>(data.X[static_cast<std::size_t>(j)], n0, B, ws.Linv[q], ws.shift[q],
+                       ws.offset[static_cast<Eigen::Index>(q)], th, logp.col(i).data());
+      }
+    }
+    // Log-sum-exp over the components of each sample (eq. 15).
+    auto colmax = th.colmax.head(B);
+    auto colsum = th.colsum.head(B);
+    colmax = logp.col(0).array();
+    for (Eigen::Index i = 1; i < K; ++i) colmax = colmax.max(logp.col(i).array());
+    if (!colmax.isFinite().all()) {
+      throw NumericalError("EM: a sample has zero likelihood under every component");
+    }
+    colsum.setZero();
+    for (Eigen::Index i = 0; i < K; ++i) {
+      logp.col(i).array() = (logp.col(i).array() - colmax).exp();
+      colsum += logp.col(i).array();
+    }
+    if (mode == Mode::Responsibilities) ll_out->segment(n0, B) = colmax + colsum.log();
+    th.ll += (colmax + colsum.log()).sum();
+    if (mode == Mode::LogLik) continue;
+    for (Eigen::Index i = 0; i < K; ++i) logp.col(i).array() /= colsum;
+    if (mode == Mode::Responsibilities) {
+      h_out->middleRows(n0, B) = logp;
+      continue;
+    }
+    for (Eigen::Index i = 0; i < K; ++i) {
+      th.W[i] += logp.col(i).sum();
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const auto q = static_cast<std::size_t>(j * K + i);
+        moments<V>(data.X[static_cast<std::size_t>(j)], n0, B, ws.shift[q], logp.col(i).data(), th,
+                   th.mom.data() + q * NM);
       }
     }
   }
-  // Log-sum-exp over the components of each sample.
-  ws.colmax = ws.logp.col(0);
-  for (Eigen::Index i = 1; i < K; ++i) ws.colmax = ws.colmax.cwiseMax(ws.logp.col(i));
-  if (!ws.colmax.allFinite()) {
-    throw NumericalError("EM: a sample has zero likelihood under every component");
-  }
-  ws.colsum.setZero();
-  for (Eigen::Index i = 0; i < K; ++i) {
-    h.col(i).array() = (ws.logp.col(i) - ws.colmax).array().exp();
-    ws.colsum += h.col(i);
-  }
-  for (Eigen::Index i = 0; i < K; ++i) h.col(i).array() /= ws.colsum.array();
-  if (per_sample != nullptr) *per_sample = ws.colmax.array() + ws.colsum.array().log();
-  return (ws.colmax.array() + ws.colsum.array().log()).sum() / static_cast<double>(data.N);
 }
 
-// M-step: priors, per-frame weighted means and covariances, + reg·I.
-void m_step(const LocalData& data, const Eigen::MatrixXd& h, double reg, Workspace& ws,
-            Model& model) {
-  const Eigen::Index K = model.components();
+// The pass over all samples, split into contiguous ranges of blocks over the workspace's threads
+// (the caller's thread takes the first); returns the summed log-likelihood.
+template <int V>
+double pass_threads(const LocalData& data, Impl& ws, Mode mode, Eigen::MatrixXd* h_out,
+                    Eigen::VectorXd* ll_out) {
+  const Eigen::Index blocks = (data.N + kBlock - 1) / kBlock;
+  const auto T = static_cast<Eigen::Index>(ws.threads.size());
+  auto range = [&](Eigen::Index t) {
+    Impl::Thread& th = ws.threads[static_cast<std::size_t>(t)];
+    th.error = nullptr;
+    try {
+      pass_range<V>(data, ws, th, blocks * t / T, blocks * (t + 1) / T, mode, h_out, ll_out);
+    } catch (...) {
+      th.error = std::current_exception();
+    }
+  };
+  if (T == 1) {
+    range(0);
+  } else {
+    std::vector<std::jthread> workers;
+    workers.reserve(static_cast<std::size_t>(T - 1));
+    for (Eigen::Index t = 1; t < T; ++t) workers.emplace_back(range, t);
+    range(0);
+  }
+  double ll = 0.0;
+  for (const Impl::Thread& th : ws.threads) {
+    if (th.error) std::rethrow_exception(th.error);
+    ll += th.ll;
+  }
+  return ll;
+}
+
+double pass(const LocalData& data, Impl& ws, Mode mode, Eigen::MatrixXd* h_out = nullptr,
+            Eigen::VectorXd* ll_out = nullptr) {
+  // Fixed-size kernels for the common dimensions (time + 1, 2, 3 or 4 spatial), dynamic beyond.
+  switch (ws.var) {
+    case 2:
+      return pass_threads<2>(data, ws, mode, h_out, ll_out);
+    case 3:
+      return pass_threads<3>(data, ws, mode, h_out, ll_out);
+    case 4:
+      return pass_threads<4>(data, ws, mode, h_out, ll_out);
+    case 5:
+      return pass_threads<5>(data, ws, mode, h_out, ll_out);
+    default:
+      return pass_threads<0>(data, ws, mode, h_out, ll_out);
+  }
+}
+
+// The M-step from the pass's moments (threads' sums reduced in thread order, lanes in lane
+// order): priors W_i / N; mean s + m1 / W_i; covariance m2 / W_i - d d^T with d = m1 / W_i
+// (the scatter about the shift s moved to the mean), + reg·I.
+void m_step(const LocalData& data, double reg, Impl& ws, Model& model) {
+  const Eigen::Index K = ws.K, var = ws.var;
+  const auto NM = static_cast<std::size_t>(ws.moments());
   const double N = static_cast<double>(data.N);
   for (Eigen::Index i = 0; i < K; ++i) {
-    const double w = h.col(i).sum();
+    double w = 0.0;
+    for (const Impl::Thread& th : ws.threads) w += th.W[i];
     if (!(w > 0.0)) {
       throw NumericalError("EM: component " + std::to_string(i + 1) +
                            " has no responsibility left (use fewer components)");
     }
     model.priors()[i] = w / N;
-    ws.g = h.col(i) / w;
     for (Eigen::Index j = 0; j < data.P; ++j) {
-      const auto& X = data.X[static_cast<std::size_t>(j)];
+      const auto q = static_cast<std::size_t>(j * K + i);
       Eigen::VectorXd& mu = model.mu(j, i);
-      mu.noalias() = X.transpose() * ws.g;
       Eigen::MatrixXd& sigma = model.sigma(j, i);
-      detail::weighted_scatter(X, ws.g, mu, ws.diff, sigma);
-      sigma.diagonal().array() += reg;
+      std::size_t k = 0;
+      for (Eigen::Index a = 0; a < var; ++a) {
+        for (Eigen::Index b = a - 1; b < var; ++b, ++k) {
+          double m = 0.0;
+          for (const Impl::Thread& th : ws.threads) {
+            const double* p = th.mom.data() + (q * NM + k) * kLanes;
+            m += (p[0] + p[1]) + (p[2] + p[3]);
+          }
+          if (b < a) {
+            mu[a] = m / w;  // d_a for now
+          } else {
+            sigma(a, b) = m / w;
+          }
+        }
+      }
+      for (Eigen::Index a = 0; a < var; ++a) {
+        for (Eigen::Index b = a; b < var; ++b) {
+          sigma(a, b) -= mu[a] * mu[b];
+          sigma(b, a) = sigma(a, b);
+        }
+        sigma(a, a) += reg;
+      }
+      mu += ws.shift[q];
     }
   }
+}
+
+void check_match(const LocalData& data, const Model& model, const char* what) {
+  if (model.frames() != data.P || model.dim() != data.D) {
+    throw InvalidInput(std::string(what) + ": the model has " + std::to_string(model.frames()) +
+                       " frames and dim " + std::to_string(model.dim()) + ", the data " +
+                       std::to_string(data.P) + " and " + std::to_string(data.D));
+  }
+}
+
+// The E-step of `model` alone (one thread): the log-likelihood summed, and h / per-sample when
+// given.
+double e_pass(const LocalData& data, const Model& model, Mode mode, Eigen::MatrixXd* h,
+              Eigen::VectorXd* per_sample) {
+  EmWorkspace workspace;
+  Impl& ws = workspace.impl();
+  ws.reserve(model.components(), data.P, data.D + 1, 1);
+  prepare(model, ws);
+  return pass(data, ws, mode, h, per_sample) / static_cast<double>(data.N);
 }
 
 }  // namespace
@@ -165,47 +423,55 @@ const char* to_string(StopReason reason) {
 }
 
 double responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h) {
-  if (model.frames() != data.P || model.dim() != data.D) {
-    throw InvalidInput("log-likelihood: the model has " + std::to_string(model.frames()) +
-                       " frames and dim " + std::to_string(model.dim()) + ", the data " +
-                       std::to_string(data.P) + " and " + std::to_string(data.D));
-  }
-  Workspace ws(model.components(), data.P, data.D + 1, data.N);
+  check_match(data, model, "log-likelihood");
   h.resize(data.N, model.components());
-  return e_step(data, model, ws, h);
+  Eigen::VectorXd per_sample(data.N);
+  return e_pass(data, model, Mode::Responsibilities, &h, &per_sample);
 }
 
 double detail::responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h,
                                 Eigen::VectorXd& per_sample) {
-  if (model.frames() != data.P || model.dim() != data.D) {
-    throw InvalidInput("log-likelihood: the model does not match the data's frames and dim");
-  }
-  Workspace ws(model.components(), data.P, data.D + 1, data.N);
+  check_match(data, model, "log-likelihood");
   h.resize(data.N, model.components());
-  return e_step(data, model, ws, h, &per_sample);
+  per_sample.resize(data.N);
+  return e_pass(data, model, Mode::Responsibilities, &h, &per_sample);
 }
 
 double mean_log_likelihood(const LocalData& data, const Model& model) {
-  Eigen::MatrixXd h;
-  return responsibilities(data, model, h);
+  check_match(data, model, "log-likelihood");
+  return e_pass(data, model, Mode::LogLik, nullptr, nullptr);
 }
 
 FitResult em(const LocalData& data, const Model& initial, const FitOptions& options) {
+  EmWorkspace workspace;
+  return em(data, initial, options, workspace);
+}
+
+FitResult em(const LocalData& data, const Model& initial, const FitOptions& options,
+             EmWorkspace& workspace) {
   options.validate();
-  if (initial.frames() != data.P || initial.dim() != data.D) {
-    throw InvalidInput("EM: the initial model has " + std::to_string(initial.frames()) +
-                       " frames and dim " + std::to_string(initial.dim()) + ", the data " +
-                       std::to_string(data.P) + " and " + std::to_string(data.D));
-  }
+  check_match(data, initial, "EM");
+  Impl& ws = workspace.impl();
+  // No more threads than blocks: every thread has at least one block.
+  const Eigen::Index blocks = (data.N + kBlock - 1) / kBlock;
+  const int threads = static_cast<int>(std::min<Eigen::Index>(options.threads, blocks));
+  ws.reserve(initial.components(), data.P, data.D + 1, std::max(threads, 1));
   FitResult result{initial, {}};
-  Workspace ws(initial.components(), data.P, data.D + 1, data.N);
-  Eigen::MatrixXd h(data.N, initial.components());
+  const double N = static_cast<double>(data.N);
   result.report = detail::iterate(options, [&] {
-    const double ll = e_step(data, result.model, ws, h);
-    m_step(data, h, options.reg, ws, result.model);
+    prepare(result.model, ws);
+    const double ll = pass(data, ws, Mode::Moments) / N;
+    m_step(data, options.reg, ws, result.model);
     return ll;
   });
-  result.report.loglik = e_step(data, result.model, ws, h);
+  if (options.final_loglik) {
+    prepare(result.model, ws);
+    result.report.loglik = pass(data, ws, Mode::LogLik) / N;
+    result.report.loglik_of = LogLikOf::ReturnedModel;
+  } else {
+    result.report.loglik = result.report.loglik_trace.back();
+    result.report.loglik_of = LogLikOf::LastStepStart;
+  }
   return result;
 }
 

@@ -27,6 +27,7 @@ template <class Step>
 FitReport iterate(const FitOptions& options, Step&& step) {
   FitReport rep;
   rep.reg = options.reg;
+  rep.loglik_trace.reserve(static_cast<std::size_t>(options.max_iter));
   bool stopped = false;
   int n = 0;
   for (n = 1; n <= options.max_iter; ++n) {

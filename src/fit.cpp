@@ -19,6 +19,9 @@ void FitOptions::validate() const {
   if (!std::isfinite(init.reg) || init.reg < 0.0) {
     throw InvalidInput("option init.reg must be finite and >= 0");
   }
+  if (threads < 1) {
+    throw InvalidInput("option threads must be at least 1 (got " + std::to_string(threads) + ")");
+  }
   if (init.kmeans_max_iter < 1) throw InvalidInput("option kmeans_max_iter must be at least 1");
 }
 

@@ -29,6 +29,7 @@ target_include_directories(test_incremental PRIVATE ${PROJECT_SOURCE_DIR}/src)  
 target_compile_definitions(test_incremental PRIVATE TPGMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/pinned
 tpgmm_test(test_tasks)
 tpgmm_test(test_threads NO_CLI)
+tpgmm_test(test_em NO_CLI)  # the one-pass EM against the textbook EM, threads, workspace
 tpgmm_test(test_crash)
 tpgmm_test(test_numerics NO_CLI)
 tpgmm_test(test_regressions)

@@ -1,12 +1,14 @@
 // Thread safety of reproduction: several std::threads reproduce from one const Model at the same
 // time — tpgmm::reproduce (with and without the GMR covariance, constant and per-sample frames),
 // tpgmm::evaluate, and one tpgmm::Reproducer per thread — and every result equals the
-// single-thread one bit for bit (tolerance 0: operator== on the Eigen matrices).
+// single-thread one bit for bit (tolerance 0: operator== on the Eigen matrices). And the EM's own
+// threads (FitOptions::threads) while other threads fit at the same time.
 // scripts/test.sh also builds and runs this target under ThreadSanitizer (build-tsan).
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <latch>
 #include <string>
@@ -17,6 +19,7 @@
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/fit.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/local_data.hpp"
 #include "tpgmm/reproduce.hpp"
 #include "tpgmm/skill.hpp"
 
@@ -192,6 +195,41 @@ TEST(Threads, ConcurrentProductOfGaussiansEqualsSingleThread) {
           << "thread " << th << " component " << i;
     }
   }
+}
+
+// The EM's own threads (FitOptions::threads = 2: blocks of samples split over two threads,
+// per-thread sums reduced in thread order) while other threads run their own EMs with their own
+// workspaces on the same const data: every result equals the single-call threads = 2 result bit for
+// bit, and the one-thread fit to 1e-12 relative (another summation order).
+TEST(Threads, ThreadedEmIsRepeatableAndRaceFree) {
+  const Fixture& f = fixture();
+  const LocalData data = to_local(f.demos);
+  FitOptions o;
+  o.K = 3;
+  o.threads = 2;
+  const Model init = init_time_based(data, 3);
+  const FitResult reference = em(data, init, o);
+  FitOptions one = o;
+  one.threads = 1;
+  EXPECT_LT(reference.model.max_relative_difference(em(data, init, one).model), 1e-12);
+  std::vector<double> differences(kThreads, -1.0);
+  std::latch start(kThreads);
+  std::vector<std::thread> threads;
+  for (int th = 0; th < kThreads; ++th) {
+    threads.emplace_back([&, th] {
+      EmWorkspace ws;  // kept across this thread's calls
+      start.arrive_and_wait();
+      double worst = 0.0;
+      for (int round = 0; round < kRounds; ++round) {
+        const FitResult r = em(data, init, o, ws);
+        worst = std::max(worst, r.model.max_relative_difference(reference.model));
+        if (r.report.loglik_trace != reference.report.loglik_trace) worst = 1.0;
+      }
+      differences[static_cast<std::size_t>(th)] = worst;
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (int th = 0; th < kThreads; ++th) EXPECT_EQ(differences[static_cast<std::size_t>(th)], 0.0);
 }
 
 }  // namespace

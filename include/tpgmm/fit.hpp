@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,14 @@ struct FitOptions {
   /// Called after every EM step with the step number (1-based), max_iter and the mean
   /// log-likelihood of the model that step started from; empty = nothing. For progress output.
   std::function<void(int step, int max_iter, double loglik)> progress;
+  /// Threads of the EM's pass over the samples: the blocks of samples are split into `threads`
+  /// contiguous ranges, each summed into its own accumulators, reduced in thread order. The same
+  /// count gives the same model bit for bit; another count changes it at rounding level only.
+  int threads = 1;
+  /// Compute the log-likelihood of the returned model (one more pass over the data, without the
+  /// M-step's sums). false: report.loglik is that of the model the last step started from
+  /// (loglik_trace.back(), already computed), and report.loglik_of says so.
+  bool final_loglik = true;
   /// Throws InvalidInput naming the bad option.
   void validate() const;
 };
@@ -51,13 +60,21 @@ struct FitOptions {
 enum class StopReason { Converged, LogLikDecreased, MaxIterations };
 const char* to_string(StopReason reason);
 
+/// Which model FitReport::loglik belongs to.
+enum class LogLikOf {
+  ReturnedModel,  ///< the model handed back (FitOptions::final_loglik, the default)
+  LastStepStart,  ///< the model the last EM step started from (loglik_trace.back())
+};
+
 /// What the EM did. loglik_trace[n] is the mean log-likelihood per sample of the model before the
-/// (n+1)-th M-step (the reference's LL vector); loglik is that of the returned model.
+/// (n+1)-th M-step (the reference's LL vector); loglik is that of the returned model, or of the
+/// model the last step started from when FitOptions::final_loglik is false (loglik_of says which).
 struct FitReport {
   int iterations = 0;
   bool converged = false;
   StopReason stop = StopReason::MaxIterations;
   double loglik = 0.0;
+  LogLikOf loglik_of = LogLikOf::ReturnedModel;
   std::vector<double> loglik_trace;
   double reg = 0.0;
   std::string message;
@@ -68,11 +85,34 @@ struct FitResult {
   FitReport report;
 };
 
+/// The EM's buffers: per thread, one block of samples' log-densities and the moment sums of every
+/// component in every frame, sized by K, P, D and the thread count, never by N. em() makes one
+/// per call; a caller that fits repeatedly (a server, the incremental techniques) may keep one and
+/// pass it, so that repeated calls do not allocate. Not to be shared by two calls at once.
+class EmWorkspace {
+ public:
+  EmWorkspace();
+  ~EmWorkspace();
+  EmWorkspace(EmWorkspace&&) noexcept;
+  EmWorkspace& operator=(EmWorkspace&&) noexcept;
+  struct Impl;
+  Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 /// Tensor EM from `initial` (paper §3; pbdlib EM_tensorGMM), computed in the log domain:
 /// E-step h[n,i] ∝ pi_i prod_j N(X_j[n] | mu(j,i), sigma(j,i)); M-step priors, weighted means and
 /// covariances per frame + reg·I. Stop rule of the reference: after step n > min_iter, stop when
 /// LL(n) - LL(n-1) < tol (a decrease also stops) or n == max_iter - 1.
+/// One pass over the data per iteration: per block of samples, the responsibilities (log domain)
+/// feed the zeroth, first and second moments of every component in every frame directly (no
+/// N × K matrix), the scatter summed about the current means and corrected.
 FitResult em(const LocalData& data, const Model& initial, const FitOptions& options);
+/// The same with the caller's workspace (reused: no allocation when the sizes are unchanged).
+FitResult em(const LocalData& data, const Model& initial, const FitOptions& options,
+             EmWorkspace& workspace);
 
 /// Validates the demonstrations, builds the local data, initialises and runs the EM.
 FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options);
