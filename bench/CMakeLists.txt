@@ -8,3 +8,7 @@ add_executable(bench_incremental bench_incremental.cpp)
 target_link_libraries(bench_incremental PRIVATE tpgmm benchmark::benchmark)
 target_include_directories(bench_incremental PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 tpgmm_warnings(bench_incremental)
+
+add_executable(em_peak_memory em_peak_memory.cpp)
+target_link_libraries(em_peak_memory PRIVATE tpgmm)
+tpgmm_warnings(em_peak_memory)
