@@ -7,6 +7,7 @@
 
 #include <random>
 
+#include "plain_gmm.hpp"
 #include "tpgmm/fit.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
@@ -122,27 +123,9 @@ BENCHMARK(BM_EmIteration_N1e5_K10_P3_D3)
     ->ArgName("final_loglik")
     ->Unit(benchmark::kMillisecond);
 
-// A plain GMM in three variables (P = 1, D = 2): four Gaussian clusters, N = 1e6.
+// The plain GMM at N = 1e6, made once.
 const tpgmm::LocalData& plain_gmm_1e6() {
-  static const tpgmm::LocalData data = [] {
-    const Eigen::Index N = 1000000;
-    std::mt19937_64 rng(11);
-    std::normal_distribution<double> g(0.0, 1.0);
-    tpgmm::LocalData d;
-    d.P = 1;
-    d.D = 2;
-    d.N = N;
-    d.t = Eigen::VectorXd::LinSpaced(N, 0.0, 1.0);
-    Eigen::MatrixXd X(N, 3);
-    for (Eigen::Index n = 0; n < N; ++n) {
-      const double c = static_cast<double>(n % 4);
-      X(n, 0) = c + 0.3 * g(rng);
-      X(n, 1) = 2.0 * std::sin(c) + 0.5 * g(rng);
-      X(n, 2) = -c + 0.4 * g(rng) + 0.2 * X(n, 0);
-    }
-    d.X.push_back(std::move(X));
-    return d;
-  }();
+  static const tpgmm::LocalData data = tpgmm::bench::plain_gmm(1000000);
   return data;
 }
 
