@@ -205,7 +205,22 @@ json add_report_json(const AddReport& r) {
             {"summary", r.summary},
             {"message", r.message},
             {"em", em_report_json(r.em)},
-            {"eq13", nullptr}};
+            {"eq13", nullptr},
+            {"grow", nullptr}};
+  if (r.grow) {
+    json candidates = json::array();
+    for (const auto& c : r.grow->candidates) {
+      candidates.push_back({{"K", c.K},
+                            {"loglik", c.loglik},
+                            {"parameters", c.parameters},
+                            {"bic", c.bic},
+                            {"failed", c.failed}});
+    }
+    j["grow"] = {{"K_before", r.grow->K_before},
+                 {"K_after", r.grow->K_after},
+                 {"samples", r.grow->samples},
+                 {"candidates", candidates}};
+  }
   if (r.eq13) {
     j["eq13"] = {{"optimizer", r.eq13->optimizer},
                  {"before", r.eq13->before},

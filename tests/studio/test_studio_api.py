@@ -282,6 +282,22 @@ def test_add_equals_the_tool(server, learned, drawn, method):
     assert a["skill"]["history"][-1]["op"] == tool["history"][-1]["op"]
 
 
+def test_add_with_grow_reports_its_bic_table(server, learned, drawn):
+    # model addition with grow: the report's BIC table covers K = 4 .. K_after at least and the
+    # kept K is the lowest BIC among the fitted candidates; the skill has that many components.
+    status, a = post(server, "add", {"skill": learned["skill"], "method": "addition",
+                                     "demonstrations": demos_file([drawn[6]["demonstration"]]),
+                                     "options": {"grow": True}})
+    assert status == 200, a
+    g = a["report"]["grow"]
+    assert g["K_before"] == 4
+    fitted = [c for c in g["candidates"] if not c["failed"]]
+    assert min(fitted, key=lambda c: c["bic"])["K"] == g["K_after"]
+    assert len(a["skill"]["model"]["priors"]) == g["K_after"]
+    status, r = post(server, "reproduce", {"skill": a["skill"], "markers": drawn[6]["markers"]})
+    assert status == 200 and len(r["products"]) == g["K_after"]
+
+
 def test_batch_equals_a_fit_on_all(server, learned, drawn):
     every = demos_file(learned["demos"]["demos"] + [drawn[5]["demonstration"]])
     status, a = post(server, "batch", {"skill": learned["skill"], "demonstrations": every})
