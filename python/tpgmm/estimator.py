@@ -348,6 +348,11 @@ class TaskParameterizedGMM:
         Added to the initial covariances.
     kmeans_max_iter : int, default 100
         Lloyd iterations of the k-means init.
+    threads : int, default 1
+        Threads of the EM's pass over the data (``tpgmm.fit``'s ``threads``, the tool's
+        ``--threads``; scikit-learn calls it ``n_jobs``). The result is deterministic for a given
+        count; different counts agree to rounding (sums reduced in another order). Used by
+        :meth:`fit`; the incremental techniques run their own EM on one thread.
 
     The defaults are those of :func:`tpgmm.fit` and the ``tpgmm fit`` tool, so
     ``TaskParameterizedGMM(n_components=3).fit(demos)`` is ``tpgmm.fit(demos, K=3)`` bit for bit.
@@ -378,7 +383,7 @@ class TaskParameterizedGMM:
     def __init__(self, n_components: int = 4, reg_covar: float = 1e-4, max_iter: int = 100,
                  tol: float = 1e-5, init: str = "time", *, min_iter: int = 5,
                  random_state: Optional[int] = None, close_last_bin: bool = True,
-                 init_reg: float = 1e-4, kmeans_max_iter: int = 100):
+                 init_reg: float = 1e-4, kmeans_max_iter: int = 100, threads: int = 1):
         self.n_components = n_components
         self.reg_covar = reg_covar
         self.max_iter = max_iter
@@ -389,6 +394,7 @@ class TaskParameterizedGMM:
         self.close_last_bin = close_last_bin
         self.init_reg = init_reg
         self.kmeans_max_iter = kmeans_max_iter
+        self.threads = threads
 
     # ---- scikit-learn's parameter protocol --------------------------------------------------
 
@@ -485,6 +491,10 @@ class TaskParameterizedGMM:
         demos: a list of Demonstration / dicts / (t, y, frames) tuples, or a path (see the
         class docstring); all with the same D and P. Refitting replaces everything fitted."""
         options = self._em_options("fit")
+        t = self.threads
+        if isinstance(t, bool) or not isinstance(t, numbers.Integral) or t < 1:
+            raise InvalidInput(f"fit: threads must be an integer >= 1, got {t!r}")
+        options["threads"] = int(t)
         k = self.n_components
         if isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 1:
             raise InvalidInput(f"fit: n_components must be an integer >= 1, got {k!r}")
