@@ -26,11 +26,11 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "tpgmm 0.1.0");
 
   using namespace tpgmm::cli;
-  const std::vector<Command> commands = {
-      add_fit_command(app),        add_add_command(app),  add_reproduce_command(app),
-      add_evaluate_command(app),   add_info_command(app), add_generate_command(app),
-      add_experiment_command(app), add_plot_command(app), add_import_command(app),
-      add_studio_command(app)};
+  const std::vector<Command> commands = {add_fit_command(app),        add_add_command(app),
+                                         add_reproduce_command(app),  add_evaluate_command(app),
+                                         add_info_command(app),       add_generate_command(app),
+                                         add_experiment_command(app), add_plot_command(app),
+                                         add_import_command(app),     add_studio_command(app)};
 
   try {
     app.parse(argc, argv);

@@ -497,8 +497,8 @@ void init_core(py::module_& m) {
       [](const std::vector<Demonstration>& demos, Eigen::Index K, double reg,
          const std::string& init, int min_iter, int max_iter, double tol, double init_reg,
          bool close_last_bin, std::uint64_t seed, int kmeans_max_iter, int threads) {
-        FitOptions o = fit_options(K, reg, init, min_iter, max_iter, tol, init_reg,
-                                   close_last_bin, seed, kmeans_max_iter);
+        FitOptions o = fit_options(K, reg, init, min_iter, max_iter, tol, init_reg, close_last_bin,
+                                   seed, kmeans_max_iter);
         o.threads = threads;
         o.validate();
         py::gil_scoped_release nogil;

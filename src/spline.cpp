@@ -54,15 +54,14 @@ Eigen::MatrixXd resample_spline(const Eigen::Ref<const Eigen::VectorXd>& s,
   Eigen::MatrixXd out(samples, D);
   Eigen::Index seg = 0;
   for (Eigen::Index k = 0; k < samples; ++k) {
-    const double x = k + 1 == samples
-                         ? s(n - 1)
-                         : s(0) + (s(n - 1) - s(0)) * static_cast<double>(k) /
-                                      static_cast<double>(samples - 1);
+    const double x = k + 1 == samples ? s(n - 1)
+                                      : s(0) + (s(n - 1) - s(0)) * static_cast<double>(k) /
+                                                   static_cast<double>(samples - 1);
     while (seg + 2 < n && x > s(seg + 1)) ++seg;
     const double a = (s(seg + 1) - x) / h(seg), b = (x - s(seg)) / h(seg);
-    out.row(k) = a * points.row(seg) + b * points.row(seg + 1) +
-                 ((a * a * a - a) * M.row(seg) + (b * b * b - b) * M.row(seg + 1)) *
-                     (h(seg) * h(seg) / 6.0);
+    out.row(k) =
+        a * points.row(seg) + b * points.row(seg + 1) +
+        ((a * a * a - a) * M.row(seg) + (b * b * b - b) * M.row(seg + 1)) * (h(seg) * h(seg) / 6.0);
   }
   return out;
 }
