@@ -44,8 +44,7 @@ void send(httplib::Response& res, const studio::Answer& a) {
 }
 
 bool is_loopback(const std::string& host) {
-  return host == "127.0.0.1" || host == "localhost" || host == "::1" ||
-         host.rfind("127.", 0) == 0;
+  return host == "127.0.0.1" || host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
 }
 
 // Plain names only: no separators, no "..", no hidden files; served only when the path is a
@@ -88,6 +87,13 @@ bool json_file_name(const std::string& name) {
   return plain_name(name) && name.size() > 5 && name.compare(name.size() - 5, 5, ".json") == 0;
 }
 
+studio::Answer bad_name(const std::string& name) {
+  return studio::error_answer(400,
+                              "file names are plain names ending in .json (letters, digits, "
+                              "'.', '_', '-'), got \"" +
+                                  name + "\"");
+}
+
 studio::Answer list_files(const fs::path& dir) {
   json files = json::array();
   std::vector<fs::path> paths;
@@ -113,8 +119,7 @@ studio::Answer list_files(const fs::path& dir) {
 
 studio::Answer get_file(const fs::path& dir, const std::string& name) {
   if (!json_file_name(name)) {
-    return studio::error_answer(400, "file names are plain names ending in .json (letters, "
-                                     "digits, '.', '_', '-'), got \"" + name + "\"");
+    return bad_name(name);
   }
   const fs::path p = dir / name;
   if (!regular_file_here(p)) return studio::error_answer(404, "no file " + name + " in --dir");
@@ -124,8 +129,7 @@ studio::Answer get_file(const fs::path& dir, const std::string& name) {
 studio::Answer put_file(const fs::path& dir, const std::string& name, const std::string& body,
                         bool overwrite) {
   if (!json_file_name(name)) {
-    return studio::error_answer(400, "file names are plain names ending in .json (letters, "
-                                     "digits, '.', '_', '-'), got \"" + name + "\"");
+    return bad_name(name);
   }
   // Only what the tool reads is written: the body is read by the library's own reader.
   json j;
@@ -159,8 +163,9 @@ studio::Answer put_file(const fs::path& dir, const std::string& name, const std:
 int run_studio(const StudioArgs& a) {
   const fs::path root = find_resource("studio");
   if (root.empty() || !regular_file_here(root / "index.html")) {
-    throw std::runtime_error("the studio's page (studio/index.html) was found neither beside "
-                             "this build nor in <prefix>/share/tpgmm/studio");
+    throw std::runtime_error(
+        "the studio's page (studio/index.html) was found neither beside "
+        "this build nor in <prefix>/share/tpgmm/studio");
   }
   fs::path dir;
   if (!a.dir.empty()) {
@@ -191,8 +196,8 @@ int run_studio(const StudioArgs& a) {
     setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
   });
   server.set_keep_alive_timeout(1);
-  server.set_error_handler(httplib::Server::HandlerWithResponse(
-      [&](const httplib::Request& req, httplib::Response& res) {
+  server.set_error_handler(httplib::Server::HandlerWithResponse([&](const httplib::Request& req,
+                                                                    httplib::Response& res) {
     if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
     std::string message = "error " + std::to_string(res.status);
     if (res.status == 404) message = "no route " + req.method + " " + req.path;
@@ -273,8 +278,8 @@ int run_studio(const StudioArgs& a) {
                              why + (a.port != 0 ? " (--port 0 picks a free port)" : ""));
   }
   const bool v6 = a.host.find(':') != std::string::npos;
-  std::cout << "tpgmm studio: http://" << (v6 ? "[" + a.host + "]" : a.host) << ":" << port
-            << "/" << std::endl;
+  std::cout << "tpgmm studio: http://" << (v6 ? "[" + a.host + "]" : a.host) << ":" << port << "/"
+            << std::endl;
   std::cerr << "tpgmm studio: serving " << root.string()
             << (dir.empty() ? "" : "; files in " + dir.string()) << "; Ctrl-C stops" << std::endl;
 
@@ -307,9 +312,10 @@ Command add_studio_command(CLI::App& app) {
       "studio",
       "Serve the teaching studio: draw demonstrations with the mouse, learn, move the task "
       "parameters, add demonstrations by each technique (docs/STUDIO.md)");
-  studio->add_option("--host", a->host,
-                     "address to listen on (not loopback: anyone who reaches it can use the "
-                     "studio, which has no authentication)")
+  studio
+      ->add_option("--host", a->host,
+                   "address to listen on (not loopback: anyone who reaches it can use the "
+                   "studio, which has no authentication)")
       ->capture_default_str();
   studio->add_option("--port", a->port, "port to listen on; 0 picks a free one (printed)")
       ->capture_default_str()

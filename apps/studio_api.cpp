@@ -1,5 +1,6 @@
 #include "studio_api.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -58,9 +59,9 @@ const json& field(const json& body, const char* name) {
 int integer_field(const json& body, const char* name, int fallback, int lo, int hi) {
   const auto it = body.find(name);
   if (it == body.end() || it->is_null()) return fallback;
-  const bool integral = it->is_number_integer() ||
-                        (it->is_number_float() && std::isfinite(it->get<double>()) &&
-                         std::floor(it->get<double>()) == it->get<double>());
+  const bool integral =
+      it->is_number_integer() || (it->is_number_float() && std::isfinite(it->get<double>()) &&
+                                  std::floor(it->get<double>()) == it->get<double>());
   if (!integral || it->get<double>() < lo || it->get<double>() > hi) {
     throw InvalidInput(std::string("request: \"") + name + "\" must be an integer in [" +
                        std::to_string(lo) + ", " + std::to_string(hi) + "], got " + it->dump());
@@ -126,9 +127,11 @@ std::vector<Frame> frames_field(const json& body, const Model& model) {
   std::vector<Frame> frames;
   if (body.contains("markers")) {
     if (model.dim() != 2 || model.frames() != 3) {
-      throw InvalidInput("request: markers are the sweeping task's (dim 2, 3 frames); this skill "
-                         "has dim " + std::to_string(model.dim()) + " and " +
-                         std::to_string(model.frames()) + " frames: give \"frames\" instead");
+      throw InvalidInput(
+          "request: markers are the sweeping task's (dim 2, 3 frames); this skill "
+          "has dim " +
+          std::to_string(model.dim()) + " and " + std::to_string(model.frames()) +
+          " frames: give \"frames\" instead");
     }
     frames = marker_frames(body["markers"]);
   } else {
@@ -164,8 +167,6 @@ json matrix_json(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vector_json(m.row(r).transpose()));
   return rows;
 }
-
-json frame_json(const Frame& f) { return {{"A", matrix_json(f.A)}, {"b", vector_json(f.b)}}; }
 
 json option_value_json(const OptionValue& v) {
   return std::visit([](const auto& x) { return json(x); }, v);
@@ -359,7 +360,8 @@ Answer Api::demonstration(const std::string& text) const {
   const int T = integer_field(body, "samples", 200, 10, limits_.samples_max);
   const Eigen::Vector2d object = point(field(body, "object"), "object");
   const json& stroke = field(body, "stroke");
-  if (!stroke.is_array()) throw InvalidInput("request: \"stroke\" must be a list of [time_ms, x, y]");
+  if (!stroke.is_array())
+    throw InvalidInput("request: \"stroke\" must be a list of [time_ms, x, y]");
   if (stroke.size() > static_cast<std::size_t>(limits_.stroke_points_max)) {
     throw InvalidInput("request: the stroke has " + std::to_string(stroke.size()) +
                        " points, more than the limit of " +
@@ -392,8 +394,10 @@ Answer Api::demonstration(const std::string& text) const {
   while (last > first + 1 && xy[last - 1] == xy[last - 2]) --last;
   const auto n = static_cast<Eigen::Index>(last - first);
   if (n < 4) {
-    throw InvalidInput("request: a stroke needs at least 4 points at distinct times while moving, "
-                       "got " + std::to_string(n));
+    throw InvalidInput(
+        "request: a stroke needs at least 4 points at distinct times while moving, "
+        "got " +
+        std::to_string(n));
   }
   Eigen::VectorXd s(n);
   Eigen::MatrixXd points(n, 2);
@@ -423,13 +427,13 @@ Answer Api::demonstration(const std::string& text) const {
     const Eigen::RowVector2d v = d.y.row(to) - d.y.row(from);
     return std::atan2(v.y(), v.x());
   };
-  const json j = {{"demonstration", file["demos"][0]},
-                  {"markers",
-                   {{"start", {{"at", vector_json(d.y.row(0).transpose())}, {"angle", angle(0, 3)}}},
-                    {"object", {{"at", vector_json(object)}}},
-                    {"dustpan",
-                     {{"at", vector_json(d.y.row(T - 1).transpose())},
-                      {"angle", angle(T - 1, T - 4)}}}}}};
+  const json j = {
+      {"demonstration", file["demos"][0]},
+      {"markers",
+       {{"start", {{"at", vector_json(d.y.row(0).transpose())}, {"angle", angle(0, 3)}}},
+        {"object", {{"at", vector_json(object)}}},
+        {"dustpan",
+         {{"at", vector_json(d.y.row(T - 1).transpose())}, {"angle", angle(T - 1, T - 4)}}}}}};
   return {200, j.dump()};
 }
 
@@ -460,7 +464,7 @@ Answer Api::reproduce(const std::string& text) const {
   const Trajectory traj = tpgmm::reproduce(skill.model, tracks, t, o);
   const auto products = product_of_gaussians(skill.model, frames);
   const Eigen::Index D = skill.model.dim();
-  json sigma = json::array(), prods = json::array(), fr = json::array();
+  json sigma = json::array(), prods = json::array();
   for (const auto& s : traj.sigma) sigma.push_back(matrix_json(s));
   for (std::size_t i = 0; i < products.size(); ++i) {
     const auto& g = products[i];
@@ -469,10 +473,12 @@ Answer Api::reproduce(const std::string& text) const {
                      {"mu", vector_json(g.mu.tail(D))},
                      {"sigma", matrix_json(g.sigma.bottomRightCorner(D, D))}});
   }
-  for (const auto& f : frames) fr.push_back(frame_json(f));
-  const json j = {{"t", vector_json(t)},     {"mean", matrix_json(traj.mean)},
-                  {"sigma", sigma},          {"products", prods},
-                  {"frames", fr},            {"ms", ms_since(t0)}};
+  const json j = {{"t", vector_json(t)},
+                  {"mean", matrix_json(traj.mean)},
+                  {"sigma", sigma},
+                  {"products", prods},
+                  {"frames", json::parse(frames_to_json(tracks))},
+                  {"ms", ms_since(t0)}};
   return {200, j.dump()};
 }
 
