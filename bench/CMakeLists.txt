@@ -12,3 +12,21 @@ tpgmm_warnings(bench_incremental)
 add_executable(em_peak_memory em_peak_memory.cpp)
 target_link_libraries(em_peak_memory PRIVATE tpgmm)
 tpgmm_warnings(em_peak_memory)
+
+# tpgmm's EM against Armadillo's gmm_full in one process (issue 13): optional, since Armadillo is
+# only a benchmark's dependency (Debian libarmadillo-dev, installed by scripts/setup.sh). OpenMP
+# lets gmm_full use 2 threads for the 2-thread row; without it that row is skipped.
+find_package(Armadillo QUIET)
+if(ARMADILLO_FOUND)
+  add_executable(bench_vs_armadillo bench_vs_armadillo.cpp)
+  target_include_directories(bench_vs_armadillo SYSTEM PRIVATE ${ARMADILLO_INCLUDE_DIRS})
+  target_link_libraries(bench_vs_armadillo PRIVATE tpgmm ${ARMADILLO_LIBRARIES})
+  find_package(OpenMP QUIET COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(bench_vs_armadillo PRIVATE OpenMP::OpenMP_CXX)
+  endif()
+  tpgmm_warnings(bench_vs_armadillo)
+else()
+  message(STATUS "Armadillo not found: bench_vs_armadillo (tpgmm's EM against gmm_full) is not "
+                 "built; install libarmadillo-dev (scripts/setup.sh) to build it")
+endif()

@@ -15,6 +15,7 @@ packages=(
   python3-setuptools python3-wheel python3-venv  # pip install . (pyproject.toml, setup.py)
   clang libclang-rt-14-dev
   libcpp-httplib-dev chromium  # tpgmm studio and its browser tests (tests/browser)
+  libarmadillo-dev  # bench/bench_vs_armadillo: the EM against Armadillo's gmm_full (issue 13)
 )
 # Node.js and npm for the browser tests: the machine's own when it has them (nodesource), else
 # Debian's.
