@@ -1,6 +1,7 @@
 #include "tpgmm/reproduce.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <cmath>
 #include <numbers>
 
@@ -152,7 +153,11 @@ ProductWorkspace::ProductWorkspace(Eigen::Index var)
 void ProductWorkspace::compute(const Model& model, Eigen::Index i,
                                const std::vector<Eigen::MatrixXd>& Ab,
                                const std::vector<Eigen::VectorXd>& bb, Eigen::VectorXd& mu,
-                               Eigen::MatrixXd& sigma) {
+                               Eigen::MatrixXd& sigma, ProductParts* parts) {
+  if (parts != nullptr && parts->precision.size() != Ab.size()) {
+    parts->precision.assign(Ab.size(), I_);
+    parts->mean.assign(Ab.size(), mu_g_);
+  }
   precision_.setZero();
   eta_.setZero();
   for (std::size_t j = 0; j < Ab.size(); ++j) {
@@ -171,7 +176,12 @@ void ProductWorkspace::compute(const Model& model, Eigen::Index i,
     llt_.solveInPlace(inv_);
     precision_ += inv_;
     eta_.noalias() += inv_ * mu_g_;
+    if (parts != nullptr) {
+      parts->precision[j] = inv_;
+      parts->mean[j] = mu_g_;
+    }
   }
+  if (parts != nullptr) parts->eta = eta_;
   // eq. 2: Sigma = (sum_j Sigma_j^{-1})^{-1}, mu = Sigma sum_j Sigma_j^{-1} mu_j.
   tmp_ = 0.5 * (precision_ + precision_.transpose());
   llt_.compute(tmp_);
@@ -186,11 +196,16 @@ void ProductWorkspace::compute(const Model& model, Eigen::Index i,
 }
 
 ConstantFramesMean::ConstantFramesMean(const std::vector<Frame>& frames,
-                                       const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::Index K)
+                                       const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::Index K,
+                                       bool keep_parts)
     : K_(K),
       D_(frames.front().A.rows()),
       var_(D_ + 1),
       T_(t.size()),
+      keep_parts_(keep_parts),
+      mu_k_(keep_parts ? idx(K) : 0, Eigen::VectorXd(var_)),
+      sigma_k_(keep_parts ? idx(K) : 0, Eigen::MatrixXd(var_, var_)),
+      parts_(keep_parts ? idx(K) : 0),
       t_(t),
       product_(var_),
       sigma_p_(var_, var_),
@@ -213,10 +228,12 @@ ConstantFramesMean::ConstantFramesMean(const std::vector<Frame>& frames,
 
 const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
   for (Eigen::Index i = 0; i < K_; ++i) {
-    product_.compute(model, i, Ab_, bb_, mu_p_, sigma_p_);
+    Eigen::VectorXd& mu = keep_parts_ ? mu_k_[idx(i)] : mu_p_;
+    Eigen::MatrixXd& sigma = keep_parts_ ? sigma_k_[idx(i)] : sigma_p_;
+    product_.compute(model, i, Ab_, bb_, mu, sigma, keep_parts_ ? &parts_[idx(i)] : nullptr);
     // GMR on time: the component's weight as a function of t and its conditional mean.
-    condition_on_time(mu_p_, sigma_p_, model.priors()[i], i, log_norm_, mu_t_, inv_var_t_, mu_y_,
-                      gain_, cond_cov_[static_cast<std::size_t>(i)]);
+    condition_on_time(mu, sigma, model.priors()[i], i, log_norm_, mu_t_, inv_var_t_, mu_y_, gain_,
+                      cond_cov_[idx(i)]);
   }
   for (Eigen::Index i = 0; i < K_; ++i) {
     w_.col(i).array() = log_norm_[i] - 0.5 * inv_var_t_[i] * (t_.array() - mu_t_[i]).square();
@@ -267,6 +284,269 @@ void ConstantFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
   }
 }
 
+bool constant_in_value(const FrameTrack& track) {
+  for (const Frame& f : track.samples) {
+    if (!(f == track.samples.front())) return false;
+  }
+  return true;
+}
+
+std::optional<TaskParameters> collapse_constant(const TaskParameters& frames) {
+  bool change = false;
+  for (const auto& track : frames)
+    change = change || (!track.is_constant() && constant_in_value(track));
+  if (!change) return std::nullopt;
+  TaskParameters out;
+  for (const auto& track : frames) {
+    out.push_back(constant_in_value(track) ? FrameTrack(track.samples.front()) : track);
+  }
+  return out;
+}
+
+VaryingFramesMean::VaryingFramesMean(const TaskParameters& frames,
+                                     const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::Index K)
+    : K_(K),
+      D_(frames.front().samples.front().A.rows()),
+      n_(D_ + 1),
+      ns_(n_ * (n_ + 1) / 2),
+      T_(t.size()),
+      P_(static_cast<Eigen::Index>(frames.size())),
+      t_(t),
+      M_(Eigen::MatrixXd::Zero(T_ * ns_, P_ * n_ * n_)),
+      N_(Eigen::MatrixXd::Zero(T_ * n_, P_ * (n_ + n_ * n_))),
+      Lc_(P_ * (n_ + n_ * n_), K),
+      lambda_(static_cast<std::size_t>(P_ * K), Eigen::MatrixXd(n_, n_)),
+      lam_(T_ * ns_, K),
+      L_(T_ * ns_, K),
+      eta_(T_ * n_, K),
+      s0_(T_ * n_, K),
+      mup_(T_ * n_, K),
+      w_(T_, K),
+      mean_(T_, D_),
+      dh_(T_, K),
+      r1_(T_ * n_, K),
+      r2_(T_ * n_, K),
+      dlam_(T_ * ns_, K),
+      dLc_(P_ * (n_ + n_ * n_), K),
+      acc_(T_),
+      mx_(T_),
+      total_(T_),
+      dt_(T_),
+      llt_(n_),
+      I_(Eigen::MatrixXd::Identity(n_, n_)) {
+  const Eigen::Index nn = n_ * n_;
+  Eigen::MatrixXd B = Eigen::MatrixXd::Zero(n_, n_);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n_);
+  B(0, 0) = 1.0;  // time is not transformed
+  for (Eigen::Index j = 0; j < P_; ++j) {
+    const FrameTrack& track = frames[static_cast<std::size_t>(j)];
+    for (Eigen::Index k = 0; k < T_; ++k) {
+      const Frame& f = track.at(k);
+      B.bottomRightCorner(D_, D_) = f.A.partialPivLu().inverse();
+      u.tail(D_).noalias() = B.bottomRightCorner(D_, D_) * f.b;
+      // Lambda(a, b) = sum_cd B(c, a) B(d, b) Sigma^{-1}(c, d).
+      for (Eigen::Index a = 0; a < n_; ++a)
+        for (Eigen::Index b = 0; b <= a; ++b)
+          for (Eigen::Index c = 0; c < n_; ++c)
+            for (Eigen::Index d = 0; d < n_; ++d)
+              M_(q(a, b) * T_ + k, j * nn + c * n_ + d) = B(c, a) * B(d, b);
+      // eta(a) = sum_c B(c, a) (Sigma^{-1} mu)(c) + sum_cd B(c, a) u(d) Sigma^{-1}(c, d).
+      const Eigen::Index col = j * (n_ + nn);
+      for (Eigen::Index a = 0; a < n_; ++a)
+        for (Eigen::Index c = 0; c < n_; ++c) {
+          N_(a * T_ + k, col + c) = B(c, a);
+          for (Eigen::Index d = 0; d < n_; ++d)
+            N_(a * T_ + k, col + n_ + c * n_ + d) = B(c, a) * u(d);
+        }
+    }
+  }
+}
+
+void VaryingFramesMean::solve(Eigen::Index l, Eigen::MatrixXd& x) {
+  // Lambda = L L^T: forward substitution, then backward, every sample at once.
+  for (Eigen::Index a = 0; a < n_; ++a) {
+    for (Eigen::Index c = 0; c < a; ++c)
+      seg(x, l, a, T_) -= seg(L_, l, q(a, c), T_) * seg(x, l, c, T_);
+    seg(x, l, a, T_) /= seg(L_, l, q(a, a), T_);
+  }
+  for (Eigen::Index a = n_ - 1; a >= 0; --a) {
+    for (Eigen::Index c = a + 1; c < n_; ++c)
+      seg(x, l, a, T_) -= seg(L_, l, q(c, a), T_) * seg(x, l, c, T_);
+    seg(x, l, a, T_) /= seg(L_, l, q(a, a), T_);
+  }
+}
+
+const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
+  const Eigen::Index nn = n_ * n_;
+  for (Eigen::Index j = 0; j < P_; ++j) {
+    for (Eigen::Index l = 0; l < K_; ++l) {
+      llt_.compute(model.sigma(j, l));
+      if (llt_.info() != Eigen::Success) {
+        throw NumericalError("product of Gaussians: component " + std::to_string(l + 1) +
+                             " in frame " + std::to_string(j + 1) + " is not positive definite");
+      }
+      Eigen::MatrixXd& lam = lambda_[static_cast<std::size_t>(j * K_ + l)];
+      lam = I_;
+      llt_.solveInPlace(lam);
+      const Eigen::Index col = j * (n_ + nn);
+      Lc_.col(l).segment(col, n_).noalias() = lam * model.mu(j, l);
+      for (Eigen::Index c = 0; c < n_; ++c)
+        for (Eigen::Index d = 0; d < n_; ++d) Lc_(col + n_ + c * n_ + d, l) = lam(c, d);
+    }
+  }
+  // Eq. 2 at every sample, in information form: two products with the frames' coefficients.
+  for (Eigen::Index j = 0; j < P_; ++j) {
+    const auto Lam = M_.middleCols(j * nn, nn) * Lc_.middleRows(j * (n_ + nn) + n_, nn);
+    if (j == 0)
+      lam_.noalias() = Lam;
+    else
+      lam_.noalias() += Lam;
+  }
+  eta_.noalias() = N_ * Lc_;
+  for (Eigen::Index l = 0; l < K_; ++l) {
+    // Cholesky factor of Lambda_kl, entry by entry over all samples.
+    for (Eigen::Index a = 0; a < n_; ++a) {
+      for (Eigen::Index b = 0; b <= a; ++b) {
+        acc_ = seg(lam_, l, q(a, b), T_);
+        for (Eigen::Index c = 0; c < b; ++c)
+          acc_ -= seg(L_, l, q(a, c), T_) * seg(L_, l, q(b, c), T_);
+        if (a == b) {
+          if (!(acc_ > 0.0).all()) {
+            throw NumericalError("product of Gaussians: precision of component " +
+                                 std::to_string(l + 1) + " is not positive definite");
+          }
+          seg(L_, l, q(a, a), T_) = acc_.sqrt();
+        } else {
+          seg(L_, l, q(a, b), T_) = acc_ / seg(L_, l, q(b, b), T_);
+        }
+      }
+    }
+    // Sigma_p e_0 and mu_p = Sigma_p eta: what GMR on time needs of the product.
+    s0_.col(l).setZero();
+    s0_.col(l).head(T_).setOnes();
+    solve(l, s0_);
+    mup_.col(l) = eta_.col(l);
+    solve(l, mup_);
+    // GMR's conditioning on time (as condition_on_time): the log-weight of component l.
+    const auto var_t = seg(s0_, l, 0, T_);
+    w_.col(l).array() = std::log(model.priors()[l]) - 0.5 * (2.0 * std::numbers::pi * var_t).log() -
+                        0.5 * (t_.array() - seg(mup_, l, 0, T_)).square() / var_t;
+  }
+  mx_ = w_.rowwise().maxCoeff().array();
+  total_.setZero();
+  for (Eigen::Index l = 0; l < K_; ++l) {
+    w_.col(l).array() = (w_.col(l).array() - mx_).exp();
+    total_ += w_.col(l).array();
+  }
+  mean_.setZero();
+  for (Eigen::Index l = 0; l < K_; ++l) {
+    w_.col(l).array() /= total_;
+    dt_ = t_.array() - seg(mup_, l, 0, T_);
+    const auto var_t = seg(s0_, l, 0, T_);
+    for (Eigen::Index d = 0; d < D_; ++d) {
+      // h_l (mu_y + Sigma_yt / Sigma_tt (t - mu_t)).
+      mean_.col(d).array() +=
+          w_.col(l).array() * (seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) / var_t * dt_);
+    }
+  }
+  return mean_;
+}
+
+void VaryingFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
+  sigma.resize(static_cast<std::size_t>(T_));
+  for (auto& s : sigma) s.setZero(D_, D_);
+  Eigen::MatrixXd dm(T_, D_);
+  for (Eigen::Index l = 0; l < K_; ++l) {
+    const auto var_t = seg(s0_, l, 0, T_);
+    dt_ = t_.array() - seg(mup_, l, 0, T_);
+    for (Eigen::Index d = 0; d < D_; ++d)
+      dm.col(d).array() =
+          seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) / var_t * dt_ - mean_.col(d).array();
+    for (Eigen::Index a = 0; a < D_; ++a) {
+      // Column 1 + a of Sigma_p: Lambda^{-1} e_{1+a}.
+      r1_.col(l).setZero();
+      r1_.col(l).segment((1 + a) * T_, T_).setOnes();
+      solve(l, r1_);
+      for (Eigen::Index b = 0; b <= a; ++b) {
+        // h (Sigma_yy - Sigma_yt Sigma_ty / Sigma_tt + (m_l - m)(m_l - m)^T).
+        acc_ = w_.col(l).array() *
+               (seg(r1_, l, 1 + b, T_) - seg(s0_, l, 1 + a, T_) * seg(s0_, l, 1 + b, T_) / var_t +
+                dm.col(a).array() * dm.col(b).array());
+        for (Eigen::Index k = 0; k < T_; ++k) sigma[static_cast<std::size_t>(k)](a, b) += acc_[k];
+      }
+    }
+  }
+  for (auto& s : sigma) s.triangularView<Eigen::StrictlyUpper>() = s.transpose();
+}
+
+void VaryingFramesMean::backward(const Model& model, const Eigen::MatrixXd& dmean,
+                                 std::vector<Eigen::VectorXd>& dmu,
+                                 std::vector<Eigen::MatrixXd>& dsig, Eigen::VectorXd& dprior) {
+  const Eigen::Index nn = n_ * n_;
+  // Through GMR: mean = sum_l h_l (mu_y,l + g_l dt_l), h the softmax of the log-weights.
+  for (Eigen::Index l = 0; l < K_; ++l) {
+    dt_ = t_.array() - seg(mup_, l, 0, T_);
+    dh_.col(l).setZero();
+    for (Eigen::Index d = 0; d < D_; ++d)
+      dh_.col(l).array() +=
+          dmean.col(d).array() *
+          (seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) / seg(s0_, l, 0, T_) * dt_);
+  }
+  mx_ = (w_.array() * dh_.array()).rowwise().sum();  // sum_l h_l dh_l
+  for (Eigen::Index l = 0; l < K_; ++l) {
+    const auto var_t = seg(s0_, l, 0, T_);
+    const auto h = w_.col(l).array();
+    dt_ = t_.array() - seg(mup_, l, 0, T_);
+    total_ = h * (dh_.col(l).array() - mx_);  // d f / d log-weight (softmax)
+    dprior[l] += total_.sum() / model.priors()[l];
+    // r1 = d f / d (Sigma_p e_0) = [d sigma_tt; d g / sigma_tt], r2 = d f / d mu_p.
+    seg(r2_, l, 0, T_) = total_ * dt_ / var_t;
+    seg(r1_, l, 0, T_) = total_ * (-0.5 / var_t + 0.5 * dt_.square() / var_t.square());
+    for (Eigen::Index d = 0; d < D_; ++d) {
+      const auto g = seg(s0_, l, 1 + d, T_) / var_t;
+      acc_ = dmean.col(d).array() * h;  // d f / d mu_y
+      seg(r2_, l, 1 + d, T_) = acc_;
+      seg(r2_, l, 0, T_) -= acc_ * g;
+      acc_ *= dt_;  // d f / d g
+      seg(r1_, l, 0, T_) -= g * acc_ / var_t;
+      seg(r1_, l, 1 + d, T_) = acc_ / var_t;
+    }
+    // Sigma_p = Lambda^{-1}: d Lambda = -(Sigma_p r1) s0^T - (Sigma_p r2) mu_p^T,
+    // d eta = Sigma_p r2.
+    solve(l, r1_);
+    solve(l, r2_);
+    for (Eigen::Index a = 0; a < n_; ++a) {
+      for (Eigen::Index b = 0; b <= a; ++b) {
+        acc_ =
+            -(seg(r1_, l, a, T_) * seg(s0_, l, b, T_) + seg(r2_, l, a, T_) * seg(mup_, l, b, T_));
+        if (a != b)
+          acc_ -=
+              seg(r1_, l, b, T_) * seg(s0_, l, a, T_) + seg(r2_, l, b, T_) * seg(mup_, l, a, T_);
+        seg(dlam_, l, q(a, b), T_) = acc_;  // the stored (lower) entry carries both halves
+      }
+    }
+  }
+  // Through the two products to [Sigma^{-1} mu; vec Sigma^{-1}] of every frame and component.
+  dLc_.noalias() = N_.transpose() * r2_;
+  for (Eigen::Index j = 0; j < P_; ++j)
+    dLc_.middleRows(j * (n_ + nn) + n_, nn).noalias() +=
+        M_.middleCols(j * nn, nn).transpose() * dlam_;
+  Eigen::MatrixXd dL(n_, n_);
+  for (Eigen::Index j = 0; j < P_; ++j) {
+    for (Eigen::Index l = 0; l < K_; ++l) {
+      const auto jl = static_cast<std::size_t>(j * K_ + l);
+      const Eigen::MatrixXd& lam = lambda_[jl];
+      const Eigen::Index col = j * (n_ + nn);
+      const auto dv = dLc_.col(l).segment(col, n_);
+      for (Eigen::Index c = 0; c < n_; ++c)
+        for (Eigen::Index d = 0; d < n_; ++d) dL(c, d) = dLc_(col + n_ + c * n_ + d, l);
+      dL.noalias() += dv * model.mu(j, l).transpose();  // v = Sigma^{-1} mu
+      dmu[jl].noalias() += lam.transpose() * dv;
+      dsig[jl].noalias() -= lam.transpose() * dL * lam.transpose();  // Sigma^{-1}
+    }
+  }
+}
+
 }  // namespace detail
 
 Trajectory reproduce(const Model& model, const TaskParameters& frames,
@@ -278,8 +558,9 @@ Trajectory reproduce(const Model& model, const TaskParameters& frames,
   Trajectory out;
   out.t = t;
   if (options.covariance) out.sigma.assign(static_cast<std::size_t>(T), Eigen::MatrixXd(D, D));
+  // Tracks written per sample with equal values are constant frames (products once).
   bool all_constant = true;
-  for (const auto& f : frames) all_constant = all_constant && f.is_constant();
+  for (const auto& f : frames) all_constant = all_constant && detail::constant_in_value(f);
 
   std::vector<Frame> at(frames.size());
   if (all_constant) {
@@ -291,16 +572,10 @@ Trajectory reproduce(const Model& model, const TaskParameters& frames,
     if (options.covariance) gmr.covariance(out.sigma);
     return out;
   }
-  // Some frame moves: the products at every sample.
-  Eigen::MatrixXd mean_cols(D, T);  // one sample per column while filling
-  Reproducer r(model);
-  for (Eigen::Index k = 0; k < T; ++k) {
-    for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(k);
-    r.set_frames(at);
-    r.at(t[k], mean_cols.col(k),
-         options.covariance ? &out.sigma[static_cast<std::size_t>(k)] : nullptr);
-  }
-  out.mean = moving_average(mean_cols.transpose(), options.smooth);
+  // Some frame moves: the products at every sample, all samples in vectorised passes.
+  detail::VaryingFramesMean gmr(frames, t, model.components());
+  out.mean = moving_average(gmr(model), options.smooth);
+  if (options.covariance) gmr.covariance(out.sigma);
   return out;
 }
 

@@ -19,7 +19,7 @@ AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstrati
   return detail::drive(
       skill, new_demos, "direct", "direct update", MemoryNeed::SampleCount,
       [&] { options.validate(); },
-      [&] {
+      [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
         fo.validate();
         const Model& old = skill.model;

@@ -4,6 +4,7 @@
 
 #include <set>
 
+#include "../reproduce_detail.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/reproduce.hpp"
 
@@ -113,19 +114,41 @@ std::vector<Demonstration> replay(const Skill& skill, int smooth) {
   ro.smooth = smooth;
   ro.covariance = false;
   for (const auto& r : skill.memory.demos) {
-    out.push_back({r.name, r.t, reproduce(skill.model, r.frames, r.t, ro).mean, r.frames});
+    Demonstration d;
+    d.name = r.name;
+    d.t = r.t;
+    d.y = reproduce(skill.model, r.frames, r.t, ro).mean;
+    d.frames = r.frames;
+    out.push_back(std::move(d));
   }
   return out;
 }
 
-AddResult drive(const Skill& skill, const std::vector<Demonstration>& new_demos,
-                const std::string& method, const std::string& label, MemoryNeed needs,
-                const std::function<void()>& validate_options,
-                const std::function<Outcome()>& estimate) {
+AddResult drive(
+    const Skill& skill, const std::vector<Demonstration>& new_demos, const std::string& method,
+    const std::string& label, MemoryNeed needs, const std::function<void()>& validate_options,
+    const std::function<Outcome(const Skill&, const std::vector<Demonstration>&)>& estimate) {
   const auto t0 = Clock::now();
   validate_options();
   check_addition(skill, new_demos, label, needs);
-  Outcome o = estimate();
+  // Frames written per sample with equal values, detected once: the technique sees them as
+  // constant frames. Copies are made only when some track changes; the new skill's memory keeps
+  // the frames as they were given.
+  std::optional<Skill> skill_c;
+  for (std::size_t m = 0; m < skill.memory.demos.size(); ++m) {
+    if (auto c = collapse_constant(skill.memory.demos[m].frames)) {
+      if (!skill_c) skill_c = skill;
+      skill_c->memory.demos[m].frames = std::move(*c);
+    }
+  }
+  std::optional<std::vector<Demonstration>> demos_c;
+  for (std::size_t m = 0; m < new_demos.size(); ++m) {
+    if (auto c = collapse_constant(new_demos[m].frames)) {
+      if (!demos_c) demos_c = new_demos;
+      (*demos_c)[m].frames = std::move(*c);
+    }
+  }
+  Outcome o = estimate(skill_c ? *skill_c : skill, demos_c ? *demos_c : new_demos);
   AddResult out;
   out.report = std::move(o.report);
   out.report.method = method;

@@ -37,14 +37,16 @@ struct Outcome {
 };
 
 /// The driver: checks the skill and the new demonstrations (names, dim, frames, and what the
-/// technique needs from memory), runs `estimate`, times the whole addition, and extends the
+/// technique needs from memory), runs `estimate` on them with every frame track that is written
+/// per sample but constant in value made one constant frame (so the technique takes the constant
+/// path: the same numbers, without per-sample products), times the whole addition, and extends the
 /// skill's memory (the new demonstrations' names, times and frames) and history ("add" with the
 /// technique's options). `method` is the registry name ("generative"), `label` the words used
 /// in messages ("model addition").
-AddResult drive(const Skill& skill, const std::vector<Demonstration>& new_demos,
-                const std::string& method, const std::string& label, MemoryNeed needs,
-                const std::function<void()>& validate_options,
-                const std::function<Outcome()>& estimate);
+AddResult drive(
+    const Skill& skill, const std::vector<Demonstration>& new_demos, const std::string& method,
+    const std::string& label, MemoryNeed needs, const std::function<void()>& validate_options,
+    const std::function<Outcome(const Skill&, const std::vector<Demonstration>&)>& estimate);
 
 /// Options of the registry (AddSettings) read into a technique's typed options.
 bool option_bool(const AddSettings& s, const std::string& name, bool fallback);

@@ -2,10 +2,7 @@
 
 #include "eq13.hpp"
 
-#include <Eigen/Cholesky>
-#include <cmath>
-#include <numbers>
-
+#include "tpgmm/error.hpp"
 #include "tpgmm/incremental.hpp"
 
 namespace tpgmm {
@@ -17,114 +14,83 @@ double eq13_objective(const Model& model, const std::vector<Demonstration>& targ
 
 namespace detail {
 
+Eq13Gradient::Eq13Gradient(const Simplifier& simplifier, const std::vector<Demonstration>& targets)
+    : s_(simplifier), K_(simplifier.cols()), K12_(simplifier.rows()), targets_(targets, K_, true) {}
+
+void Eq13Gradient::backward(const ConstantFramesMean& g, const Eigen::MatrixXd& dmean,
+                            const Model& model) const {
+  const Eigen::Index P = model.frames(), D = model.dim(), var = D + 1, T = dmean.rows();
+  const Eigen::MatrixXd& h = g.responsibilities();
+  const Eigen::ArrayXd t = g.times().array();
+  // Backward through GMR: mean = sum_l h_l (mu_y,l + gain_l (t - mu_t,l)).
+  Eigen::MatrixXd dh(T, K_);
+  for (Eigen::Index l = 0; l < K_; ++l) {
+    dh.col(l) = dmean * g.mu_y().col(l);
+    dh.col(l).array() += (dmean * g.gain().col(l)).array() * (t - g.mu_t()[l]);
+  }
+  const Eigen::VectorXd sh = (h.array() * dh.array()).rowwise().sum();
+  for (Eigen::Index l = 0; l < K_; ++l) {
+    const Eigen::MatrixXd& Sp = g.product_sigma(l);
+    const ProductParts& parts = g.parts(l);
+    const double sig = Sp(0, 0);
+    const Eigen::VectorXd gl = g.gain().col(l);
+    const Eigen::ArrayXd dt = t - g.mu_t()[l];
+    const Eigen::ArrayXd hl = h.col(l).array();
+    const Eigen::ArrayXd dlogw = hl * (dh.col(l).array() - sh.array());  // softmax
+    const Eigen::VectorXd dmuy = dmean.transpose() * hl.matrix();
+    const Eigen::VectorXd dg = dmean.transpose() * (hl * dt).matrix();
+    double dmut = -(dmean * gl).dot(hl.matrix());
+    double dsig_l = (dlogw * (-0.5 / sig + 0.5 * dt.square() / (sig * sig))).sum();
+    dmut += (dlogw * dt / sig).sum();
+    dpn_[l] += dlogw.sum() / model.priors()[l];
+    dsig_l -= gl.dot(dg) / sig;
+    // Backward through condition_on_time: sigma_tt = Sp(0, 0), gain = Sp(1:, 0) / sigma_tt.
+    Eigen::MatrixXd dSp = Eigen::MatrixXd::Zero(var, var);
+    dSp(0, 0) = dsig_l;
+    dSp.col(0).tail(D) = dg / sig;
+    Eigen::VectorXd dmup(var);
+    dmup[0] = dmut;
+    dmup.tail(D) = dmuy;
+    // Backward through eq. 2: mu_p = Sigma_p eta, Sigma_p = Lambda^{-1}, Lambda = sum_j P_j,
+    // eta = sum_j P_j m_j, and eq. 1: P_j = (A_j Sigma_j A_j^T)^{-1}, m_j = A_j mu_j + b_j.
+    dSp += dmup * parts.eta.transpose();
+    const Eigen::VectorXd deta = Sp.transpose() * dmup;
+    const Eigen::MatrixXd dLam = -Sp.transpose() * dSp * Sp.transpose();
+    for (Eigen::Index j = 0; j < P; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const Eigen::MatrixXd& Pm = parts.precision[jj];
+      const Eigen::MatrixXd dP = dLam + deta * parts.mean[jj].transpose();
+      const Eigen::VectorXd dm = Pm.transpose() * deta;
+      const Eigen::MatrixXd dS = -Pm.transpose() * dP * Pm.transpose();
+      const auto& A = g.lifted_A()[jj];
+      dsig_[static_cast<std::size_t>(j * K_ + l)] += A.transpose() * dS * A;
+      dmu_[static_cast<std::size_t>(j * K_ + l)] += A.transpose() * dm;
+    }
+  }
+}
+
 bool Eq13Gradient::operator()(const double* w, Model& model, double& f, double* grad) const {
   if (!s_.simplify(w, model)) return false;
-  const Eigen::Index P = model.frames(), D = model.dim(), var = D + 1;
-  std::vector<Eigen::VectorXd> dmu(static_cast<std::size_t>(P * K_), Eigen::VectorXd::Zero(var));
-  std::vector<Eigen::MatrixXd> dsig(static_cast<std::size_t>(P * K_),
-                                    Eigen::MatrixXd::Zero(var, var));
-  Eigen::VectorXd dpn = Eigen::VectorXd::Zero(K_);
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(var, var);
-  Eigen::LLT<Eigen::MatrixXd> llt(var);
+  const Eigen::Index P = model.frames(), var = model.dim() + 1;
+  if (grad != nullptr) {
+    dmu_.assign(static_cast<std::size_t>(P * K_), Eigen::VectorXd::Zero(var));
+    dsig_.assign(static_cast<std::size_t>(P * K_), Eigen::MatrixXd::Zero(var, var));
+    dpn_.setZero(K_);
+  }
   f = 0.0;
-  for (const Target& tg : targets_) {
-    const Eigen::Index T = tg.t.size();
-    // Forward: the products and GMR quantities of every component.
-    std::vector<std::vector<Eigen::MatrixXd>> Pj(static_cast<std::size_t>(K_));
-    std::vector<std::vector<Eigen::VectorXd>> mj(static_cast<std::size_t>(K_));
-    std::vector<Eigen::MatrixXd> Sp(static_cast<std::size_t>(K_));
-    std::vector<Eigen::VectorXd> eta(static_cast<std::size_t>(K_)),
-        mup(static_cast<std::size_t>(K_));
-    Eigen::VectorXd sig(K_), mut(K_);
-    Eigen::MatrixXd muy(D, K_), g(D, K_);
-    for (Eigen::Index l = 0; l < K_; ++l) {
-      const auto ll = static_cast<std::size_t>(l);
-      Eigen::MatrixXd Lam = Eigen::MatrixXd::Zero(var, var);
-      eta[ll] = Eigen::VectorXd::Zero(var);
-      for (Eigen::Index j = 0; j < P; ++j) {
-        const auto& A = tg.A[static_cast<std::size_t>(j)];
-        const Eigen::MatrixXd S = A * model.sigma(j, l) * A.transpose();
-        llt.compute(S);
-        if (llt.info() != Eigen::Success) return false;
-        Eigen::MatrixXd Pinv = I;
-        llt.solveInPlace(Pinv);
-        const Eigen::VectorXd m = A * model.mu(j, l) + tg.b[static_cast<std::size_t>(j)];
-        Lam += Pinv;
-        eta[ll] += Pinv * m;
-        Pj[ll].push_back(std::move(Pinv));
-        mj[ll].push_back(m);
+  for (const auto& tg : targets_.targets()) {
+    try {
+      const Eigen::MatrixXd r = Eq13Targets::residual(tg, model);
+      const double T = Eq13Targets::samples(tg);
+      f += r.squaredNorm() / T;
+      if (grad == nullptr) continue;
+      if (tg.constant) {
+        backward(*tg.constant, 2.0 / T * r, model);
+      } else {
+        tg.varying->backward(model, 2.0 / T * r, dmu_, dsig_, dpn_);
       }
-      llt.compute(Lam);
-      if (llt.info() != Eigen::Success) return false;
-      Sp[ll] = I;
-      llt.solveInPlace(Sp[ll]);
-      mup[ll] = Sp[ll] * eta[ll];
-      sig[l] = Sp[ll](0, 0);
-      mut[l] = mup[ll][0];
-      muy.col(l) = mup[ll].tail(D);
-      g.col(l) = Sp[ll].col(0).tail(D) / sig[l];
-    }
-    Eigen::MatrixXd h(T, K_);
-    for (Eigen::Index l = 0; l < K_; ++l) {
-      h.col(l).array() = std::log(model.priors()[l]) -
-                         0.5 * std::log(2.0 * std::numbers::pi * sig[l]) -
-                         0.5 * (tg.t.array() - mut[l]).square() / sig[l];
-    }
-    const Eigen::VectorXd mx = h.rowwise().maxCoeff();
-    for (Eigen::Index l = 0; l < K_; ++l) h.col(l).array() = (h.col(l) - mx).array().exp();
-    const Eigen::VectorXd tot = h.rowwise().sum();
-    for (Eigen::Index l = 0; l < K_; ++l) h.col(l).array() /= tot.array();
-    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(T, D);
-    std::vector<Eigen::MatrixXd> c(static_cast<std::size_t>(K_));
-    for (Eigen::Index l = 0; l < K_; ++l) {
-      const Eigen::ArrayXd dt = tg.t.array() - mut[l];
-      Eigen::MatrixXd cl(T, D);
-      for (Eigen::Index d = 0; d < D; ++d) cl.col(d).array() = muy(d, l) + g(d, l) * dt;
-      mean += (cl.array().colwise() * h.col(l).array()).matrix();
-      c[static_cast<std::size_t>(l)] = std::move(cl);
-    }
-    const Eigen::MatrixXd r = mean - tg.y;
-    f += r.squaredNorm() / static_cast<double>(T);
-    if (grad == nullptr) continue;
-
-    // Backward through GMR.
-    const Eigen::MatrixXd dmean = 2.0 / static_cast<double>(T) * r;
-    Eigen::MatrixXd dh(T, K_);
-    for (Eigen::Index l = 0; l < K_; ++l)
-      dh.col(l) = (dmean.array() * c[static_cast<std::size_t>(l)].array()).rowwise().sum().matrix();
-    const Eigen::VectorXd sh = (h.array() * dh.array()).rowwise().sum();
-    for (Eigen::Index l = 0; l < K_; ++l) {
-      const auto ll = static_cast<std::size_t>(l);
-      const Eigen::ArrayXd dt = tg.t.array() - mut[l];
-      const Eigen::ArrayXd hl = h.col(l).array();
-      const Eigen::ArrayXd dlogw = hl * (dh.col(l).array() - sh.array());  // softmax
-      const Eigen::VectorXd dmuy = dmean.transpose() * hl.matrix();
-      const Eigen::VectorXd dg = dmean.transpose() * (hl * dt).matrix();
-      double dmut = -(dmean * g.col(l)).dot(hl.matrix());
-      double dsig_l = (dlogw * (-0.5 / sig[l] + 0.5 * dt.square() / (sig[l] * sig[l]))).sum();
-      dmut += (dlogw * dt / sig[l]).sum();
-      dpn[l] += dlogw.sum() / model.priors()[l];
-      dsig_l -= g.col(l).dot(dg) / sig[l];
-      Eigen::MatrixXd dSp = Eigen::MatrixXd::Zero(var, var);
-      dSp(0, 0) = dsig_l;
-      dSp.col(0).tail(D) = dg / sig[l];
-      Eigen::VectorXd dmup(var);
-      dmup[0] = dmut;
-      dmup.tail(D) = dmuy;
-      // mu_p = Sigma_p eta; Sigma_p = Lambda^{-1}.
-      dSp += dmup * eta[ll].transpose();
-      const Eigen::VectorXd deta = Sp[ll].transpose() * dmup;
-      const Eigen::MatrixXd dLam = -Sp[ll].transpose() * dSp * Sp[ll].transpose();
-      for (Eigen::Index j = 0; j < P; ++j) {
-        const auto jj = static_cast<std::size_t>(j);
-        const Eigen::MatrixXd& Pm = Pj[ll][jj];
-        const Eigen::MatrixXd dP = dLam + deta * mj[ll][jj].transpose();
-        const Eigen::VectorXd dm = Pm.transpose() * deta;
-        const Eigen::MatrixXd dS = -Pm.transpose() * dP * Pm.transpose();
-        const auto& A = tg.A[jj];
-        dsig[static_cast<std::size_t>(j * K_ + l)] += A.transpose() * dS * A;
-        dmu[static_cast<std::size_t>(j * K_ + l)] += A.transpose() * dm;
-      }
+    } catch (const NumericalError&) {
+      return false;  // a product's covariance is not positive definite
     }
   }
   if (grad == nullptr) return true;
@@ -132,6 +98,9 @@ bool Eq13Gradient::operator()(const double* w, Model& model, double& f, double* 
   // Backward through the simplification (eq. 7-9) to w.
   const Eigen::Map<const Eigen::MatrixXd> W(w, K12_, K_);
   Eigen::Map<Eigen::MatrixXd> G(grad, K12_, K_);
+  const std::vector<Eigen::VectorXd>& dmu = dmu_;
+  const std::vector<Eigen::MatrixXd>& dsig = dsig_;
+  const Eigen::VectorXd& dpn = dpn_;
   const Eigen::VectorXd& beta = s_.beta();
   const Eigen::VectorXd pi = W.transpose() * beta;
   const double pisum = pi.sum();

@@ -14,46 +14,47 @@
 
 namespace tpgmm::detail {
 
-// Eq. 13 over targets whose frames are constant and were validated once: the optimiser's inner
-// loop, free of per-evaluation validation.
+// Eq. 13 over targets validated once: the optimiser's inner loop, free of per-evaluation
+// validation and allocation. Each target's GMR mean is the library's (reproduce()'s): products
+// once for frames that are constant in value (ConstantFramesMean), per sample for frames that
+// move (VaryingFramesMean). With `keep_parts` each evaluation keeps what the gradient needs.
 class Eq13Targets {
  public:
-  Eq13Targets(const std::vector<Demonstration>& targets, Eigen::Index K) {
+  Eq13Targets(const std::vector<Demonstration>& targets, Eigen::Index K, bool keep_parts = false) {
     for (const auto& d : targets) {
-      demos_.push_back(&d);
-      std::vector<Frame> f;
+      Target tg{&d, nullptr, nullptr};
       bool constant = true;
-      for (const auto& track : d.frames) {
-        constant = constant && track.is_constant();
-        f.push_back(track.samples.front());
-      }
+      for (const auto& track : d.frames) constant = constant && constant_in_value(track);
       if (constant) {
-        fast_.push_back(std::make_unique<ConstantFramesMean>(f, d.t, K));
+        std::vector<Frame> f;
+        for (const auto& track : d.frames) f.push_back(track.samples.front());
+        tg.constant = std::make_unique<ConstantFramesMean>(f, d.t, K, keep_parts);
       } else {
-        fast_.push_back(nullptr);  // time-varying frames take the general path
+        tg.varying = std::make_unique<VaryingFramesMean>(d.frames, d.t, K);
       }
+      targets_.push_back(std::move(tg));
     }
   }
   double operator()(const Model& model) const {
     double f = 0.0;
-    for (std::size_t m = 0; m < demos_.size(); ++m) {
-      const Demonstration& d = *demos_[m];
-      if (fast_[m]) {
-        f += ((*fast_[m])(model)-d.y).rowwise().squaredNorm().sum() /
-             static_cast<double>(d.samples());
-      } else {
-        ReproduceOptions ro;
-        ro.covariance = false;
-        f += (reproduce(model, d.frames, d.t, ro).mean - d.y).rowwise().squaredNorm().sum() /
-             static_cast<double>(d.samples());
-      }
-    }
+    for (const Target& tg : targets_) f += residual(tg, model).squaredNorm() / samples(tg);
     return f;
   }
 
+  struct Target {
+    const Demonstration* demo;
+    std::unique_ptr<ConstantFramesMean> constant;  // frames constant in value
+    std::unique_ptr<VaryingFramesMean> varying;    // frames that move
+  };
+  const std::vector<Target>& targets() const { return targets_; }
+  static double samples(const Target& tg) { return static_cast<double>(tg.demo->samples()); }
+  /// GMR mean - y (T × D) of one target for `model`.
+  static Eigen::MatrixXd residual(const Target& tg, const Model& model) {
+    return (tg.constant ? (*tg.constant)(model) : (*tg.varying)(model)) - tg.demo->y;
+  }
+
  private:
-  std::vector<const Demonstration*> demos_;
-  std::vector<std::unique_ptr<ConstantFramesMean>> fast_;
+  std::vector<Target> targets_;
 };
 
 // The concatenated model (eq. 6) and the simplification by a mixing matrix (eq. 7-9) to `K`
@@ -131,51 +132,31 @@ class Simplifier {
 };
 
 // Eq. 13 and its exact gradient with respect to w, by reverse-mode differentiation through the
-// simplification (eq. 7-9), the product of Gaussians (eq. 2) and GMR on time, for targets whose
-// frames are constant. Used by the gradient optimizer (lbfgs).
+// simplification (eq. 7-9), the product of Gaussians (eq. 2) and GMR on time. The forward pass is
+// the library's own (ConstantFramesMean: ProductWorkspace and condition_on_time, the code that
+// reproduce() runs; VaryingFramesMean and its backward pass for frames that move), kept with what
+// the backward pass needs. Used by the gradient optimizer (lbfgs).
 class Eq13Gradient {
  public:
-  Eq13Gradient(const Simplifier& simplifier, const std::vector<Demonstration>& targets)
-      : s_(simplifier), K_(simplifier.cols()), K12_(simplifier.rows()) {
-    for (const auto& d : targets) {
-      Target tg;
-      tg.t = d.t;
-      tg.y = d.y;
-      for (const auto& track : d.frames) {
-        if (!track.is_constant()) {
-          usable_ = false;
-          return;
-        }
-        const Frame& f = track.samples.front();
-        const Eigen::Index D = f.A.rows();
-        Eigen::MatrixXd A = Eigen::MatrixXd::Zero(D + 1, D + 1);
-        A(0, 0) = 1.0;
-        A.bottomRightCorner(D, D) = f.A;
-        Eigen::VectorXd b = Eigen::VectorXd::Zero(D + 1);
-        b.tail(D) = f.b;
-        tg.A.push_back(std::move(A));
-        tg.b.push_back(std::move(b));
-      }
-      targets_.push_back(std::move(tg));
-    }
-  }
-  bool usable() const { return usable_; }
+  Eq13Gradient(const Simplifier& simplifier, const std::vector<Demonstration>& targets);
 
   /// f(w) and, into grad (K12 × K, column-major), df/dw. False if w leaves a component undefined
   /// or a covariance not positive definite.
   bool operator()(const double* w, Model& model, double& f, double* grad) const;
 
  private:
-  struct Target {
-    Eigen::VectorXd t;
-    Eigen::MatrixXd y;
-    std::vector<Eigen::MatrixXd> A;
-    std::vector<Eigen::VectorXd> b;
-  };
+  // Reverse mode through GMR and the products of one target whose mean was just computed by
+  // `g`, from dmean = d eq. 13 / d mean (T × D): accumulates into dmu_, dsig_, dpn_.
+  void backward(const ConstantFramesMean& g, const Eigen::MatrixXd& dmean,
+                const Model& model) const;
+
   const Simplifier& s_;
   Eigen::Index K_, K12_;
-  std::vector<Target> targets_;
-  bool usable_ = true;
+  Eq13Targets targets_;  // with their parts
+  // d eq. 13 / d (mu(j, l), sigma(j, l), priors(l)) of the simplified model, j * K + l.
+  mutable std::vector<Eigen::VectorXd> dmu_;
+  mutable std::vector<Eigen::MatrixXd> dsig_;
+  mutable Eigen::VectorXd dpn_;
 };
 
 }  // namespace tpgmm::detail

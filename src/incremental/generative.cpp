@@ -18,7 +18,7 @@ AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& n
                          const GenerativeOptions& options) {
   return detail::drive(
       skill, new_demos, "generative", "generative", MemoryNeed::Demos, [&] { options.validate(); },
-      [&] {
+      [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
         // eq. 3: the replayed trajectories with their frames, then the new ones.
         std::vector<Demonstration> all = detail::replay(skill, options.smooth);

@@ -65,7 +65,7 @@ namespace {
 struct ObjectiveState {
   const Simplifier* simplifier;
   const Eq13Targets* targets;
-  const Eq13Gradient* gradient;  // exact gradient, when every target has constant frames
+  const Eq13Gradient* gradient;  // exact gradient (constant and time-varying frames)
   Model work;
   std::vector<double> best_x;
   double best = HUGE_VAL;
@@ -118,7 +118,7 @@ struct ObjectiveState {
 
 double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
   auto* st = static_cast<ObjectiveState*>(data);
-  if (grad != nullptr && st->gradient != nullptr && st->gradient->usable()) {
+  if (grad != nullptr && st->gradient != nullptr) {
     double f = st->penalty;
     ++st->evaluations;
     if (!(*st->gradient)(x, st->work, f, grad) || !std::isfinite(f)) {
@@ -338,7 +338,7 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
   return detail::drive(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
       [&] { options.validate(); },
-      [&] {
+      [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
         const Eigen::Index K = skill.model.components();
 
         // Step 1: the model of the new demonstrations (time-based init + EM), K components.

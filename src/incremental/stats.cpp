@@ -165,7 +165,7 @@ AddResult add_by_stats(const Skill& skill, const std::vector<Demonstration>& new
                        const StatsOptions& options) {
   return detail::drive(
       skill, new_demos, "stats", "stats", MemoryNeed::Stats, [&] { options.validate(); },
-      [&] {
+      [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
         fo.validate();
         const Eigen::Index P = skill.model.frames(), var = skill.model.dim() + 1;
