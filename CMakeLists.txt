@@ -83,6 +83,12 @@ add_library(tpgmm
   src/experiment_chained.cpp
   src/import.cpp
   src/spline.cpp
+  src/space.cpp
+  src/riemannian/manifold.cpp
+  src/riemannian/model.cpp
+  src/riemannian/fit.cpp
+  src/riemannian/reproduce.cpp
+  src/riemannian/skill.cpp
 )
 add_library(tpgmm::tpgmm ALIAS tpgmm)
 target_include_directories(tpgmm PUBLIC

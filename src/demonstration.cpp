@@ -30,6 +30,13 @@ void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::
     }
   }
   validate_task_parameters(demo.frames, dim, P, T, where);
+  if (demo.space.declared()) {
+    if (demo.space.ambient_dim() != dim) {
+      throw InvalidInput(where + ": space has " + std::to_string(demo.space.ambient_dim()) +
+                         " entries, y has " + std::to_string(dim) + " columns");
+    }
+    check_unit_quaternions(demo.space, demo.y, where);
+  }
 }
 
 void validate_demonstrations(const std::vector<Demonstration>& demos) {
@@ -41,6 +48,10 @@ void validate_demonstrations(const std::vector<Demonstration>& demos) {
   std::set<std::string> names;
   for (const auto& d : demos) {
     validate_demonstration(d, dim, P);
+    if (d.space != demos.front().space) {
+      throw InvalidInput("demo '" + d.name + "': space differs from demo '" + demos.front().name +
+                         "'s");
+    }
     if (!names.insert(d.name).second) {
       throw InvalidInput("demo '" + d.name + "': name used twice");
     }

@@ -362,7 +362,10 @@ json to_json(const TaskParameters& frames) {
   return out;
 }
 
-json model_to_json(const Model& m) {
+// The model arrays of a skill, Euclidean (Model) or riemannian (ManifoldModel): priors, then mu and
+// sigma per frame and component.
+template <class M>
+json model_to_json(const M& m) {
   json mu = json::array(), sigma = json::array();
   for (Eigen::Index j = 0; j < m.frames(); ++j) {
     json mj = json::array(), sj = json::array();
@@ -473,6 +476,25 @@ void write_file_atomic(const std::string& path, const std::string& content) {
 
 namespace {
 
+// The optional "space" of a demonstrations file: names of parts whose entries add up to D.
+Space parse_space_field(const json& root, Eigen::Index D, const std::string& source) {
+  const auto it = root.find("space");
+  if (it == root.end()) return {};
+  const json& a = array(*it, source + ": space");
+  std::vector<std::string> names;
+  for (const auto& n : a) {
+    if (!n.is_string())
+      fail(source + ": space", std::string("expected strings, got ") + type_name(n));
+    names.push_back(n.get<std::string>());
+  }
+  const Space sp = parse_space(names, source + ": space");
+  if (sp.ambient_dim() != D) {
+    fail(source + ": space", "its parts have " + std::to_string(sp.ambient_dim()) +
+                                 " entries, dim is " + std::to_string(D));
+  }
+  return sp;
+}
+
 // The header of a demonstrations or situations file: D and P.
 std::pair<Eigen::Index, Eigen::Index> demonstrations_header(const json& root,
                                                             const std::string& source) {
@@ -529,6 +551,7 @@ std::vector<Demonstration> parse_entries(const std::string& text, const std::str
   const auto [D, P] = demonstrations_header(root, source);
   const json& list = array(field(root, "demos", source), source + ": demos");
   if (list.empty()) fail(source, "no demonstrations: 'demos' is empty");
+  const Space space = parse_space_field(root, D, source);
   std::vector<Demonstration> demos;
   for (std::size_t m = 0; m < list.size(); ++m) {
     const json& d = list[m];
@@ -545,6 +568,9 @@ std::vector<Demonstration> parse_entries(const std::string& text, const std::str
       fail(where, "no \"y\" (a situations file: only tpgmm reproduce reads it)");
     }
     if (has_y) demo.y = matrix(*y_it, demo.t.size(), D, where + ": y");
+    demo.space = space;
+    // q and -q are one rotation: one hemisphere per demonstration, continuous in time.
+    if (has_y && space.has_quaternion()) make_quaternions_continuous(space, demo.y);
     demo.frames = task_parameters(field(d, "frames", where), D, P, where);
     try {
       if (has_y) {
@@ -600,6 +626,7 @@ std::string demonstrations_to_json(const std::vector<Demonstration>& demos) {
                {"dim", demos.front().dim()},
                {"frames", demos.front().frame_count()},
                {"demos", std::move(list)}};
+  if (demos.front().space.declared()) root["space"] = demos.front().space.names();
   return root.dump(1) + "\n";
 }
 
@@ -686,53 +713,77 @@ FramesByDemo read_frames_file(const std::string& path) {
 
 namespace {
 
-Model parse_model(const json& j, const std::string& where) {
-  const Eigen::VectorXd priors = vector(field(j, "priors", where), -1, where + ".priors");
-  const auto K = priors.size();
-  if (K < 1) fail(where + ".priors", "is empty");
+// The arrays of a skill's model: priors (K), mu[P][K] of mean_size entries and sigma[P][K] of
+// cov_size × cov_size. mean_size -1: the first mean's length, and cov_size the same. Every entry
+// is read before a model is allocated, so its size follows from what the input holds, not from
+// three array lengths a short file can state.
+struct ModelArrays {
+  Eigen::VectorXd priors;
+  Eigen::Index K = 0, P = 0, mean_size = 0;
+  std::vector<Eigen::VectorXd> means;  // frame-major, as Model stores them
+  std::vector<Eigen::MatrixXd> covs;
+};
+
+ModelArrays parse_model_arrays(const json& j, Eigen::Index mean_size, Eigen::Index cov_size,
+                               const std::string& where) {
+  ModelArrays a;
+  a.priors = vector(field(j, "priors", where), -1, where + ".priors");
+  a.K = a.priors.size();
+  if (a.K < 1) fail(where + ".priors", "is empty");
   const json& mu = array(field(j, "mu", where), where + ".mu");
   const json& sigma = array(field(j, "sigma", where), where + ".sigma");
-  const auto P = static_cast<Eigen::Index>(mu.size());
-  if (P < 1) fail(where + ".mu", "is empty");
-  if (static_cast<Eigen::Index>(sigma.size()) != P) {
+  a.P = static_cast<Eigen::Index>(mu.size());
+  if (a.P < 1) fail(where + ".mu", "is empty");
+  if (static_cast<Eigen::Index>(sigma.size()) != a.P) {
     fail(where + ".sigma",
-         "has " + std::to_string(sigma.size()) + " frames, mu has " + std::to_string(P));
+         "has " + std::to_string(sigma.size()) + " frames, mu has " + std::to_string(a.P));
   }
-  const json& first = array(mu[0], where + ".mu[0]");
-  if (first.empty() || !first[0].is_array() || first[0].size() < 2) {
-    fail(where + ".mu[0][0]", "expected an array of 1+dim numbers");
+  if (mean_size < 0) {
+    const json& first = array(mu[0], where + ".mu[0]");
+    if (first.empty() || !first[0].is_array() || first[0].size() < 2) {
+      fail(where + ".mu[0][0]", "expected an array of 1+dim numbers");
+    }
+    mean_size = cov_size = static_cast<Eigen::Index>(first[0].size());
   }
-  const auto var = static_cast<Eigen::Index>(first[0].size());
-  // Read every component before the Model (K·P means and covariances) is allocated: its size
-  // then follows from what the input holds, not from three array lengths a short file can state.
-  std::vector<Eigen::VectorXd> means;
-  std::vector<Eigen::MatrixXd> covs;
-  for (Eigen::Index jf = 0; jf < P; ++jf) {
+  a.mean_size = mean_size;
+  for (Eigen::Index jf = 0; jf < a.P; ++jf) {
     const std::string mw = where + ".mu[" + std::to_string(jf + 1) + "]";
     const std::string sw = where + ".sigma[" + std::to_string(jf + 1) + "]";
     const json& mj = array(mu[static_cast<std::size_t>(jf)], mw);
     const json& sj = array(sigma[static_cast<std::size_t>(jf)], sw);
-    if (static_cast<Eigen::Index>(mj.size()) != K)
-      fail(mw, "has " + std::to_string(mj.size()) + " components, priors has " + std::to_string(K));
-    if (static_cast<Eigen::Index>(sj.size()) != K)
-      fail(sw, "has " + std::to_string(sj.size()) + " components, priors has " + std::to_string(K));
-    for (Eigen::Index i = 0; i < K; ++i) {
+    if (static_cast<Eigen::Index>(mj.size()) != a.K)
+      fail(mw,
+           "has " + std::to_string(mj.size()) + " components, priors has " + std::to_string(a.K));
+    if (static_cast<Eigen::Index>(sj.size()) != a.K)
+      fail(sw,
+           "has " + std::to_string(sj.size()) + " components, priors has " + std::to_string(a.K));
+    for (Eigen::Index i = 0; i < a.K; ++i) {
       const auto ii = static_cast<std::size_t>(i);
-      means.push_back(vector(mj[ii], var, mw + "[" + std::to_string(i + 1) + "]"));
-      covs.push_back(matrix(sj[ii], var, var, sw + "[" + std::to_string(i + 1) + "]"));
+      a.means.push_back(vector(mj[ii], mean_size, mw + "[" + std::to_string(i + 1) + "]"));
+      a.covs.push_back(matrix(sj[ii], cov_size, cov_size, sw + "[" + std::to_string(i + 1) + "]"));
     }
   }
-  Model m(K, P, var - 1);
-  m.priors() = priors;
-  for (Eigen::Index jf = 0; jf < P; ++jf) {
-    for (Eigen::Index i = 0; i < K; ++i) {
-      const auto q = static_cast<std::size_t>(jf * K + i);
-      m.mu(jf, i) = std::move(means[q]);
-      m.sigma(jf, i) = std::move(covs[q]);
+  return a;
+}
+
+template <class M>
+M fill_model(M m, ModelArrays&& a, const std::string& where) {
+  m.priors() = a.priors;
+  for (Eigen::Index jf = 0; jf < a.P; ++jf) {
+    for (Eigen::Index i = 0; i < a.K; ++i) {
+      const auto q = static_cast<std::size_t>(jf * a.K + i);
+      m.mu(jf, i) = std::move(a.means[q]);
+      m.sigma(jf, i) = std::move(a.covs[q]);
     }
   }
   m.validate(where);
   return m;
+}
+
+Model parse_model(const json& j, const std::string& where) {
+  ModelArrays a = parse_model_arrays(j, -1, -1, where);
+  const Model m(a.K, a.P, a.mean_size - 1);
+  return fill_model(m, std::move(a), where);
 }
 
 FitReport parse_fit(const json& j, const std::string& where) {
@@ -774,18 +825,17 @@ FitReport parse_fit(const json& j, const std::string& where) {
 
 }  // namespace
 
-Skill parse_skill(const std::string& text, const std::string& source) {
-  const json root = parse_json(text, source);
-  check_header(root, "tpgmm.skill", kSkillVersion, source);
-  Skill s;
-  s.model = parse_model(field(root, "model", source), source + ": model");
-  s.fit = parse_fit(field(root, "fit", source), source + ": fit");
+namespace {
+
+// memory: sample_count, demos (names, times, frames) and the optional stats pieces (version 2).
+Memory parse_memory(const json& root, Eigen::Index D, Eigen::Index P, const std::string& source) {
+  Memory memory;
   const std::string mw = source + ": memory";
   const json& mem = field(root, "memory", source);
-  s.memory.sample_count = integer(field(mem, "sample_count", mw), mw + ".sample_count");
-  if (s.memory.sample_count < 1)
+  memory.sample_count = integer(field(mem, "sample_count", mw), mw + ".sample_count");
+  if (memory.sample_count < 1)
     fail(mw + ".sample_count",
-         "must be positive (got " + std::to_string(s.memory.sample_count) + ")");
+         "must be positive (got " + std::to_string(memory.sample_count) + ")");
   const json& md = array(field(mem, "demos", mw), mw + ".demos");
   for (std::size_t m = 0; m < md.size(); ++m) {
     const json& d = md[m];
@@ -795,13 +845,13 @@ Skill parse_skill(const std::string& text, const std::string& source) {
     if (!name.is_string()) fail(dw + ": name", "expected a string");
     r.name = name.get<std::string>();
     r.t = time_samples(field(d, "t", dw), dw + ": t");
-    r.frames = task_parameters(field(d, "frames", dw), s.model.dim(), s.model.frames(), dw);
-    s.memory.demos.push_back(std::move(r));
+    r.frames = task_parameters(field(d, "frames", dw), D, P, dw);
+    memory.demos.push_back(std::move(r));
   }
   // memory.stats (version 2, optional): per-demonstration sufficient statistics.
   if (mem.contains("stats")) {
     const json& st = array(mem["stats"], mw + ".stats");
-    const Eigen::Index P = s.model.frames(), var = s.model.dim() + 1;
+    const Eigen::Index var = D + 1;
     for (std::size_t k = 0; k < st.size(); ++k) {
       const std::string pw = mw + ".stats[" + std::to_string(k + 1) + "]";
       const json& p = st[k];
@@ -843,9 +893,14 @@ Skill parse_skill(const std::string& text, const std::string& source) {
         piece.mean.push_back(std::move(mu));
         piece.cov.push_back(std::move(sg));
       }
-      s.memory.stats.push_back(std::move(piece));
+      memory.stats.push_back(std::move(piece));
     }
   }
+  return memory;
+}
+
+std::vector<HistoryEntry> parse_history(const json& root, const std::string& source) {
+  std::vector<HistoryEntry> history;
   const json& hist = array(field(root, "history", source), source + ": history");
   for (std::size_t h = 0; h < hist.size(); ++h) {
     const std::string hw = source + ": history[" + std::to_string(h + 1) + "]";
@@ -875,33 +930,55 @@ Skill parse_skill(const std::string& text, const std::string& source) {
           e.options.emplace_back(k, v.dump());
       }
     }
-    s.history.push_back(std::move(e));
+    history.push_back(std::move(e));
   }
+  return history;
+}
+
+}  // namespace
+
+Skill parse_skill(const std::string& text, const std::string& source) {
+  const json root = parse_json(text, source);
+  check_header(root, "tpgmm.skill", kSkillVersion, source);
+  if (const auto g = root.find("geometry"); g != root.end() && *g != "euclidean") {
+    fail(source, "a riemannian skill (geometry " + g->dump() +
+                     "): read it with read_riemannian_skill; the tool's commands read both");
+  }
+  Skill s;
+  s.model = parse_model(field(root, "model", source), source + ": model");
+  s.fit = parse_fit(field(root, "fit", source), source + ": fit");
+  s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source);
+  s.history = parse_history(root, source);
   validate_skill(s, source);
   return s;
 }
 
 Skill read_skill(const std::string& path) { return parse_skill(read_text_file(path), path); }
 
-std::string skill_to_json(const Skill& s) {
-  validate_skill(s, "skill to write");
-  json fit = {{"iterations", s.fit.iterations},     {"converged", s.fit.converged},
-              {"stop", to_string(s.fit.stop)},      {"loglik", s.fit.loglik},
-              {"loglik_trace", s.fit.loglik_trace}, {"reg", s.fit.reg}};
-  if (!s.fit.message.empty()) fit["message"] = s.fit.message;
+namespace {
+
+json fit_to_json(const FitReport& f) {
+  json fit = {{"iterations", f.iterations},     {"converged", f.converged},
+              {"stop", to_string(f.stop)},      {"loglik", f.loglik},
+              {"loglik_trace", f.loglik_trace}, {"reg", f.reg}};
+  if (!f.message.empty()) fit["message"] = f.message;
+  return fit;
+}
+
+json memory_to_json(const Memory& m) {
   json demos = json::array();
-  for (const auto& d : s.memory.demos) {
+  for (const auto& d : m.demos) {
     json t = is_uniform_grid(d.t)
                  ? json{{"t0", d.t[0]}, {"t1", d.t[d.t.size() - 1]}, {"T", d.t.size()}}
                  : to_json(d.t);
     demos.push_back({{"name", d.name}, {"t", std::move(t)}, {"frames", to_json(d.frames)}});
   }
-  json memory = {{"sample_count", s.memory.sample_count}, {"demos", std::move(demos)}};
-  if (!s.memory.stats.empty()) {  // version 2
+  json memory = {{"sample_count", m.sample_count}, {"demos", std::move(demos)}};
+  if (!m.stats.empty()) {  // version 2
     json stats = json::array();
-    for (const auto& p : s.memory.stats) {
+    for (const auto& p : m.stats) {
       json mean = json::array(), cov = json::array();
-      for (const auto& m : p.mean) mean.push_back(to_json(m));
+      for (const auto& mv : p.mean) mean.push_back(to_json(mv));
       for (const auto& c : p.cov) {
         json rows = json::array();
         for (Eigen::Index a = 0; a < c.rows(); ++a)
@@ -915,20 +992,102 @@ std::string skill_to_json(const Skill& s) {
     }
     memory["stats"] = std::move(stats);
   }
+  return memory;
+}
+
+json history_to_json(const std::vector<HistoryEntry>& hist) {
   json history = json::array();
-  for (const auto& h : s.history) {
+  for (const auto& h : hist) {
     json options = json::object();
     for (const auto& [k, v] : h.options) options[k] = option_to_json(v);
     history.push_back({{"op", h.op}, {"demos", h.demos}, {"options", std::move(options)}});
   }
-  json root = {{"format", "tpgmm.skill"},         {"version", kSkillVersion},
-               {"model", model_to_json(s.model)}, {"fit", std::move(fit)},
-               {"memory", std::move(memory)},     {"history", std::move(history)}};
+  return history;
+}
+
+}  // namespace
+
+std::string skill_to_json(const Skill& s) {
+  validate_skill(s, "skill to write");
+  json root = {{"format", "tpgmm.skill"},
+               {"version", kEuclideanSkillVersion},
+               {"model", model_to_json(s.model)},
+               {"fit", fit_to_json(s.fit)},
+               {"memory", memory_to_json(s.memory)},
+               {"history", history_to_json(s.history)}};
   return root.dump(1) + "\n";
 }
 
 void write_skill(const std::string& path, const Skill& skill) {
   write_file_atomic(path, skill_to_json(skill));
+}
+
+// ---- riemannian skills (version 3) ------------------------------------------------------------
+
+namespace {
+
+ManifoldModel parse_manifold_model(const json& j, const Space& space, const std::string& where) {
+  ModelArrays a = parse_model_arrays(j, space.ambient_dim() + 1, space.tangent_dim() + 1, where);
+  if (a.P > 1000) fail(where + ".mu", "must hold at most 1000 frames");
+  const ManifoldModel m(space, a.K, a.P);
+  return fill_model(m, std::move(a), where);
+}
+
+}  // namespace
+
+Geometry skill_geometry(const std::string& text, const std::string& source) {
+  const json root = parse_json(text, source);
+  check_header(root, "tpgmm.skill", kSkillVersion, source);
+  const auto g = root.find("geometry");
+  if (g == root.end()) return Geometry::Euclidean;
+  if (!g->is_string()) fail(source + ": geometry", "expected a string");
+  try {
+    return parse_geometry(g->get<std::string>());
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(source + ": " + e.what());
+  }
+}
+
+RiemannianSkill parse_riemannian_skill(const std::string& text, const std::string& source) {
+  const json root = parse_json(text, source);
+  check_header(root, "tpgmm.skill", kSkillVersion, source);
+  if (skill_geometry(text, source) != Geometry::Riemannian)
+    fail(source, "not a riemannian skill (no \"geometry\": \"riemannian\")");
+  const json& sp = array(field(root, "space", source), source + ": space");
+  std::vector<std::string> names;
+  for (const auto& n : sp) {
+    if (!n.is_string()) fail(source + ": space", "expected strings");
+    names.push_back(n.get<std::string>());
+  }
+  const Space space = parse_space(names, source + ": space");
+  RiemannianSkill s;
+  s.model = parse_manifold_model(field(root, "model", source), space, source + ": model");
+  s.fit = parse_fit(field(root, "fit", source), source + ": fit");
+  s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source);
+  s.history = parse_history(root, source);
+  validate_riemannian_skill(s, source);
+  return s;
+}
+
+RiemannianSkill read_riemannian_skill(const std::string& path) {
+  return parse_riemannian_skill(read_text_file(path), path);
+}
+
+std::string riemannian_skill_to_json(const RiemannianSkill& s) {
+  validate_riemannian_skill(s, "skill to write");
+  json root = {{"format", "tpgmm.skill"},
+               {"version", kRiemannianSkillVersion},
+               {"geometry", "riemannian"},
+               {"space", s.model.space().names()},
+               {"model", model_to_json(s.model)},
+               {"fit", fit_to_json(s.fit)},
+               {"memory", memory_to_json(s.memory)},
+               {"history", history_to_json(s.history)}};
+  return root.dump(1) + "\n";
+}
+
+void write_riemannian_skill(const std::string& path, const RiemannianSkill& skill) {
+  write_file_atomic(path, riemannian_skill_to_json(skill));
 }
 
 // ---- trajectories -----------------------------------------------------------------------------

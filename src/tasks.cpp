@@ -417,6 +417,9 @@ Demonstration sleeve_demo(TaskRandom& rng, const ArmPose& pose, int T, const std
   // elbow).
   d.frames = {FrameTrack(pose_frame_from_points(H, E, qr)), FrameTrack(pose_identity_frame(E, qr)),
               FrameTrack(pose_frame_from_points(Sh, E, qr))};
+  // Positions then a unit quaternion: what --geometry riemannian reads (the Euclidean treatment
+  // of the paper ignores it).
+  d.space = parse_space({"R3", "S3"}, "sleeve space");
   return d;
 }
 

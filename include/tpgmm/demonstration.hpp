@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "tpgmm/frame.hpp"
+#include "tpgmm/space.hpp"
 
 namespace tpgmm {
 
@@ -14,6 +15,9 @@ struct Demonstration {
   Eigen::VectorXd t;      ///< T, strictly increasing
   Eigen::MatrixXd y;      ///< T × D, one sample per row
   TaskParameters frames;  ///< P tracks, each constant or T samples
+  /// How y is made of parts (the file's "space"); undeclared = Euclidean. The Euclidean
+  /// treatment ignores it; --geometry riemannian reads it.
+  Space space;
 
   Eigen::Index samples() const { return t.size(); }
   Eigen::Index dim() const { return y.cols(); }
@@ -21,10 +25,12 @@ struct Demonstration {
 };
 
 /// Checks one demonstration against the expected spatial dimension D and frame count P:
-/// at least one sample, t finite and strictly increasing, y (T × D) finite, frames valid.
+/// at least one sample, t finite and strictly increasing, y (T × D) finite, frames valid; with a
+/// declared space, its size is D and its quaternions have unit norm.
 void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::Index P);
 
-/// Checks a set: not empty, every demonstration valid with the first one's D and P, names unique.
+/// Checks a set: not empty, every demonstration valid with the first one's D, P and space, names
+/// unique.
 void validate_demonstrations(const std::vector<Demonstration>& demos);
 
 }  // namespace tpgmm

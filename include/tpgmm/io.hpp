@@ -9,12 +9,18 @@
 
 #include "tpgmm/demonstration.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/skill.hpp"
 
 namespace tpgmm {
 
 inline constexpr int kDemonstrationsVersion = 1;
-inline constexpr int kSkillVersion = 2;  // 2: memory.stats; version 1 is still read
+/// The newest skill version read: 2 added memory.stats, 3 the riemannian geometry ("geometry",
+/// "space", a manifold model); versions 1 and 2 are still read. Euclidean skills are written as
+/// version 2, riemannian ones as version 3.
+inline constexpr int kSkillVersion = 3;
+inline constexpr int kEuclideanSkillVersion = 2;
+inline constexpr int kRiemannianSkillVersion = 3;
 inline constexpr int kTrajectoriesVersion = 1;
 
 /// {"format": "tpgmm.demonstrations", "version": 1, "dim": D, "frames": P, "demos": [...]}.
@@ -71,6 +77,15 @@ Skill read_skill(const std::string& path);
 std::string skill_to_json(const Skill& skill);
 /// Atomic: written beside the target, flushed to disk, then renamed over it.
 void write_skill(const std::string& path, const Skill& skill);
+
+/// The geometry a skill file declares ("geometry", absent = euclidean), without reading it whole.
+Geometry skill_geometry(const std::string& text, const std::string& source);
+/// A version-3 skill with "geometry": "riemannian", "space" and a manifold model (docs/FORMATS.md).
+RiemannianSkill parse_riemannian_skill(const std::string& text, const std::string& source);
+RiemannianSkill read_riemannian_skill(const std::string& path);
+std::string riemannian_skill_to_json(const RiemannianSkill& skill);
+/// Atomic, as write_skill.
+void write_riemannian_skill(const std::string& path, const RiemannianSkill& skill);
 
 /// {"format": "tpgmm.trajectories", "version": 1, "trajectories": [{"name", "t", "mean", "sigma"}]}
 std::string trajectories_to_json(const std::vector<std::string>& names,

@@ -1,0 +1,83 @@
+#pragma once
+// The manifold operations of the Riemannian TP-GMM on states [t; y] with y in a product of
+// Euclidean blocks and unit quaternions (docs/ALGORITHMS.md, "Orientation on the manifold").
+//
+// S^3 carries the round metric of the unit sphere in R^4 (the geodesic distance between q and p
+// is arccos |q . p|, half the angle of the rotation between them; q and -q are one rotation).
+// A tangent vector at a base quaternion m is written in three coordinates by right translation to
+// the identity: u = vec(V ⊗ m^-1). This is an isometry, so covariances in these coordinates are
+// covariances on the sphere, and:
+//   Log_m(q) = log(q ⊗ m^-1), the sign of q ⊗ m^-1 chosen with w >= 0 (the nearer of q, -q);
+//   Exp_m(u) = exp(u) ⊗ m, with exp(u) = [sin|u| u/|u|, cos|u|];
+//   parallel transport along the geodesic from m to p (u = Log_m(p)) rotates the coordinates by
+//   R(exp(u/2)), the rotation by the angle |u| about u (the bi-invariant metric of the group S^3).
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "tpgmm/space.hpp"
+
+namespace tpgmm::manifold {
+
+using Quat = Eigen::Vector4d;  ///< [qx qy qz qw]
+
+Quat quat_mul(const Quat& a, const Quat& b);  ///< the Hamilton product a ⊗ b
+Quat quat_conj(const Quat& q);                ///< q^-1 for a unit q
+Eigen::Matrix3d rotation_matrix(
+    const Quat& q);  ///< R(q) of a unit q: R(q) v = vec(q ⊗ [v,0] ⊗ q^-1)
+/// The 4 × 4 matrix L(a) with L(a) q = a ⊗ q.
+Eigen::Matrix4d left_matrix(const Quat& a);
+/// log of a unit quaternion at the identity, sign chosen so that |u| = arccos |w| <= pi/2.
+Eigen::Vector3d quat_log(const Quat& r);
+Quat quat_exp(const Eigen::Vector3d& u);
+inline Eigen::Vector3d log_at(const Quat& m, const Quat& q) {
+  return quat_log(quat_mul(q, quat_conj(m)));
+}
+inline Quat exp_at(const Quat& m, const Eigen::Vector3d& u) { return quat_mul(quat_exp(u), m); }
+/// Parallel transport of tangent coordinates from T_from to T_to along their geodesic.
+Eigen::Matrix3d transport(const Quat& from, const Quat& to);
+/// The geodesic angle in degrees between the rotations of two quaternions (normalised first):
+/// 2 arccos |q̂ . p̂|.
+double rotation_angle_deg(const Quat& q, const Quat& p);
+
+/// The state [t; y]: time (Euclidean, variable 0) followed by the parts of `space`. Ambient
+/// vectors have 1 + D entries, tangent vectors 1 + d. Log, Exp and transport act part by part:
+/// on Euclidean parts they are x - m, m + u and the identity.
+class StateSpace {
+ public:
+  explicit StateSpace(const Space& space);
+  const Space& space() const { return space_; }
+  Eigen::Index ambient() const { return ambient_; }
+  Eigen::Index tangent() const { return tangent_; }
+  void log(const Eigen::Ref<const Eigen::VectorXd>& m, const Eigen::Ref<const Eigen::VectorXd>& x,
+           Eigen::Ref<Eigen::VectorXd> u) const;
+  void exp(const Eigen::Ref<const Eigen::VectorXd>& m, const Eigen::Ref<const Eigen::VectorXd>& u,
+           Eigen::Ref<Eigen::VectorXd> x) const;
+  /// The (1+d) × (1+d) block-diagonal transport from T_from to T_to.
+  Eigen::MatrixXd transport(const Eigen::Ref<const Eigen::VectorXd>& from,
+                            const Eigen::Ref<const Eigen::VectorXd>& to) const;
+  /// Offsets of the quaternion parts in ambient and tangent vectors (including time).
+  struct QuatPart {
+    Eigen::Index ambient, tangent;
+  };
+  const std::vector<QuatPart>& quaternion_parts() const { return quats_; }
+  /// Euclidean blocks: (ambient offset, tangent offset, size), time included as the first.
+  struct EuclidPart {
+    Eigen::Index ambient, tangent, size;
+  };
+  const std::vector<EuclidPart>& euclidean_parts() const { return euclids_; }
+
+ private:
+  Space space_;
+  Eigen::Index ambient_ = 1, tangent_ = 1;
+  std::vector<QuatPart> quats_;
+  std::vector<EuclidPart> euclids_;
+};
+
+/// Weighted Karcher (Fréchet) mean of the rows of X (N × (1+D) ambient) with weights w, by
+/// Gauss-Newton from `start`: m <- Exp_m(sum w_n Log_m(x_n) / sum w) until the step's norm is
+/// below 1e-12 or after 30 steps. Returns the number of steps.
+int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X,
+                 const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::VectorXd& m);
+
+}  // namespace tpgmm::manifold

@@ -1,0 +1,33 @@
+#pragma once
+// Internal pieces of the Riemannian TP-GMM shared by its fit, reproduction and incremental
+// techniques.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "tpgmm/riemannian.hpp"
+
+namespace tpgmm::riemannian_detail {
+
+/// Every sample of the demonstrations seen from every frame: X[j] is N × (1+D), one local state
+/// [t; frame_j^-1(y)] per row; t the stacked times.
+struct ManifoldLocalData {
+  Eigen::Index P = 0, N = 0;
+  std::vector<Eigen::MatrixXd> X;
+  Eigen::VectorXd t;
+};
+ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demonstration>& demos);
+
+/// E-step (eq. 15 on the manifold): h (N × K) ∝ pi_i prod_j N(Log_mu(j,i)(X_j[n]) | 0, Sigma(j,i)),
+/// returns the mean log-likelihood per sample.
+double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
+                        const ManifoldModel& model, Eigen::MatrixXd& h);
+
+/// Weighted tangent scatter about m: sum_n w_n Log_m(x_n) Log_m(x_n)^T (not normalised).
+Eigen::MatrixXd tangent_scatter(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
+                                const Eigen::VectorXd& w, const Eigen::VectorXd& m);
+
+/// The demonstrations' space, or R^D when undeclared; checks that all share it.
+Space space_of(const std::vector<Demonstration>& demos);
+
+}  // namespace tpgmm::riemannian_detail

@@ -1,0 +1,227 @@
+// The Riemannian fit: local data on the manifold, time-based initialisation and the tensor EM with
+// Gauss-Newton means and tangent-space covariances.
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include "../em_loop.hpp"
+#include "detail.hpp"
+#include "tpgmm/error.hpp"
+
+namespace tpgmm {
+namespace riemannian_detail {
+
+Space space_of(const std::vector<Demonstration>& demos) {
+  validate_demonstrations(demos);  // one space for all, unit quaternions
+  return demos.front().space.or_euclidean(demos.front().dim());
+}
+
+ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demonstration>& demos) {
+  ManifoldLocalData data;
+  data.P = demos.front().frame_count();
+  for (const auto& d : demos) data.N += d.samples();
+  data.t.resize(data.N);
+  data.X.assign(static_cast<std::size_t>(data.P), Eigen::MatrixXd(data.N, S.ambient()));
+  Eigen::Index row = 0;
+  Eigen::VectorXd z(S.ambient());
+  for (const auto& d : demos) {
+    for (Eigen::Index j = 0; j < data.P; ++j) {
+      const FrameTrack& track = d.frames[static_cast<std::size_t>(j)];
+      const std::string where = "demo '" + d.name + "', frame " + std::to_string(j + 1);
+      ManifoldFrame constant;
+      if (track.is_constant()) constant = manifold_frame(S, track.at(0), where);
+      for (Eigen::Index n = 0; n < d.samples(); ++n) {
+        const ManifoldFrame f =
+            track.is_constant() ? constant : manifold_frame(S, track.at(n), where);
+        z[0] = d.t[n];
+        z.tail(S.ambient() - 1) = d.y.row(n).transpose();
+        data.X[static_cast<std::size_t>(j)].row(row + n) = to_local(S, f, z).transpose();
+      }
+    }
+    data.t.segment(row, d.samples()) = d.t;
+    row += d.samples();
+  }
+  return data;
+}
+
+double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
+                        const ManifoldModel& model, Eigen::MatrixXd& h) {
+  const Eigen::Index K = model.components(), N = data.N, d = S.tangent();
+  h.resize(N, K);
+  Eigen::VectorXd u(d);
+  const double log2pi = std::log(2.0 * std::numbers::pi);
+  for (Eigen::Index i = 0; i < K; ++i) {
+    h.col(i).setConstant(std::log(model.priors()[i]));
+    for (Eigen::Index j = 0; j < data.P; ++j) {
+      const Eigen::LLT<Eigen::MatrixXd> llt(model.sigma(j, i));
+      if (llt.info() != Eigen::Success)
+        throw NumericalError("riemannian EM: a covariance is not positive definite");
+      const Eigen::MatrixXd L = llt.matrixL();
+      const double logdet = 2.0 * L.diagonal().array().log().sum();
+      const auto& X = data.X[static_cast<std::size_t>(j)];
+      for (Eigen::Index n = 0; n < N; ++n) {
+        S.log(model.mu(j, i), X.row(n).transpose(), u);
+        const double m2 = L.triangularView<Eigen::Lower>().solve(u).squaredNorm();
+        h(n, i) += -0.5 * (m2 + logdet + static_cast<double>(d) * log2pi);
+      }
+    }
+  }
+  double total = 0.0;
+  for (Eigen::Index n = 0; n < N; ++n) {
+    const double mx = h.row(n).maxCoeff();
+    const double s = (h.row(n).array() - mx).exp().sum();
+    total += mx + std::log(s);
+    h.row(n) = ((h.row(n).array() - mx).exp() / s).matrix();
+  }
+  return total / static_cast<double>(N);
+}
+
+Eigen::MatrixXd tangent_scatter(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
+                                const Eigen::VectorXd& w, const Eigen::VectorXd& m) {
+  Eigen::MatrixXd U(S.tangent(), X.rows());
+  for (Eigen::Index n = 0; n < X.rows(); ++n) {
+    S.log(m, X.row(n).transpose(), U.col(n));
+  }
+  Eigen::MatrixXd out = U * w.asDiagonal() * U.transpose();
+  return 0.5 * (out + out.transpose());
+}
+
+}  // namespace riemannian_detail
+
+namespace {
+
+using namespace riemannian_detail;
+
+// The Euclidean initialisation's time bins (init_time_based): Octave's linspace edges, the
+// samples at t_max in the last bin unless the reference's open last bin is asked for.
+std::vector<std::vector<Eigen::Index>> time_bins(const Eigen::VectorXd& t, Eigen::Index K,
+                                                 bool close_last_bin) {
+  const double tmin = t.minCoeff(), tmax = t.maxCoeff();
+  std::vector<double> sep(static_cast<std::size_t>(K + 1));
+  const double delta = (tmax - tmin) / static_cast<double>(K);
+  sep.front() = tmin;
+  for (Eigen::Index i = 1; i < K; ++i) sep[static_cast<std::size_t>(i)] = tmin + i * delta;
+  sep.back() = tmax;
+  std::vector<std::vector<Eigen::Index>> bins(static_cast<std::size_t>(K));
+  for (Eigen::Index n = 0; n < t.size(); ++n) {
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const double lo = sep[static_cast<std::size_t>(i)], hi = sep[static_cast<std::size_t>(i + 1)];
+      if (t[n] >= lo && (t[n] < hi || (i == K - 1 && close_last_bin && t[n] <= hi))) {
+        bins[static_cast<std::size_t>(i)].push_back(n);
+        break;
+      }
+    }
+  }
+  return bins;
+}
+
+// A first estimate of a weighted mean to start Gauss-Newton from: the weighted average of the
+// ambient rows with each quaternion aligned to the first sample's hemisphere, then normalised.
+Eigen::VectorXd chordal_mean(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
+                             const Eigen::VectorXd& w) {
+  Eigen::Index ref = 0;
+  w.maxCoeff(&ref);
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(S.ambient());
+  for (Eigen::Index n = 0; n < X.rows(); ++n) {
+    Eigen::VectorXd x = X.row(n).transpose();
+    for (const auto& q : S.quaternion_parts()) {
+      if (x.segment<4>(q.ambient).dot(X.row(ref).segment<4>(q.ambient)) < 0)
+        x.segment<4>(q.ambient) *= -1.0;
+    }
+    m += w[n] * x;
+  }
+  m /= w.sum();
+  for (const auto& q : S.quaternion_parts()) {
+    const double nq = m.segment<4>(q.ambient).norm();
+    if (nq > 1e-6)
+      m.segment<4>(q.ambient) /= nq;
+    else
+      m.segment<4>(q.ambient) = X.row(ref).segment<4>(q.ambient).transpose();
+  }
+  return m;
+}
+
+ManifoldModel init_time_based(const manifold::StateSpace& S, const ManifoldLocalData& data,
+                              Eigen::Index K, const InitOptions& options) {
+  if (K > data.N) {
+    throw InvalidInput("K = " + std::to_string(K) + " is larger than the number of samples (" +
+                       std::to_string(data.N) + ")");
+  }
+  const auto bins = time_bins(data.t, K, options.close_last_bin);
+  ManifoldModel model(S.space(), K, data.P);
+  double binned = 0.0;
+  const Eigen::MatrixXd reg = options.reg * Eigen::MatrixXd::Identity(S.tangent(), S.tangent());
+  for (Eigen::Index i = 0; i < K; ++i) {
+    const auto& b = bins[static_cast<std::size_t>(i)];
+    if (b.size() < 2) {
+      throw InvalidInput("time-based initialisation: time bin " + std::to_string(i + 1) + " of " +
+                         std::to_string(K) + " holds " + std::to_string(b.size()) +
+                         " sample(s); at least 2 are needed (use fewer components)");
+    }
+    const auto n = static_cast<double>(b.size());
+    const Eigen::VectorXd w = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(b.size()));
+    for (Eigen::Index j = 0; j < data.P; ++j) {
+      Eigen::MatrixXd sub(static_cast<Eigen::Index>(b.size()), S.ambient());
+      for (std::size_t c = 0; c < b.size(); ++c)
+        sub.row(static_cast<Eigen::Index>(c)) = data.X[static_cast<std::size_t>(j)].row(b[c]);
+      Eigen::VectorXd m = chordal_mean(S, sub, w);
+      manifold::karcher_mean(S, sub, w, m);
+      model.mu(j, i) = m;
+      model.sigma(j, i) = tangent_scatter(S, sub, w, m) / (n - 1.0) + reg;
+    }
+    model.priors()[i] = n;
+    binned += n;
+  }
+  model.priors() /= binned;
+  return model;
+}
+
+}  // namespace
+
+ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
+                                 const FitOptions& options) {
+  options.validate();
+  if (options.threads != 1)
+    throw InvalidInput("geometry riemannian: threads must be 1 (its EM is single-threaded)");
+  if (options.init.method != InitMethod::TimeBased)
+    throw InvalidInput("geometry riemannian: only the time-based initialisation is available");
+  const Space space = space_of(demos);
+  const manifold::StateSpace S(space);
+  const ManifoldLocalData data = riemannian_detail::to_local(S, demos);
+  ManifoldModel model = init_time_based(S, data, options.K, options.init);
+
+  const Eigen::Index K = model.components();
+  const Eigen::MatrixXd reg = options.reg * Eigen::MatrixXd::Identity(S.tangent(), S.tangent());
+  Eigen::MatrixXd h;
+  FitReport rep = detail::iterate(options, [&] {
+    const double ll = responsibilities(S, data, model, h);
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const Eigen::VectorXd w = h.col(i);
+      const double Ni = w.sum();
+      model.priors()[i] = Ni / static_cast<double>(data.N);
+      for (Eigen::Index j = 0; j < data.P; ++j) {
+        const auto& X = data.X[static_cast<std::size_t>(j)];
+        // M-step on the manifold: the weighted Karcher mean by Gauss-Newton from the previous
+        // mean, then the weighted covariance of the logs about it.
+        manifold::karcher_mean(S, X, w, model.mu(j, i));
+        model.sigma(j, i) = tangent_scatter(S, X, w, model.mu(j, i)) / Ni + reg;
+      }
+    }
+    model.priors() /= model.priors().sum();
+    return ll;
+  });
+  if (options.final_loglik) {
+    rep.loglik = responsibilities(S, data, model, h);
+    rep.loglik_of = LogLikOf::ReturnedModel;
+  } else {
+    rep.loglik = rep.loglik_trace.back();
+    rep.loglik_of = LogLikOf::LastStepStart;
+  }
+  rep.message += " (riemannian)";
+  model.validate("riemannian fit result");
+  return {std::move(model), std::move(rep)};
+}
+
+}  // namespace tpgmm

@@ -1,0 +1,141 @@
+// Quaternion algebra and the part-by-part Log, Exp and parallel transport of a state space.
+
+#include "tpgmm/manifold.hpp"
+
+#include <Eigen/Geometry>  // cross()
+#include <cmath>
+#include <numbers>
+
+namespace tpgmm::manifold {
+
+Quat quat_mul(const Quat& a, const Quat& b) {
+  const Eigen::Vector3d av = a.head<3>(), bv = b.head<3>();
+  Quat r;
+  r.head<3>() = a[3] * bv + b[3] * av + av.cross(bv);
+  r[3] = a[3] * b[3] - av.dot(bv);
+  return r;
+}
+
+Quat quat_conj(const Quat& q) { return {-q[0], -q[1], -q[2], q[3]}; }
+
+Eigen::Matrix3d rotation_matrix(const Quat& q) {
+  const double x = q[0], y = q[1], z = q[2], w = q[3];
+  Eigen::Matrix3d R;
+  R << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),  //
+      2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),   //
+      2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
+  return R;
+}
+
+Eigen::Matrix4d left_matrix(const Quat& a) {
+  const double x = a[0], y = a[1], z = a[2], w = a[3];
+  Eigen::Matrix4d L;  // columns: a ⊗ e_x, a ⊗ e_y, a ⊗ e_z, a ⊗ 1 in [x y z w] order
+  L << w, -z, y, x,   //
+      z, w, -x, y,    //
+      -y, x, w, z,    //
+      -x, -y, -z, w;
+  return L;
+}
+
+Eigen::Vector3d quat_log(const Quat& r_in) {
+  // q and -q are one rotation: take the representative with w >= 0, so the geodesic is the
+  // shorter one and |u| = arccos|w| <= pi/2.
+  const Quat r = r_in[3] < 0.0 ? Quat(-r_in) : r_in;
+  const Eigen::Vector3d v = r.head<3>();
+  const double s = v.norm(), w = r[3];
+  // atan2(s, w) / s, with its limit 1/w (series error below 1e-17 for s < 1e-8).
+  const double f = s < 1e-8 ? 1.0 / w : std::atan2(s, w) / s;
+  return f * v;
+}
+
+Quat quat_exp(const Eigen::Vector3d& u) {
+  const double a = u.norm();
+  // sin(a)/a, with its series below 1e-8 (error below 1e-17).
+  const double f = a < 1e-8 ? 1.0 - a * a / 6.0 : std::sin(a) / a;
+  Quat q;
+  q.head<3>() = f * u;
+  q[3] = std::cos(a);
+  return q;
+}
+
+Eigen::Matrix3d transport(const Quat& from, const Quat& to) {
+  // Along the geodesic exp(s u) ⊗ from, s in [0, 1], the round metric's transport acts on the
+  // right-translated coordinates as Ad(exp(u/2)): a rotation by |u|, the geodesic's length.
+  return rotation_matrix(quat_exp(0.5 * log_at(from, to)));
+}
+
+double rotation_angle_deg(const Quat& q, const Quat& p) {
+  const double c = std::min(1.0, std::abs(q.normalized().dot(p.normalized())));
+  return 2.0 * std::acos(c) * 180.0 / std::numbers::pi;
+}
+
+StateSpace::StateSpace(const Space& space) : space_(space) {
+  euclids_.push_back({0, 0, 1});  // time
+  for (const auto& p : space.parts) {
+    if (p.kind == PartKind::Quaternion) {
+      quats_.push_back({ambient_, tangent_});
+      ambient_ += 4;
+      tangent_ += 3;
+    } else {
+      // Adjacent Euclidean blocks (time and R3) act alike: merge them into one block.
+      auto& last = euclids_.back();
+      if (last.ambient + last.size == ambient_) {
+        last.size += p.dim;
+      } else {
+        euclids_.push_back({ambient_, tangent_, p.dim});
+      }
+      ambient_ += p.dim;
+      tangent_ += p.dim;
+    }
+  }
+}
+
+void StateSpace::log(const Eigen::Ref<const Eigen::VectorXd>& m,
+                     const Eigen::Ref<const Eigen::VectorXd>& x,
+                     Eigen::Ref<Eigen::VectorXd> u) const {
+  for (const auto& e : euclids_)
+    u.segment(e.tangent, e.size) = x.segment(e.ambient, e.size) - m.segment(e.ambient, e.size);
+  for (const auto& q : quats_)
+    u.segment<3>(q.tangent) = log_at(m.segment<4>(q.ambient), x.segment<4>(q.ambient));
+}
+
+void StateSpace::exp(const Eigen::Ref<const Eigen::VectorXd>& m,
+                     const Eigen::Ref<const Eigen::VectorXd>& u,
+                     Eigen::Ref<Eigen::VectorXd> x) const {
+  for (const auto& e : euclids_)
+    x.segment(e.ambient, e.size) = m.segment(e.ambient, e.size) + u.segment(e.tangent, e.size);
+  for (const auto& q : quats_)
+    x.segment<4>(q.ambient) = exp_at(m.segment<4>(q.ambient), u.segment<3>(q.tangent));
+}
+
+Eigen::MatrixXd StateSpace::transport(const Eigen::Ref<const Eigen::VectorXd>& from,
+                                      const Eigen::Ref<const Eigen::VectorXd>& to) const {
+  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(tangent_, tangent_);
+  for (const auto& q : quats_) {
+    T.block<3, 3>(q.tangent, q.tangent) =
+        manifold::transport(from.segment<4>(q.ambient), to.segment<4>(q.ambient));
+  }
+  return T;
+}
+
+int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X,
+                 const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::VectorXd& m) {
+  const double total = w.sum();
+  Eigen::VectorXd u(S.tangent()), step(S.tangent()), next(S.ambient());
+  int it = 0;
+  for (it = 1; it <= 30; ++it) {
+    step.setZero();
+    for (Eigen::Index n = 0; n < X.rows(); ++n) {
+      if (w[n] == 0.0) continue;
+      S.log(m, X.row(n).transpose(), u);
+      step += w[n] * u;
+    }
+    step /= total;
+    S.exp(m, step, next);
+    m = next;
+    if (step.norm() < 1e-12) break;
+  }
+  return it;
+}
+
+}  // namespace tpgmm::manifold

@@ -1,0 +1,433 @@
+// The Riemannian TP-GMM (R^n × S^3 states) against independent references: closed forms of the
+// quaternion maps, symmetric configurations, the Euclidean TP-GMM where the two must agree, and
+// invariants (unit norm, equivariance).
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "tpgmm/error.hpp"
+#include "tpgmm/riemannian.hpp"
+#include "tpgmm/tasks.hpp"
+
+using namespace tpgmm;
+using manifold::Quat;
+
+namespace {
+
+Quat random_unit(std::mt19937_64& rng) {
+  std::normal_distribution<double> n;
+  Quat q(n(rng), n(rng), n(rng), n(rng));
+  return q.normalized();
+}
+
+Eigen::Vector3d random_vec(std::mt19937_64& rng, double scale) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  return scale * Eigen::Vector3d(u(rng), u(rng), u(rng));
+}
+
+// The same rotation: q = ±p.
+double quat_distance(const Quat& q, const Quat& p) {
+  return std::min((q - p).norm(), (q + p).norm());
+}
+
+Space pose_space() { return parse_space({"R3", "S3"}, "test"); }
+
+// A frame of the pose space: position rotation R, offset c, quaternion offset o (A's quaternion
+// block the identity, as eq. 21 builds it).
+Frame pose_frame(const Eigen::Matrix3d& R, const Eigen::Vector3d& c, const Quat& o) {
+  Frame f{Eigen::MatrixXd::Identity(7, 7), Eigen::VectorXd(7)};
+  f.A.topLeftCorner(3, 3) = R;
+  f.b << c, o;
+  return f;
+}
+
+Eigen::Matrix3d rotation_of(const Quat& q) { return manifold::rotation_matrix(q); }
+
+}  // namespace
+
+TEST(Quaternion, ExpLogRoundTripsAtRandomBases) {
+  std::mt19937_64 rng(3);
+  double worst = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const Quat m = random_unit(rng);
+    const Eigen::Vector3d u = random_vec(rng, 1.5 / std::sqrt(3.0));  // |u| < pi/2
+    const Quat q = manifold::exp_at(m, u);
+    EXPECT_NEAR(q.norm(), 1.0, 1e-15);
+    worst = std::max(worst, (manifold::log_at(m, q) - u).norm());
+    // Exp(Log(q)) = q up to the sign of the representative.
+    const Quat p = random_unit(rng);
+    worst = std::max(worst, quat_distance(manifold::exp_at(m, manifold::log_at(m, p)), p));
+  }
+  EXPECT_LT(worst, 1e-12);
+}
+
+TEST(Quaternion, LogOfAntipodalIsZeroAndSignBlind) {
+  std::mt19937_64 rng(5);
+  for (int k = 0; k < 50; ++k) {
+    const Quat q = random_unit(rng), p = random_unit(rng);
+    EXPECT_LT(manifold::log_at(q, Quat(-q)).norm(), 1e-15);  // -q is the rotation q
+    EXPECT_LT((manifold::log_at(q, Quat(-p)) - manifold::log_at(q, p)).norm(), 1e-13);
+    // |Log| is half the rotation angle between them (the sphere's geodesic distance).
+    const double half = 0.5 * manifold::rotation_angle_deg(q, p) * M_PI / 180.0;
+    EXPECT_NEAR(manifold::log_at(q, p).norm(), half, 1e-12);
+  }
+}
+
+TEST(Quaternion, LogMatchesAngleAxisClosedForm) {
+  // A rotation by theta about n is [sin(theta/2) n, cos(theta/2)]; its log is theta/2 n.
+  const Eigen::Vector3d n = Eigen::Vector3d(1, -2, 0.5).normalized();
+  for (double theta : {1e-9, 1e-4, 0.3, 2.0, 3.1}) {
+    const Eigen::Quaterniond e(Eigen::AngleAxisd(theta, n));
+    const Quat q(e.x(), e.y(), e.z(), e.w());
+    EXPECT_LT((manifold::quat_log(q) - 0.5 * theta * n).norm(), 1e-15 + 1e-14 * theta);
+    EXPECT_LT((manifold::rotation_matrix(q) - e.toRotationMatrix()).norm(), 1e-14);
+  }
+}
+
+TEST(Quaternion, TransportIsAnIsometryAlongTheGeodesic) {
+  std::mt19937_64 rng(7);
+  for (int k = 0; k < 50; ++k) {
+    const Quat a = random_unit(rng), b = random_unit(rng);
+    const Eigen::Matrix3d T = manifold::transport(a, b);
+    EXPECT_LT((T * T.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-13);
+    // The geodesic's own direction is carried to the geodesic's direction at the end:
+    // transport(Log_a(b)) = -Log_b(a).
+    EXPECT_LT((T * manifold::log_at(a, b) + manifold::log_at(b, a)).norm(), 1e-12);
+    // Back and forth is the identity.
+    EXPECT_LT((manifold::transport(b, a) * T - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  }
+}
+
+TEST(Karcher, MeanOfRotationsSymmetricAboutAKnownOne) {
+  std::mt19937_64 rng(11);
+  const manifold::StateSpace S(parse_space({"S3"}, "test"));
+  for (int k = 0; k < 10; ++k) {
+    const Quat m0 = random_unit(rng);
+    Eigen::MatrixXd X(8, 5);
+    for (int c = 0; c < 4; ++c) {
+      const Eigen::Vector3d v = random_vec(rng, 0.6);
+      X.row(2 * c) << 0.1 * c, manifold::exp_at(m0, v).transpose();
+      X.row(2 * c + 1) << -0.1 * c, manifold::exp_at(m0, -v).transpose();
+    }
+    Eigen::VectorXd m(5);
+    m << 0.3, manifold::exp_at(m0, Eigen::Vector3d(0.2, -0.1, 0.3));  // start away from it
+    manifold::karcher_mean(S, X, Eigen::VectorXd::Ones(8), m);
+    EXPECT_LT(quat_distance(m.tail<4>(), m0), 1e-12);
+    EXPECT_NEAR(m[0], 0.0, 1e-15);
+  }
+}
+
+TEST(Frames, RefuseFramesThatMixPartsOrAreNotRotations) {
+  const manifold::StateSpace S(pose_space());
+  Frame f = pose_frame(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), Quat(0, 0, 0, 1));
+  EXPECT_NO_THROW(manifold_frame(S, f, "f"));
+  Frame mix = f;
+  mix.A(0, 4) = 0.5;
+  EXPECT_THROW(manifold_frame(S, mix, "f"), InvalidInput);
+  Frame scaled = f;
+  scaled.A.bottomRightCorner(4, 4) *= 2.0;
+  EXPECT_THROW(manifold_frame(S, scaled, "f"), InvalidInput);
+  Frame notunit = f;
+  notunit.b.tail(4) << 0, 0, 0, 2;
+  EXPECT_THROW(manifold_frame(S, notunit, "f"), InvalidInput);
+  // A's quaternion block L(a) composes with b: q -> b ⊗ a ⊗ q.
+  std::mt19937_64 rng(2);
+  const Quat a = random_unit(rng), bq = random_unit(rng), q = random_unit(rng);
+  Frame g = f;
+  g.A.bottomRightCorner(4, 4) = manifold::left_matrix(a);
+  g.b.tail(4) = bq;
+  const ManifoldFrame mg = manifold_frame(S, g, "g");
+  Eigen::VectorXd z(8);
+  z << 0.5, 1, 2, 3, q;
+  const Eigen::VectorXd w = to_global(S, mg, z);
+  EXPECT_LT(quat_distance(w.tail<4>(), manifold::quat_mul(bq, manifold::quat_mul(a, q))), 1e-14);
+  EXPECT_LT((to_local(S, mg, w) - z).norm(), 1e-14);
+}
+
+TEST(Product, IdenticalMeansGiveThatMeanWithTheCombinedPrecision) {
+  std::mt19937_64 rng(13);
+  const Space space = pose_space();
+  ManifoldModel model(space, 1, 2);
+  const Quat mq = random_unit(rng);
+  // Frame 2 is rotated and shifted; its local mean is chosen to map onto frame 1's global mean.
+  const Quat o2 = random_unit(rng);
+  const Eigen::Matrix3d R2 = rotation_of(random_unit(rng));
+  const Eigen::Vector3d c2(0.3, -0.2, 0.1), p(0.5, 0.4, -0.3);
+  const Frame f1 =
+      pose_frame(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), Quat(0, 0, 0, 1));
+  const Frame f2 = pose_frame(R2, c2, o2);
+  model.mu(0, 0) << 0.5, p, mq;
+  model.mu(1, 0) << 0.5, R2.transpose() * (p - c2), manifold::quat_mul(manifold::quat_conj(o2), mq);
+  Eigen::MatrixXd B1 = Eigen::MatrixXd::Random(7, 7), B2 = Eigen::MatrixXd::Random(7, 7);
+  model.sigma(0, 0) = B1 * B1.transpose() + 0.1 * Eigen::MatrixXd::Identity(7, 7);
+  model.sigma(1, 0) = B2 * B2.transpose() + 0.1 * Eigen::MatrixXd::Identity(7, 7);
+  const auto g = product_riemannian(model, {f1, f2});
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_LT((g[0].mu.head(4) - model.mu(0, 0).head(4)).norm(), 1e-13);
+  EXPECT_LT(quat_distance(g[0].mu.tail<4>(), mq), 1e-13);
+  const manifold::StateSpace S(space);
+  const ManifoldFrame m2 = manifold_frame(S, f2, "f2");
+  const Eigen::MatrixXd S2 = m2.J * model.sigma(1, 0) * m2.J.transpose();
+  const Eigen::MatrixXd expected = (model.sigma(0, 0).inverse() + S2.inverse()).inverse();
+  EXPECT_LT((g[0].sigma - expected).norm() / expected.norm(), 1e-12);
+}
+
+TEST(Reproduce, OneComponentReproducesItsMeanRotationExactly) {
+  std::mt19937_64 rng(17);
+  const Space space = pose_space();
+  ManifoldModel model(space, 1, 1);
+  const Quat mq = random_unit(rng), o = random_unit(rng);
+  model.mu(0, 0) << 1.0, 0.1, 0.2, 0.3, mq;
+  // No time-orientation covariance: the conditional mean of the orientation is its mean.
+  // Block-diagonal: time and position together, orientation alone.
+  Eigen::MatrixXd s = Eigen::MatrixXd::Zero(7, 7);
+  Eigen::Matrix4d B1;
+  Eigen::Matrix3d B2;
+  std::normal_distribution<double> nd;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) B1(r, c) = nd(rng);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) B2(r, c) = nd(rng);
+  s.topLeftCorner(4, 4) = B1 * B1.transpose() + 0.1 * Eigen::Matrix4d::Identity();
+  s.bottomRightCorner(3, 3) = B2 * B2.transpose() + 0.1 * Eigen::Matrix3d::Identity();
+  model.sigma(0, 0) = s;
+  const Eigen::Matrix3d R = rotation_of(random_unit(rng));
+  const TaskParameters frames{FrameTrack(pose_frame(R, Eigen::Vector3d(1, 2, 3), o))};
+  const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(50, 0.0, 2.0);
+  const Trajectory tr = reproduce_riemannian(model, frames, t);
+  const Quat expected = manifold::quat_mul(o, mq);
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    EXPECT_LT(quat_distance(tr.mean.row(k).tail<4>().transpose(), expected), 1e-14);
+    EXPECT_NEAR(tr.mean.row(k).tail<4>().norm(), 1.0, 1e-15);
+  }
+}
+
+namespace {
+
+const TaskSet& sleeve() {
+  static const TaskSet set = make_task("sleeve");
+  return set;
+}
+
+FitOptions options(Eigen::Index K) {
+  FitOptions o;
+  o.K = K;
+  return o;
+}
+
+}  // namespace
+
+TEST(Sleeve, DeclaresItsSpaceAndItsQuaternionsAreUnit) {
+  const auto demos = sleeve().select(sleeve().learn);
+  EXPECT_EQ(demos.front().space.names(), (std::vector<std::string>{"R3", "S3"}));
+  Demonstration bad = demos.front();
+  bad.y(17, 5) += 0.01;
+  try {
+    validate_demonstration(bad, 7, 3);
+    FAIL() << "a non-unit quaternion was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("sample 18"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("norm"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Sleeve, EveryReproducedQuaternionHasUnitNorm) {
+  const auto learn = sleeve().select(sleeve().learn);
+  const ManifoldFitResult r = fit_riemannian(learn, options(4));
+  double worst = 0.0;
+  for (const auto& d : sleeve().demos) {
+    for (int smooth : {1, 2}) {
+      ReproduceOptions ro;
+      ro.smooth = smooth;
+      const Trajectory tr = reproduce_riemannian(r.model, d.frames, d.t, ro);
+      for (Eigen::Index k = 0; k < tr.mean.rows(); ++k)
+        worst = std::max(worst, std::abs(tr.mean.row(k).tail<4>().norm() - 1.0));
+      for (const auto& s : tr.sigma) ASSERT_EQ(s.rows(), 6);
+    }
+  }
+  EXPECT_LT(worst, 1e-12);
+  // The EM improved the likelihood. Its M-step (Karcher mean, then the covariance about it) is
+  // not an exact maximiser on the manifold, so near the optimum the log-likelihood may fall by a
+  // little and the reference's rule stops there: at most 1e-5 of its value (5e-5 of 49.4 on this
+  // data, measured).
+  EXPECT_GT(r.report.loglik, r.report.loglik_trace.front() + 0.5);  // 48.66 -> 49.42 measured
+  const auto& tr = r.report.loglik_trace;
+  for (std::size_t k = 1; k < tr.size(); ++k) EXPECT_GT(tr[k] - tr[k - 1], -1e-5 * std::abs(tr[k]));
+}
+
+TEST(Sleeve, RotatingEveryFrameRotatesTheReproduction) {
+  const auto learn = sleeve().select(sleeve().learn);
+  const ManifoldFitResult r = fit_riemannian(learn, options(4));
+  std::mt19937_64 rng(19);
+  const Quat g = random_unit(rng);
+  const Eigen::Matrix3d Rg = rotation_of(g);
+  const Eigen::Vector3d c(0.2, -0.4, 0.1);
+  // The world moved by (Rg, c): every frame's position part and orientation compose with it.
+  auto move = [&](const Frame& f) {
+    Frame m = f;
+    m.A.topLeftCorner(3, 3) = Rg * f.A.topLeftCorner(3, 3);
+    m.b.head(3) = Rg * f.b.head(3) + c;
+    m.b.tail(4) = manifold::quat_mul(g, f.b.tail<4>());
+    return m;
+  };
+  double worst = 0.0;
+  for (const auto& d : sleeve().demos) {
+    TaskParameters moved;
+    for (const auto& tr : d.frames) moved.push_back(FrameTrack(move(tr.at(0))));
+    const Trajectory a = reproduce_riemannian(r.model, d.frames, d.t);
+    const Trajectory b = reproduce_riemannian(r.model, moved, d.t);
+    for (Eigen::Index k = 0; k < d.t.size(); ++k) {
+      const Eigen::Vector3d pa = a.mean.row(k).head<3>().transpose();
+      worst = std::max(worst, (Rg * pa + c - b.mean.row(k).head<3>().transpose()).norm());
+      worst = std::max(worst, quat_distance(manifold::quat_mul(g, a.mean.row(k).tail<4>()),
+                                            b.mean.row(k).tail<4>().transpose()));
+    }
+    // The model of the moved demonstrations is the same model: the local data are unchanged.
+  }
+  EXPECT_LT(worst, 1e-9);
+  std::vector<Demonstration> moved_demos = learn;
+  for (auto& d : moved_demos) {
+    for (auto& tr : d.frames) tr = FrameTrack(move(tr.at(0)));
+    for (Eigen::Index k = 0; k < d.y.rows(); ++k) {
+      const Eigen::Vector3d p = d.y.row(k).head<3>().transpose();
+      d.y.row(k).head<3>() = (Rg * p + c).transpose();
+      d.y.row(k).tail<4>() = manifold::quat_mul(g, d.y.row(k).tail<4>().transpose()).transpose();
+    }
+  }
+  const ManifoldFitResult m = fit_riemannian(moved_demos, options(4));
+  EXPECT_NEAR(m.report.loglik, r.report.loglik, 1e-9 * std::abs(r.report.loglik));
+  for (Eigen::Index j = 0; j < 3; ++j)
+    for (Eigen::Index i = 0; i < 4; ++i)
+      EXPECT_LT((m.model.sigma(j, i) - r.model.sigma(j, i)).norm(), 1e-9);
+}
+
+TEST(Euclidean, AllEuclideanSpaceEqualsTheEuclideanTpgmm) {
+  // With no quaternion part every manifold operation is the Euclidean one: the Riemannian fit and
+  // reproduction must give the golden-tested Euclidean EM's model and GMR.
+  const TaskSet set = make_task("sweeping");
+  const auto learn = set.select(set.learn);
+  const FitResult e = fit(learn, options(4));
+  const ManifoldFitResult r = fit_riemannian(learn, options(4));
+  EXPECT_EQ(r.report.iterations, e.report.iterations);
+  EXPECT_NEAR(r.report.loglik, e.report.loglik, 1e-9 * std::abs(e.report.loglik));
+  for (Eigen::Index j = 0; j < 3; ++j) {
+    for (Eigen::Index i = 0; i < 4; ++i) {
+      EXPECT_LT((r.model.mu(j, i) - e.model.mu(j, i)).norm(), 1e-9);
+      EXPECT_LT((r.model.sigma(j, i) - e.model.sigma(j, i)).norm(), 1e-9);
+    }
+  }
+  for (const auto& d : set.demos) {
+    const Trajectory a = reproduce(e.model, d.frames, d.t);
+    const Trajectory b = reproduce_riemannian(r.model, d.frames, d.t);
+    EXPECT_LT((a.mean - b.mean).cwiseAbs().maxCoeff(), 1e-9);
+    for (std::size_t k = 0; k < a.sigma.size(); ++k)
+      EXPECT_LT((a.sigma[k] - b.sigma[k]).cwiseAbs().maxCoeff(), 1e-9);
+  }
+}
+
+TEST(Euclidean, SmallRotationsAgreeWithTheEuclideanFitToFirstOrder) {
+  // Orientations within eps of one rotation: the Euclidean treatment of the quaternion (eq. 20-21)
+  // and the manifold one differ at second order in eps. Measured at two scales: the gap must
+  // shrink about four times when eps halves, and stay below 0.5 eps^2.
+  auto gap = [](double eps) {
+    TaskSet set = make_task("sleeve");
+    std::vector<Demonstration> demos = set.select(set.learn);
+    const Quat q0(0.0, 0.0, 0.0, 1.0);
+    for (auto& d : demos) {
+      for (Eigen::Index k = 0; k < d.y.rows(); ++k) {
+        // Shrink the recorded orientation's log towards the identity by eps.
+        const Eigen::Vector3d u = manifold::log_at(q0, d.y.row(k).tail<4>().transpose());
+        d.y.row(k).tail<4>() = manifold::exp_at(q0, eps * u / std::max(1.0, u.norm())).transpose();
+      }
+      for (auto& tr : d.frames) tr.samples[0].b.tail(4) = q0;
+    }
+    const FitResult e = fit(demos, options(4));
+    const ManifoldFitResult r = fit_riemannian(demos, options(4));
+    double worst = 0.0;
+    for (const auto& d : demos) {
+      const Trajectory a = reproduce(e.model, d.frames, d.t);
+      const Trajectory b = reproduce_riemannian(r.model, d.frames, d.t);
+      for (Eigen::Index k = 0; k < d.t.size(); ++k) {
+        const Eigen::Vector4d qa = a.mean.row(k).tail<4>().transpose();
+        worst =
+            std::max(worst, quat_distance(qa.normalized(), b.mean.row(k).tail<4>().transpose()));
+      }
+    }
+    return worst;
+  };
+  const double g1 = gap(0.02), g2 = gap(0.01);
+  std::printf("small rotations: gap %.3g at eps 0.02, %.3g at eps 0.01 (ratio %.2f)\n", g1, g2,
+              g1 / g2);
+  EXPECT_LT(g1, 0.5 * 0.02 * 0.02);
+  EXPECT_LT(g2, 0.5 * 0.01 * 0.01);
+  EXPECT_GT(g1 / g2, 2.5);
+}
+
+TEST(Incremental, GenerativeAndDirectKeepUnitQuaternionsAndModelAdditionIsRefused) {
+  const auto learn = sleeve().select(sleeve().learn);
+  const auto add = sleeve().select(sleeve().add);
+  const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
+  for (const std::string method : {"generative", "direct"}) {
+    const RiemannianAddResult r = add_riemannian(s, add, method, options(4));
+    EXPECT_EQ(r.skill.memory.demos.size(), 8u);
+    const auto errs = evaluate_riemannian(r.skill.model, sleeve().demos, 1);
+    for (const auto& e : errs) EXPECT_LT(e.norm_deviation, 1e-12) << method << " " << e.name;
+    // The added demonstrations are reproduced better than by the old skill.
+    const auto before = evaluate_riemannian(s.model, add, 1);
+    const auto after = evaluate_riemannian(r.skill.model, add, 1);
+    double b = 0, a = 0;
+    for (std::size_t k = 0; k < add.size(); ++k) {
+      b += before[k].angle_mean_deg;
+      a += after[k].angle_mean_deg;
+    }
+    EXPECT_LT(a, b) << method;
+  }
+  EXPECT_THROW(add_riemannian(s, add, "addition", options(4)), InvalidInput);
+}
+
+TEST(Incremental, DirectUpdateOnEuclideanSpaceIsEq14To16) {
+  // One iteration from the old model with max_iter = 1 is the closed form of eq. 14-16: priors
+  // (E_i + sum h)/(N + N'), means (E_i mu + sum h x)/(E_i + sum h), covariances from the moved
+  // old scatter and the new scatter.
+  const TaskSet set = make_task("sweeping");
+  const auto learn = set.select(set.learn);
+  const auto add = set.select({set.add.front()});
+  const RiemannianSkill s = fit_riemannian_skill(learn, options(3));
+  FitOptions one = options(3);
+  one.max_iter = 1;
+  one.min_iter = 0;
+  const RiemannianAddResult r = add_riemannian(s, add, "direct", one);
+  // Closed form with the Euclidean E-step of the old model.
+  const ManifoldModel& old = s.model;
+  Model eold(3, 3, 2);
+  eold.priors() = old.priors();
+  for (Eigen::Index j = 0; j < 3; ++j)
+    for (Eigen::Index i = 0; i < 3; ++i) {
+      eold.mu(j, i) = old.mu(j, i);
+      eold.sigma(j, i) = old.sigma(j, i);
+    }
+  const LocalData data = to_local(add);
+  Eigen::MatrixXd h;
+  responsibilities(data, eold, h);
+  const double N = static_cast<double>(s.memory.sample_count), Nn = static_cast<double>(data.N);
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    const double E = N * old.priors()[i], En = h.col(i).sum();
+    EXPECT_NEAR(r.skill.model.priors()[i], (E + En) / (N + Nn), 1e-12);
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      const auto& X = data.X[static_cast<std::size_t>(j)];
+      const Eigen::VectorXd mu = (E * old.mu(j, i) + X.transpose() * h.col(i)) / (E + En);
+      const Eigen::VectorXd dm = old.mu(j, i) - mu;
+      Eigen::MatrixXd sg = E * (old.sigma(j, i) + dm * dm.transpose());
+      for (Eigen::Index n = 0; n < data.N; ++n) {
+        const Eigen::VectorXd dx = X.row(n).transpose() - mu;
+        sg += h(n, i) * dx * dx.transpose();
+      }
+      sg = sg / (E + En) + 1e-4 * Eigen::MatrixXd::Identity(3, 3);
+      EXPECT_LT((r.skill.model.mu(j, i) - mu).norm(), 1e-10);
+      EXPECT_LT((r.skill.model.sigma(j, i) - sg).norm(), 1e-10);
+    }
+  }
+}
