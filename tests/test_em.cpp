@@ -1,18 +1,21 @@
 // The one-pass EM (src/em.cpp) against the textbook two-pass EM written out here (densities by
 // explicit inverse and determinant, normalised responsibilities, centred scatter) for every
 // dimension the library dispatches on (1 + D = 2..5 fixed-size, 6 the dynamic code) and sample
-// counts that are not a multiple of the block; a kept workspace, threads and the final
-// log-likelihood switch.
+// counts that are not a multiple of the block; a kept workspace, threads, the final
+// log-likelihood switch, and data given block by block.
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <random>
 #include <vector>
 
 #include "test_util.hpp"
+#include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
 
 namespace tpgmm {
@@ -176,6 +179,74 @@ TEST(OnePassFinalLogLik, OffReportsTheLastStepsModel) {
   EXPECT_EQ(off.report.loglik, off.report.loglik_trace.back());
   EXPECT_EQ(off.model.max_relative_difference(on.model), 0.0);
   EXPECT_EQ(on.report.loglik, mean_log_likelihood(data, on.model));
+}
+
+// Samples [n0, n0 + n) of `data` as a LocalData of their own (one block of a block source).
+LocalData slice(const LocalData& data, Eigen::Index n0, Eigen::Index n) {
+  LocalData b;
+  b.P = data.P;
+  b.D = data.D;
+  b.N = n;
+  b.t = data.t.segment(n0, n);
+  for (const Eigen::MatrixXd& X : data.X) b.X.push_back(X.middleRows(n0, n));
+  return b;
+}
+
+// The data given block by block (each block made when it is asked for, as a reader of a file too
+// large for memory would) give the model of the data given whole: the same iterations, the
+// trace and the model to 1e-12 (blocks of 700 and 1, not multiples of the EM's 512-sample block,
+// so the sums are added in another order), for 1 and 2 threads; blocks of 1024 samples give it
+// bit for bit with one thread (the same blocks of 512, the same order).
+TEST(BlockInput, SameModelAsTheWholeData) {
+  const LocalData data = clusters(12345, 2, 2, 4, 21);
+  const Model init = init_time_based(data, 4);
+  for (int threads : {1, 2}) {
+    FitOptions o;
+    o.K = 4;
+    o.threads = threads;
+    const FitResult whole = em(data, init, o);
+    for (Eigen::Index size : {Eigen::Index{700}, Eigen::Index{1}, Eigen::Index{1024}}) {
+      if (size == 1 && threads == 2) continue;  // 12345 blocks of one sample: slow, nothing new
+      int passes = 0;
+      LocalDataBlocks blocks;
+      blocks.P = data.P;
+      blocks.D = data.D;
+      blocks.for_each_block = [&](const std::function<void(const LocalData&)>& visit) {
+        ++passes;
+        for (Eigen::Index n0 = 0; n0 < data.N; n0 += size)
+          visit(slice(data, n0, std::min(size, data.N - n0)));
+      };
+      const FitResult b = em(blocks, init, o);
+      EXPECT_EQ(b.report.iterations, whole.report.iterations) << size << " " << threads;
+      EXPECT_EQ(passes, whole.report.iterations + 1);  // one per iteration + the final LL
+      ASSERT_EQ(b.report.loglik_trace.size(), whole.report.loglik_trace.size());
+      for (std::size_t n = 0; n < b.report.loglik_trace.size(); ++n)
+        EXPECT_NEAR(b.report.loglik_trace[n], whole.report.loglik_trace[n], 1e-12);
+      EXPECT_NEAR(b.report.loglik, whole.report.loglik, 1e-12);
+      EXPECT_LT(b.model.max_relative_difference(whole.model), 1e-12) << size << " " << threads;
+      if (size == 1024 && threads == 1) {
+        EXPECT_EQ(b.model.max_relative_difference(whole.model), 0.0);
+        EXPECT_EQ(b.report.loglik_trace, whole.report.loglik_trace);
+      }
+    }
+  }
+}
+
+// A source whose blocks do not fit, or change between passes, is an error, never a wrong model.
+TEST(BlockInput, BadBlocksAreErrors) {
+  const LocalData data = clusters(2000, 2, 2, 3, 5);
+  const Model init = init_time_based(data, 3);
+  FitOptions o;
+  o.K = 3;
+  LocalDataBlocks wrong_dim{data.P, data.D + 1, [&](const auto& visit) { visit(data); }};
+  EXPECT_THROW(em(wrong_dim, init, o), InvalidInput);
+  int pass = 0;
+  LocalDataBlocks shrinking{
+      data.P, data.D, [&](const auto& visit) { visit(slice(data, 0, pass++ == 0 ? 2000 : 1000)); }};
+  EXPECT_THROW(em(shrinking, init, o), InvalidInput);
+  LocalDataBlocks empty{data.P, data.D, [](const auto&) {}};
+  EXPECT_THROW(em(empty, init, o), InvalidInput);
+  EXPECT_THROW(em(LocalDataBlocks{data.P, data.D, {}}, init, o), InvalidInput);
 }
 
 }  // namespace

@@ -114,6 +114,26 @@ FitResult em(const LocalData& data, const Model& initial, const FitOptions& opti
 FitResult em(const LocalData& data, const Model& initial, const FitOptions& options,
              EmWorkspace& workspace);
 
+/// Local data given block by block, so that a fit can run over more samples than fit in memory
+/// at once (the data read from a file, or made, a block at a time). The EM makes one pass over
+/// the data per iteration (and one more for the final log-likelihood): each pass calls
+/// `for_each_block(visit)` once, and the source calls `visit(block)` for every block of samples,
+/// in the same order and with the same blocks every pass. Each block is a LocalData with this P and
+/// D and at least one sample (its `t` is not read); only one block needs to exist at a time.
+/// The model is that of em() on all blocks stacked, at rounding level (the sums are added in
+/// block order; blocks whose sizes are multiples of 512 samples give it bit for bit).
+struct LocalDataBlocks {
+  Eigen::Index P = 0, D = 0;
+  std::function<void(const std::function<void(const LocalData& block)>& visit)> for_each_block;
+};
+
+/// The EM on data given block by block (see LocalDataBlocks). With FitOptions::threads > 1 each
+/// block's samples are split over the threads. Throws InvalidInput when a block's P or D is not
+/// the source's, a block is empty, or a pass sees another number of samples than the first.
+FitResult em(const LocalDataBlocks& data, const Model& initial, const FitOptions& options);
+FitResult em(const LocalDataBlocks& data, const Model& initial, const FitOptions& options,
+             EmWorkspace& workspace);
+
 /// Validates the demonstrations, builds the local data, initialises and runs the EM.
 FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options);
 
