@@ -81,6 +81,7 @@ add_library(tpgmm
   src/tasks.cpp
   src/experiment.cpp
   src/experiment_chained.cpp
+  src/experiment_orientation.cpp
   src/import.cpp
   src/spline.cpp
   src/space.cpp

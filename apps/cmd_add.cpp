@@ -5,6 +5,7 @@
 #include "tpgmm/error.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/techniques.hpp"
 
 namespace tpgmm::cli {
@@ -35,13 +36,48 @@ std::string value_text(const OptionValue& v) {
   return std::get<std::string>(v);
 }
 
+// A riemannian skill: generative or direct on the manifold (add_riemannian); the other techniques
+// are refused there with the reason. The EM runs with the skill's regularisation unless --reg.
+int run_add_riemannian(const AddArgs& a, const std::string& text) {
+  const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
+  const auto demos = tpgmm::read_demonstrations(a.demos);
+  tpgmm::FitOptions o;
+  o.reg = skill.fit.reg;
+  int smooth = 2;
+  auto given = [&](const std::string& flag) -> const std::string* {
+    const auto it = a.values.find(flag);
+    return it != a.values.end() && a.flags.count(flag) && a.flags.at(flag)->count() > 0
+               ? &it->second
+               : nullptr;
+  };
+  if (const auto* v = given("reg")) o.reg = std::stod(*v);
+  if (const auto* v = given("smooth")) smooth = std::stoi(*v);
+  tpgmm::RiemannianAddResult r;
+  try {
+    r = tpgmm::add_riemannian(skill, demos, a.method, o, smooth);
+  } catch (const tpgmm::InvalidInput& e) {
+    throw tpgmm::InvalidInput(a.demos + ": " + e.what());
+  }
+  tpgmm::write_riemannian_skill(a.out, r.skill);  // atomic
+  if (!a.quiet) {
+    std::cout << "add (riemannian): method " << a.method << ", " << demos.size()
+              << " demonstration(s) added, " << fmt(r.seconds * 1e3, 4) << " ms; " << r.summary
+              << "; memory " << r.skill.memory.demos.size() << " demos, "
+              << r.skill.memory.sample_count << " samples -> " << a.out << "\n";
+  }
+  return 0;
+}
+
 int run_add(const AddArgs& a) {
   if (a.list) {
     for (const auto& t : techniques()) std::cout << t.name << "\n";
     return 0;
   }
   const Technique& technique = find_technique(a.method);
-  const auto skill = tpgmm::read_skill(a.skill);
+  const std::string text = tpgmm::read_text_file(a.skill);
+  if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian)
+    return run_add_riemannian(a, text);
+  const auto skill = tpgmm::parse_skill(text, a.skill);
   const auto demos = tpgmm::read_demonstrations(a.demos);
   AddSettings settings;
   for (const auto& o : technique.options) {

@@ -3,7 +3,9 @@
 
 #include "cli.hpp"
 #include "tpgmm/evaluate.hpp"
+#include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm::cli {
 namespace {
@@ -15,10 +17,76 @@ struct EvaluateArgs {
   int smooth = 1;
 };
 
+// With a quaternion part (a declared S3, or a riemannian skill): eq. 17 over all of y, over the
+// positions, the geodesic angle of the orientations and the reproduced quaternions' norms.
+void print_pose(const EvaluateArgs& a, const char* geometry,
+                const std::vector<tpgmm::PoseError>& errors,
+                const std::vector<Demonstration>& demos) {
+  double full = 0, pos = 0, ang = 0, ang_max = 0, norm = 0;
+  for (const auto& e : errors) {
+    full += e.full;
+    pos += e.position;
+    ang += e.angle_mean_deg;
+    ang_max = std::max(ang_max, e.angle_max_deg);
+    norm = std::max(norm, e.norm_deviation);
+  }
+  const double n = static_cast<double>(errors.size());
+  if (a.format == "json") {
+    json list = json::array();
+    for (const auto& e : errors) {
+      list.push_back({{"name", e.name},
+                      {"error", e.full},
+                      {"position_error", e.position},
+                      {"angle_mean_deg", e.angle_mean_deg},
+                      {"angle_max_deg", e.angle_max_deg},
+                      {"norm_deviation", e.norm_deviation}});
+    }
+    json root = {{"metric", "eq. 17: mean Euclidean distance (1/T) sum_k ||y(k) - xi_d(k)||"},
+                 {"geometry", geometry},
+                 {"smooth", a.smooth},
+                 {"demos", std::move(list)},
+                 {"mean_error", full / n},
+                 {"mean_position_error", pos / n},
+                 {"mean_angle_deg", ang / n},
+                 {"max_angle_deg", ang_max},
+                 {"max_norm_deviation", norm}};
+    std::cout << root.dump(1) << "\n";
+    return;
+  }
+  std::cout << "geometry " << geometry
+            << "; eq. 17 over all of y and over the positions; orientation: geodesic angle "
+               "between the rotations (degrees); norm: largest | |q| - 1 | reproduced\n\n"
+            << "| demo | T | eq. 17 | position | angle mean | angle max | norm |\n"
+            << "|---|---:|---:|---:|---:|---:|---:|\n";
+  for (std::size_t k = 0; k < errors.size(); ++k) {
+    const auto& e = errors[k];
+    std::cout << "| " << e.name << " | " << demos[k].samples() << " | " << fmt(e.full) << " | "
+              << fmt(e.position) << " | " << fmt(e.angle_mean_deg) << " | " << fmt(e.angle_max_deg)
+              << " | " << fmt(e.norm_deviation, 3) << " |\n";
+  }
+  std::cout << "| mean | | " << fmt(full / n) << " | " << fmt(pos / n) << " | " << fmt(ang / n)
+            << " | " << fmt(ang_max) << " (max) | " << fmt(norm, 3) << " (max) |\n";
+}
+
 int run_evaluate(const EvaluateArgs& a) {
-  const auto skill = tpgmm::read_skill(a.skill);
+  const std::string text = tpgmm::read_text_file(a.skill);
   const auto demos = tpgmm::read_demonstrations(a.demos);
+  if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian) {
+    const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
+    if (demos.front().dim() != skill.model.dim() ||
+        demos.front().frame_count() != skill.model.frames()) {
+      throw tpgmm::InvalidInput(a.demos + ": dim and frames do not match the skill's (" + a.skill +
+                                ")");
+    }
+    print_pose(a, "riemannian", tpgmm::evaluate_riemannian(skill.model, demos, a.smooth), demos);
+    return 0;
+  }
+  const auto skill = tpgmm::parse_skill(text, a.skill);
   check_compatible(skill, demos, a.skill, a.demos);
+  if (demos.front().space.has_quaternion()) {
+    print_pose(a, "euclidean", tpgmm::evaluate_pose(skill.model, demos, a.smooth), demos);
+    return 0;
+  }
   const auto errors = tpgmm::evaluate(skill.model, demos, a.smooth);
   const double mean = tpgmm::mean_error(errors);
   if (a.format == "json") {
@@ -45,7 +113,10 @@ int run_evaluate(const EvaluateArgs& a) {
 Command add_evaluate_command(CLI::App& app) {
   auto a = std::make_shared<EvaluateArgs>();
   auto* eval = app.add_subcommand(
-      "evaluate", "Eq. 17 error (mean Euclidean distance) of each demonstration's reproduction");
+      "evaluate",
+      "Eq. 17 error (mean Euclidean distance) of each demonstration's reproduction; with a "
+      "quaternion part (a declared S3 or a riemannian skill) also the position error, the "
+      "orientation's geodesic angle and the reproduced quaternions' norms");
   eval->add_option("SKILL", a->skill, "skill file")->required();
   eval->add_option("DEMOS", a->demos, "demonstrations to reproduce and compare with")->required();
   eval->add_option("--smooth", a->smooth, "moving-average window on the reproduction (1 = none)")

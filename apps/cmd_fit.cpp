@@ -5,12 +5,13 @@
 #include "tpgmm/fit.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/model_selection.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm::cli {
 namespace {
 
 struct FitArgs {
-  std::string demos, out, init = "time", K, k_range;
+  std::string demos, out, init = "time", K, k_range, geometry = "euclidean";
   double reg = 1e-4, tol = 1e-5;
   int max_iter = 100, min_iter = 5, threads = 1;
   std::uint64_t seed = 1;
@@ -62,6 +63,31 @@ tpgmm::Skill select_k(const std::vector<Demonstration>& demos, const FitArgs& a,
   return sel.skill;
 }
 
+// --geometry riemannian: the manifold EM on the file's declared space (R^D when it declares none).
+int run_fit_riemannian(const FitArgs& a, const std::vector<Demonstration>& demos,
+                       const tpgmm::FitOptions& o, bool auto_k, Clock::time_point t0,
+                       Progress& progress) {
+  if (auto_k) throw InvalidInput("-k auto is for --geometry euclidean; give K");
+  tpgmm::RiemannianSkill skill;
+  try {
+    skill = tpgmm::fit_riemannian_skill(demos, o);
+  } catch (const tpgmm::InvalidInput& e) {
+    throw tpgmm::InvalidInput(a.demos + ": " + e.what());
+  }
+  progress.finish();
+  tpgmm::write_riemannian_skill(a.out, skill);
+  if (!a.quiet) {
+    std::string space;
+    for (const auto& n : skill.model.space().names()) space += (space.empty() ? "" : " x ") + n;
+    std::cout << "fit (riemannian, " << space << "): " << demos.size() << " demos, "
+              << skill.memory.sample_count << " samples, K=" << skill.model.components() << ", "
+              << skill.model.frames() << " frames: " << skill.fit.iterations << " iterations ("
+              << tpgmm::to_string(skill.fit.stop) << "), mean loglik " << fmt(skill.fit.loglik)
+              << ", " << fmt(ms_since(t0), 3) << " ms -> " << a.out << "\n";
+  }
+  return 0;
+}
+
 int run_fit(const FitArgs& a) {
   const auto t0 = Clock::now();
   const bool auto_k = a.K == "auto";
@@ -88,6 +114,7 @@ int run_fit(const FitArgs& a) {
                       ", mean loglik " + fmt(loglik));
     };
   }
+  if (a.geometry == "riemannian") return run_fit_riemannian(a, demos, o, auto_k, t0, progress);
   tpgmm::Skill skill;
   try {
     skill = auto_k ? select_k(demos, a, o, range) : tpgmm::fit_skill(demos, o);
@@ -143,6 +170,12 @@ Command add_fit_command(CLI::App& app) {
   fit->add_option("--seed", a->seed, "seed of the k-means initialisation")->capture_default_str();
   fit->add_flag("--open-last-bin", a->open_last_bin,
                 "time init as pbdlib: samples at t_max in no bin");
+  fit->add_option("--geometry", a->geometry,
+                  "euclidean: the paper's model (quaternions as four numbers); riemannian: "
+                  "positions and unit quaternions on R^n x S^3 as the file's \"space\" declares "
+                  "them (time-based init, one thread; docs/ALGORITHMS.md)")
+      ->capture_default_str()
+      ->check(one_of({"euclidean", "riemannian"}));
   fit->add_option("-o,--output", a->out, "skill file to write (atomically)")->required();
   fit->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   return {fit, [a] { return run_fit(*a); }};

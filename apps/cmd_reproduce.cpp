@@ -13,8 +13,40 @@ struct ReproArgs {
   int smooth = 1;
 };
 
+// A riemannian skill: the mean on the manifold (unit quaternions), sigma in its tangent space.
+int run_reproduce_riemannian(const ReproArgs& a, const std::string& text) {
+  const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
+  const auto demos = tpgmm::read_situations(a.demos);
+  const auto& first = demos.front();
+  if (first.dim() != skill.model.dim() || first.frame_count() != skill.model.frames()) {
+    throw tpgmm::InvalidInput(a.demos + ": dim " + std::to_string(first.dim()) + " and " +
+                              std::to_string(first.frame_count()) +
+                              " frames do not match the skill's dim " +
+                              std::to_string(skill.model.dim()) + " and " +
+                              std::to_string(skill.model.frames()) + " (" + a.skill + ")");
+  }
+  tpgmm::ReproduceOptions o;
+  o.smooth = a.smooth;
+  std::vector<std::string> names;
+  std::vector<tpgmm::Trajectory> trajs;
+  for (const auto& d : demos) {
+    names.push_back(d.name);
+    try {
+      trajs.push_back(tpgmm::reproduce_riemannian(skill.model, d.frames, d.t, o));
+    } catch (const tpgmm::InvalidInput& e) {
+      throw tpgmm::InvalidInput(a.demos + ": demo '" + d.name + "': " + e.what());
+    }
+  }
+  tpgmm::write_trajectories(a.out, names, trajs);
+  std::cout << "reproduce (riemannian): " << trajs.size() << " trajectories -> " << a.out << "\n";
+  return 0;
+}
+
 int run_reproduce(const ReproArgs& a) {
-  const auto skill = tpgmm::read_skill(a.skill);
+  const std::string text = tpgmm::read_text_file(a.skill);
+  if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian)
+    return run_reproduce_riemannian(a, text);
+  const auto skill = tpgmm::parse_skill(text, a.skill);
   // Only the times and frames are used: a situations file (entries without "y") will do.
   const auto demos = tpgmm::read_situations(a.demos);
   const auto& first = demos.front();

@@ -11,6 +11,9 @@ Reads every DIR/*.json with "format": "tpgmm.experiment" and writes PNG and SVG 
   NAME_learned        eq. 17 error of each learned demonstration (Fig. 4, 13)
   summary             every test, grouped by learned / added (Fig. 17)
   normalised          error and time normalised per test, averaged (Fig. 18)
+  NAME_orientation    with a quaternion part (sleeve, distant): the orientation error over time
+                      of the run that adds all candidates together, Euclidean (dashed) against
+                      Riemannian (solid) geometry, and the reproduced quaternions' norm
 
 Plain matplotlib (Agg backend) and numpy, as Debian's /usr/bin/python3 has them.
 """
@@ -235,6 +238,39 @@ def plot_normalised(exps, outdir):
     save(fig, outdir, "normalised")
 
 
+def plot_orientation(exp, outdir):
+    """The geodesic angle between reproduced and demonstrated orientation against time, averaged
+    over the added demonstrations (left) and the learned ones (right), for every method in both
+    geometries of the run that adds all candidates together."""
+    runs = [r for r in exp["runs"] if r.get("pose") and r["together"]]
+    if not runs:
+        return
+    run = runs[-1]
+    demos = {d["name"]: d for d in exp["demos"]}
+    fig, axs = plt.subplots(1, 2, figsize=(13, 4.2), squeeze=False)
+    for ax, role in zip(axs[0], ("added", "learned")):
+        for p in run["pose"]:
+            if p["failed"]:
+                continue
+            rows = [e for e in p["errors"] if e["role"] == role and "angle_deg" in e]
+            if not rows:
+                continue
+            t = np.asarray(demos[rows[0]["demo"]]["t"], dtype=float)
+            y = np.mean([np.asarray(e["angle_deg"], dtype=float) for e in rows], axis=0)
+            riem = p["geometry"] == "riemannian"
+            ax.plot(t[: len(y)], y, color=COLORS.get(p["method"], "0.35"), ls="-" if riem else "--",
+                    lw=1.6 if riem else 1.0,
+                    label=f"{p['method']} ({'riemannian' if riem else 'euclidean'})")
+        ax.set_xlabel("t")
+        ax.set_ylabel("orientation error (degrees, geodesic)")
+        ax.set_title(f"{exp['experiment']}: {run['id']} together, mean over the {role} "
+                     "demonstrations", fontsize=9)
+        ax.set_ylim(bottom=0)
+    handles, labels = axs[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=7, bbox_to_anchor=(0.5, -0.1))
+    save(fig, outdir, f"{exp['experiment']}_orientation")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("dir", help="directory with the experiment JSON files")
@@ -261,6 +297,7 @@ def main():
         plot_reproduction(exp, outdir)
         plot_added(exp, outdir)
         plot_learned(exp, outdir)
+        plot_orientation(exp, outdir)
     plot_summary(exps, outdir)
     plot_normalised(exps, outdir)
     return 0

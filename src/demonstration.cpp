@@ -46,12 +46,16 @@ void validate_demonstrations(const std::vector<Demonstration>& demos) {
   if (dim < 1) throw InvalidInput("demo '" + demos.front().name + "': dim must be at least 1");
   if (P < 1) throw InvalidInput("demo '" + demos.front().name + "': needs at least one frame");
   std::set<std::string> names;
+  const Demonstration* declared = nullptr;
   for (const auto& d : demos) {
     validate_demonstration(d, dim, P);
-    if (d.space != demos.front().space) {
-      throw InvalidInput("demo '" + d.name + "': space differs from demo '" + demos.front().name +
+    // A demonstration without a declared space (e.g. a replay of the Euclidean generative
+    // technique) goes with declared ones; two different declarations do not.
+    if (d.space.declared() && declared != nullptr && d.space != declared->space) {
+      throw InvalidInput("demo '" + d.name + "': space differs from demo '" + declared->name +
                          "'s");
     }
+    if (d.space.declared() && declared == nullptr) declared = &d;
     if (!names.insert(d.name).second) {
       throw InvalidInput("demo '" + d.name + "': name used twice");
     }

@@ -244,6 +244,16 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
   const auto t_fit = Clock::now();
   const Skill existing = fit_skill(s.learn, fo);
   const double fit_seconds = seconds_since(t_fit);
+  // Demonstrations with a quaternion part (sleeve, distant): also the orientation's errors, in
+  // the paper's Euclidean treatment and on the manifold.
+  const bool pose = s.learn.front().space.has_quaternion();
+  RiemannianSkill riemannian;
+  double riemannian_seconds = 0.0;
+  if (pose) {
+    const auto t_r = Clock::now();
+    riemannian = fit_riemannian_skill(s.learn, fo);
+    riemannian_seconds = seconds_since(t_r);
+  }
   const std::string fit_note = "fit on " + std::to_string(s.learn.size()) +
                                " demonstrations: " + std::to_string(existing.fit.iterations) +
                                " EM iterations (" + to_string(existing.fit.stop) + ")";
@@ -258,6 +268,10 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
     plotted.insert(plotted.begin(), res.learn.front());
     run.methods.push_back(
         measure("existing", existing.model, fit_seconds, fit_note, res.demos, plotted, o.smooth));
+    if (pose) {
+      run.pose.push_back(detail::euclidean_pose("existing", existing.model, fit_seconds, fit_note,
+                                                res.demos, o.smooth));
+    }
 
     // Every registered technique, then the batch re-estimate.
     std::vector<std::pair<std::string, std::function<AddResult()>>> runs;
@@ -271,6 +285,10 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
         const std::string note = r.report.summary;
         run.methods.push_back(
             measure(method, r.skill.model, r.report.seconds, note, res.demos, plotted, o.smooth));
+        if (pose) {
+          run.pose.push_back(detail::euclidean_pose(method, r.skill.model, r.report.seconds, note,
+                                                    res.demos, o.smooth));
+        }
         const auto& m = run.methods.back();
         double added = 0;
         for (const auto& e : m.errors)
@@ -281,6 +299,10 @@ ExperimentResult run_experiment(const std::string& name, const ExperimentOptions
         run.methods.push_back(failure(method, seconds_since(t0), e.what(), res.demos));
         say(counter() + run.id + ": " + method + " FAILED: " + e.what());
       }
+    }
+    if (pose) {
+      detail::riemannian_pose_runs(run, riemannian, riemannian_seconds, s.learn, nd, fo, res.demos,
+                                   o.smooth, say);
     }
     res.runs.push_back(std::move(run));
   }
@@ -312,6 +334,7 @@ std::string experiment_markdown(const ExperimentResult& r, bool details) {
          "`batch` re-estimates on learned + added together (it needs the old trajectories: the "
          "reference, not a product path). Errors are means over the runs of each scenario and over "
          "the demonstrations of each role.\n";
+  out << detail::pose_markdown(r);
   if (!details) return out.str();
   for (const auto& run : r.runs) {
     out << "\n#### " << run.id << "\n\n| demo | role |";
@@ -415,6 +438,7 @@ std::string experiment_json(const ExperimentResult& r) {
                        {"vs_batch_learned", number(s.vs_batch_learned)}});
   }
   root["summary"] = std::move(summary);
+  detail::pose_json(r, root);
   return root.dump(1) + "\n";
 }
 

@@ -3,7 +3,12 @@
 // the number format of their tables. Private to the library.
 
 #include <chrono>
+#include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
+
+#include "tpgmm/experiment.hpp"
 
 namespace tpgmm::detail {
 
@@ -14,5 +19,24 @@ double seconds_since(Clock::time_point t0);
 
 /// `v` with `digits` significant digits, "n/a" if not finite (the tables' numbers).
 std::string fmt(double v, int digits = 4);
+
+// ---- orientation (src/experiment_orientation.cpp) ----------------------------------------------
+
+/// A Euclidean model's pose errors on every demonstration (the paper's treatment).
+PoseResult euclidean_pose(const std::string& method, const Model& model, double seconds,
+                          const std::string& note, const std::vector<Demonstration>& all,
+                          int smooth);
+/// The manifold's rows of one run: its existing skill (fitted once, passed in), generative,
+/// direct, and the batch re-estimate on learned + added; model addition is Euclidean only.
+void riemannian_pose_runs(ExperimentRun& run, const RiemannianSkill& existing,
+                          double existing_seconds, const std::vector<Demonstration>& learn,
+                          const std::vector<Demonstration>& added, const FitOptions& fo,
+                          const std::vector<Demonstration>& all, int smooth,
+                          const std::function<void(const std::string&)>& say);
+/// The orientation table (Markdown), empty without pose results.
+std::string pose_markdown(const ExperimentResult& r);
+/// The JSON of the pose results: "pose_summary" and, per run, "pose" (angle per sample for the
+/// runs that add all candidates together, for the figure of orientation error over time).
+void pose_json(const ExperimentResult& r, nlohmann::ordered_json& root);
 
 }  // namespace tpgmm::detail

@@ -389,7 +389,7 @@ TEST(Incremental, GenerativeAndDirectKeepUnitQuaternionsAndModelAdditionIsRefuse
 }
 
 TEST(Incremental, DirectUpdateOnEuclideanSpaceIsEq14To16) {
-  // One iteration from the old model with max_iter = 1 is the closed form of eq. 14-16: priors
+  // One iteration (max_iter = 1) is the closed form of eq. 14-16: priors
   // (E_i + sum h)/(N + N'), means (E_i mu + sum h x)/(E_i + sum h), covariances from the moved
   // old scatter and the new scatter.
   const TaskSet set = make_task("sweeping");
@@ -400,18 +400,13 @@ TEST(Incremental, DirectUpdateOnEuclideanSpaceIsEq14To16) {
   one.max_iter = 1;
   one.min_iter = 0;
   const RiemannianAddResult r = add_riemannian(s, add, "direct", one);
-  // Closed form with the Euclidean E-step of the old model.
+  // Closed form: the E-step of the time-based initialisation on the new data (where the direct
+  // update's EM starts, as the Euclidean one), with the Euclidean library's init and E-step.
   const ManifoldModel& old = s.model;
-  Model eold(3, 3, 2);
-  eold.priors() = old.priors();
-  for (Eigen::Index j = 0; j < 3; ++j)
-    for (Eigen::Index i = 0; i < 3; ++i) {
-      eold.mu(j, i) = old.mu(j, i);
-      eold.sigma(j, i) = old.sigma(j, i);
-    }
   const LocalData data = to_local(add);
+  const Model start = init_time_based(data, 3);
   Eigen::MatrixXd h;
-  responsibilities(data, eold, h);
+  responsibilities(data, start, h);
   const double N = static_cast<double>(s.memory.sample_count), Nn = static_cast<double>(data.N);
   for (Eigen::Index i = 0; i < 3; ++i) {
     const double E = N * old.priors()[i], En = h.col(i).sum();

@@ -29,8 +29,8 @@ struct Demonstration {
 /// declared space, its size is D and its quaternions have unit norm.
 void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::Index P);
 
-/// Checks a set: not empty, every demonstration valid with the first one's D, P and space, names
-/// unique.
+/// Checks a set: not empty, every demonstration valid with the first one's D and P, every declared
+/// space the same (undeclared ones go with it), names unique.
 void validate_demonstrations(const std::vector<Demonstration>& demos);
 
 }  // namespace tpgmm

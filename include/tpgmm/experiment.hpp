@@ -18,6 +18,7 @@
 #include "tpgmm/demonstration.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/incremental.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/techniques.hpp"
 
 namespace tpgmm {
@@ -46,10 +47,24 @@ struct MethodResult {
   std::vector<std::pair<std::string, Eigen::MatrixXd>> reproductions;
 };
 
+/// Orientation (experiments whose demonstrations declare a quaternion part: sleeve, distant): one
+/// model's pose errors on every demonstration, in one geometry. The Euclidean rows are the models
+/// of `methods` measured again; the riemannian rows are the manifold's existing skill, its
+/// generative and direct techniques and its batch re-estimate.
+struct PoseResult {
+  std::string method;    ///< "existing", a technique or "batch"
+  std::string geometry;  ///< "euclidean" or "riemannian"
+  bool failed = false;
+  double seconds = 0.0;
+  std::string note;
+  std::vector<PoseError> errors;  ///< every demonstration of the experiment, in order
+};
+
 struct ExperimentRun {
   std::string id;                  ///< e.g. "add demo07" or "add demo07-demo10"
   std::vector<std::string> added;  ///< the demonstrations added in this run
   std::vector<MethodResult> methods;
+  std::vector<PoseResult> pose;  ///< empty unless the demonstrations have a quaternion part
   bool together() const { return added.size() > 1; }
 };
 
@@ -63,6 +78,17 @@ struct MethodSummary {
   double seconds = 0.0;            ///< mean time per run
   double vs_existing_added = 0.0;  ///< (added - existing's added) / existing's added
   double vs_batch_learned = 0.0;   ///< (learned - batch's learned) / batch's learned
+};
+
+/// A row of the orientation table: one method in one geometry and scenario, averaged over runs.
+struct PoseSummary {
+  std::string scenario, method, geometry;
+  int runs = 0;
+  double learned_position = 0.0, added_position = 0.0;  ///< eq. 17 over positions
+  double learned_angle = 0.0, added_angle = 0.0;        ///< mean geodesic angle (degrees)
+  double max_angle = 0.0;       ///< the largest angle on learned and added demonstrations
+  double norm_deviation = 0.0;  ///< the largest | |q| - 1 | on learned and added
+  double seconds = 0.0;
 };
 
 struct ExperimentResult {
@@ -81,6 +107,8 @@ struct ExperimentResult {
   /// "learned", "added" or "unseen" (a candidate not added in that run).
   std::string role(const ExperimentRun& run, const std::string& demo) const;
   std::vector<MethodSummary> summary() const;
+  /// Empty unless the demonstrations have a quaternion part.
+  std::vector<PoseSummary> pose_summary() const;
 };
 
 /// sweeping, grid, sleeve, distant, pbdlib.

@@ -121,6 +121,7 @@ Trajectory reproduce_riemannian(const ManifoldModel& model, const TaskParameters
 /// reproduction.
 struct PoseError {
   std::string name;
+  double full = 0.0;  ///< eq. 17 over all of y: the paper's error, quaternions as four numbers
   double position = 0.0;
   double angle_mean_deg = 0.0, angle_max_deg = 0.0;
   double norm_deviation = 0.0;

@@ -27,6 +27,11 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
 Eigen::MatrixXd tangent_scatter(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
                                 const Eigen::VectorXd& w, const Eigen::VectorXd& m);
 
+/// Time-based initialisation on the manifold: the Euclidean one's bins (init_time_based), per bin
+/// and frame the Karcher mean and the tangent covariance / (n - 1) + reg I, priors by bin count.
+ManifoldModel init_time_based(const manifold::StateSpace& S, const ManifoldLocalData& data,
+                              Eigen::Index K, const InitOptions& options);
+
 /// The demonstrations' space, or R^D when undeclared; checks that all share it.
 Space space_of(const std::vector<Demonstration>& demos);
 

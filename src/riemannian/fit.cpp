@@ -14,8 +14,16 @@ namespace tpgmm {
 namespace riemannian_detail {
 
 Space space_of(const std::vector<Demonstration>& demos) {
-  validate_demonstrations(demos);  // one space for all, unit quaternions
-  return demos.front().space.or_euclidean(demos.front().dim());
+  validate_demonstrations(demos);  // one declared space, its quaternions of unit norm
+  for (const auto& d : demos) {
+    if (!d.space.declared()) continue;
+    // Demonstrations that declare nothing take the declared space: their quaternions too must be
+    // of unit norm.
+    for (const auto& u : demos)
+      if (!u.space.declared()) check_unit_quaternions(d.space, u.y, "demo '" + u.name + "'");
+    return d.space;
+  }
+  return Space{}.or_euclidean(demos.front().dim());
 }
 
 ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demonstration>& demos) {
@@ -143,8 +151,11 @@ Eigen::VectorXd chordal_mean(const manifold::StateSpace& S, const Eigen::MatrixX
   return m;
 }
 
-ManifoldModel init_time_based(const manifold::StateSpace& S, const ManifoldLocalData& data,
-                              Eigen::Index K, const InitOptions& options) {
+}  // namespace
+
+ManifoldModel riemannian_detail::init_time_based(const manifold::StateSpace& S,
+                                                 const ManifoldLocalData& data, Eigen::Index K,
+                                                 const InitOptions& options) {
   if (K > data.N) {
     throw InvalidInput("K = " + std::to_string(K) + " is larger than the number of samples (" +
                        std::to_string(data.N) + ")");
@@ -177,8 +188,6 @@ ManifoldModel init_time_based(const manifold::StateSpace& S, const ManifoldLocal
   model.priors() /= binned;
   return model;
 }
-
-}  // namespace
 
 ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
                                  const FitOptions& options) {

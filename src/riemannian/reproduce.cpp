@@ -231,6 +231,7 @@ PoseError pose_error(const Space& space, const Eigen::Ref<const Eigen::MatrixXd>
                  .squaredNorm();
   }
   e.position = dist2.array().sqrt().mean();  // eq. 17 over the Euclidean parts
+  e.full = mean_euclidean_error(reproduced, demonstrated);
   double sum = 0.0;
   Eigen::Index count = 0;
   bool first = true;

@@ -139,7 +139,9 @@ RiemannianAddResult add_riemannian(const RiemannianSkill& skill,
     const Eigen::VectorXd E = N_old * old.priors();  // eq. 14
     const ManifoldLocalData data = riemannian_detail::to_local(S, new_demos);
     const double N_new = static_cast<double>(data.N);
-    ManifoldModel cur = old;  // every component starts from its old estimate
+    // As the Euclidean direct update: the EM starts from the time-based initialisation on the new
+    // data (its components follow the old ones' time order).
+    ManifoldModel cur = init_time_based(S, data, K, fo.init);
     const Eigen::MatrixXd reg = fo.reg * Eigen::MatrixXd::Identity(S.tangent(), S.tangent());
     Eigen::MatrixXd h;
     FitReport rep = detail::iterate(fo, [&] {
