@@ -35,7 +35,7 @@ tpgmm_test(test_numerics NO_CLI)
 tpgmm_test(test_regressions)
 tpgmm_test(test_progress)
 tpgmm_test(test_model_selection NO_CLI)
-tpgmm_test(test_riemannian NO_CLI)  # R^n × S^3 states: quaternion maps, product, GMR, EM
+tpgmm_test(test_riemannian)  # R^n × S^3 states: quaternion maps, product, GMR, EM, files, tool
 tpgmm_test(test_plot)  # tpgmm plot --json: the numbers drawn are the library's
 tpgmm_test(test_import)
 target_link_libraries(test_import PRIVATE ZLIB::ZLIB)  # writes deflate members of .npz files

@@ -8,11 +8,14 @@
 #include <cmath>
 #include <random>
 
+#include "test_util.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/io.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/tasks.hpp"
 
 using namespace tpgmm;
+using namespace tpgmm::test;
 using manifold::Quat;
 
 namespace {
@@ -425,4 +428,115 @@ TEST(Incremental, DirectUpdateOnEuclideanSpaceIsEq14To16) {
       EXPECT_LT((r.skill.model.sigma(j, i) - sg).norm(), 1e-10);
     }
   }
+}
+
+// ---- files and the tool ------------------------------------------------------------------------
+
+namespace {
+
+std::string temp(const std::string& name) { return ::testing::TempDir() + "/riem_" + name; }
+
+}  // namespace
+
+TEST(Files, RiemannianSkillRoundTripsAndEuclideanReadersRefuseIt) {
+  const RiemannianSkill s = fit_riemannian_skill(sleeve().select(sleeve().learn), options(4));
+  const std::string text = riemannian_skill_to_json(s);
+  EXPECT_EQ(skill_geometry(text, "s"), Geometry::Riemannian);
+  const RiemannianSkill r = parse_riemannian_skill(text, "s");
+  EXPECT_EQ(r.model.space(), s.model.space());
+  for (Eigen::Index j = 0; j < 3; ++j) {
+    for (Eigen::Index i = 0; i < 4; ++i) {
+      EXPECT_EQ(r.model.mu(j, i), s.model.mu(j, i));  // 17 significant digits: exact
+      EXPECT_EQ(r.model.sigma(j, i), s.model.sigma(j, i));
+    }
+  }
+  EXPECT_EQ(r.memory, s.memory);
+  EXPECT_EQ(r.history, s.history);
+  try {
+    parse_skill(text, "s.json");
+    FAIL() << "the Euclidean reader took a riemannian skill";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("riemannian"), std::string::npos) << e.what();
+  }
+  // A Euclidean skill is still written as version 2 and read as Euclidean.
+  const Skill e = fit_skill(sleeve().select(sleeve().learn), options(4));
+  const std::string et = skill_to_json(e);
+  EXPECT_NE(et.find("\"version\": 2"), std::string::npos);
+  EXPECT_EQ(skill_geometry(et, "e"), Geometry::Euclidean);
+}
+
+TEST(Files, DemonstrationsKeepTheirSpaceAndRefuseBadOnes) {
+  const auto demos = sleeve().select(sleeve().learn);
+  const auto back = parse_demonstrations(demonstrations_to_json(demos), "d");
+  EXPECT_EQ(back.front().space, demos.front().space);
+  std::string text = demonstrations_to_json(demos);
+  const auto at = text.find("\"S3\"");
+  ASSERT_NE(at, std::string::npos);
+  std::string s2 = text;
+  s2.replace(at, 4, "\"S2\"");
+  EXPECT_THROW(parse_demonstrations(s2, "d"), InvalidInput);
+  // A sign flip in the middle of a demonstration is undone on reading (one hemisphere).
+  std::vector<Demonstration> flipped = demos;
+  flipped[1].y.block(50, 3, 30, 4) *= -1.0;
+  const auto read = parse_demonstrations(demonstrations_to_json(flipped), "d");
+  EXPECT_LT((read[1].y - demos[1].y).cwiseAbs().maxCoeff(), 1e-15);
+}
+
+TEST(Tool, FitReproduceEvaluateAndAddWithGeometryRiemannian) {
+  const auto learn = sleeve().select(sleeve().learn);
+  write_text(temp("learn.json"), demonstrations_to_json(learn));
+  write_text(temp("add.json"), demonstrations_to_json(sleeve().select(sleeve().add)));
+  auto r =
+      run_cli("fit " + temp("learn.json") + " -k 4 --geometry riemannian -o " + temp("skill.json"),
+              "riem_fit");
+  ASSERT_EQ(r.code, 0) << r.err;
+  // The tool writes the library's skill.
+  const RiemannianSkill lib = fit_riemannian_skill(learn, options(4));
+  const RiemannianSkill cli = read_riemannian_skill(temp("skill.json"));
+  for (Eigen::Index j = 0; j < 3; ++j)
+    for (Eigen::Index i = 0; i < 4; ++i)
+      EXPECT_LT((cli.model.sigma(j, i) - lib.model.sigma(j, i)).norm(), 1e-12);
+  r = run_cli("evaluate " + temp("skill.json") + " " + temp("learn.json") + " --format json",
+              "riem_eval");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["geometry"], "riemannian");
+  EXPECT_LT(j["max_norm_deviation"].get<double>(), 1e-12);
+  const auto expected = evaluate_riemannian(lib.model, learn, 1);
+  EXPECT_NEAR(j["demos"][0]["angle_mean_deg"].get<double>(), expected[0].angle_mean_deg, 1e-9);
+  r = run_cli(
+      "reproduce " + temp("skill.json") + " " + temp("learn.json") + " -o " + temp("traj.json"),
+      "riem_repro");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto traj = nlohmann::json::parse(read_all(temp("traj.json")));
+  const auto& q = traj["trajectories"][0]["mean"][7];
+  double n2 = 0;
+  for (int c = 3; c < 7; ++c) n2 += q[c].get<double>() * q[c].get<double>();
+  EXPECT_NEAR(std::sqrt(n2), 1.0, 1e-12);
+  r = run_cli("add " + temp("skill.json") + " " + temp("add.json") + " --method direct -o " +
+                  temp("skill2.json"),
+              "riem_add");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(read_riemannian_skill(temp("skill2.json")).memory.demos.size(), 8u);
+  r = run_cli("add " + temp("skill.json") + " " + temp("add.json") + " --method addition -o " +
+                  temp("skill3.json"),
+              "riem_add_refused");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("Euclidean only"), std::string::npos) << r.err;
+}
+
+TEST(Tool, NonUnitQuaternionIsAnErrorNamingDemoSampleAndNorm) {
+  auto demos = sleeve().select(sleeve().learn);
+  demos[2].y.row(9).tail(4) *= 1.01;
+  // Written by hand: the library's writer validates and would refuse it.
+  nlohmann::json j = nlohmann::json::parse(demonstrations_to_json(sleeve().select(sleeve().learn)));
+  for (int c = 0; c < 4; ++c) j["demos"][2]["y"][9][3 + c] = demos[2].y(9, 3 + c);
+  write_text(temp("bad.json"), j.dump());
+  const auto r = run_cli(
+      "fit " + temp("bad.json") + " -k 4 --geometry riemannian -o " + temp("bad_skill.json"),
+      "riem_bad");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("demo03"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sample 10"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("norm 1.01"), std::string::npos) << r.err;
 }
