@@ -253,7 +253,9 @@ void pass_range(const LocalData& data, const Impl& ws, Impl::Thread& th, Eigen::
     if (mode == Mode::Responsibilities) ll_out->segment(n0, B) = colmax + colsum.log();
     th.ll += (colmax + colsum.log()).sum();
     if (mode == Mode::LogLik) continue;
-    for (Eigen::Index i = 0; i < K; ++i) logp.col(i).array() /= colsum;
+    // One division per sample, then K products (not K divisions: 5-14 % of the small fit).
+    colsum = colsum.inverse();
+    for (Eigen::Index i = 0; i < K; ++i) logp.col(i).array() *= colsum;
     if (mode == Mode::Responsibilities) {
       h_out->middleRows(n0, B) = logp;
       continue;
