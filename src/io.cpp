@@ -941,8 +941,9 @@ Skill parse_skill(const std::string& text, const std::string& source) {
   const json root = parse_json(text, source);
   check_header(root, "tpgmm.skill", kSkillVersion, source);
   if (const auto g = root.find("geometry"); g != root.end() && *g != "euclidean") {
-    fail(source, "a riemannian skill (geometry " + g->dump() +
-                     "): read it with read_riemannian_skill; the tool's commands read both");
+    fail(source, "a riemannian skill (\"geometry\": " + g->dump() +
+                     "): tpgmm reproduce, evaluate and add read it (read_riemannian_skill); this "
+                     "reads Euclidean skills only");
   }
   Skill s;
   s.model = parse_model(field(root, "model", source), source + ": model");
