@@ -20,6 +20,7 @@
 #include "tpgmm/demonstration.hpp"
 #include "tpgmm/fit.hpp"
 #include "tpgmm/frame.hpp"
+#include "tpgmm/reproduce.hpp"
 
 namespace tpgmm::python {
 
@@ -30,6 +31,7 @@ void init_io(py::module_& m);           // bindings_io.cpp: JSON files of docs/F
 void init_incremental(py::module_& m);  // bindings_incremental.cpp: §4 techniques, batch refit
 void init_tasks(py::module_& m);        // bindings_tasks.cpp: Appendix A frames, task generators
 void init_model_selection(py::module_& m);  // bindings_model_selection.cpp: K by BIC
+void init_riemannian(py::module_& m);  // bindings_riemannian.cpp: geometry riemannian (issue 12)
 
 /// A float64 matrix from a 2-D array-like; InvalidInput naming `what` otherwise.
 Eigen::MatrixXd to_matrix(py::handle h, const std::string& what);
@@ -50,5 +52,16 @@ py::list from_task_parameters(const TaskParameters& frames);
 FitOptions fit_options(Eigen::Index K, double reg, const std::string& init, int min_iter,
                        int max_iter, double tol, double init_reg, bool close_last_bin,
                        std::uint64_t seed, int kmeans_max_iter);
+
+/// The (mean, sigma) pair of reproduce: mean T x D handed over, sigma T x n x n (n = D, or d in
+/// the tangent space of a riemannian reproduction), or None without covariance.
+py::tuple reproduction_tuple(Trajectory&& tr, Eigen::Index n, bool covariance);
+
+// The EM keywords every technique takes, with the library's defaults (a FitOptions `d`).
+#define TPGMM_EM_KEYWORDS(d)                                                              \
+  py::arg("min_iter") = (d).min_iter, py::arg("max_iter") = (d).max_iter,                 \
+  py::arg("tol") = (d).tol, py::arg("init") = "time", py::arg("init_reg") = (d).init.reg, \
+  py::arg("close_last_bin") = (d).init.close_last_bin, py::arg("seed") = (d).init.seed,   \
+  py::arg("kmeans_max_iter") = (d).init.kmeans_max_iter
 
 }  // namespace tpgmm::python

@@ -8,6 +8,7 @@
 #include "tpgmm/local_data.hpp"
 #include "tpgmm/model.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/skill.hpp"
 
 namespace tpgmm::python {
@@ -172,18 +173,7 @@ py::tuple reproduce_py(const Model& model, const py::object& frames, const py::o
     py::gil_scoped_release nogil;
     tr = reproduce(model, tp, tv, options);
   }
-  py::object sigma = py::none();
-  if (covariance) {
-    const Eigen::Index T = tv.size(), D = model.dim();
-    py::array_t<double> s({T, D, D});
-    auto o = s.mutable_unchecked<3>();
-    for (Eigen::Index k = 0; k < T; ++k)
-      for (Eigen::Index r = 0; r < D; ++r)
-        for (Eigen::Index c = 0; c < D; ++c)
-          o(k, r, c) = tr.sigma[static_cast<std::size_t>(k)](r, c);
-    sigma = std::move(s);
-  }
-  return py::make_tuple(py::cast(std::move(tr.mean)), sigma);
+  return reproduction_tuple(std::move(tr), model.dim(), covariance);
 }
 
 std::vector<DemoError> evaluate_py(const Model& model, const std::vector<Demonstration>& demos,
@@ -258,6 +248,21 @@ py::list from_task_parameters(const TaskParameters& frames) {
     }
   }
   return out;
+}
+
+py::tuple reproduction_tuple(Trajectory&& tr, Eigen::Index n, bool covariance) {
+  py::object sigma = py::none();
+  if (covariance) {
+    const auto T = static_cast<Eigen::Index>(tr.sigma.size());
+    py::array_t<double> s({T, n, n});
+    auto o = s.mutable_unchecked<3>();
+    for (Eigen::Index k = 0; k < T; ++k)
+      for (Eigen::Index r = 0; r < n; ++r)
+        for (Eigen::Index c = 0; c < n; ++c)
+          o(k, r, c) = tr.sigma[static_cast<std::size_t>(k)](r, c);
+    sigma = std::move(s);
+  }
+  return py::make_tuple(py::cast(std::move(tr.mean)), sigma);
 }
 
 FitOptions fit_options(Eigen::Index K, double reg, const std::string& init, int min_iter,
@@ -496,13 +501,27 @@ void init_core(py::module_& m) {
       "fit",
       [](const std::vector<Demonstration>& demos, Eigen::Index K, double reg,
          const std::string& init, int min_iter, int max_iter, double tol, double init_reg,
-         bool close_last_bin, std::uint64_t seed, int kmeans_max_iter, int threads) {
+         bool close_last_bin, std::uint64_t seed, int kmeans_max_iter, int threads,
+         const std::string& geometry) -> py::object {
+        const Geometry g = parse_geometry(geometry);
         FitOptions o = fit_options(K, reg, init, min_iter, max_iter, tol, init_reg, close_last_bin,
                                    seed, kmeans_max_iter);
         o.threads = threads;
         o.validate();
-        py::gil_scoped_release nogil;
-        return fit_skill(demos, o);
+        if (g == Geometry::Riemannian) {
+          RiemannianSkill skill;
+          {
+            py::gil_scoped_release nogil;
+            skill = fit_riemannian_skill(demos, o);
+          }
+          return py::cast(std::move(skill));
+        }
+        Skill skill;
+        {
+          py::gil_scoped_release nogil;
+          skill = fit_skill(demos, o);
+        }
+        return py::cast(std::move(skill));
       },
       py::arg("demos"), py::arg("K"), py::kw_only(), py::arg("reg") = defaults.reg,
       py::arg("init") = "time", py::arg("min_iter") = defaults.min_iter,
@@ -511,7 +530,7 @@ void init_core(py::module_& m) {
       py::arg("close_last_bin") = defaults.init.close_last_bin,
       py::arg("seed") = defaults.init.seed,
       py::arg("kmeans_max_iter") = defaults.init.kmeans_max_iter,
-      py::arg("threads") = defaults.threads,
+      py::arg("threads") = defaults.threads, py::arg("geometry") = "euclidean",
       "Learns a TP-GMM with K components from demonstrations (a list of Demonstration, all\n"
       "with the same D and P; y of each is T x D) by the tensor EM of the paper's §3, and returns\n"
       "the Skill (model, fit report, memory of the demonstrations' times and frames, history).\n"
@@ -522,7 +541,13 @@ void init_core(py::module_& m) {
       "(False: as pbdlib, in none). EM: at least min_iter, at most max_iter - 1 iterations;\n"
       "stop when the mean log-likelihood gains less than tol (or decreases). threads: threads of\n"
       "the EM's pass over the samples (the same count gives the same skill bit for bit, another\n"
-      "count changes it at rounding level).");
+      "count changes it at rounding level).\n\n"
+      "geometry: 'euclidean' (the paper's model, a Skill) or 'riemannian' (states with unit\n"
+      "quaternions on the manifold, a RiemannianSkill: the demonstrations' declared space,\n"
+      "Demonstration.space, or R^D when undeclared; mu P x K x (1+D), sigma P x K x (1+d) x\n"
+      "(1+d) in the tangent space at the mean, d = D with 3 instead of 4 per S3 part; init\n"
+      "'time' and "
+      "threads 1 only, as `tpgmm fit --geometry riemannian`).");
 
   // ---- reproduce / evaluate -------------------------------------------------------------------
   const std::string reproduce_doc =

@@ -63,13 +63,6 @@ double checked_eq13(const Model& model, const std::vector<Demonstration>& target
   return eq13_objective(model, targets);
 }
 
-// The EM keywords every technique takes, with the library's defaults.
-#define TPGMM_EM_KEYWORDS(d)                                                              \
-  py::arg("min_iter") = (d).min_iter, py::arg("max_iter") = (d).max_iter,                 \
-  py::arg("tol") = (d).tol, py::arg("init") = "time", py::arg("init_reg") = (d).init.reg, \
-  py::arg("close_last_bin") = (d).init.close_last_bin, py::arg("seed") = (d).init.seed,   \
-  py::arg("kmeans_max_iter") = (d).init.kmeans_max_iter
-
 constexpr const char* kEmKeywordsDoc =
     "min_iter, max_iter, tol, init, init_reg, close_last_bin, seed, kmeans_max_iter: the EM's\n"
     "options, as fit()'s. K is always the skill's.";

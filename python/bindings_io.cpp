@@ -12,17 +12,40 @@ namespace tpgmm::python {
 // bindings_import.cpp: CSV / NumPy files, frames from specs and points, situations.
 void init_import(py::module_& m);
 
+namespace {
+
+// A Skill or a RiemannianSkill, as the file's "geometry" says (absent: euclidean).
+py::object skill_of_geometry(const std::string& text, const std::string& source) {
+  py::gil_scoped_release nogil;
+  if (skill_geometry(text, source) == Geometry::Riemannian) {
+    RiemannianSkill skill = parse_riemannian_skill(text, source);
+    py::gil_scoped_acquire gil;
+    return py::cast(std::move(skill));
+  }
+  Skill skill = parse_skill(text, source);
+  py::gil_scoped_acquire gil;
+  return py::cast(std::move(skill));
+}
+
+}  // namespace
+
 void init_io(py::module_& m) {
   m.def(
       "load_skill",
       [](const std::filesystem::path& path) {
-        py::gil_scoped_release nogil;
-        return read_skill(path.string());
+        std::string text;
+        {
+          py::gil_scoped_release nogil;
+          text = read_text_file(path.string());
+        }
+        return skill_of_geometry(text, path.string());
       },
       py::arg("path"),
       "Reads a tpgmm.skill JSON file (what `tpgmm fit` and `tpgmm add` write). Rejects an\n"
       "unknown format or a newer version; every field is validated (ValueError naming the file,\n"
-      "field and problem). Numbers round-trip bit for bit.");
+      "field and problem). Numbers round-trip bit for bit. Returns a Skill, or a\n"
+      "RiemannianSkill when the file says \"geometry\": \"riemannian\" (model sigma\n"
+      "P x K x (1+d) x (1+d) in the tangent space).");
   m.def(
       "save_skill",
       [](const std::filesystem::path& path, const Skill& skill) {
@@ -37,9 +60,11 @@ void init_io(py::module_& m) {
       "The tpgmm.skill JSON text of save_skill.");
   m.def(
       "skill_from_json",
-      [](const std::string& text, const std::string& source) { return parse_skill(text, source); },
+      [](const std::string& text, const std::string& source) {
+        return skill_of_geometry(text, source);
+      },
       py::arg("text"), py::arg("source") = "<string>",
-      "Parses tpgmm.skill JSON text;\n"
+      "Parses tpgmm.skill JSON text (a Skill, or a RiemannianSkill by its \"geometry\");\n"
       "`source` names the input in error messages.");
 
   m.def(

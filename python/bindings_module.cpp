@@ -45,4 +45,5 @@ PYBIND11_MODULE(_tpgmm, m) {
   tpgmm::python::init_incremental(m);
   tpgmm::python::init_tasks(m);
   tpgmm::python::init_model_selection(m);
+  tpgmm::python::init_riemannian(m);  // after init_core: adds to Demonstration and Skill
 }

@@ -15,6 +15,16 @@ Array conventions (float64 numpy arrays, one sample per row):
   time being variable 0;
 - a reproduction: ``mean`` (T x D), ``sigma`` (T x D x D).
 
+Orientation on the manifold (``fit(..., geometry="riemannian")``, a :class:`RiemannianSkill`):
+a demonstration declares how y is made of parts, ``Demonstration.space`` (e.g. ``["R3", "S3"]``:
+a position and a unit quaternion ``[qx qy qz qw]``, D = 7); the :class:`ManifoldModel` has
+``priors`` (K), ``mu`` (P x K x (1+D)) on the manifold and ``sigma`` (P x K x (1+d) x (1+d)) in
+the tangent space at its mean, d = 3 per S3 part (d = 6 for R3 x S3); a reproduction has
+``mean`` (T x D, unit quaternions) and ``sigma`` (T x d x d, tangent at the mean).
+:func:`reproduce`, :func:`evaluate`, :func:`evaluate_pose`, :func:`add_generative`,
+:func:`add_by_direct_update`, :func:`load_skill` and :func:`save_skill` take either kind of
+skill; model addition is Euclidean only (InvalidInput).
+
 The paper's tasks: :func:`make_sweeping`, :func:`make_grid`, :func:`make_sleeve` (or
 :func:`make_task` by name) generate seeded demonstrations as a :class:`TaskSet`, the same as
 ``tpgmm generate``; :func:`frame_from_points` and its siblings build Appendix A's frames.
@@ -43,10 +53,14 @@ from ._tpgmm import (
     Frame,
     HistoryEntry,
     InvalidInput,
+    ManifoldModel,
     Memory,
     Model,
     NumericalError,
+    PoseError,
     RememberedDemo,
+    RiemannianAddResult,
+    RiemannianSkill,
     Skill,
     TaskSet,
     __version__,
@@ -58,6 +72,7 @@ from ._tpgmm import (
     demonstrations_to_json,
     eq13_objective,
     evaluate,
+    evaluate_pose,
     fit,
     frame_from_points,
     frame_from_trajectory,
@@ -98,11 +113,15 @@ __all__ = [
     "Frame",
     "HistoryEntry",
     "InvalidInput",
+    "ManifoldModel",
     "Memory",
     "Model",
     "NotFittedError",
     "NumericalError",
+    "PoseError",
     "RememberedDemo",
+    "RiemannianAddResult",
+    "RiemannianSkill",
     "Skill",
     "TaskParameterizedGMM",
     "TaskSet",
@@ -116,6 +135,7 @@ __all__ = [
     "eq13_objective",
     "error",
     "evaluate",
+    "evaluate_pose",
     "fit",
     "frame_from_points",
     "frame_from_trajectory",

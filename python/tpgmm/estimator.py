@@ -55,6 +55,11 @@ class NotFittedError(ValueError, AttributeError):
 
 #: The incremental techniques, by the names ``tpgmm add --method`` takes (paper §4.1-4.3), and
 #: the function of the package that runs each. The one list of them on the Python side.
+#: geometry: the paper's model, or the Riemannian TP-GMM (unit quaternions on S^3).
+GEOMETRIES: Tuple[str, ...] = ("euclidean", "riemannian")
+#: The techniques with a manifold version (the library's add_riemannian).
+RIEMANNIAN_ADD_METHODS: Tuple[str, ...] = ("generative", "direct")
+
 ADD_METHODS: Dict[str, Callable[..., Any]] = {
     "generative": _core.add_generative,
     "addition": _core.add_by_model_addition,
@@ -353,6 +358,15 @@ class TaskParameterizedGMM:
         ``--threads``; scikit-learn calls it ``n_jobs``). The result is deterministic for a given
         count; different counts agree to rounding (sums reduced in another order). Used by
         :meth:`fit`; the incremental techniques run their own EM on one thread.
+    geometry : {"euclidean", "riemannian"}, default "euclidean"
+        The paper's model (a :class:`tpgmm.Skill`), or the Riemannian TP-GMM for states with
+        unit quaternions (a :class:`tpgmm.RiemannianSkill`; ``tpgmm.fit``'s ``geometry``, the
+        tool's ``--geometry``): the demonstrations' declared space (``Demonstration.space``,
+        e.g. ``["R3", "S3"]``), predictions with unit quaternions, ``covariances_`` in the
+        tangent space at each mean ((1+d) x (1+d), d = 3 per S3 part). It needs
+        ``init="time"`` and ``threads=1``; :meth:`add` takes ``"generative"`` and ``"direct"``
+        (the other techniques have no manifold version and raise InvalidInput saying so), and
+        :meth:`sample` is Euclidean only.
 
     The defaults are those of :func:`tpgmm.fit` and the ``tpgmm fit`` tool, so
     ``TaskParameterizedGMM(n_components=3).fit(demos)`` is ``tpgmm.fit(demos, K=3)`` bit for bit.
@@ -367,14 +381,17 @@ class TaskParameterizedGMM:
 
     weights_ : (K,) the priors pi_i.
     means_ : (P, K, 1+D) the mean of component i in frame j at [j, i], time first.
-    covariances_ : (P, K, 1+D, 1+D) the covariances, same layout.
+    covariances_ : (P, K, 1+D, 1+D) the covariances, same layout (riemannian: (P, K, 1+d, 1+d)
+        in the tangent space at each mean).
     n_iter_ : EM iterations of the last estimation (``skill_.fit.iterations``).
     converged_ : whether it stopped by the tolerance (``skill_.fit.converged``).
     lower_bound_ : mean log-likelihood per sample of the model on the data it was fitted to.
     n_frames_, n_dims_ : P and D.
-    skill_ : the :class:`tpgmm.Skill` (model, fit report, memory, history); what
+    skill_ : the :class:`tpgmm.Skill` (model, fit report, memory, history) or, with
+        geometry="riemannian", the :class:`tpgmm.RiemannianSkill`; what
         ``tpgmm.save_skill(path, est.skill_)`` writes and the tool reads.
-    last_add_report_ : the :class:`tpgmm.AddReport` of the last :meth:`add` (None after fit).
+    last_add_report_ : the :class:`tpgmm.AddReport` of the last :meth:`add` (None after fit;
+        riemannian: the :class:`tpgmm.RiemannianAddResult`).
     """
 
     #: The techniques :meth:`add` takes: every registered one (:data:`TECHNIQUES`).
@@ -383,7 +400,8 @@ class TaskParameterizedGMM:
     def __init__(self, n_components: int = 4, reg_covar: float = 1e-4, max_iter: int = 100,
                  tol: float = 1e-5, init: str = "time", *, min_iter: int = 5,
                  random_state: Optional[int] = None, close_last_bin: bool = True,
-                 init_reg: float = 1e-4, kmeans_max_iter: int = 100, threads: int = 1):
+                 init_reg: float = 1e-4, kmeans_max_iter: int = 100, threads: int = 1,
+                 geometry: str = "euclidean"):
         self.n_components = n_components
         self.reg_covar = reg_covar
         self.max_iter = max_iter
@@ -395,6 +413,7 @@ class TaskParameterizedGMM:
         self.init_reg = init_reg
         self.kmeans_max_iter = kmeans_max_iter
         self.threads = threads
+        self.geometry = geometry
 
     # ---- scikit-learn's parameter protocol --------------------------------------------------
 
@@ -461,6 +480,15 @@ class TaskParameterizedGMM:
                     init_reg=real("init_reg"), close_last_bin=bool(self.close_last_bin),
                     seed=int(seed), kmeans_max_iter=integer("kmeans_max_iter", 1))
 
+    def _geometry(self, where: str) -> str:
+        if self.geometry not in GEOMETRIES:
+            raise InvalidInput(f"{where}: geometry must be 'euclidean' or 'riemannian', got "
+                               f"{self.geometry!r}")
+        return self.geometry
+
+    def _riemannian(self) -> bool:
+        return isinstance(self.skill_, _core.RiemannianSkill)
+
     def _check_fitted(self, where: str) -> None:
         if not hasattr(self, "skill_"):
             raise NotFittedError(f"{where}: this {type(self).__name__} instance is not fitted "
@@ -498,6 +526,8 @@ class TaskParameterizedGMM:
         k = self.n_components
         if isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 1:
             raise InvalidInput(f"fit: n_components must be an integer >= 1, got {k!r}")
+        if self._geometry("fit") == "riemannian":
+            options["geometry"] = "riemannian"  # the library refuses threads != 1, init kmeans
         demos = _as_demonstrations(demos, "fit")
         self._set_skill(_core.fit(demos, int(k), **options))
         self.last_add_report_ = None
@@ -509,6 +539,7 @@ class TaskParameterizedGMM:
         tool wrote): n_components and reg_covar are the skill's; other parameters by keyword."""
         params.setdefault("n_components", skill.model.K)
         params.setdefault("reg_covar", skill.fit.reg)
+        params.setdefault("geometry", skill.geometry)
         est = cls(**params)
         est._set_skill(skill)
         est.last_add_report_ = None
@@ -536,6 +567,17 @@ class TaskParameterizedGMM:
             raise InvalidInput(f"add: method {method!r} is not one of "
                                f"{', '.join(repr(m) for m in TECHNIQUES)}")
         demos = self._demos(new, "add", new=True)
+        if self._riemannian():
+            if method not in RIEMANNIAN_ADD_METHODS:
+                # The library's reason (model addition: Euclidean only; others: no manifold
+                # version), raised before any work.
+                _core.add(self.skill_, demos, method, reg=self.reg_covar)
+            kw = self._em_options("add")
+            kw.update(options)
+            result = ADD_METHODS[method](self.skill_, demos, **kw)
+            self._set_skill(result.skill)
+            self.last_add_report_ = result
+            return self
         if method in ADD_METHODS:
             kw = self._em_options("add")
             kw.update(options)
@@ -587,6 +629,9 @@ class TaskParameterizedGMM:
         Returns an array (n_samples, T, D).
         """
         self._check_fitted("sample")
+        if self._riemannian():
+            raise InvalidInput("sample: geometry riemannian has no sampling (a Gaussian draw "
+                               "about a unit quaternion is not one); sample is Euclidean only")
         if isinstance(n_samples, bool) or not isinstance(n_samples, numbers.Integral) \
                 or n_samples < 1:
             raise InvalidInput(f"sample: n_samples must be an integer >= 1, got {n_samples!r}")
@@ -612,7 +657,9 @@ class TaskParameterizedGMM:
         """Free parameters: (K - 1) + K * P * ((1+D) + (1+D)(2+D)/2) (priors, then a mean and a
         symmetric covariance per component and frame)."""
         self._check_fitted("n_parameters")
-        K, P, V = len(self.weights_), self.n_frames_, 1 + self.n_dims_
+        # Riemannian: the same count in the tangent space (d = 3 per S3 part).
+        V = self.covariances_.shape[-1]
+        K, P = len(self.weights_), self.n_frames_
         return (K - 1) + K * P * (V + V * (V + 1) // 2)
 
     def bic(self, demos: Any) -> float:
@@ -636,4 +683,4 @@ class TaskParameterizedGMM:
         return float(_core.mean_error(errors))
 
 
-__all__ = ["ADD_METHODS", "NotFittedError", "TECHNIQUES", "TaskParameterizedGMM", "as_frames"]
+__all__ = ["ADD_METHODS", "GEOMETRIES", "NotFittedError", "RIEMANNIAN_ADD_METHODS", "TECHNIQUES", "TaskParameterizedGMM", "as_frames"]

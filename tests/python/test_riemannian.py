@@ -1,0 +1,329 @@
+"""The Riemannian TP-GMM from Python (issue 12): geometry="riemannian" on tpgmm.fit and the
+estimator, the RiemannianSkill through reproduce / evaluate / evaluate_pose / the additions /
+the skill files, and Demonstration.space.
+
+References: the `tpgmm` tool of the same build (fit, reproduce and evaluate on a riemannian
+skill: the same library code path, so 1e-12 allows only for the text round trip, which is exact
+at %.17g), and invariants (unit quaternions to 1e-12, the EM's reported log-likelihood of the
+returned model, bit-for-bit file round trips).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+import tpgmm
+from conftest import REPO
+
+K = 3
+
+
+def quaternion_norms(mean: np.ndarray) -> np.ndarray:
+    """|q| of the S3 part of a sleeve state [x y z qx qy qz qw] (T x 7)."""
+    assert mean.shape[1] == 7
+    return np.linalg.norm(mean[:, 3:7], axis=1)
+
+
+@pytest.fixture(scope="module")
+def sleeve():
+    return tpgmm.make_sleeve()
+
+
+@pytest.fixture(scope="module")
+def learn(sleeve):
+    return [d for d in sleeve.demos if d.name in sleeve.learn]
+
+
+@pytest.fixture(scope="module")
+def added(sleeve):
+    return [d for d in sleeve.demos if d.name in sleeve.add]
+
+
+@pytest.fixture(scope="module")
+def skill(learn):
+    return tpgmm.fit(learn, K, geometry="riemannian")
+
+
+@pytest.fixture()
+def learn_file(tmp_path, learn):
+    path = tmp_path / "learn.json"
+    tpgmm.save_demonstrations(path, learn)
+    assert json.loads(path.read_text())["space"] == ["R3", "S3"]
+    return path
+
+
+def max_rel(a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+# ---- the types ---------------------------------------------------------------------------------
+
+
+def test_fit_returns_a_riemannian_skill(skill, learn):
+    assert isinstance(skill, tpgmm.RiemannianSkill) and skill.geometry == "riemannian"
+    m = skill.model
+    assert isinstance(m, tpgmm.ManifoldModel)
+    assert m.space == ["R3", "S3"] and (m.K, m.P, m.D, m.d) == (K, 3, 7, 6)
+    assert m.priors.shape == (K,) and m.mu.shape == (3, K, 8) and m.sigma.shape == (3, K, 7, 7)
+    assert abs(m.priors.sum() - 1) < 1e-12
+    # means on the manifold: unit quaternions; covariances symmetric positive definite
+    assert np.max(np.abs(np.linalg.norm(m.mu[:, :, 4:8], axis=2) - 1)) < 1e-9
+    assert np.array_equal(m.sigma, np.swapaxes(m.sigma, 2, 3))
+    assert np.all(np.linalg.eigvalsh(m.sigma) > 0)
+    assert skill.memory.sample_count == sum(d.T for d in learn)
+    assert [r.name for r in skill.memory.demos] == [d.name for d in learn]
+    assert skill.history[0].op == "fit"
+    assert "RiemannianSkill(K=3, P=3, space=['R3', 'S3']" in repr(skill)
+    # the Euclidean default is unchanged: a Skill, and the same one as without the keyword
+    e = tpgmm.fit(learn, K, geometry="euclidean")
+    assert isinstance(e, tpgmm.Skill) and e.geometry == "euclidean"
+    assert e.model == tpgmm.fit(learn, K).model
+
+
+def test_fit_equals_the_tool(cli, skill, learn_file, tmp_path):
+    out = tmp_path / "skill.json"
+    cli("fit", learn_file, "-k", K, "--geometry", "riemannian", "-o", out, "-q")
+    ref = json.loads(out.read_text())
+    assert ref["geometry"] == "riemannian" and ref["space"] == ["R3", "S3"]
+    assert max_rel(skill.model.priors, ref["model"]["priors"]) <= 1e-12
+    assert max_rel(skill.model.mu, ref["model"]["mu"]) <= 1e-12
+    assert max_rel(skill.model.sigma, ref["model"]["sigma"]) <= 1e-12
+    assert skill.fit.iterations == ref["fit"]["iterations"]
+    # and the tool's file loads as a RiemannianSkill with those numbers
+    loaded = tpgmm.load_skill(out)
+    assert isinstance(loaded, tpgmm.RiemannianSkill)
+    assert max_rel(loaded.model.sigma, skill.model.sigma) <= 1e-12
+
+
+def test_threads_and_kmeans_are_the_librarys_refusals(learn):
+    with pytest.raises(tpgmm.InvalidInput, match="threads must be 1"):
+        tpgmm.fit(learn, K, geometry="riemannian", threads=2)
+    with pytest.raises(tpgmm.InvalidInput):
+        tpgmm.fit(learn, K, geometry="riemannian", init="kmeans")
+    with pytest.raises(tpgmm.InvalidInput, match="geometry"):
+        tpgmm.fit(learn, K, geometry="spherical")
+
+
+# ---- reproduce / evaluate ----------------------------------------------------------------------
+
+
+def test_every_reproduced_quaternion_is_unit(skill, sleeve):
+    for d in sleeve.demos:  # learned, added and distant task parameters
+        mean, sigma = tpgmm.reproduce(skill, d.frames, d.t)
+        assert mean.shape == (d.T, 7) and sigma.shape == (d.T, 6, 6)
+        assert np.max(np.abs(quaternion_norms(mean) - 1)) <= 1e-12, d.name
+        assert np.allclose(sigma, np.swapaxes(sigma, 1, 2), rtol=0, atol=1e-12)
+        smoothed, none = tpgmm.reproduce(skill.model, d.frames, d.t, smooth=2, covariance=False)
+        assert none is None
+        assert np.max(np.abs(quaternion_norms(smoothed) - 1)) <= 1e-12, d.name
+
+
+def test_reproduce_and_evaluate_equal_the_tool(cli, skill, sleeve, tmp_path):
+    skill_path, demos_path = tmp_path / "skill.json", tmp_path / "all.json"
+    tpgmm.save_skill(skill_path, skill)
+    tpgmm.save_demonstrations(demos_path, sleeve.demos)
+    cli("reproduce", skill_path, demos_path, "-o", tmp_path / "tr.json")
+    trajectories = json.loads((tmp_path / "tr.json").read_text())["trajectories"]
+    assert [t["name"] for t in trajectories] == [d.name for d in sleeve.demos]
+    for d, ref in zip(sleeve.demos, trajectories):
+        mean, sigma = tpgmm.reproduce(skill, d.frames, d.t)
+        assert max_rel(mean, ref["mean"]) <= 1e-12, d.name
+        assert max_rel(sigma, ref["sigma"]) <= 1e-12, d.name
+    report = json.loads(cli("evaluate", skill_path, demos_path, "--format", "json").stdout)
+    assert report["geometry"] == "riemannian"
+    pose = tpgmm.evaluate_pose(skill, sleeve.demos)
+    errors = tpgmm.evaluate(skill, sleeve.demos)
+    assert [e.name for e in pose] == [e.name for e in errors] == [d.name for d in sleeve.demos]
+    for p, e, ref in zip(pose, errors, report["demos"]):
+        assert isinstance(p, tpgmm.PoseError) and isinstance(e, tpgmm.DemoError)
+        assert p.name == ref["name"] and e.error == p.full
+        for ours, theirs in [(p.full, ref["error"]), (p.position, ref["position_error"]),
+                             (p.angle_mean_deg, ref["angle_mean_deg"]),
+                             (p.angle_max_deg, ref["angle_max_deg"])]:
+            assert abs(ours - theirs) <= 1e-12 * max(abs(theirs), 1e-300), p.name
+        assert p.norm_deviation <= 1e-12
+        assert p.angle_deg.shape == (next(d.T for d in sleeve.demos if d.name == p.name),)
+        assert abs(p.angle_deg.mean() - p.angle_mean_deg) <= 1e-12 * p.angle_mean_deg
+        assert abs(p.angle_deg.max() - p.angle_max_deg) <= 1e-12 * p.angle_max_deg
+
+
+def test_evaluate_pose_of_a_euclidean_skill_equals_the_tool(cli, learn, learn_file, tmp_path):
+    out = tmp_path / "e.json"
+    cli("fit", learn_file, "-k", K, "-o", out, "-q")
+    report = json.loads(cli("evaluate", out, learn_file, "--format", "json").stdout)
+    assert report["geometry"] == "euclidean"
+    skill = tpgmm.fit(learn, K)
+    for model in (skill, skill.model):
+        pose = tpgmm.evaluate_pose(model, learn)
+        assert [p.name for p in pose] == [r["name"] for r in report["demos"]]
+        for p, ref in zip(pose, report["demos"]):
+            assert abs(p.angle_mean_deg - ref["angle_mean_deg"]) <= 1e-12 * ref["angle_mean_deg"]
+            assert abs(p.full - ref["error"]) <= 1e-12 * ref["error"]
+            assert abs(p.norm_deviation - ref["norm_deviation"]) <= 1e-12
+    # the Euclidean reproduction is not unit: evaluate_pose says by how much
+    assert max(p.norm_deviation for p in tpgmm.evaluate_pose(skill, learn)) > 1e-6
+
+
+def test_mean_log_likelihood_is_the_ems(skill, learn):
+    # FitReport.loglik is the E-step of the returned model on the fitted data (final_loglik)
+    assert abs(tpgmm.mean_log_likelihood(skill, learn) - skill.fit.loglik) <= \
+        1e-12 * abs(skill.fit.loglik)
+
+
+# ---- files -------------------------------------------------------------------------------------
+
+
+def test_save_load_round_trip(skill, tmp_path):
+    path = tmp_path / "r.json"
+    tpgmm.save_skill(path, skill)
+    text = tpgmm.skill_to_json(skill)
+    assert path.read_text() == text
+    for back in (tpgmm.load_skill(path), tpgmm.skill_from_json(text)):
+        assert isinstance(back, tpgmm.RiemannianSkill)
+        assert back.model.space == skill.model.space
+        assert max_rel(back.model.priors, skill.model.priors) <= 1e-15
+        assert max_rel(back.model.mu, skill.model.mu) <= 1e-15
+        assert max_rel(back.model.sigma, skill.model.sigma) <= 1e-15
+        assert back.fit.iterations == skill.fit.iterations and back.fit.loglik == skill.fit.loglik
+        assert back.memory.sample_count == skill.memory.sample_count
+        assert [r.name for r in back.memory.demos] == [r.name for r in skill.memory.demos]
+        assert tpgmm.skill_to_json(back) == text
+    # a Euclidean file still loads as a Skill
+    e = tpgmm.skill_from_json(tpgmm.skill_to_json(tpgmm.fit(
+        [tpgmm.make_sleeve().demos[0]], 2)))
+    assert isinstance(e, tpgmm.Skill)
+
+
+# ---- the incremental techniques ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("add", [tpgmm.add_generative, tpgmm.add_by_direct_update])
+def test_generative_and_direct_give_unit_quaternions(add, skill, added, sleeve):
+    result = add(skill, added)
+    assert isinstance(result, tpgmm.RiemannianAddResult)
+    new = result.skill
+    assert isinstance(new, tpgmm.RiemannianSkill) and new.model.K == K
+    assert new.memory.sample_count == skill.memory.sample_count + sum(d.T for d in added)
+    assert [r.name for r in new.memory.demos] == sleeve.learn + sleeve.add
+    assert new.history[-1].op == "add"
+    for d in sleeve.demos:
+        mean, _ = tpgmm.reproduce(new, d.frames, d.t, covariance=False)
+        assert np.max(np.abs(quaternion_norms(mean) - 1)) <= 1e-12, d.name
+    # the registry's add gives the same skill
+    method = "generative" if add is tpgmm.add_generative else "direct"
+    same = tpgmm.add(skill, added, method).skill
+    assert np.array_equal(same.model.mu, new.model.mu)
+    assert np.array_equal(same.model.sigma, new.model.sigma)
+
+
+def test_generative_equals_the_tool(cli, skill, added, tmp_path):
+    skill_path, new_path = tmp_path / "s.json", tmp_path / "new.json"
+    tpgmm.save_skill(skill_path, skill)
+    tpgmm.save_demonstrations(new_path, added)
+    for method, fn in [("generative", tpgmm.add_generative),
+                       ("direct", tpgmm.add_by_direct_update)]:
+        out = tmp_path / f"{method}.json"
+        cli("add", skill_path, new_path, "--method", method, "-o", out, "-q")
+        ref = json.loads(out.read_text())["model"]
+        ours = fn(skill, added).skill.model
+        assert max_rel(ours.mu, ref["mu"]) <= 1e-12, method
+        assert max_rel(ours.sigma, ref["sigma"]) <= 1e-12, method
+
+
+def test_model_addition_is_refused(skill, added):
+    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
+        tpgmm.add_by_model_addition(skill, added)
+    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
+        tpgmm.add_by_model_addition(skill, added, optimizer="bobyqa")
+    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
+        tpgmm.add(skill, added, "addition")
+
+
+# ---- the estimator -----------------------------------------------------------------------------
+
+
+def test_estimator_riemannian(skill, learn, added, sleeve):
+    est = tpgmm.TaskParameterizedGMM(n_components=K, geometry="riemannian")
+    params = est.get_params()
+    assert params["geometry"] == "riemannian"
+    assert type(est)(**params).get_params() == params
+    assert tpgmm.TaskParameterizedGMM().get_params()["geometry"] == "euclidean"
+    assert repr(est) == "TaskParameterizedGMM(n_components=3, geometry='riemannian')"
+    assert est.fit(learn) is est
+    assert isinstance(est.skill_, tpgmm.RiemannianSkill)
+    assert np.array_equal(est.means_, skill.model.mu)
+    assert np.array_equal(est.covariances_, skill.model.sigma)
+    assert est.covariances_.shape == (3, K, 7, 7) and est.n_dims_ == 7
+    d = sleeve.demos[-1]  # distant task parameters
+    mean = est.predict(d.frames, d.t)
+    assert np.max(np.abs(quaternion_norms(mean) - 1)) <= 1e-12
+    ref_mean, ref_sigma = tpgmm.reproduce(skill, d.frames, d.t)
+    assert np.array_equal(mean, ref_mean)
+    mean2, cov = est.predict(d.frames, d.t, return_cov=True)
+    assert np.array_equal(cov, ref_sigma) and cov.shape == (d.T, 6, 6)
+    assert est.score(learn) == tpgmm.mean_log_likelihood(skill, learn)
+    assert abs(est.score(learn) - est.lower_bound_) <= 1e-12 * abs(est.lower_bound_)
+    assert est.error(learn) == tpgmm.mean_error(tpgmm.evaluate(skill, learn))
+    V = 7  # 1 + d
+    assert est.n_parameters() == (K - 1) + K * 3 * (V + V * (V + 1) // 2)
+    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
+        est.sample(d.frames, d.t)
+    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
+        est.add(added, "addition")
+    est.add(added, "direct")
+    assert isinstance(est.last_add_report_, tpgmm.RiemannianAddResult)
+    assert np.array_equal(est.means_, tpgmm.add_by_direct_update(skill, added).skill.model.mu)
+    # from a skill: the geometry is the skill's
+    assert tpgmm.TaskParameterizedGMM.from_skill(skill).geometry == "riemannian"
+
+
+def test_estimator_refusals(learn):
+    with pytest.raises(tpgmm.InvalidInput, match="threads must be 1"):
+        tpgmm.TaskParameterizedGMM(K, geometry="riemannian", threads=2).fit(learn)
+    with pytest.raises(tpgmm.InvalidInput, match="geometry must be 'euclidean' or 'riemannian'"):
+        tpgmm.TaskParameterizedGMM(K, geometry="manifold").fit(learn)
+    est = tpgmm.TaskParameterizedGMM(K).set_params(geometry="riemannian")
+    assert isinstance(est.fit(learn).skill_, tpgmm.RiemannianSkill)
+    with pytest.raises(tpgmm.InvalidInput, match="no riemannian version"):
+        est.add(learn[:1], "stats") if "stats" in tpgmm.TaskParameterizedGMM.add_methods \
+            else tpgmm.add(est.skill_, learn[:1], "stats")
+
+
+# ---- Demonstration.space -----------------------------------------------------------------------
+
+
+def test_demonstration_space(sleeve, demos):
+    d = tpgmm.make_sleeve().demos[0]
+    assert d.space == ["R3", "S3"]
+    d.space = []
+    assert d.space == []
+    d.space = ["R3", "S3"]
+    assert d.space == ["R3", "S3"]
+    d.space = ["R7"]
+    assert d.space == ["R7"]
+    with pytest.raises(tpgmm.InvalidInput, match="S2"):
+        d.space = ["R3", "S2"]
+    assert d.space == ["R7"]  # unchanged by a refused value
+    with pytest.raises(tpgmm.InvalidInput):
+        d.space = ["R3"]  # 3 entries for D = 7
+    assert demos[0].space == []  # pbdlib: undeclared
+    # a round trip through the file keeps it
+    back = tpgmm.demonstrations_from_json(tpgmm.demonstrations_to_json(sleeve.demos[:2]))
+    assert [b.space for b in back] == [["R3", "S3"]] * 2
+
+
+def test_the_manifold_example_in_the_docs_runs(tmp_path, monkeypatch):
+    text = (REPO / "docs" / "PYTHON.md").read_text()
+    section = text.split("## Orientation on the manifold", 1)[1]
+    blocks = re.findall(r"```py\n(.*?)```", section, flags=re.S)
+    assert blocks, "no ```py block in the section"
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(blocks[0], "docs/PYTHON.md", "exec"), namespace)
+    assert isinstance(namespace["skill"], tpgmm.RiemannianSkill)
