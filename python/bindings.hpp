@@ -14,6 +14,7 @@
 #include <pybind11/stl.h>
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,12 @@ FitOptions fit_options(Eigen::Index K, double reg, const std::string& init, int 
                        int max_iter, double tol, double init_reg, bool close_last_bin,
                        std::uint64_t seed, int kmeans_max_iter);
 
+/// reproduce(): frames and t converted, `run` called without the GIL, its trajectory returned
+/// by reproduction_tuple with sigma n x n.
+using ReproduceFunction = std::function<Trajectory(const TaskParameters&, const Eigen::VectorXd&,
+                                                   const ReproduceOptions&)>;
+py::tuple reproduce_call(const py::object& frames, const py::object& t, int smooth,
+                         bool covariance, Eigen::Index n, const ReproduceFunction& run);
 /// The (mean, sigma) pair of reproduce: mean T x D handed over, sigma T x n x n (n = D, or d in
 /// the tangent space of a riemannian reproduction), or None without covariance.
 py::tuple reproduction_tuple(Trajectory&& tr, Eigen::Index n, bool covariance);

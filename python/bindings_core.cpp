@@ -163,17 +163,9 @@ Model model_from_arrays(const py::object& priors_in, const py::object& mu_in,
 
 py::tuple reproduce_py(const Model& model, const py::object& frames, const py::object& t,
                        int smooth, bool covariance) {
-  const TaskParameters tp = to_task_parameters(frames, "reproduction");
-  const Eigen::VectorXd tv = to_vector(t, "reproduction: t");
-  ReproduceOptions options;
-  options.smooth = smooth;
-  options.covariance = covariance;
-  Trajectory tr;
-  {
-    py::gil_scoped_release nogil;
-    tr = reproduce(model, tp, tv, options);
-  }
-  return reproduction_tuple(std::move(tr), model.dim(), covariance);
+  return reproduce_call(frames, t, smooth, covariance, model.dim(),
+                        [&model](const TaskParameters& tp, const Eigen::VectorXd& tv,
+                                 const ReproduceOptions& o) { return reproduce(model, tp, tv, o); });
 }
 
 std::vector<DemoError> evaluate_py(const Model& model, const std::vector<Demonstration>& demos,
@@ -248,6 +240,21 @@ py::list from_task_parameters(const TaskParameters& frames) {
     }
   }
   return out;
+}
+
+py::tuple reproduce_call(const py::object& frames, const py::object& t, int smooth,
+                         bool covariance, Eigen::Index n, const ReproduceFunction& run) {
+  const TaskParameters tp = to_task_parameters(frames, "reproduction");
+  const Eigen::VectorXd tv = to_vector(t, "reproduction: t");
+  ReproduceOptions options;
+  options.smooth = smooth;
+  options.covariance = covariance;
+  Trajectory tr;
+  {
+    py::gil_scoped_release nogil;
+    tr = run(tp, tv, options);
+  }
+  return reproduction_tuple(std::move(tr), n, covariance);
 }
 
 py::tuple reproduction_tuple(Trajectory&& tr, Eigen::Index n, bool covariance) {

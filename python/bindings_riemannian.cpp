@@ -64,19 +64,14 @@ void check_matches(const ManifoldModel& model, const std::vector<Demonstration>&
   }
 }
 
+// sigma d x d, in the tangent space at the mean.
 py::tuple reproduce_manifold(const ManifoldModel& model, const py::object& frames,
                              const py::object& t, int smooth, bool covariance) {
-  const TaskParameters tp = to_task_parameters(frames, "reproduction");
-  const Eigen::VectorXd tv = to_vector(t, "reproduction: t");
-  ReproduceOptions options;
-  options.smooth = smooth;
-  options.covariance = covariance;
-  Trajectory tr;
-  {
-    py::gil_scoped_release nogil;
-    tr = reproduce_riemannian(model, tp, tv, options);
-  }
-  return reproduction_tuple(std::move(tr), model.tangent() - 1, covariance);  // sigma d x d
+  return reproduce_call(frames, t, smooth, covariance, model.tangent() - 1,
+                        [&model](const TaskParameters& tp, const Eigen::VectorXd& tv,
+                                 const ReproduceOptions& o) {
+                          return reproduce_riemannian(model, tp, tv, o);
+                        });
 }
 
 std::vector<DemoError> evaluate_manifold(const ManifoldModel& model,

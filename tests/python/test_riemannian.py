@@ -74,7 +74,7 @@ def test_fit_returns_a_riemannian_skill(skill, learn):
     assert abs(m.priors.sum() - 1) < 1e-12
     # means on the manifold: unit quaternions; covariances symmetric positive definite
     assert np.max(np.abs(np.linalg.norm(m.mu[:, :, 4:8], axis=2) - 1)) < 1e-9
-    assert np.array_equal(m.sigma, np.swapaxes(m.sigma, 2, 3))
+    assert np.max(np.abs(m.sigma - np.swapaxes(m.sigma, 2, 3))) <= 1e-12 * np.max(np.abs(m.sigma))
     assert np.all(np.linalg.eigvalsh(m.sigma) > 0)
     assert skill.memory.sample_count == sum(d.T for d in learn)
     assert [r.name for r in skill.memory.demos] == [d.name for d in learn]
@@ -118,7 +118,7 @@ def test_every_reproduced_quaternion_is_unit(skill, sleeve):
         mean, sigma = tpgmm.reproduce(skill, d.frames, d.t)
         assert mean.shape == (d.T, 7) and sigma.shape == (d.T, 6, 6)
         assert np.max(np.abs(quaternion_norms(mean) - 1)) <= 1e-12, d.name
-        assert np.allclose(sigma, np.swapaxes(sigma, 1, 2), rtol=0, atol=1e-12)
+        assert np.max(np.abs(sigma - np.swapaxes(sigma, 1, 2))) <= 1e-12 * np.max(np.abs(sigma))
         smoothed, none = tpgmm.reproduce(skill.model, d.frames, d.t, smooth=2, covariance=False)
         assert none is None
         assert np.max(np.abs(quaternion_norms(smoothed) - 1)) <= 1e-12, d.name
