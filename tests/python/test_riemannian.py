@@ -290,9 +290,9 @@ def test_estimator_refusals(learn):
         tpgmm.TaskParameterizedGMM(K, geometry="manifold").fit(learn)
     est = tpgmm.TaskParameterizedGMM(K).set_params(geometry="riemannian")
     assert isinstance(est.fit(learn).skill_, tpgmm.RiemannianSkill)
-    with pytest.raises(tpgmm.InvalidInput, match="no riemannian version"):
-        est.add(learn[:1], "stats") if "stats" in tpgmm.TaskParameterizedGMM.add_methods \
-            else tpgmm.add(est.skill_, learn[:1], "stats")
+    assert "stats" in tpgmm.TaskParameterizedGMM.add_methods
+    with pytest.raises(tpgmm.InvalidInput, match="technique 'stats' has no riemannian version"):
+        est.add(learn[:1], "stats")
 
 
 # ---- Demonstration.space -----------------------------------------------------------------------
