@@ -597,7 +597,8 @@ class TaskParameterizedGMM:
 
         frames: P frames in any form of :func:`as_frames` (per-sample ones with T samples).
         Returns the mean (T x D), and with ``return_cov=True`` also the GMR covariance
-        (T x D x D): ``(mean, cov)``.
+        (T x D x D): ``(mean, cov)``. With geometry="riemannian" the mean's quaternions have
+        unit norm and cov is T x d x d, in the tangent space at the mean (d = 3 per S3 part).
         """
         mean, cov = self._reproduce("predict", frames, t, smooth, bool(return_cov))
         return (mean, cov) if return_cov else mean
@@ -649,7 +650,8 @@ class TaskParameterizedGMM:
         """The mean log-likelihood per sample of the demonstrations (as scikit-learn's
         ``score``): (1/N) sum_n log sum_i pi_i prod_j N(X_j[n] | mu[j, i], sigma[j, i]) over
         the N samples [t, y] of all demonstrations, X_j = A_j^-1 (xi - b_j) the local data in
-        frame j: :func:`tpgmm.mean_log_likelihood`, the quantity the EM maximises."""
+        frame j: :func:`tpgmm.mean_log_likelihood`, the quantity the EM maximises
+        (geometry="riemannian": N(Log_mu[j, i](X_j[n]) | 0, sigma[j, i]) on the manifold)."""
         self._check_fitted("score")
         return float(_core.mean_log_likelihood(self.skill_.model, self._demos(demos, "score")))
 
