@@ -303,6 +303,11 @@ std::optional<TaskParameters> collapse_constant(const TaskParameters& frames) {
   return out;
 }
 
+namespace {
+// vec Sigma^{-1} is stored row by row: entry (c, d) at c n + d.
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+}  // namespace
+
 VaryingFramesMean::VaryingFramesMean(const TaskParameters& frames,
                                      const Eigen::Ref<const Eigen::VectorXd>& t, Eigen::Index K)
     : K_(K),
@@ -311,13 +316,14 @@ VaryingFramesMean::VaryingFramesMean(const TaskParameters& frames,
       ns_(n_ * (n_ + 1) / 2),
       T_(t.size()),
       P_(static_cast<Eigen::Index>(frames.size())),
+      Pm_(0),
       t_(t),
-      M_(Eigen::MatrixXd::Zero(T_ * ns_, P_ * n_ * n_)),
-      N_(Eigen::MatrixXd::Zero(T_ * n_, P_ * (n_ + n_ * n_))),
       Lc_(P_ * (n_ + n_ * n_), K),
       lambda_(static_cast<std::size_t>(P_ * K), Eigen::MatrixXd(n_, n_)),
       lam_(T_ * ns_, K),
       L_(T_ * ns_, K),
+      idiag_(T_ * n_, K),
+      ivt_(T_, K),
       eta_(T_ * n_, K),
       s0_(T_ * n_, K),
       mup_(T_ * n_, K),
@@ -335,15 +341,38 @@ VaryingFramesMean::VaryingFramesMean(const TaskParameters& frames,
       llt_(n_),
       I_(Eigen::MatrixXd::Identity(n_, n_)) {
   const Eigen::Index nn = n_ * n_;
+  // Slots: the moving frames first (their coefficients per sample in M_, N_), then the frames
+  // that are constant in value (their B and u once; their share of every product is the same).
+  std::vector<Eigen::Index> order;
+  for (Eigen::Index j = 0; j < P_; ++j)
+    if (!constant_in_value(frames[static_cast<std::size_t>(j)])) order.push_back(j);
+  Pm_ = static_cast<Eigen::Index>(order.size());
+  for (Eigen::Index j = 0; j < P_; ++j)
+    if (constant_in_value(frames[static_cast<std::size_t>(j)])) order.push_back(j);
+  slot_.assign(static_cast<std::size_t>(P_), 0);
+  for (Eigen::Index m = 0; m < P_; ++m)
+    slot_[static_cast<std::size_t>(order[static_cast<std::size_t>(m)])] = m;
+  cl_.resize(n_, n_);
+  ce_.resize(n_);
+  M_ = Eigen::MatrixXd::Zero(T_ * ns_, Pm_ * nn);
+  N_ = Eigen::MatrixXd::Zero(T_ * n_, Pm_ * (n_ + nn));
+  Bc_.assign(static_cast<std::size_t>(P_ - Pm_), Eigen::MatrixXd::Zero(n_, n_));
+  uc_.assign(static_cast<std::size_t>(P_ - Pm_), Eigen::VectorXd::Zero(n_));
   Eigen::MatrixXd B = Eigen::MatrixXd::Zero(n_, n_);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(n_);
   B(0, 0) = 1.0;  // time is not transformed
-  for (Eigen::Index j = 0; j < P_; ++j) {
-    const FrameTrack& track = frames[static_cast<std::size_t>(j)];
-    for (Eigen::Index k = 0; k < T_; ++k) {
+  for (Eigen::Index m = 0; m < P_; ++m) {
+    const FrameTrack& track = frames[static_cast<std::size_t>(order[static_cast<std::size_t>(m)])];
+    for (Eigen::Index k = 0; k < (m < Pm_ ? T_ : 1); ++k) {
       const Frame& f = track.at(k);
       B.bottomRightCorner(D_, D_) = f.A.partialPivLu().inverse();
       u.tail(D_).noalias() = B.bottomRightCorner(D_, D_) * f.b;
+      if (m >= Pm_) {
+        Bc_[static_cast<std::size_t>(m - Pm_)] = B;
+        uc_[static_cast<std::size_t>(m - Pm_)] = u;
+        continue;
+      }
+      const Eigen::Index j = m;
       // Lambda(a, b) = sum_cd B(c, a) B(d, b) Sigma^{-1}(c, d).
       for (Eigen::Index a = 0; a < n_; ++a)
         for (Eigen::Index b = 0; b <= a; ++b)
@@ -367,18 +396,19 @@ void VaryingFramesMean::solve(Eigen::Index l, Eigen::MatrixXd& x) {
   for (Eigen::Index a = 0; a < n_; ++a) {
     for (Eigen::Index c = 0; c < a; ++c)
       seg(x, l, a, T_) -= seg(L_, l, q(a, c), T_) * seg(x, l, c, T_);
-    seg(x, l, a, T_) /= seg(L_, l, q(a, a), T_);
+    seg(x, l, a, T_) *= seg(idiag_, l, a, T_);
   }
   for (Eigen::Index a = n_ - 1; a >= 0; --a) {
     for (Eigen::Index c = a + 1; c < n_; ++c)
       seg(x, l, a, T_) -= seg(L_, l, q(c, a), T_) * seg(x, l, c, T_);
-    seg(x, l, a, T_) /= seg(L_, l, q(a, a), T_);
+    seg(x, l, a, T_) *= seg(idiag_, l, a, T_);
   }
 }
 
 const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
   const Eigen::Index nn = n_ * n_;
   for (Eigen::Index j = 0; j < P_; ++j) {
+    const Eigen::Index m = slot_[static_cast<std::size_t>(j)];
     for (Eigen::Index l = 0; l < K_; ++l) {
       llt_.compute(model.sigma(j, l));
       if (llt_.info() != Eigen::Success) {
@@ -388,22 +418,38 @@ const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
       Eigen::MatrixXd& lam = lambda_[static_cast<std::size_t>(j * K_ + l)];
       lam = I_;
       llt_.solveInPlace(lam);
-      const Eigen::Index col = j * (n_ + nn);
+      const Eigen::Index col = m * (n_ + nn);
       Lc_.col(l).segment(col, n_).noalias() = lam * model.mu(j, l);
       for (Eigen::Index c = 0; c < n_; ++c)
         for (Eigen::Index d = 0; d < n_; ++d) Lc_(col + n_ + c * n_ + d, l) = lam(c, d);
     }
   }
   // Eq. 2 at every sample, in information form: two products with the frames' coefficients.
-  for (Eigen::Index j = 0; j < P_; ++j) {
-    const auto Lam = M_.middleCols(j * nn, nn) * Lc_.middleRows(j * (n_ + nn) + n_, nn);
-    if (j == 0)
-      lam_.noalias() = Lam;
-    else
-      lam_.noalias() += Lam;
-  }
-  eta_.noalias() = N_ * Lc_;
+  lam_.setZero();
+  for (Eigen::Index m = 0; m < Pm_; ++m)
+    lam_.noalias() += M_.middleCols(m * nn, nn) * Lc_.middleRows(m * (n_ + nn) + n_, nn);
+  eta_.noalias() = N_ * Lc_.topRows(Pm_ * (n_ + nn));
   for (Eigen::Index l = 0; l < K_; ++l) {
+    // The constant frames' share, the same at every sample: sum B^T Sigma^{-1} B and
+    // sum B^T (Sigma^{-1} mu + Sigma^{-1} u).
+    if (Pm_ < P_) {
+      Eigen::MatrixXd& C = cl_;
+      Eigen::VectorXd& e = ce_;
+      C.setZero();
+      e.setZero();
+      for (Eigen::Index m = Pm_; m < P_; ++m) {
+        const auto& B = Bc_[static_cast<std::size_t>(m - Pm_)];
+        const Eigen::Index col = m * (n_ + nn);
+        const Eigen::Map<const RowMatrix> lam(Lc_.col(l).data() + col + n_, n_, n_);
+        C.noalias() += B.transpose() * lam * B;
+        e.noalias() += B.transpose() *
+                       (Lc_.col(l).segment(col, n_) + lam * uc_[static_cast<std::size_t>(m - Pm_)]);
+      }
+      for (Eigen::Index a = 0; a < n_; ++a) {
+        seg(eta_, l, a, T_) += e[a];
+        for (Eigen::Index b = 0; b <= a; ++b) seg(lam_, l, q(a, b), T_) += C(a, b);
+      }
+    }
     // Cholesky factor of Lambda_kl, entry by entry over all samples.
     for (Eigen::Index a = 0; a < n_; ++a) {
       for (Eigen::Index b = 0; b <= a; ++b) {
@@ -416,8 +462,9 @@ const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
                                  std::to_string(l + 1) + " is not positive definite");
           }
           seg(L_, l, q(a, a), T_) = acc_.sqrt();
+          seg(idiag_, l, a, T_) = seg(L_, l, q(a, a), T_).inverse();
         } else {
-          seg(L_, l, q(a, b), T_) = acc_ / seg(L_, l, q(b, b), T_);
+          seg(L_, l, q(a, b), T_) = acc_ * seg(idiag_, l, b, T_);
         }
       }
     }
@@ -429,8 +476,9 @@ const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
     solve(l, mup_);
     // GMR's conditioning on time (as condition_on_time): the log-weight of component l.
     const auto var_t = seg(s0_, l, 0, T_);
+    ivt_.col(l).array() = var_t.inverse();
     w_.col(l).array() = std::log(model.priors()[l]) - 0.5 * (2.0 * std::numbers::pi * var_t).log() -
-                        0.5 * (t_.array() - seg(mup_, l, 0, T_)).square() / var_t;
+                        0.5 * (t_.array() - seg(mup_, l, 0, T_)).square() * ivt_.col(l).array();
   }
   mx_ = w_.rowwise().maxCoeff().array();
   total_.setZero();
@@ -442,11 +490,11 @@ const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
   for (Eigen::Index l = 0; l < K_; ++l) {
     w_.col(l).array() /= total_;
     dt_ = t_.array() - seg(mup_, l, 0, T_);
-    const auto var_t = seg(s0_, l, 0, T_);
+    const auto iv = ivt_.col(l).array();
     for (Eigen::Index d = 0; d < D_; ++d) {
       // h_l (mu_y + Sigma_yt / Sigma_tt (t - mu_t)).
       mean_.col(d).array() +=
-          w_.col(l).array() * (seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) / var_t * dt_);
+          w_.col(l).array() * (seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) * iv * dt_);
     }
   }
   return mean_;
@@ -457,11 +505,11 @@ void VaryingFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
   for (auto& s : sigma) s.setZero(D_, D_);
   Eigen::MatrixXd dm(T_, D_);
   for (Eigen::Index l = 0; l < K_; ++l) {
-    const auto var_t = seg(s0_, l, 0, T_);
+    const auto iv = ivt_.col(l).array();
     dt_ = t_.array() - seg(mup_, l, 0, T_);
     for (Eigen::Index d = 0; d < D_; ++d)
       dm.col(d).array() =
-          seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) / var_t * dt_ - mean_.col(d).array();
+          seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) * iv * dt_ - mean_.col(d).array();
     for (Eigen::Index a = 0; a < D_; ++a) {
       // Column 1 + a of Sigma_p: Lambda^{-1} e_{1+a}.
       r1_.col(l).setZero();
@@ -470,7 +518,7 @@ void VaryingFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
       for (Eigen::Index b = 0; b <= a; ++b) {
         // h (Sigma_yy - Sigma_yt Sigma_ty / Sigma_tt + (m_l - m)(m_l - m)^T).
         acc_ = w_.col(l).array() *
-               (seg(r1_, l, 1 + b, T_) - seg(s0_, l, 1 + a, T_) * seg(s0_, l, 1 + b, T_) / var_t +
+               (seg(r1_, l, 1 + b, T_) - seg(s0_, l, 1 + a, T_) * seg(s0_, l, 1 + b, T_) * iv +
                 dm.col(a).array() * dm.col(b).array());
         for (Eigen::Index k = 0; k < T_; ++k) sigma[static_cast<std::size_t>(k)](a, b) += acc_[k];
       }
@@ -490,26 +538,26 @@ void VaryingFramesMean::backward(const Model& model, const Eigen::MatrixXd& dmea
     for (Eigen::Index d = 0; d < D_; ++d)
       dh_.col(l).array() +=
           dmean.col(d).array() *
-          (seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) / seg(s0_, l, 0, T_) * dt_);
+          (seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) * ivt_.col(l).array() * dt_);
   }
   mx_ = (w_.array() * dh_.array()).rowwise().sum();  // sum_l h_l dh_l
   for (Eigen::Index l = 0; l < K_; ++l) {
-    const auto var_t = seg(s0_, l, 0, T_);
+    const auto iv = ivt_.col(l).array();
     const auto h = w_.col(l).array();
     dt_ = t_.array() - seg(mup_, l, 0, T_);
     total_ = h * (dh_.col(l).array() - mx_);  // d f / d log-weight (softmax)
     dprior[l] += total_.sum() / model.priors()[l];
     // r1 = d f / d (Sigma_p e_0) = [d sigma_tt; d g / sigma_tt], r2 = d f / d mu_p.
-    seg(r2_, l, 0, T_) = total_ * dt_ / var_t;
-    seg(r1_, l, 0, T_) = total_ * (-0.5 / var_t + 0.5 * dt_.square() / var_t.square());
+    seg(r2_, l, 0, T_) = total_ * dt_ * iv;
+    seg(r1_, l, 0, T_) = total_ * (-0.5 * iv + 0.5 * dt_.square() * iv.square());
     for (Eigen::Index d = 0; d < D_; ++d) {
-      const auto g = seg(s0_, l, 1 + d, T_) / var_t;
+      const auto g = seg(s0_, l, 1 + d, T_) * iv;
       acc_ = dmean.col(d).array() * h;  // d f / d mu_y
       seg(r2_, l, 1 + d, T_) = acc_;
       seg(r2_, l, 0, T_) -= acc_ * g;
       acc_ *= dt_;  // d f / d g
-      seg(r1_, l, 0, T_) -= g * acc_ / var_t;
-      seg(r1_, l, 1 + d, T_) = acc_ / var_t;
+      seg(r1_, l, 0, T_) -= g * acc_ * iv;
+      seg(r1_, l, 1 + d, T_) = acc_ * iv;
     }
     // Sigma_p = Lambda^{-1}: d Lambda = -(Sigma_p r1) s0^T - (Sigma_p r2) mu_p^T,
     // d eta = Sigma_p r2.
@@ -527,16 +575,37 @@ void VaryingFramesMean::backward(const Model& model, const Eigen::MatrixXd& dmea
     }
   }
   // Through the two products to [Sigma^{-1} mu; vec Sigma^{-1}] of every frame and component.
-  dLc_.noalias() = N_.transpose() * r2_;
-  for (Eigen::Index j = 0; j < P_; ++j)
-    dLc_.middleRows(j * (n_ + nn) + n_, nn).noalias() +=
-        M_.middleCols(j * nn, nn).transpose() * dlam_;
+  dLc_.topRows(Pm_ * (n_ + nn)).noalias() = N_.transpose() * r2_;
+  for (Eigen::Index m = 0; m < Pm_; ++m)
+    dLc_.middleRows(m * (n_ + nn) + n_, nn).noalias() +=
+        M_.middleCols(m * nn, nn).transpose() * dlam_;
   Eigen::MatrixXd dL(n_, n_);
+  if (Pm_ < P_) {
+    // The constant frames: their share entered every sample, so its derivative is the sum over
+    // samples; d Sigma^{-1} = B G B^T + (B d eta) u^T, d (Sigma^{-1} mu) = B d eta, with G the
+    // summed derivative of the stored (lower) entries of Lambda.
+    for (Eigen::Index l = 0; l < K_; ++l) {
+      cl_.setZero();
+      for (Eigen::Index a = 0; a < n_; ++a) {
+        ce_[a] = seg(r2_, l, a, T_).sum();
+        for (Eigen::Index b = 0; b <= a; ++b) cl_(a, b) = seg(dlam_, l, q(a, b), T_).sum();
+      }
+      for (Eigen::Index m = Pm_; m < P_; ++m) {
+        const auto& B = Bc_[static_cast<std::size_t>(m - Pm_)];
+        const Eigen::Index col = m * (n_ + nn);
+        Eigen::Map<RowMatrix> dlam(dLc_.col(l).data() + col + n_, n_, n_);
+        dLc_.col(l).segment(col, n_).noalias() = B * ce_;
+        dlam.noalias() = B * cl_ * B.transpose();
+        dlam.noalias() +=
+            dLc_.col(l).segment(col, n_) * uc_[static_cast<std::size_t>(m - Pm_)].transpose();
+      }
+    }
+  }
   for (Eigen::Index j = 0; j < P_; ++j) {
     for (Eigen::Index l = 0; l < K_; ++l) {
       const auto jl = static_cast<std::size_t>(j * K_ + l);
       const Eigen::MatrixXd& lam = lambda_[jl];
-      const Eigen::Index col = j * (n_ + nn);
+      const Eigen::Index col = slot_[static_cast<std::size_t>(j)] * (n_ + nn);
       const auto dv = dLc_.col(l).segment(col, n_);
       for (Eigen::Index c = 0; c < n_; ++c)
         for (Eigen::Index d = 0; d < n_; ++d) dL(c, d) = dLc_(col + n_ + c * n_ + d, l);

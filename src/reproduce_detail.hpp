@@ -154,13 +154,20 @@ class VaryingFramesMean {
     return m.col(l).segment(e * T, T).array();
   }
   void solve(Eigen::Index l, Eigen::MatrixXd& x);  // column l of x (T * n): Lambda_kl^{-1} x
-  Eigen::Index K_, D_, n_, ns_, T_, P_;
+  Eigen::Index K_, D_, n_, ns_, T_, P_, Pm_;       // Pm_: frames that move
   Eigen::VectorXd t_;
-  Eigen::MatrixXd M_;   // (T ns) × (P n²): Lambda entries from the frames' Sigma^{-1}
-  Eigen::MatrixXd N_;   // (T n) × (P (n + n²)): eta from Sigma^{-1} mu and Sigma^{-1}
-  Eigen::MatrixXd Lc_;  // P (n + n²) × K: [Sigma_jl^{-1} mu_jl; vec Sigma_jl^{-1}] per frame
+  std::vector<Eigen::Index> slot_;  // frame j's slot: moving frames first, then constant ones
+  Eigen::MatrixXd M_;  // (T ns) × (Pm n²): Lambda entries from the moving frames' Sigma^{-1}
+  Eigen::MatrixXd N_;  // (T n) × (Pm (n + n²)): eta from Sigma^{-1} mu and Sigma^{-1}
+  std::vector<Eigen::MatrixXd> Bc_;  // constant frames: blockdiag(1, A^{-1})
+  std::vector<Eigen::VectorXd> uc_;  // constant frames: B [0; b]
+  Eigen::MatrixXd cl_ = Eigen::MatrixXd(0, 0);
+  Eigen::VectorXd ce_;
+  Eigen::MatrixXd Lc_;  // P (n + n²) × K: [Sigma_jl^{-1} mu_jl; vec Sigma_jl^{-1}] per slot
   std::vector<Eigen::MatrixXd> lambda_;  // P K of n × n: Sigma_jl^{-1}
   Eigen::MatrixXd lam_, L_;              // (T ns) × K: Lambda_kl, then its Cholesky factor
+  Eigen::MatrixXd idiag_;                // (T n) × K: 1 / L(a, a)
+  Eigen::MatrixXd ivt_;                  // T × K: 1 / sigma_tt of every product
   Eigen::MatrixXd eta_, s0_, mup_;       // (T n) × K: eta, Lambda^{-1} e_0, Lambda^{-1} eta
   Eigen::MatrixXd w_;                    // T × K: log-weights, then responsibilities h
   Eigen::MatrixXd mean_;                 // T × D
