@@ -327,3 +327,24 @@ def test_the_manifold_example_in_the_docs_runs(tmp_path, monkeypatch):
     namespace: dict = {}
     exec(compile(blocks[0], "docs/PYTHON.md", "exec"), namespace)
     assert isinstance(namespace["skill"], tpgmm.RiemannianSkill)
+
+
+def test_on_an_undeclared_space_it_is_the_euclidean_model(learn, sleeve):
+    """Without S3 parts (space [] = R^7) the manifold is flat: Log/Exp are differences and sums,
+    the Gauss-Newton mean is the weighted mean in one step and the iterated product and GMR are
+    the closed forms, so the riemannian path must give the paper's model (independent code:
+    the Euclidean EM, product and GMR) to rounding."""
+    flat = [tpgmm.Demonstration(d.name, d.t, d.y, d.frames) for d in learn]
+    assert all(d.space == [] for d in flat)
+    r = tpgmm.fit(flat, K, geometry="riemannian")
+    e = tpgmm.fit(flat, K)
+    assert r.model.space == ["R7"] and r.fit.iterations == e.fit.iterations
+    assert max_rel(r.model.priors, e.model.priors) <= 1e-12
+    assert max_rel(r.model.mu, e.model.mu) <= 1e-12
+    assert max_rel(r.model.sigma, e.model.sigma) <= 1e-12
+    for d in sleeve.demos:
+        m_r, s_r = tpgmm.reproduce(r, d.frames, d.t)
+        m_e, s_e = tpgmm.reproduce(e, d.frames, d.t)
+        assert max_rel(m_r, m_e) <= 1e-12 and max_rel(s_r, s_e) <= 1e-12, d.name
+    ll_r, ll_e = tpgmm.mean_log_likelihood(r, flat), tpgmm.mean_log_likelihood(e, flat)
+    assert abs(ll_r - ll_e) <= 1e-12 * abs(ll_e)
