@@ -119,6 +119,62 @@ void prepare(const Model& model, Impl& ws) {
   ws.log_prior = model.priors().array().log();
 }
 
+// v[n] = exp(v[n] - m[n]) for v[n] <= m[n], the responsibilities' exp (with Eigen's exp, which
+// divides, it was half of the small fit's pass): Cody-Waite reduction x = k ln 2 + r,
+// |r| <= ln 2 / 2, k by the 1.5·2^52 rounding trick (SSE2 has no rounding instruction), exp(r) by
+// its Taylor series to r^13 (truncation < 2e-16 relative), times 2^k. Within a few ulp of exp;
+// below -708 the result is 0 (exp is < 4e-308 there). Eigen's packets, so it is vectorised.
+template <class T>
+T exp_series(const T& r) {
+  namespace ei = Eigen::internal;
+  constexpr std::array<double, 14> c = {1.0 / 6227020800.0,
+                                        1.0 / 479001600.0,
+                                        1.0 / 39916800.0,
+                                        1.0 / 3628800.0,
+                                        1.0 / 362880.0,
+                                        1.0 / 40320.0,
+                                        1.0 / 5040.0,
+                                        1.0 / 720.0,
+                                        1.0 / 120.0,
+                                        1.0 / 24.0,
+                                        1.0 / 6.0,
+                                        0.5,
+                                        1.0,
+                                        1.0};
+  T p = ei::pset1<T>(c[0]);
+  for (std::size_t q = 1; q < c.size(); ++q) p = ei::padd(ei::pmul(p, r), ei::pset1<T>(c[q]));
+  return p;
+}
+
+void exp_shifted(double* v, const double* m, Eigen::Index B) {
+  namespace ei = Eigen::internal;
+  using Packet = ei::packet_traits<double>::type;
+  constexpr Eigen::Index PS = ei::packet_traits<double>::size;
+  constexpr double log2e = 1.4426950408889634, ln2_hi = 0.693147180369123816490,
+                   ln2_lo = 1.90821492927058770002e-10, magic = 6755399441055744.0, lo = -708.0;
+  auto reduce = [&](auto x, auto& k) {
+    using T = decltype(x);
+    k = ei::psub(ei::padd(ei::pmul(x, ei::pset1<T>(log2e)), ei::pset1<T>(magic)),
+                 ei::pset1<T>(magic));
+    return ei::psub(ei::psub(x, ei::pmul(k, ei::pset1<T>(ln2_hi))),
+                    ei::pmul(k, ei::pset1<T>(ln2_lo)));
+  };
+  Eigen::Index n = 0;
+  for (; n + PS <= B; n += PS) {
+    const Packet x0 = ei::psub(ei::ploadu<Packet>(v + n), ei::ploadu<Packet>(m + n));
+    const Packet x = ei::pmax(x0, ei::pset1<Packet>(lo));
+    Packet k;
+    const Packet e = ei::pldexp(exp_series(reduce(x, k)), k);
+    ei::pstoreu(v + n, ei::pand(e, ei::pcmp_le(ei::pset1<Packet>(lo), x0)));
+  }
+  for (; n < B; ++n) {
+    const double x0 = v[n] - m[n];
+    double k = 0.0;
+    const double e = std::ldexp(exp_series(reduce(std::max(x0, lo), k)), static_cast<int>(k));
+    v[n] = x0 >= lo ? e : 0.0;
+  }
+}
+
 // lp[n] -= 0.5 ||L^{-1}(x_n - s)||^2 + offset over one block of frame j's samples, for a
 // compile-time dimension V (one fused sweep the compiler vectorises) or any (V = 0: a sweep per
 // coordinate over contiguous columns).
@@ -247,7 +303,7 @@ void pass_range(const LocalData& data, const Impl& ws, Impl::Thread& th, Eigen::
     }
     colsum.setZero();
     for (Eigen::Index i = 0; i < K; ++i) {
-      logp.col(i).array() = (logp.col(i).array() - colmax).exp();
+      exp_shifted(logp.col(i).data(), colmax.data(), B);
       colsum += logp.col(i).array();
     }
     if (mode == Mode::Responsibilities) ll_out->segment(n0, B) = colmax + colsum.log();
