@@ -10,7 +10,6 @@
 #include <filesystem>
 #include <optional>
 
-#include "../src/riemannian/detail.hpp"  // the manifold E-step's log-likelihood (score)
 #include "bindings.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
@@ -67,11 +66,11 @@ void check_matches(const ManifoldModel& model, const std::vector<Demonstration>&
 // sigma d x d, in the tangent space at the mean.
 py::tuple reproduce_manifold(const ManifoldModel& model, const py::object& frames,
                              const py::object& t, int smooth, bool covariance) {
-  return reproduce_call(frames, t, smooth, covariance, model.tangent() - 1,
-                        [&model](const TaskParameters& tp, const Eigen::VectorXd& tv,
-                                 const ReproduceOptions& o) {
-                          return reproduce_riemannian(model, tp, tv, o);
-                        });
+  return reproduce_call(
+      frames, t, smooth, covariance, model.tangent() - 1,
+      [&model](const TaskParameters& tp, const Eigen::VectorXd& tv, const ReproduceOptions& o) {
+        return reproduce_riemannian(model, tp, tv, o);
+      });
 }
 
 std::vector<DemoError> evaluate_manifold(const ManifoldModel& model,
@@ -89,8 +88,7 @@ std::vector<DemoError> evaluate_manifold(const ManifoldModel& model,
 }
 
 std::vector<PoseError> evaluate_pose_manifold(const ManifoldModel& model,
-                                              const std::vector<Demonstration>& demos,
-                                              int smooth) {
+                                              const std::vector<Demonstration>& demos, int smooth) {
   check_matches(model, demos, "evaluate_pose");
   py::gil_scoped_release nogil;
   return evaluate_riemannian(model, demos, smooth);
@@ -111,15 +109,7 @@ double log_likelihood_manifold(const ManifoldModel& model,
                                const std::vector<Demonstration>& demos) {
   check_matches(model, demos, "mean_log_likelihood");
   py::gil_scoped_release nogil;
-  validate_demonstrations(demos);
-  const Space space = riemannian_detail::space_of(demos);
-  if (space != model.space()) {
-    throw InvalidInput("mean_log_likelihood: the demonstrations' space is not the model's");
-  }
-  const manifold::StateSpace S(model.space());
-  const auto data = riemannian_detail::to_local(S, demos);
-  Eigen::MatrixXd h;
-  return riemannian_detail::responsibilities(S, data, model, h);
+  return mean_log_likelihood_riemannian(model, demos);
 }
 
 // The EM options of an addition to a riemannian skill: K and reg the skill's unless reg is given
@@ -372,9 +362,9 @@ void init_riemannian(py::module_& m) {
           if (name == "smooth" && method == "generative") {
             smooth = value.cast<int>();
           } else {
-            throw InvalidInput(method + " (geometry riemannian): unknown option '" + name +
-                               "' (its options: " +
-                               (method == "generative" ? "smooth, reg" : "reg") + ")");
+            throw InvalidInput(
+                method + " (geometry riemannian): unknown option '" + name +
+                "' (its options: " + (method == "generative" ? "smooth, reg" : "reg") + ")");
           }
         }
         FitOptions o;

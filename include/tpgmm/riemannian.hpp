@@ -94,6 +94,12 @@ struct ManifoldFitResult {
 ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
                                  const FitOptions& options);
 
+/// The mean log-likelihood per sample of demonstrations under a manifold model (the E-step's,
+/// which FitReport::loglik reports): (1/N) sum_n log sum_i pi_i prod_j N(Log_mu(X_j[n]) | 0,
+/// Sigma). The demonstrations must be valid, with the model's space (or none declared), D and P.
+double mean_log_likelihood_riemannian(const ManifoldModel& model,
+                                      const std::vector<Demonstration>& demos);
+
 /// A Gaussian on the manifold: mean (1+D ambient), covariance in its tangent space (1+d).
 struct ManifoldGaussian {
   Eigen::VectorXd mu;

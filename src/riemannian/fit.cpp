@@ -189,6 +189,22 @@ ManifoldModel riemannian_detail::init_time_based(const manifold::StateSpace& S,
   return model;
 }
 
+double mean_log_likelihood_riemannian(const ManifoldModel& model,
+                                      const std::vector<Demonstration>& demos) {
+  model.validate("model");
+  const Space space = space_of(demos);
+  if (space != model.space())
+    throw InvalidInput("mean log-likelihood: the demonstrations' space is not the model's");
+  if (demos.front().dim() != model.dim() || demos.front().frame_count() != model.frames())
+    throw InvalidInput(
+        "mean log-likelihood: the demonstrations' dim or frame count is not the "
+        "model's");
+  const manifold::StateSpace S(model.space());
+  const ManifoldLocalData data = riemannian_detail::to_local(S, demos);
+  Eigen::MatrixXd h;
+  return responsibilities(S, data, model, h);
+}
+
 ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
                                  const FitOptions& options) {
   options.validate();

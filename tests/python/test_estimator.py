@@ -87,7 +87,7 @@ def test_defaults_are_the_function_apis(demos):
     mapping = {"reg": "reg_covar", "init": "init", "min_iter": "min_iter",
                "max_iter": "max_iter", "tol": "tol", "init_reg": "init_reg",
                "close_last_bin": "close_last_bin", "kmeans_max_iter": "kmeans_max_iter",
-               "threads": "threads"}
+               "threads": "threads", "geometry": "geometry"}
     assert set(mapping) | {"seed"} == set(defaults)
     for fn_name, est_name in mapping.items():
         assert repr(getattr(est, est_name)) == defaults[fn_name], \
@@ -329,7 +329,7 @@ def test_get_params_set_params_round_trip(demos):
     assert params == {"n_components": 2, "reg_covar": 1e-4, "max_iter": 100, "tol": 1e-6,
                       "init": "time", "min_iter": 5, "random_state": None,
                       "close_last_bin": True, "init_reg": 1e-4, "kmeans_max_iter": 100,
-                      "threads": 1}
+                      "threads": 1, "geometry": "euclidean"}
     assert est.get_params(deep=False) == params
     clone = type(est)(**params)  # what scikit-learn's clone does
     assert clone.get_params() == params
