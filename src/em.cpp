@@ -5,7 +5,9 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <limits>
 #include <numbers>
@@ -159,19 +161,29 @@ void exp_shifted(double* v, const double* m, Eigen::Index B) {
     return ei::psub(ei::psub(x, ei::pmul(k, ei::pset1<T>(ln2_hi))),
                     ei::pmul(k, ei::pset1<T>(ln2_lo)));
   };
+  // 2^k for the k of x >= -708 (k >= -1022: a normal number) from its exponent bits. Not
+  // Eigen's pldexp: on this Eigen (3.4.0, SSE2) it returned ~1 instead of 2^k for some lanes
+  // (measured: 185 of 102600 samples with x in [-800, 0], off by up to 1e299 relative).
+  auto two_pow = [](double k) {
+    return std::bit_cast<double>(static_cast<std::uint64_t>(static_cast<std::int64_t>(k) + 1023)
+                                 << 52);
+  };
   Eigen::Index n = 0;
+  alignas(16) double pk[PS], pe[PS], px[PS];
   for (; n + PS <= B; n += PS) {
     const Packet x0 = ei::psub(ei::ploadu<Packet>(v + n), ei::ploadu<Packet>(m + n));
     const Packet x = ei::pmax(x0, ei::pset1<Packet>(lo));
     Packet k;
-    const Packet e = ei::pldexp(exp_series(reduce(x, k)), k);
-    ei::pstoreu(v + n, ei::pand(e, ei::pcmp_le(ei::pset1<Packet>(lo), x0)));
+    ei::pstoreu(pe, exp_series(reduce(x, k)));
+    ei::pstoreu(pk, k);
+    ei::pstoreu(px, x0);
+    for (Eigen::Index q = 0; q < PS; ++q) v[n + q] = px[q] >= lo ? pe[q] * two_pow(pk[q]) : 0.0;
   }
   for (; n < B; ++n) {
     const double x0 = v[n] - m[n];
     double k = 0.0;
-    const double e = std::ldexp(exp_series(reduce(std::max(x0, lo), k)), static_cast<int>(k));
-    v[n] = x0 >= lo ? e : 0.0;
+    const double e = exp_series(reduce(std::max(x0, lo), k));
+    v[n] = x0 >= lo ? e * two_pow(k) : 0.0;
   }
 }
 

@@ -56,10 +56,10 @@ struct SplitMix64 {
 
 }  // namespace
 
-Model init_time_based(const LocalData& data, Eigen::Index K, const InitOptions& options) {
-  check_data(data, K);
-  const double tmin = data.t.minCoeff();
-  const double tmax = data.t.maxCoeff();
+std::vector<std::vector<Eigen::Index>> time_bins(const Eigen::VectorXd& t, Eigen::Index K,
+                                                 bool close_last_bin) {
+  const double tmin = t.minCoeff();
+  const double tmax = t.maxCoeff();
   // Bin edges as Octave's linspace(tmin, tmax, K+1) computes them: tmin + i*delta, last = tmax.
   std::vector<double> sep(static_cast<std::size_t>(K + 1));
   const double delta = (tmax - tmin) / static_cast<double>(K);
@@ -69,17 +69,23 @@ Model init_time_based(const LocalData& data, Eigen::Index K, const InitOptions& 
   sep.back() = tmax;
 
   std::vector<std::vector<Eigen::Index>> bins(static_cast<std::size_t>(K));
-  for (Eigen::Index n = 0; n < data.N; ++n) {
-    const double t = data.t[n];
+  for (Eigen::Index n = 0; n < t.size(); ++n) {
+    const double tn = t[n];
     for (Eigen::Index i = 0; i < K; ++i) {
       const double lo = sep[static_cast<std::size_t>(i)], hi = sep[static_cast<std::size_t>(i + 1)];
       const bool last = (i == K - 1);
-      if (t >= lo && (t < hi || (last && options.close_last_bin && t <= hi))) {
+      if (tn >= lo && (tn < hi || (last && close_last_bin && tn <= hi))) {
         bins[static_cast<std::size_t>(i)].push_back(n);
         break;
       }
     }
   }
+  return bins;
+}
+
+Model init_time_based(const LocalData& data, Eigen::Index K, const InitOptions& options) {
+  check_data(data, K);
+  const auto bins = time_bins(data.t, K, options.close_last_bin);
   Model model(K, data.P, data.D);
   double binned = 0.0;
   for (Eigen::Index i = 0; i < K; ++i) {

@@ -28,6 +28,13 @@ struct InitOptions {
   int kmeans_max_iter = 100;
 };
 
+/// The time-based initialisation's bins: K equal-width bins over [min t, max t] with the edges as
+/// Octave's linspace computes them; each sample in the bin [lo, hi) it falls in, the samples at
+/// max t in the last one when close_last_bin (the reference leaves them out). Indices into t.
+/// Shared by both geometries' initialisations.
+std::vector<std::vector<Eigen::Index>> time_bins(const Eigen::VectorXd& t, Eigen::Index K,
+                                                 bool close_last_bin);
+
 /// Time-based initialisation over the stacked data: per bin, mean and covariance (normalised by
 /// n - 1) in each frame + reg·I, priors by bin count. An empty or single-sample bin is an error.
 Model init_time_based(const LocalData& data, Eigen::Index K, const InitOptions& options = {});

@@ -102,29 +102,6 @@ namespace {
 
 using namespace riemannian_detail;
 
-// The Euclidean initialisation's time bins (init_time_based): Octave's linspace edges, the
-// samples at t_max in the last bin unless the reference's open last bin is asked for.
-std::vector<std::vector<Eigen::Index>> time_bins(const Eigen::VectorXd& t, Eigen::Index K,
-                                                 bool close_last_bin) {
-  const double tmin = t.minCoeff(), tmax = t.maxCoeff();
-  std::vector<double> sep(static_cast<std::size_t>(K + 1));
-  const double delta = (tmax - tmin) / static_cast<double>(K);
-  sep.front() = tmin;
-  for (Eigen::Index i = 1; i < K; ++i) sep[static_cast<std::size_t>(i)] = tmin + i * delta;
-  sep.back() = tmax;
-  std::vector<std::vector<Eigen::Index>> bins(static_cast<std::size_t>(K));
-  for (Eigen::Index n = 0; n < t.size(); ++n) {
-    for (Eigen::Index i = 0; i < K; ++i) {
-      const double lo = sep[static_cast<std::size_t>(i)], hi = sep[static_cast<std::size_t>(i + 1)];
-      if (t[n] >= lo && (t[n] < hi || (i == K - 1 && close_last_bin && t[n] <= hi))) {
-        bins[static_cast<std::size_t>(i)].push_back(n);
-        break;
-      }
-    }
-  }
-  return bins;
-}
-
 // A first estimate of a weighted mean to start Gauss-Newton from: the weighted average of the
 // ambient rows with each quaternion aligned to the first sample's hemisphere, then normalised.
 Eigen::VectorXd chordal_mean(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
