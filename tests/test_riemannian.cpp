@@ -109,11 +109,11 @@ TEST(Karcher, MeanOfRotationsSymmetricAboutAKnownOne) {
   const manifold::StateSpace S(parse_space({"S3"}, "test"));
   for (int k = 0; k < 10; ++k) {
     const Quat m0 = random_unit(rng);
-    Eigen::MatrixXd X(8, 5);
+    Eigen::MatrixXd X(5, 8);  // one sample per column
     for (int c = 0; c < 4; ++c) {
       const Eigen::Vector3d v = random_vec(rng, 0.6);
-      X.row(2 * c) << 0.1 * c, manifold::exp_at(m0, v).transpose();
-      X.row(2 * c + 1) << -0.1 * c, manifold::exp_at(m0, -v).transpose();
+      X.col(2 * c) << 0.1 * c, manifold::exp_at(m0, v);
+      X.col(2 * c + 1) << -0.1 * c, manifold::exp_at(m0, -v);
     }
     Eigen::VectorXd m(5);
     m << 0.3, manifold::exp_at(m0, Eigen::Vector3d(0.2, -0.1, 0.3));  // start away from it

@@ -74,7 +74,8 @@ class StateSpace {
   std::vector<EuclidPart> euclids_;
 };
 
-/// Weighted Karcher (Fréchet) mean of the rows of X (N × (1+D) ambient) with weights w, by
+/// Weighted Karcher (Fréchet) mean of the columns of X ((1+D) ambient × N: each sample contiguous)
+/// with weights w, by
 /// Gauss-Newton from `start`: m <- Exp_m(sum w_n Log_m(x_n) / sum w) until the step's norm is
 /// below 1e-12 or after 30 steps. Returns the number of steps.
 int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X,

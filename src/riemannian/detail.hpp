@@ -9,8 +9,9 @@
 
 namespace tpgmm::riemannian_detail {
 
-/// Every sample of the demonstrations seen from every frame: X[j] is N × (1+D), one local state
-/// [t; frame_j^-1(y)] per row; t the stacked times.
+/// Every sample of the demonstrations seen from every frame: X[j] is (1+D) × N, one local state
+/// [t; frame_j^-1(y)] per column (contiguous, so the maps take it without a copy); t the stacked
+/// times.
 struct ManifoldLocalData {
   Eigen::Index P = 0, N = 0;
   std::vector<Eigen::MatrixXd> X;
@@ -23,7 +24,8 @@ ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demo
 double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
                         const ManifoldModel& model, Eigen::MatrixXd& h);
 
-/// Weighted tangent scatter about m: sum_n w_n Log_m(x_n) Log_m(x_n)^T (not normalised).
+/// Weighted tangent scatter about m of the columns of X: sum_n w_n Log_m(x_n) Log_m(x_n)^T (not
+/// normalised).
 Eigen::MatrixXd tangent_scatter(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
                                 const Eigen::VectorXd& w, const Eigen::VectorXd& m);
 

@@ -31,7 +31,7 @@ ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demo
   data.P = demos.front().frame_count();
   for (const auto& d : demos) data.N += d.samples();
   data.t.resize(data.N);
-  data.X.assign(static_cast<std::size_t>(data.P), Eigen::MatrixXd(data.N, S.ambient()));
+  data.X.assign(static_cast<std::size_t>(data.P), Eigen::MatrixXd(S.ambient(), data.N));
   Eigen::Index row = 0;
   Eigen::VectorXd z(S.ambient());
   for (const auto& d : demos) {
@@ -45,7 +45,7 @@ ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demo
             track.is_constant() ? constant : manifold_frame(S, track.at(n), where);
         z[0] = d.t[n];
         z.tail(S.ambient() - 1) = d.y.row(n).transpose();
-        data.X[static_cast<std::size_t>(j)].row(row + n) = to_local(S, f, z).transpose();
+        data.X[static_cast<std::size_t>(j)].col(row + n) = to_local(S, f, z);
       }
     }
     data.t.segment(row, d.samples()) = d.t;
@@ -70,8 +70,9 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
       const double logdet = 2.0 * L.diagonal().array().log().sum();
       const auto& X = data.X[static_cast<std::size_t>(j)];
       for (Eigen::Index n = 0; n < N; ++n) {
-        S.log(model.mu(j, i), X.row(n).transpose(), u);
-        const double m2 = L.triangularView<Eigen::Lower>().solve(u).squaredNorm();
+        S.log(model.mu(j, i), X.col(n), u);
+        L.triangularView<Eigen::Lower>().solveInPlace(u);  // no temporary per sample
+        const double m2 = u.squaredNorm();
         h(n, i) += -0.5 * (m2 + logdet + static_cast<double>(d) * log2pi);
       }
     }
@@ -88,9 +89,9 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
 
 Eigen::MatrixXd tangent_scatter(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
                                 const Eigen::VectorXd& w, const Eigen::VectorXd& m) {
-  Eigen::MatrixXd U(S.tangent(), X.rows());
-  for (Eigen::Index n = 0; n < X.rows(); ++n) {
-    S.log(m, X.row(n).transpose(), U.col(n));
+  Eigen::MatrixXd U(S.tangent(), X.cols());
+  for (Eigen::Index n = 0; n < X.cols(); ++n) {
+    S.log(m, X.col(n), U.col(n));
   }
   Eigen::MatrixXd out = U * w.asDiagonal() * U.transpose();
   return 0.5 * (out + out.transpose());
@@ -109,10 +110,10 @@ Eigen::VectorXd chordal_mean(const manifold::StateSpace& S, const Eigen::MatrixX
   Eigen::Index ref = 0;
   w.maxCoeff(&ref);
   Eigen::VectorXd m = Eigen::VectorXd::Zero(S.ambient());
-  for (Eigen::Index n = 0; n < X.rows(); ++n) {
-    Eigen::VectorXd x = X.row(n).transpose();
+  for (Eigen::Index n = 0; n < X.cols(); ++n) {
+    Eigen::VectorXd x = X.col(n);
     for (const auto& q : S.quaternion_parts()) {
-      if (x.segment<4>(q.ambient).dot(X.row(ref).segment<4>(q.ambient)) < 0)
+      if (x.segment<4>(q.ambient).dot(X.col(ref).segment<4>(q.ambient)) < 0)
         x.segment<4>(q.ambient) *= -1.0;
     }
     m += w[n] * x;
@@ -123,7 +124,7 @@ Eigen::VectorXd chordal_mean(const manifold::StateSpace& S, const Eigen::MatrixX
     if (nq > 1e-6)
       m.segment<4>(q.ambient) /= nq;
     else
-      m.segment<4>(q.ambient) = X.row(ref).segment<4>(q.ambient).transpose();
+      m.segment<4>(q.ambient) = X.col(ref).segment<4>(q.ambient);
   }
   return m;
 }
@@ -151,9 +152,9 @@ ManifoldModel riemannian_detail::init_time_based(const manifold::StateSpace& S,
     const auto n = static_cast<double>(b.size());
     const Eigen::VectorXd w = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(b.size()));
     for (Eigen::Index j = 0; j < data.P; ++j) {
-      Eigen::MatrixXd sub(static_cast<Eigen::Index>(b.size()), S.ambient());
+      Eigen::MatrixXd sub(S.ambient(), static_cast<Eigen::Index>(b.size()));
       for (std::size_t c = 0; c < b.size(); ++c)
-        sub.row(static_cast<Eigen::Index>(c)) = data.X[static_cast<std::size_t>(j)].row(b[c]);
+        sub.col(static_cast<Eigen::Index>(c)) = data.X[static_cast<std::size_t>(j)].col(b[c]);
       Eigen::VectorXd m = chordal_mean(S, sub, w);
       manifold::karcher_mean(S, sub, w, m);
       model.mu(j, i) = m;

@@ -125,9 +125,9 @@ int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X
   int it = 0;
   for (it = 1; it <= 30; ++it) {
     step.setZero();
-    for (Eigen::Index n = 0; n < X.rows(); ++n) {
+    for (Eigen::Index n = 0; n < X.cols(); ++n) {
       if (w[n] == 0.0) continue;
-      S.log(m, X.row(n).transpose(), u);
+      S.log(m, X.col(n), u);
       step += w[n] * u;
     }
     step /= total;

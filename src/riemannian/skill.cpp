@@ -153,9 +153,9 @@ RiemannianAddResult add_riemannian(const RiemannianSkill& skill,
         w.head(data.N) = h.col(i);
         w[data.N] = E[i];
         for (Eigen::Index j = 0; j < P; ++j) {
-          Eigen::MatrixXd X(data.N + 1, S.ambient());
-          X.topRows(data.N) = data.X[static_cast<std::size_t>(j)];
-          X.row(data.N) = old.mu(j, i).transpose();
+          Eigen::MatrixXd X(S.ambient(), data.N + 1);
+          X.leftCols(data.N) = data.X[static_cast<std::size_t>(j)];
+          X.col(data.N) = old.mu(j, i);
           Eigen::VectorXd m = cur.mu(j, i);
           manifold::karcher_mean(S, X, w, m);
           const Eigen::MatrixXd T = S.transport(old.mu(j, i), m);
