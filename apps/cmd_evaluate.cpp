@@ -2,8 +2,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "tpgmm/evaluate.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/evaluate.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/riemannian.hpp"
 

@@ -4,6 +4,7 @@
 #include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm::cli {
 namespace {
@@ -13,17 +14,23 @@ struct ReproArgs {
   int smooth = 1;
 };
 
-// A riemannian skill: the mean on the manifold (unit quaternions), sigma in its tangent space.
-int run_reproduce_riemannian(const ReproArgs& a, const std::string& text) {
-  const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
+// One trajectory per situation of a.demos with `reproduce_one` (either geometry's reproduction),
+// after checking the situations' D and P against the skill's model.
+template <class M, class Reproduce>
+int reproduce_all(const ReproArgs& a, const M& model, const char* label,
+                  Reproduce&& reproduce_one) {
+  // Only the times and frames are used: a situations file (entries without "y") will do.
   const auto demos = tpgmm::read_situations(a.demos);
   const auto& first = demos.front();
-  if (first.dim() != skill.model.dim() || first.frame_count() != skill.model.frames()) {
-    throw tpgmm::InvalidInput(a.demos + ": dim " + std::to_string(first.dim()) + " and " +
-                              std::to_string(first.frame_count()) +
-                              " frames do not match the skill's dim " +
-                              std::to_string(skill.model.dim()) + " and " +
-                              std::to_string(skill.model.frames()) + " (" + a.skill + ")");
+  if (first.dim() != model.dim()) {
+    throw tpgmm::InvalidInput(a.demos + ": dim " + std::to_string(first.dim()) +
+                              " does not match the skill's dim " + std::to_string(model.dim()) +
+                              " (" + a.skill + ")");
+  }
+  if (first.frame_count() != model.frames()) {
+    throw tpgmm::InvalidInput(a.demos + ": " + std::to_string(first.frame_count()) +
+                              " frames do not match the skill's " + std::to_string(model.frames()) +
+                              " (" + a.skill + ")");
   }
   tpgmm::ReproduceOptions o;
   o.smooth = a.smooth;
@@ -31,46 +38,33 @@ int run_reproduce_riemannian(const ReproArgs& a, const std::string& text) {
   std::vector<tpgmm::Trajectory> trajs;
   for (const auto& d : demos) {
     names.push_back(d.name);
-    try {
-      trajs.push_back(tpgmm::reproduce_riemannian(skill.model, d.frames, d.t, o));
-    } catch (const tpgmm::InvalidInput& e) {
-      throw tpgmm::InvalidInput(a.demos + ": demo '" + d.name + "': " + e.what());
-    }
+    trajs.push_back(reproduce_one(d, o));
   }
   tpgmm::write_trajectories(a.out, names, trajs);
-  std::cout << "reproduce (riemannian): " << trajs.size() << " trajectories -> " << a.out << "\n";
+  std::cout << label << ": " << trajs.size() << " trajectories -> " << a.out << "\n";
   return 0;
 }
 
 int run_reproduce(const ReproArgs& a) {
   const std::string text = tpgmm::read_text_file(a.skill);
-  if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian)
-    return run_reproduce_riemannian(a, text);
+  if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian) {
+    // The mean on the manifold (unit quaternions), sigma in its tangent space.
+    const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
+    return reproduce_all(
+        a, skill.model, "reproduce (riemannian)",
+        [&](const tpgmm::Situation& d, const tpgmm::ReproduceOptions& o) {
+          try {
+            return tpgmm::reproduce_riemannian(skill.model, d.frames, d.t, o);
+          } catch (const tpgmm::InvalidInput& e) {
+            throw tpgmm::InvalidInput(a.demos + ": demo '" + d.name + "': " + e.what());
+          }
+        });
+  }
   const auto skill = tpgmm::parse_skill(text, a.skill);
-  // Only the times and frames are used: a situations file (entries without "y") will do.
-  const auto demos = tpgmm::read_situations(a.demos);
-  const auto& first = demos.front();
-  if (first.dim() != skill.model.dim()) {
-    throw tpgmm::InvalidInput(a.demos + ": dim " + std::to_string(first.dim()) +
-                              " does not match the skill's dim " +
-                              std::to_string(skill.model.dim()) + " (" + a.skill + ")");
-  }
-  if (first.frame_count() != skill.model.frames()) {
-    throw tpgmm::InvalidInput(a.demos + ": " + std::to_string(first.frame_count()) +
-                              " frames do not match the skill's " +
-                              std::to_string(skill.model.frames()) + " (" + a.skill + ")");
-  }
-  tpgmm::ReproduceOptions o;
-  o.smooth = a.smooth;
-  std::vector<std::string> names;
-  std::vector<tpgmm::Trajectory> trajs;
-  for (const auto& d : demos) {
-    names.push_back(d.name);
-    trajs.push_back(tpgmm::reproduce(skill.model, d.frames, d.t, o));
-  }
-  tpgmm::write_trajectories(a.out, names, trajs);
-  std::cout << "reproduce: " << trajs.size() << " trajectories -> " << a.out << "\n";
-  return 0;
+  return reproduce_all(a, skill.model, "reproduce",
+                       [&](const tpgmm::Situation& d, const tpgmm::ReproduceOptions& o) {
+                         return tpgmm::reproduce(skill.model, d.frames, d.t, o);
+                       });
 }
 
 }  // namespace

@@ -58,8 +58,8 @@ FitOptions fit_options(Eigen::Index K, double reg, const std::string& init, int 
 /// by reproduction_tuple with sigma n x n.
 using ReproduceFunction = std::function<Trajectory(const TaskParameters&, const Eigen::VectorXd&,
                                                    const ReproduceOptions&)>;
-py::tuple reproduce_call(const py::object& frames, const py::object& t, int smooth,
-                         bool covariance, Eigen::Index n, const ReproduceFunction& run);
+py::tuple reproduce_call(const py::object& frames, const py::object& t, int smooth, bool covariance,
+                         Eigen::Index n, const ReproduceFunction& run);
 /// The (mean, sigma) pair of reproduce: mean T x D handed over, sigma T x n x n (n = D, or d in
 /// the tangent space of a riemannian reproduction), or None without covariance.
 py::tuple reproduction_tuple(Trajectory&& tr, Eigen::Index n, bool covariance);

@@ -163,9 +163,11 @@ Model model_from_arrays(const py::object& priors_in, const py::object& mu_in,
 
 py::tuple reproduce_py(const Model& model, const py::object& frames, const py::object& t,
                        int smooth, bool covariance) {
-  return reproduce_call(frames, t, smooth, covariance, model.dim(),
-                        [&model](const TaskParameters& tp, const Eigen::VectorXd& tv,
-                                 const ReproduceOptions& o) { return reproduce(model, tp, tv, o); });
+  return reproduce_call(
+      frames, t, smooth, covariance, model.dim(),
+      [&model](const TaskParameters& tp, const Eigen::VectorXd& tv, const ReproduceOptions& o) {
+        return reproduce(model, tp, tv, o);
+      });
 }
 
 std::vector<DemoError> evaluate_py(const Model& model, const std::vector<Demonstration>& demos,
@@ -242,8 +244,8 @@ py::list from_task_parameters(const TaskParameters& frames) {
   return out;
 }
 
-py::tuple reproduce_call(const py::object& frames, const py::object& t, int smooth,
-                         bool covariance, Eigen::Index n, const ReproduceFunction& run) {
+py::tuple reproduce_call(const py::object& frames, const py::object& t, int smooth, bool covariance,
+                         Eigen::Index n, const ReproduceFunction& run) {
   const TaskParameters tp = to_task_parameters(frames, "reproduction");
   const Eigen::VectorXd tv = to_vector(t, "reproduction: t");
   ReproduceOptions options;

@@ -80,6 +80,14 @@ std::vector<std::vector<Eigen::Index>> time_bins(const Eigen::VectorXd& t, Eigen
       }
     }
   }
+  for (Eigen::Index i = 0; i < K; ++i) {
+    const auto& b = bins[static_cast<std::size_t>(i)];
+    if (b.size() < 2) {
+      throw InvalidInput("time-based initialisation: time bin " + std::to_string(i + 1) + " of " +
+                         std::to_string(K) + " holds " + std::to_string(b.size()) +
+                         " sample(s); at least 2 are needed (use fewer components)");
+    }
+  }
   return bins;
 }
 
@@ -90,11 +98,6 @@ Model init_time_based(const LocalData& data, Eigen::Index K, const InitOptions& 
   double binned = 0.0;
   for (Eigen::Index i = 0; i < K; ++i) {
     const auto& b = bins[static_cast<std::size_t>(i)];
-    if (b.size() < 2) {
-      throw InvalidInput("time-based initialisation: time bin " + std::to_string(i + 1) + " of " +
-                         std::to_string(K) + " holds " + std::to_string(b.size()) +
-                         " sample(s); at least 2 are needed (use fewer components)");
-    }
     set_component(data, b, i, options.reg, model);
     model.priors()[i] = static_cast<double>(b.size());
     binned += static_cast<double>(b.size());

@@ -31,6 +31,7 @@ struct InitOptions {
 /// The time-based initialisation's bins: K equal-width bins over [min t, max t] with the edges as
 /// Octave's linspace computes them; each sample in the bin [lo, hi) it falls in, the samples at
 /// max t in the last one when close_last_bin (the reference leaves them out). Indices into t.
+/// A bin with fewer than 2 samples is InvalidInput (use fewer components).
 /// Shared by both geometries' initialisations.
 std::vector<std::vector<Eigen::Index>> time_bins(const Eigen::VectorXd& t, Eigen::Index K,
                                                  bool close_last_bin);

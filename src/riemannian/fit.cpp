@@ -144,11 +144,6 @@ ManifoldModel riemannian_detail::init_time_based(const manifold::StateSpace& S,
   const Eigen::MatrixXd reg = options.reg * Eigen::MatrixXd::Identity(S.tangent(), S.tangent());
   for (Eigen::Index i = 0; i < K; ++i) {
     const auto& b = bins[static_cast<std::size_t>(i)];
-    if (b.size() < 2) {
-      throw InvalidInput("time-based initialisation: time bin " + std::to_string(i + 1) + " of " +
-                         std::to_string(K) + " holds " + std::to_string(b.size()) +
-                         " sample(s); at least 2 are needed (use fewer components)");
-    }
     const auto n = static_cast<double>(b.size());
     const Eigen::VectorXd w = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(b.size()));
     for (Eigen::Index j = 0; j < data.P; ++j) {
