@@ -8,6 +8,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <numbers>
@@ -123,68 +124,77 @@ void prepare(const Model& model, Impl& ws) {
 
 // v[n] = exp(v[n] - m[n]) for v[n] <= m[n], the responsibilities' exp (with Eigen's exp, which
 // divides, it was half of the small fit's pass): Cody-Waite reduction x = k ln 2 + r,
-// |r| <= ln 2 / 2, k by the 1.5·2^52 rounding trick (SSE2 has no rounding instruction), exp(r) by
-// its Taylor series to r^13 (truncation < 2e-16 relative), times 2^k. Within a few ulp of exp;
-// below -708 the result is 0 (exp is < 4e-308 there). Eigen's packets, so it is vectorised.
-template <class T>
-T exp_series(const T& r) {
-  namespace ei = Eigen::internal;
-  constexpr std::array<double, 14> c = {1.0 / 6227020800.0,
-                                        1.0 / 479001600.0,
-                                        1.0 / 39916800.0,
-                                        1.0 / 3628800.0,
-                                        1.0 / 362880.0,
-                                        1.0 / 40320.0,
-                                        1.0 / 5040.0,
-                                        1.0 / 720.0,
-                                        1.0 / 120.0,
-                                        1.0 / 24.0,
-                                        1.0 / 6.0,
-                                        0.5,
-                                        1.0,
-                                        1.0};
-  T p = ei::pset1<T>(c[0]);
-  for (std::size_t q = 1; q < c.size(); ++q) p = ei::padd(ei::pmul(p, r), ei::pset1<T>(c[q]));
-  return p;
-}
+// |r| <= ln 2 / 2, k by the 1.5·2^52 rounding trick (whose low bits then hold k as an integer),
+// exp(r) by its Taylor series to r^13 (truncation < 2e-16 relative), times 2^k built from its
+// exponent bits. Within a few ulp of exp; below -708 the result is 0 (exp is < 4e-308 there).
+// Written with the compiler's vector types, so every step, 2^k and the select included, runs
+// on whole registers on any target (Eigen 3.4.0's pldexp for SSE2 was not used: it returned ~1
+// instead of 2^k for some lanes, 185 of 102600 arguments in [-800, 0]).
+using Vec2d = double __attribute__((vector_size(16)));
+using Vec2l = std::int64_t __attribute__((vector_size(16)));
 
-void exp_shifted(double* v, const double* m, Eigen::Index B) {
-  namespace ei = Eigen::internal;
-  using Packet = ei::packet_traits<double>::type;
-  constexpr Eigen::Index PS = ei::packet_traits<double>::size;
+inline Vec2d load2(const double* p) {
+  Vec2d v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store2(double* p, const Vec2d& v) { std::memcpy(p, &v, sizeof v); }
+
+inline Vec2d exp_nonpositive(Vec2d x0) {
   constexpr double log2e = 1.4426950408889634, ln2_hi = 0.693147180369123816490,
                    ln2_lo = 1.90821492927058770002e-10, magic = 6755399441055744.0, lo = -708.0;
-  auto reduce = [&](auto x, auto& k) {
-    using T = decltype(x);
-    k = ei::psub(ei::padd(ei::pmul(x, ei::pset1<T>(log2e)), ei::pset1<T>(magic)),
-                 ei::pset1<T>(magic));
-    return ei::psub(ei::psub(x, ei::pmul(k, ei::pset1<T>(ln2_hi))),
-                    ei::pmul(k, ei::pset1<T>(ln2_lo)));
-  };
-  // 2^k for the k of x >= -708 (k >= -1022: a normal number) from its exponent bits. Not
-  // Eigen's pldexp: on this Eigen (3.4.0, SSE2) it returned ~1 instead of 2^k for some lanes
-  // (measured: 185 of 102600 samples with x in [-800, 0], off by up to 1e299 relative).
-  auto two_pow = [](double k) {
-    return std::bit_cast<double>(static_cast<std::uint64_t>(static_cast<std::int64_t>(k) + 1023)
-                                 << 52);
-  };
+  const Vec2l in_range = x0 >= lo;  // all ones where exp is a normal number
+  const Vec2d x = in_range ? x0 : Vec2d{lo, lo};
+  const Vec2d km = x * log2e + magic;  // k + 1.5·2^52, k = round(x log2 e)
+  const Vec2d k = km - magic;
+  const Vec2d r = (x - k * ln2_hi) - k * ln2_lo;
+  // exp(r) = 1 + q, q = sum_{i=1..13} r^i / i!, by Estrin's scheme: the same operation count
+  // as Horner's but a dependency chain of 8 instead of 26 (Horner's chain was the loop's limit);
+  // the 1 added last, so the rounding of the sum is that of 1 + q.
+  constexpr double c2 = 1.0 / 2, c3 = 1.0 / 6, c4 = 1.0 / 24, c5 = 1.0 / 120, c6 = 1.0 / 720,
+                   c7 = 1.0 / 5040, c8 = 1.0 / 40320, c9 = 1.0 / 362880, c10 = 1.0 / 3628800,
+                   c11 = 1.0 / 39916800, c12 = 1.0 / 479001600, c13 = 1.0 / 6227020800;
+  const Vec2d r2 = r * r, r4 = r2 * r2;
+  const Vec2d a = (c2 + c3 * r) + r2 * (c4 + c5 * r);      // r^2..r^5, over r^2
+  const Vec2d b = (c6 + c7 * r) + r2 * (c8 + c9 * r);      // r^6..r^9, over r^6
+  const Vec2d d = (c10 + c11 * r) + r2 * (c12 + c13 * r);  // r^10..r^13, over r^10
+  const Vec2d p = 1.0 + (r + r2 * (a + r4 * (b + r4 * d)));
+  const Vec2l kbits = std::bit_cast<Vec2l>(km) - std::bit_cast<Vec2l>(Vec2d{magic, magic});
+  const Vec2d two_pow_k = std::bit_cast<Vec2d>((kbits + 1023) << 52);  // k >= -1022: normal
+  return std::bit_cast<Vec2d>(std::bit_cast<Vec2l>(p * two_pow_k) & in_range);
+}
+
+}  // namespace
+
+void detail::exp_shifted(double* v, const double* m, Eigen::Index B) {
   Eigen::Index n = 0;
-  alignas(16) double pk[PS], pe[PS], px[PS];
-  for (; n + PS <= B; n += PS) {
-    const Packet x0 = ei::psub(ei::ploadu<Packet>(v + n), ei::ploadu<Packet>(m + n));
-    const Packet x = ei::pmax(x0, ei::pset1<Packet>(lo));
-    Packet k;
-    ei::pstoreu(pe, exp_series(reduce(x, k)));
-    ei::pstoreu(pk, k);
-    ei::pstoreu(px, x0);
-    for (Eigen::Index q = 0; q < PS; ++q) v[n + q] = px[q] >= lo ? pe[q] * two_pow(pk[q]) : 0.0;
+  for (; n + 2 <= B; n += 2) {
+    store2(v + n, exp_nonpositive(load2(v + n) - load2(m + n)));
   }
-  for (; n < B; ++n) {
-    const double x0 = v[n] - m[n];
-    double k = 0.0;
-    const double e = exp_series(reduce(std::max(x0, lo), k));
-    v[n] = x0 >= lo ? e * two_pow(k) : 0.0;
+  if (n < B) v[n] = exp_nonpositive(Vec2d{v[n] - m[n], 0.0})[0];
+}
+
+namespace {
+
+// sum_n log c[n] for the log-sum-exp's sums c[n] in [1, K] (the largest term is exp(0) = 1): one
+// log per product of 16 of them instead of one per sample (the per-sample log was 11 % of the
+// small fit). A product of 16 is at most K^16 < 1e300 for any K < 1e18, and it carries at most
+// 16 roundings, 1.8e-15 absolute in its log, the accuracy of 16 separate logs summed.
+double log_sum(const double* c, Eigen::Index B) {
+  constexpr Eigen::Index G = 16;
+  double s = 0.0;
+  Eigen::Index n = 0;
+  for (; n + G <= B; n += G) {
+    double p0 = c[n], p1 = c[n + 1];
+    for (Eigen::Index q = 2; q < G; q += 2) {
+      p0 *= c[n + q];
+      p1 *= c[n + q + 1];
+    }
+    s += std::log(p0 * p1);
   }
+  double p = 1.0;
+  for (; n < B; ++n) p *= c[n];
+  return s + std::log(p);
 }
 
 // lp[n] -= 0.5 ||L^{-1}(x_n - s)||^2 + offset over one block of frame j's samples, for a
@@ -203,16 +213,31 @@ void mahalanobis(const Eigen::MatrixXd& X, Eigen::Index n0, Eigen::Index B,
       sv[c] = s[c];
       for (int r = 0; r < V; ++r) Lv[r * V + c] = L(r, c);
     }
-    for (Eigen::Index n = 0; n < B; ++n) {
-      std::array<double, V> y;
-      for (int c = 0; c < V; ++c) y[c] = x[c][n] - sv[c];
-      double m = 0.0;
+    // Two samples per vector (the compiler left this loop scalar); T is Vec2d or double, the
+    // same operations in the same order for both, so the tail sample is computed alike.
+    auto sweep = [&]<class T>(T* l, const std::array<T, V>& xn) {
+      std::array<T, V> y;
+      for (int c = 0; c < V; ++c) y[c] = xn[c] - sv[c];
+      T m{};
       for (int r = 0; r < V; ++r) {
-        double z = Lv[r * V] * y[0];
+        T z = Lv[r * V] * y[0];
         for (int c = 1; c <= r; ++c) z += Lv[r * V + c] * y[c];
         m += z * z;
       }
-      lp[n] -= 0.5 * m + offset;
+      *l -= 0.5 * m + offset;
+    };
+    Eigen::Index n = 0;
+    for (; n + 2 <= B; n += 2) {
+      std::array<Vec2d, V> xn;
+      for (int c = 0; c < V; ++c) xn[c] = load2(x[c] + n);
+      Vec2d l = load2(lp + n);
+      sweep(&l, xn);
+      store2(lp + n, l);
+    }
+    if (n < B) {
+      std::array<double, V> xn;
+      for (int c = 0; c < V; ++c) xn[c] = x[c][n];
+      sweep(lp + n, xn);
     }
   } else {
     const Eigen::Index var = X.cols();
@@ -252,28 +277,25 @@ void moments(const Eigen::MatrixXd& X, Eigen::Index n0, Eigen::Index B, const Ei
       x[c] = X.col(c).data() + n0;
       sv[c] = s[c];
     }
-    // kLanes samples at a time into the lanes: the same operations on independent lanes.
+    // kLanes = 2 samples at a time into the lanes, one vector per moment (the accumulators stay
+    // in registers): the same operations on independent lanes.
+    static_assert(kLanes == 2, "one Vec2d per moment's lanes");
     constexpr int NM = V + V * (V + 1) / 2;
-    std::array<double, NM * kLanes> acc;
-    std::copy(mom, mom + NM * kLanes, acc.begin());
+    std::array<Vec2d, NM> acc;
+    for (int k = 0; k < NM; ++k) acc[k] = load2(mom + k * kLanes);
     Eigen::Index n = 0;
     for (; n + kLanes <= B; n += kLanes) {
-      std::array<double, V * kLanes> y;
-      std::array<double, kLanes> w;
-      for (int l = 0; l < kLanes; ++l) w[l] = h[n + l];
-      for (int c = 0; c < V; ++c)
-        for (int l = 0; l < kLanes; ++l) y[c * kLanes + l] = x[c][n + l] - sv[c];
+      const Vec2d w = load2(h + n);
+      std::array<Vec2d, V> y;
+      for (int c = 0; c < V; ++c) y[c] = load2(x[c] + n) - sv[c];
       int k = 0;
       for (int a = 0; a < V; ++a) {
-        std::array<double, kLanes> wy;
-        for (int l = 0; l < kLanes; ++l) wy[l] = w[l] * y[a * kLanes + l];
-        for (int l = 0; l < kLanes; ++l) acc[k * kLanes + l] += wy[l];
-        ++k;
-        for (int b = a; b < V; ++b, ++k)
-          for (int l = 0; l < kLanes; ++l) acc[k * kLanes + l] += wy[l] * y[b * kLanes + l];
+        const Vec2d wy = w * y[a];
+        acc[k++] += wy;
+        for (int b = a; b < V; ++b) acc[k++] += wy * y[b];
       }
     }
-    std::copy(acc.begin(), acc.end(), mom);
+    for (int k = 0; k < NM; ++k) store2(mom + k * kLanes, acc[k]);
     for (; n < B; ++n) {
       std::array<double, kMaxFixed> y;
       for (int c = 0; c < V; ++c) y[c] = x[c][n] - sv[c];
@@ -315,11 +337,15 @@ void pass_range(const LocalData& data, const Impl& ws, Impl::Thread& th, Eigen::
     }
     colsum.setZero();
     for (Eigen::Index i = 0; i < K; ++i) {
-      exp_shifted(logp.col(i).data(), colmax.data(), B);
+      detail::exp_shifted(logp.col(i).data(), colmax.data(), B);
       colsum += logp.col(i).array();
     }
-    if (mode == Mode::Responsibilities) ll_out->segment(n0, B) = colmax + colsum.log();
-    th.ll += (colmax + colsum.log()).sum();
+    if (mode == Mode::Responsibilities) {
+      ll_out->segment(n0, B) = colmax + colsum.log();
+      th.ll += ll_out->segment(n0, B).sum();
+    } else {
+      th.ll += colmax.sum() + log_sum(colsum.data(), B);
+    }
     if (mode == Mode::LogLik) continue;
     // One division per sample, then K products (not K divisions: 5-14 % of the small fit).
     colsum = colsum.inverse();

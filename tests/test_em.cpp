@@ -14,6 +14,7 @@
 #include <random>
 #include <vector>
 
+#include "em_loop.hpp"
 #include "test_util.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
@@ -83,6 +84,33 @@ double textbook_step(const LocalData& data, Model& m, double reg) {
     }
   }
   return ll;
+}
+
+// The E-step's exp (detail::exp_shifted) against std::exp on every representable range: within
+// 4e-16 relative on [-708, 0] (a few ulp; measured worst 2.2e-16), exactly 0 below -708 where
+// exp is subnormal or 0, exactly 1 at 0, and an odd count (the scalar tail) done the same way.
+TEST(ExpShifted, WithinAFewUlpOfStdExp) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-800.0, 0.0);
+  std::vector<double> x(100001), m(x.size());
+  for (std::size_t n = 0; n < x.size(); ++n) {
+    m[n] = 5.0 * static_cast<double>(n % 7) - 10.0;  // arbitrary shifts, v <= m
+    const double d = n < 70800 ? -static_cast<double>(n) * 0.01 : u(rng);
+    x[n] = m[n] + d;
+  }
+  std::vector<double> v = x;
+  detail::exp_shifted(v.data(), m.data(), static_cast<Eigen::Index>(v.size()));
+  double worst = 0.0;
+  for (std::size_t n = 0; n < x.size(); ++n) {
+    const double d = x[n] - m[n];
+    if (d < -708.0) {
+      ASSERT_EQ(v[n], 0.0) << "at " << d;
+    } else {
+      worst = std::max(worst, std::abs(v[n] / std::exp(d) - 1.0));
+    }
+  }
+  EXPECT_LE(worst, 4e-16);
+  EXPECT_EQ(v[0], 1.0);  // exp(0) exactly
 }
 
 struct Shape {
