@@ -66,19 +66,32 @@ class StateSpace {
     Eigen::Index ambient, tangent, size;
   };
   const std::vector<EuclidPart>& euclidean_parts() const { return euclids_; }
+  /// Log_m of every column of X into the columns of U (tangent × X.cols()), as log() does one.
+  /// The pose state [t; R3; S3] (1+D = 8, 1+d = 7) has a fixed-size kernel.
+  void log_columns(const Eigen::Ref<const Eigen::VectorXd>& m,
+                   const Eigen::Ref<const Eigen::MatrixXd>& X, Eigen::Ref<Eigen::MatrixXd> U) const;
+  /// sum_n w_n Log_m(x_n) over the columns of X with w_n != 0, summed in column order.
+  void weighted_log_sum(const Eigen::Ref<const Eigen::VectorXd>& m,
+                        const Eigen::Ref<const Eigen::MatrixXd>& X,
+                        const Eigen::Ref<const Eigen::VectorXd>& w,
+                        Eigen::Ref<Eigen::VectorXd> sum) const;
 
  private:
   Space space_;
   Eigen::Index ambient_ = 1, tangent_ = 1;
   std::vector<QuatPart> quats_;
   std::vector<EuclidPart> euclids_;
+  bool pose_ = false;  // [t; R3; S3]: time and R3 one Euclidean block of 4, then one quaternion
 };
 
 /// Weighted Karcher (Fréchet) mean of the columns of X ((1+D) ambient × N: each sample contiguous)
 /// with weights w, by
 /// Gauss-Newton from `start`: m <- Exp_m(sum w_n Log_m(x_n) / sum w) until the step's norm is
-/// below 1e-12 or after 30 steps. Returns the number of steps.
+/// below 1e-12 or after 30 steps. Returns the number of steps. `logs_at_start`, when given, are
+/// Log_start of X's columns already computed (the E-step's, tangent × N): the first step reads
+/// them instead of recomputing them.
 int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X,
-                 const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::VectorXd& m);
+                 const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::VectorXd& m,
+                 const Eigen::MatrixXd* logs_at_start = nullptr);
 
 }  // namespace tpgmm::manifold

@@ -19,10 +19,21 @@ struct ManifoldLocalData {
 };
 ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demonstration>& demos);
 
+/// Log_mu(j,i)(X_j[n]) for every frame, component and sample: logs[j K + i] is (1+d) × N.
+void tangent_logs(const manifold::StateSpace& S, const ManifoldLocalData& data,
+                  const ManifoldModel& model, std::vector<Eigen::MatrixXd>& logs);
+
 /// E-step (eq. 15 on the manifold): h (N × K) ∝ pi_i prod_j N(Log_mu(j,i)(X_j[n]) | 0, Sigma(j,i)),
-/// returns the mean log-likelihood per sample.
+/// returns the mean log-likelihood per sample. From the logs of tangent_logs at model's means.
+double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
+                        const ManifoldModel& model, const std::vector<Eigen::MatrixXd>& logs,
+                        Eigen::MatrixXd& h);
+/// The same, computing the logs.
 double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
                         const ManifoldModel& model, Eigen::MatrixXd& h);
+
+/// sum_n w_n u_n u_n^T over the columns u_n of U (not normalised), exactly symmetric.
+Eigen::MatrixXd weighted_scatter(const Eigen::MatrixXd& U, const Eigen::VectorXd& w);
 
 /// Weighted tangent scatter about m of the columns of X: sum_n w_n Log_m(x_n) Log_m(x_n)^T (not
 /// normalised).

@@ -54,8 +54,39 @@ ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demo
   return data;
 }
 
+void tangent_logs(const manifold::StateSpace& S, const ManifoldLocalData& data,
+                  const ManifoldModel& model, std::vector<Eigen::MatrixXd>& logs) {
+  const Eigen::Index K = model.components();
+  logs.resize(static_cast<std::size_t>(data.P * K));
+  for (Eigen::Index j = 0; j < data.P; ++j) {
+    for (Eigen::Index i = 0; i < K; ++i) {
+      auto& U = logs[static_cast<std::size_t>(j * K + i)];
+      U.resize(S.tangent(), data.N);
+      S.log_columns(model.mu(j, i), data.X[static_cast<std::size_t>(j)], U);
+    }
+  }
+}
+
+namespace {
+
+// u <- L^-1 u for a lower-triangular L (column-major, d × d), by columns: the operations of
+// Eigen's triangularView<Lower>().solveInPlace for d <= 8 (one panel), without its dispatch per
+// call (it ran once per sample, component and frame).
+void forward_substitute(const Eigen::MatrixXd& L, double* u) {
+  const Eigen::Index d = L.rows();
+  for (Eigen::Index c = 0; c < d; ++c) {
+    if (u[c] == 0.0) continue;
+    u[c] /= L(c, c);
+    const double* col = L.col(c).data();
+    for (Eigen::Index r = c + 1; r < d; ++r) u[r] -= u[c] * col[r];
+  }
+}
+
+}  // namespace
+
 double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
-                        const ManifoldModel& model, Eigen::MatrixXd& h) {
+                        const ManifoldModel& model, const std::vector<Eigen::MatrixXd>& logs,
+                        Eigen::MatrixXd& h) {
   const Eigen::Index K = model.components(), N = data.N, d = S.tangent();
   h.resize(N, K);
   Eigen::VectorXd u(d);
@@ -68,10 +99,10 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
         throw NumericalError("riemannian EM: a covariance is not positive definite");
       const Eigen::MatrixXd L = llt.matrixL();
       const double logdet = 2.0 * L.diagonal().array().log().sum();
-      const auto& X = data.X[static_cast<std::size_t>(j)];
+      const auto& U = logs[static_cast<std::size_t>(j * K + i)];
       for (Eigen::Index n = 0; n < N; ++n) {
-        S.log(model.mu(j, i), X.col(n), u);
-        L.triangularView<Eigen::Lower>().solveInPlace(u);  // no temporary per sample
+        u = U.col(n);
+        forward_substitute(L, u.data());
         const double m2 = u.squaredNorm();
         h(n, i) += -0.5 * (m2 + logdet + static_cast<double>(d) * log2pi);
       }
@@ -87,14 +118,23 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
   return total / static_cast<double>(N);
 }
 
+double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
+                        const ManifoldModel& model, Eigen::MatrixXd& h) {
+  std::vector<Eigen::MatrixXd> logs;
+  tangent_logs(S, data, model, logs);
+  return responsibilities(S, data, model, logs, h);
+}
+
+Eigen::MatrixXd weighted_scatter(const Eigen::MatrixXd& U, const Eigen::VectorXd& w) {
+  Eigen::MatrixXd out = U * w.asDiagonal() * U.transpose();
+  return 0.5 * (out + out.transpose());
+}
+
 Eigen::MatrixXd tangent_scatter(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
                                 const Eigen::VectorXd& w, const Eigen::VectorXd& m) {
   Eigen::MatrixXd U(S.tangent(), X.cols());
-  for (Eigen::Index n = 0; n < X.cols(); ++n) {
-    S.log(m, X.col(n), U.col(n));
-  }
-  Eigen::MatrixXd out = U * w.asDiagonal() * U.transpose();
-  return 0.5 * (out + out.transpose());
+  S.log_columns(m, X, U);
+  return weighted_scatter(U, w);
 }
 
 }  // namespace riemannian_detail
@@ -193,25 +233,32 @@ ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
   const Eigen::Index K = model.components();
   const Eigen::MatrixXd reg = options.reg * Eigen::MatrixXd::Identity(S.tangent(), S.tangent());
   Eigen::MatrixXd h;
+  // Log_mu(j,i)(X_j[n]) at the current means. One set serves three uses: the covariance about
+  // the new mean (M-step), the next E-step at that same mean, and the next M-step's first
+  // Gauss-Newton step, which starts from it.
+  std::vector<Eigen::MatrixXd> logs;
+  tangent_logs(S, data, model, logs);
   FitReport rep = detail::iterate(options, [&] {
-    const double ll = responsibilities(S, data, model, h);
+    const double ll = responsibilities(S, data, model, logs, h);
     for (Eigen::Index i = 0; i < K; ++i) {
       const Eigen::VectorXd w = h.col(i);
       const double Ni = w.sum();
       model.priors()[i] = Ni / static_cast<double>(data.N);
       for (Eigen::Index j = 0; j < data.P; ++j) {
         const auto& X = data.X[static_cast<std::size_t>(j)];
+        auto& U = logs[static_cast<std::size_t>(j * K + i)];
         // M-step on the manifold: the weighted Karcher mean by Gauss-Newton from the previous
         // mean, then the weighted covariance of the logs about it.
-        manifold::karcher_mean(S, X, w, model.mu(j, i));
-        model.sigma(j, i) = tangent_scatter(S, X, w, model.mu(j, i)) / Ni + reg;
+        manifold::karcher_mean(S, X, w, model.mu(j, i), &U);
+        S.log_columns(model.mu(j, i), X, U);
+        model.sigma(j, i) = weighted_scatter(U, w) / Ni + reg;
       }
     }
     model.priors() /= model.priors().sum();
     return ll;
   });
   if (options.final_loglik) {
-    rep.loglik = responsibilities(S, data, model, h);
+    rep.loglik = responsibilities(S, data, model, logs, h);
     rep.loglik_of = LogLikOf::ReturnedModel;
   } else {
     rep.loglik = rep.loglik_trace.back();

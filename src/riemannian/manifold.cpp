@@ -88,6 +88,8 @@ StateSpace::StateSpace(const Space& space) : space_(space) {
       tangent_ += p.dim;
     }
   }
+  pose_ =
+      euclids_.size() == 1 && euclids_[0].size == 4 && quats_.size() == 1 && quats_[0].ambient == 4;
 }
 
 void StateSpace::log(const Eigen::Ref<const Eigen::VectorXd>& m,
@@ -108,6 +110,56 @@ void StateSpace::exp(const Eigen::Ref<const Eigen::VectorXd>& m,
     x.segment<4>(q.ambient) = exp_at(m.segment<4>(q.ambient), u.segment<3>(q.tangent));
 }
 
+namespace {
+
+// Log_m(x) of a pose state [t; R3; S3] with mc = m's quaternion conjugated: the operations of
+// StateSpace::log on that layout, in the same order (so the same bits), on fixed sizes.
+inline void pose_log(const double* m, const Quat& mc, const double* x, double* u) {
+  for (int k = 0; k < 4; ++k) u[k] = x[k] - m[k];
+  const Eigen::Vector3d l = quat_log(quat_mul(Eigen::Map<const Quat>(x + 4), mc));
+  u[4] = l[0];
+  u[5] = l[1];
+  u[6] = l[2];
+}
+
+}  // namespace
+
+void StateSpace::log_columns(const Eigen::Ref<const Eigen::VectorXd>& m,
+                             const Eigen::Ref<const Eigen::MatrixXd>& X,
+                             Eigen::Ref<Eigen::MatrixXd> U) const {
+  if (pose_) {
+    const Quat mc = quat_conj(m.segment<4>(4));
+    for (Eigen::Index n = 0; n < X.cols(); ++n)
+      pose_log(m.data(), mc, X.col(n).data(), U.col(n).data());
+    return;
+  }
+  for (Eigen::Index n = 0; n < X.cols(); ++n) log(m, X.col(n), U.col(n));
+}
+
+void StateSpace::weighted_log_sum(const Eigen::Ref<const Eigen::VectorXd>& m,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                  const Eigen::Ref<const Eigen::VectorXd>& w,
+                                  Eigen::Ref<Eigen::VectorXd> sum) const {
+  if (pose_) {
+    const Quat mc = quat_conj(m.segment<4>(4));
+    Eigen::Matrix<double, 7, 1> s = Eigen::Matrix<double, 7, 1>::Zero(), u;
+    for (Eigen::Index n = 0; n < X.cols(); ++n) {
+      if (w[n] == 0.0) continue;
+      pose_log(m.data(), mc, X.col(n).data(), u.data());
+      s += w[n] * u;
+    }
+    sum = s;
+    return;
+  }
+  Eigen::VectorXd u(tangent_);
+  sum.setZero();
+  for (Eigen::Index n = 0; n < X.cols(); ++n) {
+    if (w[n] == 0.0) continue;
+    log(m, X.col(n), u);
+    sum += w[n] * u;
+  }
+}
+
 Eigen::MatrixXd StateSpace::transport(const Eigen::Ref<const Eigen::VectorXd>& from,
                                       const Eigen::Ref<const Eigen::VectorXd>& to) const {
   Eigen::MatrixXd T = Eigen::MatrixXd::Identity(tangent_, tangent_);
@@ -119,16 +171,18 @@ Eigen::MatrixXd StateSpace::transport(const Eigen::Ref<const Eigen::VectorXd>& f
 }
 
 int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X,
-                 const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::VectorXd& m) {
+                 const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::VectorXd& m,
+                 const Eigen::MatrixXd* logs_at_start) {
   const double total = w.sum();
-  Eigen::VectorXd u(S.tangent()), step(S.tangent()), next(S.ambient());
+  Eigen::VectorXd step(S.tangent()), next(S.ambient());
   int it = 0;
   for (it = 1; it <= 30; ++it) {
-    step.setZero();
-    for (Eigen::Index n = 0; n < X.cols(); ++n) {
-      if (w[n] == 0.0) continue;
-      S.log(m, X.col(n), u);
-      step += w[n] * u;
+    if (it == 1 && logs_at_start != nullptr) {
+      step.setZero();
+      for (Eigen::Index n = 0; n < X.cols(); ++n)
+        if (w[n] != 0.0) step += w[n] * logs_at_start->col(n);
+    } else {
+      S.weighted_log_sum(m, X, w, step);
     }
     step /= total;
     S.exp(m, step, next);
