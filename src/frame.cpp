@@ -57,8 +57,10 @@ void validate_task_parameters(const TaskParameters& frames, Eigen::Index dim, Ei
                          std::to_string(T) + " (one per time sample)");
     }
     for (Eigen::Index k = 0; k < n; ++k) {
-      validate_frame(track.samples[static_cast<std::size_t>(k)], dim,
-                     n == 1 ? fw : fw + " sample " + std::to_string(k + 1));
+      const Frame& f = track.samples[static_cast<std::size_t>(k)];
+      // A sample equal to the one before (a frame written per sample) passed its checks already.
+      if (k > 0 && f == track.samples[static_cast<std::size_t>(k - 1)]) continue;
+      validate_frame(f, dim, n == 1 ? fw : fw + " sample " + std::to_string(k + 1));
     }
   }
 }

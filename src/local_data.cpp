@@ -29,9 +29,12 @@ LocalData to_local(const std::vector<Demonstration>& demos) {
         const Eigen::PartialPivLU<Eigen::MatrixXd> lu(f.A);
         block = lu.solve(d.y.transpose().colwise() - f.b).transpose();
       } else {
+        // One factorisation per run of equal samples (a constant frame written per sample: one).
+        Eigen::PartialPivLU<Eigen::MatrixXd> lu;
         for (Eigen::Index k = 0; k < T; ++k) {
           const Frame& f = track.at(k);
-          block.row(k) = f.A.partialPivLu().solve(d.y.row(k).transpose() - f.b).transpose();
+          if (k == 0 || !(f == track.at(k - 1))) lu.compute(f.A);
+          block.row(k) = lu.solve(d.y.row(k).transpose() - f.b).transpose();
         }
       }
     }

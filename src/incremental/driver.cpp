@@ -137,8 +137,21 @@ AddResult drive(
   std::optional<Skill> skill_c;
   for (std::size_t m = 0; m < skill.memory.demos.size(); ++m) {
     if (auto c = collapse_constant(skill.memory.demos[m].frames)) {
-      if (!skill_c) skill_c = skill;
+      if (!skill_c) {
+        // The copy, without the remembered frames (each demo's are copied or collapsed below).
+        skill_c.emplace();
+        skill_c->model = skill.model;
+        skill_c->fit = skill.fit;
+        skill_c->history = skill.history;
+        skill_c->memory.sample_count = skill.memory.sample_count;
+        skill_c->memory.stats = skill.memory.stats;
+        for (const auto& r : skill.memory.demos) skill_c->memory.demos.push_back({r.name, r.t, {}});
+        for (std::size_t e = 0; e < m; ++e)
+          skill_c->memory.demos[e].frames = skill.memory.demos[e].frames;
+      }
       skill_c->memory.demos[m].frames = std::move(*c);
+    } else if (skill_c) {
+      skill_c->memory.demos[m].frames = skill.memory.demos[m].frames;
     }
   }
   std::optional<std::vector<Demonstration>> demos_c;
