@@ -187,7 +187,7 @@ json plot_data(const Skill& skill, const std::vector<Demonstration>& demos, cons
   o.smooth = a.smooth;
   const Trajectory traj = reproduce(m, s.frames, s.t, o);
   json sig = json::array();
-  for (const auto& S : traj.sigma) sig.push_back(to_json(S));
+  for (const auto S : traj.sigma) sig.push_back(to_json(Eigen::MatrixXd(S)));
   json ds = json::array();
   for (const auto& d : demos) {
     json e = {{"name", d.name}, {"t", to_json(d.t)}, {"frames", to_json(d.frames)}};

@@ -1103,7 +1103,7 @@ std::string trajectories_to_json(const std::vector<std::string>& names,
   for (std::size_t k = 0; k < names.size(); ++k) {
     const auto& tr = trajectories[k];
     json sig = json::array();
-    for (const auto& s : tr.sigma) sig.push_back(to_json(s));
+    for (const auto s : tr.sigma) sig.push_back(to_json(Eigen::MatrixXd(s)));
     list.push_back({{"name", names[k]},
                     {"t", to_json(tr.t)},
                     {"mean", to_json(tr.mean)},

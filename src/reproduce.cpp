@@ -257,7 +257,7 @@ const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
   return mean_;
 }
 
-void ConstantFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
+void ConstantFramesMean::covariance(Covariances& sigma) {
   upper_.setZero();
   for (Eigen::Index i = 0; i < K_; ++i) {
     dt_.array() = t_.array() - mu_t_[i];
@@ -273,13 +273,12 @@ void ConstantFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
       }
     }
   }
-  sigma.resize(static_cast<std::size_t>(T_));
-  for (Eigen::Index k = 0; k < T_; ++k) {
-    Eigen::MatrixXd& s = sigma[static_cast<std::size_t>(k)];
-    s.resize(D_, D_);
+  sigma.resize(static_cast<std::size_t>(T_), D_);
+  double* out = sigma.block().data();
+  for (Eigen::Index k = 0; k < T_; ++k, out += D_ * D_) {
     Eigen::Index q = 0;
     for (Eigen::Index a = 0; a < D_; ++a) {
-      for (Eigen::Index b = a; b < D_; ++b, ++q) s(a, b) = s(b, a) = upper_(k, q);
+      for (Eigen::Index b = a; b < D_; ++b, ++q) out[a + b * D_] = out[b + a * D_] = upper_(k, q);
     }
   }
 }
@@ -500,9 +499,9 @@ const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
   return mean_;
 }
 
-void VaryingFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
-  sigma.resize(static_cast<std::size_t>(T_));
-  for (auto& s : sigma) s.setZero(D_, D_);
+void VaryingFramesMean::covariance(Covariances& sigma) {
+  sigma.resize(static_cast<std::size_t>(T_), D_);
+  sigma.block().setZero();
   Eigen::MatrixXd dm(T_, D_);
   for (Eigen::Index l = 0; l < K_; ++l) {
     const auto iv = ivt_.col(l).array();
@@ -524,7 +523,7 @@ void VaryingFramesMean::covariance(std::vector<Eigen::MatrixXd>& sigma) {
       }
     }
   }
-  for (auto& s : sigma) s.triangularView<Eigen::StrictlyUpper>() = s.transpose();
+  for (auto s : sigma) s.triangularView<Eigen::StrictlyUpper>() = s.transpose();
 }
 
 void VaryingFramesMean::backward(const Model& model, const Eigen::MatrixXd& dmean,
@@ -626,7 +625,6 @@ Trajectory reproduce(const Model& model, const TaskParameters& frames,
   if (!t.allFinite()) throw InvalidInput("reproduction: a time sample is not finite");
   Trajectory out;
   out.t = t;
-  if (options.covariance) out.sigma.assign(static_cast<std::size_t>(T), Eigen::MatrixXd(D, D));
   // Tracks written per sample with equal values are constant frames (products once).
   bool all_constant = true;
   for (const auto& f : frames) all_constant = all_constant && detail::constant_in_value(f);

@@ -10,6 +10,7 @@
 
 #include "tpgmm/frame.hpp"
 #include "tpgmm/model.hpp"
+#include "tpgmm/reproduce.hpp"
 
 namespace tpgmm::detail {
 
@@ -88,8 +89,8 @@ class ConstantFramesMean {
   const Eigen::MatrixXd& product_sigma(Eigen::Index i) const { return sigma_k_[idx(i)]; }
   const ProductParts& parts(Eigen::Index i) const { return parts_[idx(i)]; }
   /// After operator(): the GMR covariance (D × D) at every time, with the mixture spread term
-  /// sum_i h_i (Sigma_i,y|t + (m_i - m)(m_i - m)^T), into `sigma` (T matrices).
-  void covariance(std::vector<Eigen::MatrixXd>& sigma);
+  /// sum_i h_i (Sigma_i,y|t + (m_i - m)(m_i - m)^T), into `sigma` (resized to T matrices).
+  void covariance(Covariances& sigma);
 
  private:
   static std::size_t idx(Eigen::Index i) { return static_cast<std::size_t>(i); }
@@ -139,7 +140,7 @@ class VaryingFramesMean {
   /// or a product is not positive definite.
   const Eigen::MatrixXd& operator()(const Model& model);
   /// After operator(): the GMR covariance at every time, with the mixture spread term.
-  void covariance(std::vector<Eigen::MatrixXd>& sigma);
+  void covariance(Covariances& sigma);
   /// After operator(): from dmean = d f / d mean (T × D), adds d f / d mu(j, l) into
   /// dmu[j * K + l], d f / d sigma(j, l) into dsig[j * K + l] and d f / d priors(l) into dprior.
   void backward(const Model& model, const Eigen::MatrixXd& dmean, std::vector<Eigen::VectorXd>& dmu,

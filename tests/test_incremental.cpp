@@ -884,6 +884,16 @@ TEST(TimeVaryingFrames, PerSampleEqualFramesGiveTheConstantResult) {
     expect_same_model(b.skill.model, a.skill.model, 1e-12, m);
     EXPECT_EQ(b.report.evaluations, a.report.evaluations) << m;
     EXPECT_FALSE(b.skill.memory.demos.back().frames[0].is_constant()) << m;
+    // The new demonstration's statistics, from its frames as given (one factorisation per run
+    // of equal frames), are those of the constant frames.
+    ASSERT_EQ(b.skill.memory.stats.size(), a.skill.memory.stats.size()) << m;
+    for (std::size_t q = 0; q < a.skill.memory.stats.size(); ++q) {
+      const StatPiece &sa = a.skill.memory.stats[q], &sb = b.skill.memory.stats[q];
+      for (std::size_t j = 0; j < sa.mean.size(); ++j) {
+        EXPECT_MATRIX_NEAR(sb.mean[j], sa.mean[j], 1e-12) << m;
+        EXPECT_MATRIX_NEAR(sb.cov[j], sa.cov[j], 1e-12) << m;
+      }
+    }
   }
   // reproduce() too, mean and covariance.
   const Trajectory c = reproduce(skill.model, old[0].frames, old[0].t);
@@ -918,6 +928,43 @@ TEST(TimeVaryingFrames, ReproductionEqualsThePerSampleProducts) {
     std::printf("moving frame, %s: largest difference to the per-sample products %.3g\n",
                 d.name.c_str(), worst);
     EXPECT_LT(worst, 1e-12) << d.name;
+  }
+}
+
+// Reproduction with constant frames (products once, GMR vectorised over time, the covariances
+// written into one contiguous block) equals a Reproducer at each time, mean and covariance, to
+// 1e-12 absolute on O(1) values; sample k of the Covariances is columns k D .. k D + D - 1 of its
+// block, symmetric.
+TEST(ConstantFrames, ReproductionEqualsTheReproducerAtEachTime) {
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+  const Model model = fit(all, k_options(3)).model;
+  const Eigen::Index D = model.dim();
+  for (const auto& d : all) {
+    const Trajectory tr = reproduce(model, d.frames, d.t);
+    ASSERT_EQ(tr.sigma.size(), static_cast<std::size_t>(d.samples()));
+    ASSERT_EQ(tr.sigma.dim(), D);
+    ASSERT_EQ(tr.sigma.block().cols(), D * d.samples());
+    Reproducer r(model);
+    std::vector<Frame> at;
+    for (const auto& track : d.frames) at.push_back(track.at(0));
+    r.set_frames(at);
+    Eigen::VectorXd mean(D);
+    Eigen::MatrixXd sigma;
+    double worst = 0.0;
+    std::size_t k = 0;
+    for (const auto s : tr.sigma) {
+      r.at(d.t[static_cast<Eigen::Index>(k)], mean, &sigma);
+      EXPECT_TRUE(s == tr.sigma.block().middleCols(static_cast<Eigen::Index>(k) * D, D));
+      EXPECT_TRUE(s == s.transpose());
+      worst = std::max(
+          {worst,
+           (tr.mean.row(static_cast<Eigen::Index>(k)).transpose() - mean).cwiseAbs().maxCoeff(),
+           (s - sigma).cwiseAbs().maxCoeff()});
+      ++k;
+    }
+    EXPECT_EQ(k, tr.sigma.size());
+    EXPECT_LT(worst, 1e-12) << d.name;
+    EXPECT_TRUE(reproduce(model, d.frames, d.t).sigma == tr.sigma);
   }
 }
 

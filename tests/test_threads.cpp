@@ -38,10 +38,10 @@ struct Case {
 
 // Everything one pass computes for one case.
 struct Result {
-  Eigen::MatrixXd mean_cov;            // reproduce(), covariance on: mean
-  std::vector<Eigen::MatrixXd> sigma;  // reproduce(), covariance on: sigma
-  Eigen::MatrixXd mean_only;           // reproduce(), covariance off, smooth 2 (fast path)
-  Eigen::MatrixXd reproducer_mean;     // Reproducer::at, one sample per row
+  Eigen::MatrixXd mean_cov;         // reproduce(), covariance on: mean
+  Covariances sigma;                // reproduce(), covariance on: sigma
+  Eigen::MatrixXd mean_only;        // reproduce(), covariance off, smooth 2 (fast path)
+  Eigen::MatrixXd reproducer_mean;  // Reproducer::at, one sample per row
   std::vector<Eigen::MatrixXd> reproducer_sigma;
   bool operator==(const Result& o) const {
     return mean_cov == o.mean_cov && sigma == o.sigma && mean_only == o.mean_only &&

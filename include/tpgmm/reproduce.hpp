@@ -3,6 +3,8 @@
 // regression on time, with its covariance; the moving-average filter of the paper's §5.
 
 #include <Eigen/Core>
+#include <cstddef>
+#include <type_traits>
 #include <vector>
 
 #include "tpgmm/frame.hpp"
@@ -20,11 +22,70 @@ struct Gaussian {
 /// with A_j, b_j acting on (1+D) as blockdiag(1, A) and [0; b]. `frames` holds P frames.
 std::vector<Gaussian> product_of_gaussians(const Model& model, const std::vector<Frame>& frames);
 
+/// T square matrices n × n (a trajectory's covariances) in one contiguous block: sample k is
+/// columns k n .. k n + n - 1 of the n × (T n) matrix `block()`. One allocation for the whole
+/// trajectory instead of one per sample; indexed and iterated like a vector of matrices, each
+/// element an Eigen::Map of its n × n block (copy it into an Eigen::MatrixXd to keep it).
+class Covariances {
+ public:
+  template <bool Const>
+  class Iterator {
+   public:
+    using Owner = std::conditional_t<Const, const Covariances, Covariances>;
+    Iterator(Owner* owner, std::size_t k) : owner_(owner), k_(k) {}
+    auto operator*() const { return (*owner_)[k_]; }
+    Iterator& operator++() {
+      ++k_;
+      return *this;
+    }
+    bool operator==(const Iterator& o) const { return k_ == o.k_; }
+
+   private:
+    Owner* owner_;
+    std::size_t k_;
+  };
+
+  Covariances() = default;
+  Covariances(std::size_t T, Eigen::Index n) { resize(T, n); }
+  /// T matrices n × n, uninitialised.
+  void resize(std::size_t T, Eigen::Index n) {
+    T_ = T;
+    n_ = n;
+    block_.resize(n, n * static_cast<Eigen::Index>(T));
+  }
+  void clear() { resize(0, 0); }
+  std::size_t size() const { return T_; }
+  bool empty() const { return T_ == 0; }
+  Eigen::Index dim() const { return n_; }  ///< n
+  Eigen::Map<Eigen::MatrixXd> operator[](std::size_t k) {
+    return {block_.data() + offset(k), n_, n_};
+  }
+  Eigen::Map<const Eigen::MatrixXd> operator[](std::size_t k) const {
+    return {block_.data() + offset(k), n_, n_};
+  }
+  Iterator<false> begin() { return {this, 0}; }
+  Iterator<false> end() { return {this, T_}; }
+  Iterator<true> begin() const { return {this, 0}; }
+  Iterator<true> end() const { return {this, T_}; }
+  /// All T matrices side by side, n × (T n).
+  Eigen::MatrixXd& block() { return block_; }
+  const Eigen::MatrixXd& block() const { return block_; }
+  bool operator==(const Covariances& o) const {
+    return T_ == o.T_ && n_ == o.n_ && (T_ == 0 || block_ == o.block_);
+  }
+
+ private:
+  Eigen::Index offset(std::size_t k) const { return static_cast<Eigen::Index>(k) * n_ * n_; }
+  Eigen::MatrixXd block_;  // n × (T n)
+  std::size_t T_ = 0;
+  Eigen::Index n_ = 0;
+};
+
 /// A reproduced trajectory at the requested times.
 struct Trajectory {
-  Eigen::VectorXd t;                   ///< T
-  Eigen::MatrixXd mean;                ///< T × D
-  std::vector<Eigen::MatrixXd> sigma;  ///< T matrices D × D (empty if not requested)
+  Eigen::VectorXd t;     ///< T
+  Eigen::MatrixXd mean;  ///< T × D
+  Covariances sigma;     ///< T matrices D × D (empty if not requested)
 };
 
 struct ReproduceOptions {

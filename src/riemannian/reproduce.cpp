@@ -187,7 +187,7 @@ Trajectory reproduce_riemannian(const ManifoldModel& model, const TaskParameters
   Trajectory out;
   out.t = t;
   out.mean.resize(T, D);
-  if (options.covariance) out.sigma.resize(static_cast<std::size_t>(T));
+  if (options.covariance) out.sigma.resize(static_cast<std::size_t>(T), S.tangent() - 1);
   auto frames_at = [&](Eigen::Index k) {
     std::vector<Frame> f;
     for (const auto& tr : frames) f.push_back(tr.at(k));
@@ -198,12 +198,14 @@ Trajectory reproduce_riemannian(const ManifoldModel& model, const TaskParameters
   std::optional<ManifoldGmr> gmr;
   gmr.emplace(S, model.priors(), comps);
   Eigen::VectorXd row(D);
+  Eigen::MatrixXd sigma;
   for (Eigen::Index k = 0; k < T; ++k) {
     if (!constant && k > 0) {
       comps = product_riemannian(model, frames_at(k));
       gmr.emplace(S, model.priors(), comps);
     }
-    gmr->at(t[k], row, options.covariance ? &out.sigma[static_cast<std::size_t>(k)] : nullptr);
+    gmr->at(t[k], row, options.covariance ? &sigma : nullptr);
+    if (options.covariance) out.sigma[static_cast<std::size_t>(k)] = sigma;
     out.mean.row(k) = row.transpose();
   }
   if (options.smooth > 1) out.mean = smooth_on_manifold(S, out.mean, options.smooth);
