@@ -65,6 +65,7 @@ add_library(tpgmm
   src/local_data.cpp
   src/init.cpp
   src/em.cpp
+  src/vector_exp.cpp
   src/fit.cpp
   src/reproduce.cpp
   src/evaluate.cpp

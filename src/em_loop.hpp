@@ -14,10 +14,6 @@ namespace tpgmm::detail {
 void weighted_scatter(const Eigen::MatrixXd& X, const Eigen::VectorXd& g, const Eigen::VectorXd& mu,
                       Eigen::MatrixXd& diff_block, Eigen::MatrixXd& sigma);
 
-/// v[n] = exp(v[n] - m[n]) for n < B, where v[n] <= m[n] (the E-step's responsibilities, eq. 15):
-/// vectorised, within a few ulp of std::exp, 0 where v[n] - m[n] < -708.
-void exp_shifted(double* v, const double* m, Eigen::Index B);
-
 /// The E-step (eq. 15) with each sample's log-likelihood log sum_i pi_i prod_j N(...) into
 /// per_sample (N); returns their mean.
 double responsibilities(const LocalData& data, const Model& model, Eigen::MatrixXd& h,

@@ -7,6 +7,7 @@
 
 #include "reproduce_detail.hpp"
 #include "tpgmm/error.hpp"
+#include "vector_exp.hpp"
 
 namespace tpgmm {
 
@@ -242,7 +243,7 @@ const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
   for (Eigen::Index i = 1; i < K_; ++i) mx_ = mx_.cwiseMax(w_.col(i));
   total_.setZero();
   for (Eigen::Index i = 0; i < K_; ++i) {
-    w_.col(i).array() = (w_.col(i) - mx_).array().exp();
+    exp_shifted(w_.col(i).data(), mx_.data(), T_);
     total_ += w_.col(i);
   }
   mean_.setZero();
@@ -482,7 +483,7 @@ const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
   mx_ = w_.rowwise().maxCoeff().array();
   total_.setZero();
   for (Eigen::Index l = 0; l < K_; ++l) {
-    w_.col(l).array() = (w_.col(l).array() - mx_).exp();
+    exp_shifted(w_.col(l).data(), mx_.data(), T_);
     total_ += w_.col(l).array();
   }
   mean_.setZero();

@@ -30,7 +30,7 @@ target_compile_definitions(test_incremental PRIVATE TPGMM_SOURCE_DIR="${PROJECT_
 tpgmm_test(test_tasks)
 tpgmm_test(test_threads NO_CLI)
 tpgmm_test(test_em NO_CLI)  # the one-pass EM against the textbook EM, threads, workspace
-target_include_directories(test_em PRIVATE ${PROJECT_SOURCE_DIR}/src)  # detail::exp_shifted
+target_include_directories(test_em PRIVATE ${PROJECT_SOURCE_DIR}/src)  # detail::exp_shifted (src/vector_exp.hpp)
 tpgmm_test(test_crash)
 tpgmm_test(test_numerics NO_CLI)
 tpgmm_test(test_regressions)

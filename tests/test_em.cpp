@@ -14,7 +14,7 @@
 #include <random>
 #include <vector>
 
-#include "em_loop.hpp"
+#include "vector_exp.hpp"
 #include "test_util.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
