@@ -275,11 +275,19 @@ void ConstantFramesMean::covariance(Covariances& sigma) {
     }
   }
   sigma.resize(static_cast<std::size_t>(T_), D_);
+  // Entry (a, b) of every sample's matrix is one pass with stride D^2 through the block (one
+  // D × D matrix per sample, column-major), and its mirror (b, a) another.
   double* out = sigma.block().data();
-  for (Eigen::Index k = 0; k < T_; ++k, out += D_ * D_) {
-    Eigen::Index q = 0;
-    for (Eigen::Index a = 0; a < D_; ++a) {
-      for (Eigen::Index b = a; b < D_; ++b, ++q) out[a + b * D_] = out[b + a * D_] = upper_(k, q);
+  const Eigen::InnerStride<> stride(D_ * D_);
+  Eigen::Index q = 0;
+  for (Eigen::Index a = 0; a < D_; ++a) {
+    for (Eigen::Index b = a; b < D_; ++b, ++q) {
+      Eigen::Map<Eigen::VectorXd, 0, Eigen::InnerStride<>>(out + a + b * D_, T_, stride) =
+          upper_.col(q);
+      if (b != a) {
+        Eigen::Map<Eigen::VectorXd, 0, Eigen::InnerStride<>>(out + b + a * D_, T_, stride) =
+            upper_.col(q);
+      }
     }
   }
 }
