@@ -139,12 +139,11 @@ AddResult drive(
     if (auto c = collapse_constant(skill.memory.demos[m].frames)) {
       if (!skill_c) {
         // The copy, without the remembered frames (each demo's are copied or collapsed below).
-        skill_c.emplace();
-        skill_c->model = skill.model;
-        skill_c->fit = skill.fit;
-        skill_c->history = skill.history;
-        skill_c->memory.sample_count = skill.memory.sample_count;
-        skill_c->memory.stats = skill.memory.stats;
+        // Aggregate initialisers: a member added to Skill or Memory and not listed here is a
+        // -Wmissing-field-initializers error, not a field silently dropped from the copy.
+        skill_c.emplace(Skill{skill.model, skill.fit,
+                              Memory{skill.memory.sample_count, {}, skill.memory.stats},
+                              skill.history});
         for (const auto& r : skill.memory.demos) skill_c->memory.demos.push_back({r.name, r.t, {}});
         for (std::size_t e = 0; e < m; ++e)
           skill_c->memory.demos[e].frames = skill.memory.demos[e].frames;
