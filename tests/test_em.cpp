@@ -14,10 +14,10 @@
 #include <random>
 #include <vector>
 
-#include "vector_exp.hpp"
 #include "test_util.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
+#include "vector_exp.hpp"
 
 namespace tpgmm {
 namespace {
