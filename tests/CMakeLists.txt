@@ -56,19 +56,36 @@ set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 900)
 
 # The studio (docs/STUDIO.md). Its HTTP API, against a running `tpgmm studio` (pytest with the
 # system Python, no tpgmm module needed, so the sanitizer stages run it against their server too).
+# Without /usr/bin/python3 and its pytest the test cannot run: that is an error under
+# TPGMM_REQUIRE_BROWSER_TESTS (scripts/test.sh turns it on in every stage), a warning otherwise.
+option(TPGMM_REQUIRE_BROWSER_TESTS
+       "fail the configure step when the studio's API or browser tests cannot run" OFF)
 find_program(TPGMM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+set(_studio_pytest FALSE)
 if(TPGMM_PYTHON3)
+  execute_process(COMMAND ${TPGMM_PYTHON3} -c "import pytest" RESULT_VARIABLE _pytest_missing
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(_pytest_missing EQUAL 0)
+    set(_studio_pytest TRUE)
+  endif()
+endif()
+if(_studio_pytest)
   add_test(NAME studio_api
            COMMAND ${TPGMM_PYTHON3} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_api.py)
   set_tests_properties(studio_api PROPERTIES TIMEOUT 600
                        ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
+elseif(TPGMM_REQUIRE_BROWSER_TESTS)
+  message(FATAL_ERROR "the studio's API tests (studio_api) need /usr/bin/python3 with pytest "
+          "(found: '${TPGMM_PYTHON3}'): run scripts/setup.sh")
+else()
+  message(WARNING "studio API tests (studio_api) NOT REGISTERED: they need /usr/bin/python3 with "
+          "pytest (found: '${TPGMM_PYTHON3}'); scripts/setup.sh installs them")
 endif()
 # The page in a real browser: Debian's chromium driven by playwright-core (npm ci from the
 # committed package-lock.json; scripts/setup.sh installs both). Without them the test is not
 # registered (a warning says so), unless TPGMM_REQUIRE_BROWSER_TESTS is ON, as in
 # scripts/test.sh, where their absence is an error.
-option(TPGMM_REQUIRE_BROWSER_TESTS "fail the configure step when the browser tests cannot run" OFF)
 find_program(TPGMM_NODE node)
 find_program(TPGMM_CHROMIUM NAMES chromium chromium-browser)
 set(_playwright "${PROJECT_SOURCE_DIR}/node_modules/playwright-core/package.json")
