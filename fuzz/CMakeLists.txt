@@ -1,5 +1,6 @@
-# libFuzzer targets (TPGMM_FUZZ=ON, clang only): the demonstrations reader, the skill reader and
-# the tool's argument handling. The whole project is built with
+# libFuzzer targets (TPGMM_FUZZ=ON, clang only): the demonstrations reader, the skill reader, the
+# tool's argument handling, the import readers (CSV, .npy, .npz, frame specs + points files) and
+# the studio's request handlers. The whole project is built with
 # -fsanitize=fuzzer-no-link,address,undefined (coverage for the fuzzer, ASan + fatal UBSan);
 # the targets link libFuzzer's main. Run one with scripts/fuzz.sh TARGET SECONDS.
 
@@ -12,6 +13,20 @@ endfunction()
 
 tpgmm_fuzzer(fuzz_demonstrations fuzz_demonstrations.cpp)
 tpgmm_fuzzer(fuzz_skill fuzz_skill.cpp)
+tpgmm_fuzzer(fuzz_csv fuzz_csv.cpp)
+tpgmm_fuzzer(fuzz_npy fuzz_npy.cpp)
+tpgmm_fuzzer(fuzz_npz fuzz_npz.cpp)
+target_link_libraries(fuzz_npz PRIVATE ZLIB::ZLIB)  # its own writer's CRC-32
+tpgmm_fuzzer(fuzz_frames fuzz_frames.cpp)
+target_link_libraries(fuzz_frames PRIVATE nlohmann_json::nlohmann_json)
+
+# The studio's handlers (apps/studio_api.cpp and the helpers it uses from apps/cli.cpp), without
+# the HTTP server.
+tpgmm_fuzzer(fuzz_studio fuzz_studio.cpp ${CMAKE_SOURCE_DIR}/apps/studio_api.cpp
+             ${CMAKE_SOURCE_DIR}/apps/cli.cpp)
+target_include_directories(fuzz_studio PRIVATE ${CMAKE_SOURCE_DIR}/apps)
+target_compile_definitions(fuzz_studio PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(fuzz_studio PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # The tool's own source, with its main renamed so the fuzz target can call it in process.
 add_library(tpgmm_cli_fuzz OBJECT ${TPGMM_CLI_SOURCES})
