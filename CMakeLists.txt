@@ -68,6 +68,9 @@ add_library(tpgmm
   src/vector_exp.cpp
   src/fit.cpp
   src/reproduce.cpp
+  src/control/lqt.cpp
+  src/control/targets.cpp
+  src/control/controller.cpp
   src/evaluate.cpp
   src/skill.cpp
   src/model_selection.cpp
@@ -109,6 +112,7 @@ set(TPGMM_CLI_SOURCES
   apps/cmd_fit.cpp
   apps/cmd_add.cpp
   apps/cmd_reproduce.cpp
+  apps/cmd_simulate.cpp
   apps/cmd_evaluate.cpp
   apps/cmd_info.cpp
   apps/cmd_generate.cpp

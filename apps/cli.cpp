@@ -149,6 +149,16 @@ CLI::Validator non_negative_number() {
       "NUMBER >= 0");
 }
 
+CLI::Validator positive_number() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        double x = 0;
+        if (parse_double(v, x) && x > 0.0) return {};
+        return "must be a finite number > 0, got " + in_quotes(v);
+      },
+      "NUMBER > 0");
+}
+
 CLI::Validator number_in(double lo, double hi) {
   return CLI::Validator(
       [lo, hi](std::string& v) -> std::string {

@@ -32,6 +32,7 @@ Command add_experiment_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
 Command add_import_command(CLI::App& app);
 Command add_studio_command(CLI::App& app);
+Command add_simulate_command(CLI::App& app);
 
 double ms_since(Clock::time_point t0);
 std::string fmt(double v, int digits = 6);
@@ -57,6 +58,7 @@ CLI::Validator positive_integer_or(std::string word);
 CLI::Validator non_negative_integer();
 CLI::Validator integer_in(long lo, long hi);
 CLI::Validator non_negative_number();
+CLI::Validator positive_number();
 CLI::Validator number_in(double lo, double hi);
 CLI::Validator one_of(std::vector<std::string> choices);
 

@@ -1,6 +1,10 @@
 #include <iostream>
+#include <nlohmann/json.hpp>
+#include <type_traits>
 
 #include "cli.hpp"
+#include "control_args.hpp"
+#include "tpgmm/control.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
@@ -10,15 +14,17 @@ namespace tpgmm::cli {
 namespace {
 
 struct ReproArgs {
-  std::string skill, demos, out, format = "table";
+  std::string skill, demos, out, format = "table", controller = "none";
   int smooth = 1;
+  LqtArgs lqt;
+  bool lqt_options_given = false;  // --order, --r, --target or --x0 on the command line
 };
 
 // One trajectory per situation of a.demos with `reproduce_one` (either geometry's reproduction),
 // after checking the situations' D and P against the skill's model.
-template <class M, class Reproduce>
-int reproduce_all(const ReproArgs& a, const M& model, const char* label,
-                  Reproduce&& reproduce_one) {
+template <class M, class Reproduce, class Write = std::nullptr_t>
+int reproduce_all(const ReproArgs& a, const M& model, const char* label, Reproduce&& reproduce_one,
+                  Write&& write = nullptr) {
   // Only the times and frames are used: a situations file (entries without "y") will do.
   const auto demos = tpgmm::read_situations(a.demos);
   const auto& first = demos.front();
@@ -40,14 +46,57 @@ int reproduce_all(const ReproArgs& a, const M& model, const char* label,
     names.push_back(d.name);
     trajs.push_back(reproduce_one(d, o));
   }
-  tpgmm::write_trajectories(a.out, names, trajs);
+  if constexpr (std::is_same_v<std::decay_t<Write>, std::nullptr_t>) {
+    tpgmm::write_trajectories(a.out, names, trajs);
+  } else {
+    write(names, trajs);
+  }
   std::cout << label << ": " << trajs.size() << " trajectories -> " << a.out << "\n";
+  return 0;
+}
+
+// --controller lqt: per situation the GMR (mean, sigma) and the tracking controller over it, the
+// trajectory entry's "lqt" (DESIGN.md, docs/FORMATS.md).
+int run_reproduce_lqt(const ReproArgs& a, const tpgmm::Skill& skill) {
+  const tpgmm::LqtOptions o = lqt_options(a.lqt, a.smooth);
+  const Eigen::VectorXd x0 = start_state(a.lqt.x0, skill.model.dim(), o.order);
+  std::vector<std::string> names;
+  std::vector<tpgmm::Trajectory> trajs;
+  std::vector<nlohmann::json> entries;
+  reproduce_all(
+      a, skill.model, "reproduce --controller lqt",
+      [&](const tpgmm::Situation& d, const tpgmm::ReproduceOptions&) {
+        try {
+          tpgmm::Trajectory rep;
+          const auto sol = tpgmm::lqt(skill.model, d.frames, d.t, o, x0, &rep);
+          entries.push_back(lqt_json(sol, o, d.t[1] - d.t[0]));
+          return rep;
+        } catch (const tpgmm::InvalidInput& e) {
+          throw tpgmm::InvalidInput(a.demos + ": demo '" + d.name + "': " + e.what());
+        }
+      },
+      [&](const std::vector<std::string>& n, const std::vector<tpgmm::Trajectory>& t) {
+        nlohmann::json root = nlohmann::json::parse(tpgmm::trajectories_to_json(n, t));
+        for (std::size_t k = 0; k < entries.size(); ++k) {
+          root["trajectories"][k]["lqt"] = std::move(entries[k]);
+        }
+        tpgmm::write_file_atomic(a.out, root.dump(1) + "\n");
+      });
   return 0;
 }
 
 int run_reproduce(const ReproArgs& a) {
   const std::string text = tpgmm::read_text_file(a.skill);
+  const bool lqt = a.controller == "lqt";
+  if (!lqt && a.lqt_options_given) {
+    throw tpgmm::InvalidInput("--order, --r, --target and --x0 need --controller lqt");
+  }
   if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian) {
+    if (lqt) {
+      throw tpgmm::InvalidInput(a.skill +
+                                ": --controller lqt needs a euclidean skill (this one is "
+                                "riemannian)");
+    }
     // The mean on the manifold (unit quaternions), sigma in its tangent space.
     const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
     return reproduce_all(
@@ -61,6 +110,7 @@ int run_reproduce(const ReproArgs& a) {
         });
   }
   const auto skill = tpgmm::parse_skill(text, a.skill);
+  if (lqt) return run_reproduce_lqt(a, skill);
   return reproduce_all(a, skill.model, "reproduce",
                        [&](const tpgmm::Situation& d, const tpgmm::ReproduceOptions& o) {
                          return tpgmm::reproduce(skill.model, d.frames, d.t, o);
@@ -85,9 +135,21 @@ Command add_reproduce_command(CLI::App& app) {
                    "moving-average window on the mean (1 = none; the paper uses 2)")
       ->capture_default_str()
       ->check(positive_integer());
+  repro
+      ->add_option("--controller", a->controller,
+                   "none: the GMR only; lqt: also the linear quadratic tracking controller over it "
+                   "(states, controls, gains, feed-forward in each entry's \"lqt\")")
+      ->capture_default_str()
+      ->check(one_of({"none", "lqt"}));
+  add_lqt_options(repro, a->lqt);
   repro->add_option("-o,--output", a->out, "trajectories file to write (tpgmm.trajectories JSON)")
       ->required();
-  return {repro, [a] { return run_reproduce(*a); }};
+  return {repro, [a, repro] {
+            a->lqt_options_given = repro->count("--order") + repro->count("--r") +
+                                       repro->count("--target") + repro->count("--x0") >
+                                   0;
+            return run_reproduce(*a);
+          }};
 }
 
 }  // namespace tpgmm::cli

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
       "  tpgmm add skill.json new.json --method addition -o skill.json   add demonstrations\n"
       "  tpgmm evaluate skill.json demos.json          eq. 17 error per demonstration\n"
       "  tpgmm reproduce skill.json demos.json -o t.json   trajectories for each demo's frames\n"
+      "  tpgmm reproduce skill.json demos.json --controller lqt -o t.json   ... and a controller\n"
+      "  tpgmm simulate skill.json demos.json --push 1:0.1,0 -o t.json   closed loop, a push\n"
       "  tpgmm info skill.json                         what a skill holds\n"
       "  tpgmm generate sweeping -o demos.json         the paper's tasks as demonstrations\n"
       "  tpgmm experiment sweeping --out out/sweeping  the paper's experiments: tables, figures\n"
@@ -26,11 +28,11 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "tpgmm 0.1.0");
 
   using namespace tpgmm::cli;
-  const std::vector<Command> commands = {add_fit_command(app),        add_add_command(app),
-                                         add_reproduce_command(app),  add_evaluate_command(app),
-                                         add_info_command(app),       add_generate_command(app),
-                                         add_experiment_command(app), add_plot_command(app),
-                                         add_import_command(app),     add_studio_command(app)};
+  const std::vector<Command> commands = {
+      add_fit_command(app),        add_add_command(app),     add_reproduce_command(app),
+      add_evaluate_command(app),   add_info_command(app),    add_generate_command(app),
+      add_experiment_command(app), add_plot_command(app),    add_import_command(app),
+      add_studio_command(app),     add_simulate_command(app)};
 
   try {
     app.parse(argc, argv);

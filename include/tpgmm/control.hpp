@@ -1,0 +1,150 @@
+#pragma once
+// Linear quadratic tracking (LQT) over a chain of integrators: the learned skill as a controller
+// (minimal intervention: stiff where Sigmahat is small, compliant where it is large).
+// docs/ALGORITHMS.md "Linear quadratic tracking"; the problem is fixed in DESIGN.md:
+//   state x_k = [y; y'; y''][:n] in R^(nD), x_{k+1} = A x_k + B u_k,
+//   A = kron(A1, I_D), A1[i][j] = dt^(j-i)/(j-i)! (j >= i), B = kron(B1, I_D),
+//   B1[n-1-i] = dt^(i+1)/(i+1)!,
+//   minimise sum_{k=1..T} (x_k - m_k)^T Q_k (x_k - m_k) + sum_{k=1..T-1} r u_k^T u_k.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "tpgmm/frame.hpp"
+#include "tpgmm/model.hpp"
+#include "tpgmm/reproduce.hpp"
+
+namespace tpgmm {
+
+/// The discrete integrator chain of order n (1..3) in D dimensions with time step dt.
+struct IntegratorChain {
+  int order = 0;
+  Eigen::Index dim = 0;  ///< D
+  double dt = 0.0;
+  Eigen::MatrixXd A;  ///< nD × nD
+  Eigen::MatrixXd B;  ///< nD × D
+  Eigen::Index state_dim() const { return order * dim; }
+};
+
+/// A and B as above. InvalidInput for an order outside 1..3, D < 1, dt not finite and positive.
+IntegratorChain integrator_chain(Eigen::Index dim, int order, double dt);
+
+/// The time step of a uniform grid t (T >= 2 samples, spacing equal within 1e-6 relative).
+/// InvalidInput otherwise; `where` prefixes the message.
+double uniform_time_step(const Eigen::Ref<const Eigen::VectorXd>& t, const std::string& where);
+
+/// Tracking targets over the whole state: T means m_k (nD) and T symmetric positive
+/// semi-definite weights Q_k (nD × nD).
+struct LqtTargets {
+  Eigen::MatrixXd m;  ///< T × nD, row k = m_k
+  Covariances Q;      ///< T matrices nD × nD
+  /// The default start [yhat_1; 0] of the builders below (empty for hand-made targets).
+  Eigen::VectorXd start;
+};
+
+/// A solution: states, controls, and the time-varying feedback law u_k = -K_k x_k + f_k.
+struct LqtSolution {
+  Eigen::MatrixXd x;  ///< T × nD
+  Eigen::MatrixXd u;  ///< (T-1) × D
+  Eigen::MatrixXd K;  ///< D × ((T-1) nD): K_k = K.middleCols(k nD, nD)
+  Eigen::MatrixXd f;  ///< (T-1) × D, row k = f_k
+  auto gain(Eigen::Index k) const { return K.middleCols(k * x.cols(), x.cols()); }
+};
+
+/// Solves the tracking problem from x1 (nD) by the backward Riccati recursion, O(T):
+///   P_T = Q_T, p_T = Q_T m_T;
+///   K_k = (rI + B^T P_{k+1} B)^-1 B^T P_{k+1} A,  f_k = (rI + B^T P_{k+1} B)^-1 B^T p_{k+1},
+///   P_k = Q_k + A^T P_{k+1} (A - B K_k),       p_k = Q_k m_k + (A - B K_k)^T p_{k+1};
+/// then the forward pass u_k = -K_k x_k + f_k, x_{k+1} = A x_k + B u_k.
+/// InvalidInput for r <= 0 or not finite, targets of the wrong shape or not finite, x1 of the
+/// wrong size or not finite.
+LqtSolution lqt(const IntegratorChain& chain, const LqtTargets& targets, double r,
+                const Eigen::Ref<const Eigen::VectorXd>& x1);
+
+/// The same optimum by the batch least squares over the stacked controls U ((T-1) D):
+///   X = Sx x1 + Su U,  U = (Su^T Q Su + r I)^-1 Su^T Q (M - Sx x1),
+/// O(T^3); the independent check of lqt(). Fills x and u only (K and f are left empty). If
+/// x_covariance is not null it receives Su (Su^T Q Su + r I)^-1 Su^T ((T nD)²), the covariance of
+/// the stacked states the batch form gives for stochastic sampling (as pbdlib's demo_MPC
+/// family; scaled by the control noise).
+LqtSolution lqt_batch(const IntegratorChain& chain, const LqtTargets& targets, double r,
+                      const Eigen::Ref<const Eigen::VectorXd>& x1,
+                      Eigen::MatrixXd* x_covariance = nullptr);
+
+/// Product of P Gaussians N(mu_j, sigma_j) given in local frames j over a state of size n, with
+/// frames acting on the state as x = A_j x_local + b_j (A_j n × n invertible):
+///   Q = sum_j A_j^-T sigma_j^-1 A_j^-1,  m = Q^-1 sum_j A_j^-T sigma_j^-1 A_j^-1 (A_j mu_j + b_j).
+/// The precision of the projected Gaussian N(A mu + b, A sigma A^T) is A^-T sigma^-1 A^-1 for
+/// any invertible A; A sigma^-1 A^T equals it only when A is orthonormal.
+void frame_product(const std::vector<Eigen::VectorXd>& mu,
+                   const std::vector<Eigen::MatrixXd>& sigma, const std::vector<Frame>& frames,
+                   Eigen::VectorXd& m, Eigen::MatrixXd& Q);
+
+enum class LqtTarget {
+  Gmr,         ///< m_k = [yhat_k; 0], Q_k = blockdiag(Sigmahat_k^-1, 0): track the reproduction
+  Components,  ///< the product Gaussian q_k = argmax_i h_i(t_k) (eq. 2): y-marginal, zero on y',
+               ///< y''
+};
+/// "gmr" / "components"; InvalidInput otherwise.
+LqtTarget parse_lqt_target(const std::string& name);
+const char* to_string(LqtTarget target);
+
+struct LqtOptions {
+  int order = 2;
+  double r = 1e-3;
+  LqtTarget target = LqtTarget::Gmr;
+  int smooth = 1;  ///< the reproduction's moving-average window (ReproduceOptions::smooth)
+  void validate() const;
+};
+
+/// `gmr` targets from a reproduction (mean and sigma, as reproduce() gives them) for order n.
+/// NumericalError if a Sigmahat_k is not positive definite.
+LqtTargets gmr_targets(const Trajectory& reproduction, int order);
+
+/// The targets the options ask for, for `frames` (P tracks, constant or T samples) at times t.
+/// `reproduction`, if not null, receives the GMR (with covariance) the targets and start come from.
+LqtTargets lqt_targets(const Model& model, const TaskParameters& frames,
+                       const Eigen::Ref<const Eigen::VectorXd>& t, const LqtOptions& options,
+                       Trajectory* reproduction = nullptr);
+
+/// lqt_targets, then lqt() from x1 (nD; empty = the default start [yhat_1; 0]).
+LqtSolution lqt(const Model& model, const TaskParameters& frames,
+                const Eigen::Ref<const Eigen::VectorXd>& t, const LqtOptions& options,
+                const Eigen::VectorXd& x1 = {}, Trajectory* reproduction = nullptr);
+
+/// Online execution on the time grid t: u = step(t, x, frames) at each control tick.
+/// The gains are the finite-horizon ones of lqt() for the frames last seen (the feedback law is
+/// optimal from any state, so a push is answered without replanning). When the frames differ
+/// from the last call's, the targets and the backward recursion are recomputed for the new
+/// (constant) frames over the whole grid; with unchanged frames a tick is one D × nD product and
+/// allocates nothing.
+class Controller {
+ public:
+  Controller(Model model, Eigen::VectorXd t, LqtOptions options = {});
+  /// The control for time t (the grid sample k with t_k <= t < t_{k+1}; t before t_1 is sample
+  /// 1) in state x (nD) under `frames` (P constant frames). Zero after the last control sample.
+  /// InvalidInput for x of the wrong size or not finite, t not finite, bad frames.
+  const Eigen::VectorXd& step(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
+                              const std::vector<Frame>& frames);
+  /// The plan of the current frames (x, u from its default start).
+  const LqtSolution& plan() const { return plan_; }
+  const LqtTargets& targets() const { return targets_; }
+  const IntegratorChain& chain() const { return chain_; }
+  /// How many times the frames changed (replans, the first included).
+  std::size_t replans() const { return replans_; }
+
+ private:
+  void replan(const std::vector<Frame>& frames);
+  Model model_;
+  Eigen::VectorXd t_;
+  LqtOptions options_;
+  IntegratorChain chain_;
+  std::vector<Frame> frames_;
+  LqtTargets targets_;
+  LqtSolution plan_;
+  Eigen::VectorXd u_;
+  std::size_t replans_ = 0;
+};
+
+}  // namespace tpgmm

@@ -1,0 +1,157 @@
+// Target builders of the linear quadratic tracking: `gmr` (the reproduction's mean and precision)
+// and `components` (the product Gaussians, eq. 2, along q_k = argmax_i h_i(t_k)).
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+#include "tpgmm/control.hpp"
+#include "tpgmm/error.hpp"
+
+namespace tpgmm {
+
+LqtTarget parse_lqt_target(const std::string& name) {
+  if (name == "gmr") return LqtTarget::Gmr;
+  if (name == "components") return LqtTarget::Components;
+  throw InvalidInput("lqt: target must be 'gmr' or 'components' (got '" + name + "')");
+}
+
+const char* to_string(LqtTarget target) { return target == LqtTarget::Gmr ? "gmr" : "components"; }
+
+void LqtOptions::validate() const {
+  if (order < 1 || order > 3) {
+    throw InvalidInput("lqt: order must be 1, 2 or 3 (got " + std::to_string(order) + ")");
+  }
+  if (!std::isfinite(r) || !(r > 0.0)) {
+    throw InvalidInput("lqt: control cost r must be finite and positive (got " + number_text(r) +
+                       ")");
+  }
+  ReproduceOptions o;
+  o.smooth = smooth;
+  o.validate();
+}
+
+namespace {
+
+// Position block: mean y with precision inverse(sigma); zero on the derivatives.
+void position_target(const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::MatrixXd& sigma,
+                     Eigen::Index k, LqtTargets& out, Eigen::LLT<Eigen::MatrixXd>& llt) {
+  const Eigen::Index D = y.size();
+  out.m.row(k).setZero();
+  out.m.row(k).head(D) = y.transpose();
+  auto Qk = out.Q[static_cast<std::size_t>(k)];
+  Qk.setZero();
+  llt.compute(sigma);
+  if (llt.info() != Eigen::Success) {
+    throw NumericalError("lqt: the covariance at sample " + std::to_string(k + 1) +
+                         " is not positive definite");
+  }
+  Qk.topLeftCorner(D, D) = llt.solve(Eigen::MatrixXd::Identity(D, D));
+  Qk.topLeftCorner(D, D) = 0.5 * (Qk.topLeftCorner(D, D) + Qk.topLeftCorner(D, D).transpose());
+}
+
+void allocate(LqtTargets& out, Eigen::Index T, Eigen::Index N) {
+  out.m.resize(T, N);
+  out.Q.resize(static_cast<std::size_t>(T), N);
+}
+
+void set_start(const Trajectory& rep, int order, LqtTargets& out) {
+  const Eigen::Index D = rep.mean.cols();
+  out.start = Eigen::VectorXd::Zero(order * D);
+  out.start.head(D) = rep.mean.row(0).transpose();
+}
+
+}  // namespace
+
+LqtTargets gmr_targets(const Trajectory& reproduction, int order) {
+  if (order < 1 || order > 3) {
+    throw InvalidInput("lqt: order must be 1, 2 or 3 (got " + std::to_string(order) + ")");
+  }
+  const Eigen::Index T = reproduction.mean.rows(), D = reproduction.mean.cols();
+  if (T < 1 || static_cast<Eigen::Index>(reproduction.sigma.size()) != T ||
+      reproduction.sigma.dim() != D) {
+    throw InvalidInput("lqt: the reproduction needs a mean and a covariance at every sample");
+  }
+  LqtTargets out;
+  allocate(out, T, order * D);
+  Eigen::LLT<Eigen::MatrixXd> llt(D);
+  for (Eigen::Index k = 0; k < T; ++k) {
+    position_target(reproduction.mean.row(k).transpose(),
+                    Eigen::MatrixXd(reproduction.sigma[static_cast<std::size_t>(k)]), k, out, llt);
+  }
+  set_start(reproduction, order, out);
+  return out;
+}
+
+namespace {
+
+// q_k = argmax_i log(pi_i N(t | mu_i,t, sigma_i,tt)) of the product Gaussians (the GMR's time
+// weights h_i(t) before normalisation); the first on ties.
+Eigen::Index most_likely(const Eigen::VectorXd& priors, const std::vector<Gaussian>& g, double t) {
+  Eigen::Index best = 0;
+  double best_score = -INFINITY;
+  for (Eigen::Index i = 0; i < priors.size(); ++i) {
+    const Gaussian& c = g[static_cast<std::size_t>(i)];
+    const double var = c.sigma(0, 0), d = t - c.mu[0];
+    const double score = std::log(priors[i]) - 0.5 * std::log(var) - 0.5 * d * d / var;
+    if (score > best_score) {
+      best_score = score;
+      best = i;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+LqtTargets lqt_targets(const Model& model, const TaskParameters& frames,
+                       const Eigen::Ref<const Eigen::VectorXd>& t, const LqtOptions& options,
+                       Trajectory* reproduction) {
+  options.validate();
+  ReproduceOptions ro;
+  ro.smooth = options.smooth;
+  ro.covariance = true;
+  Trajectory rep = reproduce(model, frames, t, ro);  // validates the frames and times
+  LqtTargets out;
+  if (options.target == LqtTarget::Gmr) {
+    out = gmr_targets(rep, options.order);
+  } else {
+    const Eigen::Index T = t.size(), D = model.dim();
+    allocate(out, T, options.order * D);
+    bool constant = true;
+    for (const auto& f : frames) constant = constant && f.is_constant();
+    std::vector<Frame> at(frames.size());
+    std::vector<Gaussian> products;
+    Eigen::LLT<Eigen::MatrixXd> llt(D);
+    for (Eigen::Index k = 0; k < T; ++k) {
+      if (k == 0 || !constant) {
+        for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(k);
+        products = product_of_gaussians(model, at);
+      }
+      const Gaussian& g =
+          products[static_cast<std::size_t>(most_likely(model.priors(), products, t[k]))];
+      // The product Gaussian's marginal on y (time dropped).
+      position_target(g.mu.tail(D), Eigen::MatrixXd(g.sigma.bottomRightCorner(D, D)), k, out, llt);
+    }
+    set_start(rep, options.order, out);
+  }
+  if (reproduction != nullptr) *reproduction = std::move(rep);
+  return out;
+}
+
+LqtSolution lqt(const Model& model, const TaskParameters& frames,
+                const Eigen::Ref<const Eigen::VectorXd>& t, const LqtOptions& options,
+                const Eigen::VectorXd& x1, Trajectory* reproduction) {
+  options.validate();
+  const double dt = uniform_time_step(t, "lqt");
+  const IntegratorChain chain = integrator_chain(model.dim(), options.order, dt);
+  if (x1.size() != 0 && x1.size() != chain.state_dim()) {
+    throw InvalidInput("lqt: start state has " + std::to_string(x1.size()) + " values, expected " +
+                       std::to_string(chain.state_dim()) + " (order " +
+                       std::to_string(options.order) + " x dim " + std::to_string(model.dim()) +
+                       ")");
+  }
+  const LqtTargets targets = lqt_targets(model, frames, t, options, reproduction);
+  return lqt(chain, targets, options.r, x1.size() == 0 ? targets.start : x1);
+}
+
+}  // namespace tpgmm
