@@ -120,6 +120,7 @@ set(TPGMM_CLI_SOURCES
   apps/cmd_plot.cpp
   apps/cmd_import.cpp
   apps/cmd_studio.cpp
+  apps/studio_access.cpp
   apps/studio_api.cpp)
 list(TRANSFORM TPGMM_CLI_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_executable(tpgmm_cli ${TPGMM_CLI_SOURCES})

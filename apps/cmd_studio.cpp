@@ -2,22 +2,29 @@
 // the source tree or the install prefix) and the JSON API of apps/studio_api.cpp, served by
 // cpp-httplib; plus, with --dir, files in one directory. Stops cleanly on SIGINT and SIGTERM.
 
+#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
+#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/socket.h>
 
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <thread>
+#include <vector>
 
 #include "cli.hpp"
+#include "studio_access.hpp"
 #include "studio_api.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
@@ -34,17 +41,56 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 struct StudioArgs {
-  std::string host = "127.0.0.1", dir;
+  std::string host = "127.0.0.1", dir, token;
+  std::vector<std::string> allow_hosts;
   int port = 8080;
 };
+
+// Worker threads answering connections. Bounded, and more than the cores: a connection holds its
+// worker while its request arrives, so a few slow clients (a byte a second keeps every read
+// within the read timeout) must not take every worker; see docs/RELIABILITY.md, "Under load".
+constexpr std::size_t worker_threads = 32;
 
 void send(httplib::Response& res, const studio::Answer& a) {
   res.status = a.status;
   res.set_content(a.body, "application/json");
 }
 
-bool is_loopback(const std::string& host) {
-  return host == "127.0.0.1" || host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+// The socket of the connection a request arrived on, found by its peer's address and port (httplib
+// 0.11 does not hand it to handlers), or -1. Used only to notice that the client went away.
+int connection_socket(const std::string& peer_addr, int peer_port) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc/self/fd", ec)) {
+    int fd = -1;
+    try {
+      fd = std::stoi(e.path().filename().string());
+    } catch (const std::exception&) {
+      continue;
+    }
+    sockaddr_storage addr{};
+    socklen_t len = sizeof addr;
+    if (getpeername(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) continue;
+    char text[INET6_ADDRSTRLEN] = {};
+    int port = -1;
+    if (addr.ss_family == AF_INET) {
+      const auto* a4 = reinterpret_cast<const sockaddr_in*>(&addr);
+      inet_ntop(AF_INET, &a4->sin_addr, text, sizeof text);
+      port = ntohs(a4->sin_port);
+    } else if (addr.ss_family == AF_INET6) {
+      const auto* a6 = reinterpret_cast<const sockaddr_in6*>(&addr);
+      inet_ntop(AF_INET6, &a6->sin6_addr, text, sizeof text);
+      port = ntohs(a6->sin6_port);
+    }
+    if (port == peer_port && peer_addr == text) return fd;
+  }
+  return -1;
+}
+
+// True once the peer has closed its side (or the connection broke): nothing will read the answer.
+bool peer_gone(int fd) {
+  if (fd < 0) return false;
+  pollfd p{fd, POLLRDHUP, 0};
+  return poll(&p, 1, 0) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0;
 }
 
 // Plain names only: no separators, no "..", no hidden files; served only when the path is a
@@ -173,24 +219,52 @@ int run_studio(const StudioArgs& a) {
     if (!fs::is_directory(a.dir, ec)) throw InvalidInput("--dir " + a.dir + " is not a directory");
     dir = fs::canonical(a.dir);
   }
-  if (!is_loopback(a.host)) {
-    std::cerr << "tpgmm studio: warning: listening on " << a.host
-              << ", not loopback: the studio has no authentication; anyone who can reach this "
-                 "address can use it"
-              << (dir.empty() ? "" : " and write files in --dir") << "\n";
+  // The token: --token, else $TPGMM_STUDIO_TOKEN, else off loopback a random one; loopback
+  // without either needs none (its Host and Origin checks are what keep other pages out).
+  std::string token = a.token;
+  if (token.empty()) {
+    const char* env = std::getenv("TPGMM_STUDIO_TOKEN");
+    if (env != nullptr) token = env;
   }
+  if (token.empty() && !studio::Access::is_loopback(a.host)) token = studio::Access::random_token();
+  // Checked now, before the port is bound (the port itself is known only after binding).
+  (void)studio::Access(a.host, 1, a.allow_hosts, token);
+  std::unique_ptr<studio::Access> access;
 
   studio::Limits limits;
   studio::Api api(limits, !dir.empty());
   httplib::Server server;
+  server.new_task_queue = [] { return new httplib::ThreadPool(worker_threads); };
   server.set_payload_max_length(limits.body_bytes);
+  // Every request passes Host, token, Origin and content-type checks before any route (and before
+  // its body is read); a refusal closes the connection so that an unread body is not taken for
+  // the next request.
+  server.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
+    const std::string query_token = req.has_param("token") ? req.get_param_value("token") : "";
+    const auto refusal = access->check(
+        req.method, req.path,
+        [&req](const std::string& name) { return req.get_header_value(name); }, query_token);
+    if (refusal) {
+      send(res, studio::error_answer(refusal->status, refusal->message));
+      // (httplib adds the header itself when the request asked to close)
+      if (req.get_header_value("Connection") != "close") res.set_header("Connection", "close");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (access->needs_token() && query_token == access->token()) {
+      res.set_header("Set-Cookie", access->set_cookie());
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
   // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, with which a second studio on a
   // busy port would bind too and share its connections instead of failing.
   // TCP_NODELAY (accepted sockets inherit it): httplib writes an answer's headers and body
   // separately, and on a kept-alive connection Nagle + the browser's delayed ACK held every answer
   // ~40 ms (a live drag at 20 frames a second). A 1 s keep-alive: an idle browser connection
   // held a SIGTERM stop for httplib's default 5 s.
-  server.set_socket_options([](socket_t sock) {
+  // The listening socket is the last one httplib creates (it tries each address in turn).
+  std::atomic<socket_t> listening{INVALID_SOCKET};
+  server.set_socket_options([&listening](socket_t sock) {
+    listening = sock;
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
     setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
@@ -248,7 +322,10 @@ int run_studio(const StudioArgs& a) {
       send(res, studio::error_answer(404, "GET /api/info (not POST)"));
       return;
     }
-    send(res, api.handle(route, req.body));
+    // An addition whose client has gone (closed the page, or the connection) is cancelled at
+    // its next progress call instead of running to the end for nobody.
+    const int fd = route == "add" ? connection_socket(req.remote_addr, req.remote_port) : -1;
+    send(res, api.handle(route, req.body, [fd] { return peer_gone(fd); }));
   });
   server.Get(R"(/([^/]+))", [&](const httplib::Request& req, httplib::Response& res) {
     serve_static(root, req.matches[1], res);
@@ -277,9 +354,20 @@ int run_studio(const StudioArgs& a) {
     throw std::runtime_error("cannot listen on " + a.host + ":" + std::to_string(a.port) + ": " +
                              why + (a.port != 0 ? " (--port 0 picks a free port)" : ""));
   }
+  // httplib listens with a backlog of 5: under a burst of connections (50 clients) the kernel's
+  // accept queue overflowed and dropped or reset connections while every worker was busy
+  // (measured: 4 resets in 3649 requests, ListenOverflows 270). listen() again on the bound socket
+  // only raises its backlog.
+  if (listening != INVALID_SOCKET) ::listen(listening, SOMAXCONN);
+  access = std::make_unique<studio::Access>(a.host, port, a.allow_hosts, token);
   const bool v6 = a.host.find(':') != std::string::npos;
   std::cout << "tpgmm studio: http://" << (v6 ? "[" + a.host + "]" : a.host) << ":" << port << "/"
-            << std::endl;
+            << (token.empty() ? "" : "?token=" + token) << std::endl;
+  if (!studio::Access::is_loopback(a.host) && a.token.empty() &&
+      std::getenv("TPGMM_STUDIO_TOKEN") == nullptr) {
+    std::cerr << "tpgmm studio: listening on " << a.host
+              << ", not loopback: every request needs the token in the URL above" << std::endl;
+  }
   std::cerr << "tpgmm studio: serving " << root.string()
             << (dir.empty() ? "" : "; files in " + dir.string()) << "; Ctrl-C stops" << std::endl;
 
@@ -314,9 +402,15 @@ Command add_studio_command(CLI::App& app) {
       "parameters, add demonstrations by each technique (docs/STUDIO.md)");
   studio
       ->add_option("--host", a->host,
-                   "address to listen on (not loopback: anyone who reaches it can use the "
-                   "studio, which has no authentication)")
+                   "address to listen on; off loopback every request needs a token (printed "
+                   "in the first line's URL)")
       ->capture_default_str();
+  studio->add_option("--allow-host", a->allow_hosts,
+                     "also answer requests whose Host is NAME (at any port; '.example.org' "
+                     "allows its subdomains), e.g. behind a proxy; repeatable");
+  studio->add_option("--token", a->token,
+                     "require this token (16-256 of A-Z a-z 0-9 - _) in every request; default: "
+                     "$TPGMM_STUDIO_TOKEN, else off loopback a random one, on loopback none");
   studio->add_option("--port", a->port, "port to listen on; 0 picks a free one (printed)")
       ->capture_default_str()
       ->check(integer_in(0, 65535));

@@ -315,14 +315,15 @@ bool Jobs::cancel(const std::string& job) {
   return true;
 }
 
-Answer Api::handle(const std::string& route, const std::string& body) {
+Answer Api::handle(const std::string& route, const std::string& body,
+                   const std::function<bool()>& client_gone) {
   try {
     if (route == "info") return info();
     if (route == "demonstration") return demonstration(body);
     if (route == "fit") return fit(body);
     if (route == "reproduce") return reproduce(body);
     if (route == "evaluate") return evaluate(body);
-    if (route == "add") return add(body);
+    if (route == "add") return add(body, client_gone);
     if (route == "batch") return batch(body);
     if (route == "cancel") return cancel(body);
     return error_answer(404, "no API route /api/" + route);
@@ -498,7 +499,7 @@ Answer Api::evaluate(const std::string& text) const {
   return {200, json{{"errors", list}, {"mean", sum / static_cast<double>(errors.size())}}.dump()};
 }
 
-Answer Api::add(const std::string& text) {
+Answer Api::add(const std::string& text, const std::function<bool()>& client_gone) {
   const json body = parse_body(text);
   const Skill skill = skill_field(body);
   const auto demos = demos_field(body);
@@ -518,8 +519,8 @@ Answer Api::add(const std::string& text) {
   const auto cancelled = jobs_.start(job);
   // Long optimisations call the hook; a cancelled job throws from inside the optimiser, which
   // abandons the addition (the skill the page holds is unchanged).
-  settings.progress = [cancelled](int, double, double) {
-    if (cancelled->load()) throw Cancelled();
+  settings.progress = [cancelled, client_gone](int, double, double) {
+    if (cancelled->load() || (client_gone && client_gone())) throw Cancelled();
   };
   AddResult r;
   try {

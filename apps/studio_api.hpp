@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -49,8 +50,10 @@ class Api {
 
   /// Routes of docs/STUDIO.md without the files ones: "info", "demonstration", "fit",
   /// "reproduce", "evaluate", "add", "batch", "cancel". Unknown names: 404. Never throws: bad
-  /// input is 400 with the library's message, anything else 500.
-  Answer handle(const std::string& route, const std::string& body);
+  /// input is 400 with the library's message, anything else 500. `client_gone`, when given, is
+  /// asked at an addition's progress calls: true cancels it (409), as POST /api/cancel does.
+  Answer handle(const std::string& route, const std::string& body,
+                const std::function<bool()>& client_gone = {});
 
  private:
   Answer info() const;
@@ -58,7 +61,7 @@ class Api {
   Answer fit(const std::string& body) const;
   Answer reproduce(const std::string& body) const;
   Answer evaluate(const std::string& body) const;
-  Answer add(const std::string& body);
+  Answer add(const std::string& body, const std::function<bool()>& client_gone);
   Answer batch(const std::string& body) const;
   Answer cancel(const std::string& body);
 

@@ -4,18 +4,22 @@
 #   1. release  build/       Release, everything (library, tool, tests, Python, benchmarks), ctest
 #   2. asan     build-asan/  AddressSanitizer + UndefinedBehaviorSanitizer (fatal), RelWithDebInfo,
 #                            no Python module or benchmarks; every GoogleTest suite, ctest
-#   3. tsan     build-tsan/  ThreadSanitizer, test_threads only (concurrent reproduction)
+#   3. tsan     build-tsan/  ThreadSanitizer: test_threads (concurrent reproduction) and the studio's
+#                            server (tests/studio: concurrent requests, cancel, signals)
+#   4. fuzz     build-fuzz/  every libFuzzer target (clang, ASan + UBSan) built, each run 30 s
+#                            (scripts/fuzz_smoke.sh)
 # Stages 2 and 3 are compiled with clang++ (it builds the sanitized tree about twice as fast as
-# g++ and its UBSan checks more, e.g. float-to-int overflow); SAN_CXX=g++ uses GCC instead.
+# g++ and its UBSan checks more, e.g. float-to-int overflow); SAN_CXX=g++ uses GCC instead. Stage
+# 4 always uses clang++ (libFuzzer).
 # Usage: bash scripts/test.sh
 # Environment: BUILD (stage 1's directory, default build), JOBS (default: the number of cores),
-#              STAGES (default "release asan tsan"), SAN_CXX (default clang++).
+#              STAGES (default "release asan tsan fuzz"), SAN_CXX (default clang++).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 BUILD=${BUILD:-build}
 JOBS=${JOBS:-$(nproc)}
-STAGES=${STAGES:-release asan tsan}
+STAGES=${STAGES:-release asan tsan fuzz}
 SAN_CXX=${SAN_CXX:-clang++}
 if ! command -v "$SAN_CXX" > /dev/null; then
   echo "test.sh: $SAN_CXX not found; the sanitizer stages use g++"
@@ -53,8 +57,21 @@ stage_tsan() {
   cmake -S . -B build-tsan -G Ninja -DCMAKE_CXX_COMPILER="$SAN_CXX" -DTPGMM_SANITIZE=thread \
     -DTPGMM_BUILD_PYTHON=OFF -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DTPGMM_REQUIRE_BROWSER_TESTS=ON
-  cmake --build build-tsan -j "$JOBS" --target test_threads
+  cmake --build build-tsan -j "$JOBS" --target test_threads tpgmm_cli
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 build-tsan/tests/test_threads
+  # The studio's server under ThreadSanitizer: its whole API test (100 concurrent reproductions,
+  # a cancel during an addition, a client gone mid-addition, SIGTERM during requests) and its
+  # access checks, against the TSan build of the tool. A report stops the server (exit 66), which
+  # the tests see as a failed answer or a non-zero exit at SIGTERM.
+  TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:exitcode=66 TPGMM_CLI=build-tsan/tpgmm \
+    /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/studio/test_studio_api.py \
+    tests/studio/test_studio_access.py
+}
+
+stage_fuzz() {
+  # Every libFuzzer target (clang, ASan + UBSan, build-fuzz/) built and run 30 s from its seeds:
+  # the targets keep compiling and their seeds stay clean (the long runs: docs/RELIABILITY.md).
+  BUILD=build-fuzz JOBS="$JOBS" bash scripts/fuzz_smoke.sh 30
 }
 
 for s in $STAGES; do run_stage "$s"; done

@@ -76,6 +76,20 @@ if(_studio_pytest)
                    ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_api.py)
   set_tests_properties(studio_api PROPERTIES TIMEOUT 600
                        ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
+  # Who may talk to the studio: Host, Origin/Referer, content type, token (docs/STUDIO.md).
+  add_test(NAME studio_access
+           COMMAND ${TPGMM_PYTHON3} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_access.py)
+  set_tests_properties(studio_access PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
+  # The studio under load (docs/RELIABILITY.md): a Release server only, since a sanitizer build
+  # would measure the sanitizer; its checks are answers and bounds, not speed.
+  if(NOT TPGMM_SANITIZE)
+    add_test(NAME studio_load
+             COMMAND ${TPGMM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/studio/load_test.py
+                     --tool $<TARGET_FILE:tpgmm_cli> --json ${CMAKE_BINARY_DIR}/studio-load.json)
+    set_tests_properties(studio_load PROPERTIES TIMEOUT 900)
+  endif()
 elseif(TPGMM_REQUIRE_BROWSER_TESTS)
   message(FATAL_ERROR "the studio's API tests (studio_api) need /usr/bin/python3 with pytest "
           "(found: '${TPGMM_PYTHON3}'): run scripts/setup.sh")

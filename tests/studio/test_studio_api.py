@@ -18,6 +18,7 @@ import http.client
 import json
 import math
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -83,7 +84,8 @@ def raw_get(server, target: str) -> int:
     """GET with the target sent byte for byte (no client-side normalisation of '..')."""
     host, port = server
     with socket.create_connection((host, port), timeout=10) as s:
-        s.sendall(f"GET {target} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n".encode())
+        s.sendall(f"GET {target} HTTP/1.1\r\nHost: {host}:{port}\r\nConnection: close\r\n\r\n"
+                  .encode())
         head = s.recv(4096).decode(errors="replace")
     return int(head.split()[1])
 
@@ -465,6 +467,87 @@ def test_a_long_addition_is_cancelled(server, learned, drawn):
     assert post(server, "cancel", {"job": "long-one"})[1]["cancelled"] is False
 
 
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+
+
+def test_an_addition_whose_client_went_away_stops(learned, drawn):
+    # The same minute-long Nelder-Mead addition as above, sent by a client that closes its
+    # connection at once. Nothing will read the answer, so the studio must stop computing it:
+    # measured as its own CPU time, which grows at about one second a second while the addition
+    # runs (one thread) and must fall to (nearly) nothing. Bounds: the progress hook is called
+    # about twice a second, so 30 s is ample even under a sanitizer; "stopped" is under 0.25 s of
+    # CPU in a 1 s window (an idle studio uses ~0).
+    proc, url = start_studio()
+    u = urlparse(url)
+    body = json.dumps({"skill": learned["skill"], "method": "addition",
+                       "demonstrations": demos_file([drawn[5]["demonstration"]]),
+                       "options": {"optimizer": "neldermead", "max_evaluations": 1000000,
+                                   "ftol_rel": 0, "xtol_rel": 0}}).encode()
+    try:
+        with socket.create_connection((u.hostname, u.port), timeout=10) as s:
+            s.sendall(f"POST /api/add HTTP/1.1\r\nHost: {u.hostname}:{u.port}\r\n"
+                      f"Content-Type: application/json\r\nContent-Length: {len(body)}\r\n\r\n"
+                      .encode() + body)
+            # It is running: CPU time grows.
+            c0 = cpu_seconds(proc.pid)
+            deadline = time.monotonic() + 30
+            while cpu_seconds(proc.pid) - c0 < 0.5:
+                assert time.monotonic() < deadline, "the addition never started"
+                time.sleep(0.1)
+        # Connection closed by the client.
+        deadline = time.monotonic() + 30
+        while True:
+            c0, t0 = cpu_seconds(proc.pid), time.monotonic()
+            time.sleep(1.0)
+            rate = (cpu_seconds(proc.pid) - c0) / (time.monotonic() - t0)
+            if rate < 0.25:
+                break
+            assert time.monotonic() < deadline, f"still computing ({rate:.2f} CPU s/s) 30 s later"
+        # And the studio still answers.
+        status, info = request((u.hostname, u.port), "GET", "/api/info")
+        assert status == 200, info
+    finally:
+        assert stop(proc) == 0
+
+
+def test_a_signal_during_requests_stops_it_cleanly(learned, drawn):
+    # SIGTERM while 16 clients keep sending reproductions: exit 0; every request either got its
+    # full, correct answer or a closed connection (never a wrong or half answer).
+    proc, url = start_studio()
+    u = urlparse(url)
+    server = (u.hostname, u.port)
+    body = {"skill": learned["skill"], "markers": drawn[0]["markers"], "samples": 100}
+    want = post(server, "reproduce", body)[1]["mean"]
+    outcomes = {"ok": 0, "closed": 0}
+    lock = threading.Lock()
+    stop_at = time.monotonic() + 60
+
+    def client():
+        while time.monotonic() < stop_at:
+            try:
+                status, a = post(server, "reproduce", body)
+            except (ConnectionError, http.client.HTTPException, OSError):
+                with lock:
+                    outcomes["closed"] += 1
+                return
+            assert status == 200 and a["mean"] == want, (status, str(a)[:200])
+            with lock:
+                outcomes["ok"] += 1
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=16) as pool:
+        futures = [pool.submit(client) for _ in range(16)]
+        deadline = time.monotonic() + 30
+        while outcomes["ok"] < 32:
+            assert time.monotonic() < deadline, outcomes
+            time.sleep(0.02)
+        assert stop(proc) == 0, "SIGTERM during requests must stop the studio cleanly (exit 0)"
+        for f in futures:
+            f.result(timeout=60)
+    assert outcomes["closed"] == 16, outcomes  # every client saw the server go
+
+
 def test_a_signal_at_once_still_stops_it():
     # SIGTERM right after the first line, before the server may be listening: still exit 0.
     for _ in range(5):
@@ -487,9 +570,10 @@ def test_busy_port_and_non_loopback_host():
     proc = subprocess.Popen([TOOL, "studio", "--port", "0", "--host", "0.0.0.0"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        assert proc.stdout.readline().startswith("tpgmm studio: http://0.0.0.0:")
-        warning = proc.stderr.readline()
-        assert "warning" in warning and "no authentication" in warning, warning
+        assert re.fullmatch(r"tpgmm studio: http://0\.0\.0\.0:\d+/\?token=[0-9a-f]{32}\n",
+                            proc.stdout.readline())
+        note = proc.stderr.readline()
+        assert "not loopback" in note and "token" in note, note
     finally:
         assert stop(proc) == 0
     r = subprocess.run([TOOL, "studio", "--port", "70000"], capture_output=True, text=True)
