@@ -3,9 +3,10 @@
 % under GNU Octave and written to reference.json with every double in %.17g (round-trips exactly).
 %
 % Written for tpgmm; calls pbdlib-matlab's own init_tensorGMM_kbins and EM_tensorGMM, which are not
-% part of tpgmm. Run from pbdlib-matlab's demos/ folder (commit in README.md):
-%   octave --no-gui --eval "run('/path/to/data/pbdlib-tpmpc01/export.m')"
-% with OUT set to the output file (default: reference.json in the current folder).
+% part of tpgmm. Run from pbdlib-matlab's demos/ folder (commit in README.md) with source(), not
+% run() (run() changes to this script's folder, where data/DataWithDeriv01.mat is not):
+%   octave --no-gui --eval "OUT='reference.json'; source('/path/to/data/pbdlib-tpmpc01/export.m')"
+% OUT is the output file (default: reference.json in the current folder).
 %
 % Follows demo_TPMPC01 exactly for the reproductions in the demonstrations' own situations
 % (n = 1..nbSamples); its "new situations" part draws random frames and is left out. In addition
