@@ -30,3 +30,10 @@ else()
   message(STATUS "Armadillo not found: bench_vs_armadillo (tpgmm's EM against gmm_full) is not "
                  "built; install libarmadillo-dev (scripts/setup.sh) to build it")
 endif()
+
+# Linear quadratic tracking and the online controller (issue 20); bench/lqt_batch_octave.m times
+# pbdlib's batch form on the same problem size under Octave, for the side-by-side table.
+add_executable(bench_control bench_control.cpp)
+target_link_libraries(bench_control PRIVATE tpgmm benchmark::benchmark)
+target_compile_definitions(bench_control PRIVATE TPGMM_DATA="${PROJECT_SOURCE_DIR}/data")
+tpgmm_warnings(bench_control)

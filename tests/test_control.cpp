@@ -341,6 +341,14 @@ TEST(Lqt, BadInput) {
   expect_invalid([&] { ctl.step(0.01, Eigen::VectorXd::Zero(2), frames); },
                  "state has 2 values, expected 4");
   expect_invalid([&] { Controller(model, bent, o); }, "time grid is not uniform");
+  const Eigen::VectorXd x_ok = Eigen::VectorXd::Zero(4);
+  expect_invalid([&] { ctl.step(NAN, x_ok, frames); }, "controller: time is not finite");
+  expect_invalid([&] { ctl.step(0.01, x_ok, {frames[0]}); },
+                 "controller: frames: has 1 frames, expected 2");
+  // A rejected call leaves the controller as it was: the next good tick plans once.
+  EXPECT_EQ(ctl.replans(), 0u);
+  ctl.step(0.01, x_ok, frames);
+  EXPECT_EQ(ctl.replans(), 1u);
 }
 
 // Runs the controller in closed loop on its chain from x1, adding `push` to the position at
