@@ -224,10 +224,17 @@ Demonstration sweep_demo(TaskRandom& rng, const Eigen::Vector2d& S, const Eigen:
   p.W.resize(3, 2);
   p.W << S.transpose(), O.transpose(), D.transpose();
   p.M.resize(3, 2);
-  const double theta0 = rng.sign() * rng.uniform(0.15, 0.7);  // the first move leaves at an angle
+  // Every draw is a statement of its own: C++ leaves the order of a call's arguments and of an
+  // operator's operands unspecified, so two draws in one expression made GCC and clang generate
+  // different tasks. The order below is the one GCC 12 used (the demonstrations, the golden files
+  // and the experiments' numbers were all made with it): where two draws shared an expression,
+  // GCC drew the right one first.
+  const double sign0 = rng.sign();
+  const double theta0 = sign0 * rng.uniform(0.15, 0.7);  // the first move leaves at an angle
   p.M.row(0) = (rot2(u1, theta0) * L1 * rng.uniform(0.7, 1.3)).transpose();
   p.M.row(1) = (u2 * std::sqrt(L1 * L2) * rng.uniform(0.6, 1.1)).transpose();  // arrive pushing
-  p.M.row(2) = (rot2(u2, rng.uniform(-0.2, 0.2)) * L2 * rng.uniform(0.8, 1.2)).transpose();
+  const double scale2 = rng.uniform(0.8, 1.2), turn2 = rng.uniform(-0.2, 0.2);
+  p.M.row(2) = (rot2(u2, turn2) * L2 * scale2).transpose();
   p.bulge.resize(2, 2);
   p.skew.resize(2, 2);
   p.bulge.row(0) = (normal2(u1) * L1 * rng.uniform(-0.12, 0.12)).transpose();
@@ -270,9 +277,11 @@ TaskSet make_sweeping(const TaskOptions& options) {
           "learned, demo07-10 added. ") +
       kSweepUnits;
   for (int m = 1; m <= 10; ++m) {
-    const Eigen::Vector2d S(rng.uniform(-1.0, -0.6), rng.uniform(-0.5, 0.1));
-    const Eigen::Vector2d O(rng.uniform(-0.25, 0.25), rng.uniform(0.0, 0.5));
-    const Eigen::Vector2d D(rng.uniform(0.65, 1.0), rng.uniform(-0.45, 0.05));
+    // y before x: the order GCC 12 evaluated Eigen::Vector2d(x draw, y draw) in (sweep_demo)
+    const double Sy = rng.uniform(-0.5, 0.1), Sx = rng.uniform(-1.0, -0.6);
+    const double Oy = rng.uniform(0.0, 0.5), Ox = rng.uniform(-0.25, 0.25);
+    const double Dy = rng.uniform(-0.45, 0.05), Dx = rng.uniform(0.65, 1.0);
+    const Eigen::Vector2d S(Sx, Sy), O(Ox, Oy), D(Dx, Dy);
     set.demos.push_back(sweep_demo(rng, S, O, D, options.samples, demo_name(m)));
     (m <= 6 ? set.learn : set.add).push_back(demo_name(m));
   }
@@ -327,7 +336,8 @@ Eigen::Vector3d random_perpendicular(TaskRandom& rng, const Eigen::Vector3d& d, 
   if (a.norm() < 0.1) a = Eigen::Vector3d::UnitY().cross(d);
   a.normalize();
   const Eigen::Vector3d b = d.normalized().cross(a);
-  return amp * (rng.uniform(-1, 1) * a + rng.uniform(-1, 1) * b);
+  const double cb = rng.uniform(-1, 1), ca = rng.uniform(-1, 1);  // GCC 12's order (sweep_demo)
+  return amp * (ca * a + cb * b);
 }
 
 struct ArmPose {
@@ -341,9 +351,11 @@ Eigen::Vector4d recorded_orientation() { return {1.0, 0.0, 0.0, 0.0}; }
 
 Demonstration sleeve_demo(TaskRandom& rng, const ArmPose& pose, int T, const std::string& name) {
   const double deg = kPi / 180.0;
+  // One draw a statement, in the order GCC 12 evaluated the expressions they were in (sweep_demo)
+  const double shz = rng.uniform(-0.03, 0.03), shy = rng.uniform(-0.03, 0.03),
+               shx = rng.uniform(-0.03, 0.03);
   const Eigen::Vector3d Sh =
-      Eigen::Vector3d(0.65, 0.25, 0.55) + pose.shoulder_shift +
-      Eigen::Vector3d(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03));
+      Eigen::Vector3d(0.65, 0.25, 0.55) + pose.shoulder_shift + Eigen::Vector3d(shx, shy, shz);
   const double Lu = rng.uniform(0.27, 0.30), Lf = rng.uniform(0.24, 0.27);
   const double alpha = rng.uniform(pose.alpha_lo, pose.alpha_hi) * deg;
   const double beta = rng.uniform(pose.beta_lo, pose.beta_hi) * deg;
@@ -356,17 +368,22 @@ Demonstration sleeve_demo(TaskRandom& rng, const ArmPose& pose, int T, const std
   Path p;
   p.W.resize(4, 3);
   const Eigen::Vector3d uf = up_normal(df, beta), uu = up_normal(du, beta);
-  p.W.row(0) = (H + rng.uniform(0.08, 0.12) * df + rng.uniform(0.04, 0.07) * uf).transpose();
+  const double lift0 = rng.uniform(0.04, 0.07), beyond0 = rng.uniform(0.08, 0.12);
+  p.W.row(0) = (H + beyond0 * df + lift0 * uf).transpose();
   p.W.row(1) = (H + rng.uniform(0.04, 0.06) * uf).transpose();
   p.W.row(2) = (E + rng.uniform(0.04, 0.06) * (uf + uu).normalized()).transpose();
   p.W.row(3) = (Sh + rng.uniform(0.05, 0.08) * Eigen::Vector3d::UnitZ()).transpose();
   p.M.resize(4, 3);
-  p.M.row(0) = ((p.W.row(1) - p.W.row(0)) * rng.uniform(0.7, 1.3)).transpose() +
-               random_perpendicular(rng, (p.W.row(1) - p.W.row(0)).transpose(), 0.03);
+  const Eigen::Vector3d side0 =
+      random_perpendicular(rng, (p.W.row(1) - p.W.row(0)).transpose(), 0.03);
+  const double scale0 = rng.uniform(0.7, 1.3);
+  p.M.row(0) = ((p.W.row(1) - p.W.row(0)) * scale0).transpose() + side0;
   for (int i = 1; i <= 2; ++i)
     p.M.row(i) = 0.5 * (p.W.row(i + 1) - p.W.row(i - 1)) * rng.uniform(0.8, 1.2);
-  p.M.row(3) = ((p.W.row(3) - p.W.row(2)) * rng.uniform(0.6, 1.0)).transpose() +
-               random_perpendicular(rng, (p.W.row(3) - p.W.row(2)).transpose(), 0.03);
+  const Eigen::Vector3d side3 =
+      random_perpendicular(rng, (p.W.row(3) - p.W.row(2)).transpose(), 0.03);
+  const double scale3 = rng.uniform(0.6, 1.0);
+  p.M.row(3) = ((p.W.row(3) - p.W.row(2)) * scale3).transpose() + side3;
   p.bulge.resize(3, 3);
   p.skew.resize(3, 3);
   for (int i = 0; i < 3; ++i) {
