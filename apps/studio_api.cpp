@@ -287,7 +287,10 @@ void read_options(const Technique& t, const json& options, AddSettings& settings
 }  // namespace
 
 Answer error_answer(int status, const std::string& message) {
-  return {status, json{{"error", message}}.dump()};
+  // A message may quote the request's own bytes (a JSON parse error's "last read", a Host or
+  // Origin header), which need not be UTF-8: replaced by U+FFFD instead of throwing (found by
+  // fuzz_studio: an invalid byte in a body made dump() throw out of the handler).
+  return {status, json{{"error", message}}.dump(-1, ' ', false, json::error_handler_t::replace)};
 }
 
 std::shared_ptr<std::atomic<bool>> Jobs::start(const std::string& job) {

@@ -649,6 +649,7 @@ std::vector<Demonstration> parse_npz(const std::string& bytes, const std::string
   // Members may not share bytes: overlapping entries would let a small archive expand one
   // compressed block many times over.
   std::map<std::uint64_t, std::uint64_t> spans;  // local header offset -> end of its data
+  std::set<std::string> keys;  // a zip directory may list a name twice; np.savez never does
   for (const ZipEntry& e : zip_directory(b, source)) {
     const std::string at = source + ": array " + squote(e.name);
     if (e.name.size() < 5 || e.name.compare(e.name.size() - 4, 4, ".npy") != 0) {
@@ -656,6 +657,8 @@ std::vector<Demonstration> parse_npz(const std::string& bytes, const std::string
     }
     const std::string key = e.name.substr(0, e.name.size() - 4);
     const std::string where = source + ": array " + squote(key);
+    // Found by fuzz_npz: two members named a.npy gave two demonstrations named 'a'.
+    if (!keys.insert(key).second) fail(where, "appears twice in the archive");
     if (e.flags & 1) fail(where, "is encrypted");
     if (e.method != 0 && e.method != 8) {
       fail(where, "compression method " + std::to_string(e.method) +

@@ -639,12 +639,15 @@ TEST(ImportBadInput, Npz) {
   // Claim 1 GB uncompressed in the central directory (offset 24 of its header).
   const std::size_t cd = bomb.size() - 22 - (46 + 5);
   bomb.replace(cd + 24, 4, le_bytes(1000000000, 4));
-  // Two directory entries for the one member: the second points at the same bytes.
+  // Two directory entries for the one member: the second, named b.npy (one name twice is its
+  // own error, below), points at the same bytes.
   std::string overlapping = good;
   {
     const std::size_t cd = good.size() - 22 - 51;
     const std::string entry = good.substr(cd, 51);
-    overlapping = good.substr(0, cd) + entry + entry + good.substr(good.size() - 22);
+    std::string renamed = entry;
+    renamed[46] = 'b';  // the file name follows the 46-byte central directory header
+    overlapping = good.substr(0, cd) + entry + renamed + good.substr(good.size() - 22);
     const std::size_t eocd = overlapping.size() - 22;
     overlapping.replace(eocd + 8, 2, le_bytes(2, 2));
     overlapping.replace(eocd + 10, 2, le_bytes(2, 2));
@@ -669,7 +672,13 @@ TEST(ImportBadInput, Npz) {
        "",
        {"array 'b'", "truncated"}},
       {"not a zip", "a.npz", "just some text that is long enough", "", {"not a NumPy .npz"}},
-      {"overlapping members", "a.npz", overlapping, "", {"array 'a'", "overlap"}},
+      {"overlapping members", "a.npz", overlapping, "", {"array 'b'", "overlap"}},
+      // found by fuzz_npz (issue 19): one name twice in the directory, each with its own bytes
+      {"duplicate names",
+       "a.npz",
+       zip({{"a.npy", arr, false}, {"a.npy", arr, true}}),
+       "",
+       {"array 'a'", "appears twice"}},
   };
   for (auto c : cases) {
     c.extra = "--frame object=0,0";

@@ -38,7 +38,8 @@ def raw(port: int, method: str, target: str, headers: dict[str, str], body: byte
     if body or method in ("POST", "PUT"):
         lines.append(f"Content-Length: {len(body)}")
     lines.append("Connection: close")
-    data = ("\r\n".join(lines) + "\r\n\r\n").encode() + body
+    # surrogateescape: a header given as "\udcff" goes out as the byte 0xff
+    data = ("\r\n".join(lines) + "\r\n\r\n").encode("utf-8", "surrogateescape") + body
     with socket.create_connection(("127.0.0.1", port), timeout=30) as s:
         s.sendall(data)
         chunks = []
@@ -146,6 +147,24 @@ def test_api_bodies_must_be_json(loopback, ctype):
     assert "application/json" in a["error"], a
     status, _, a = raw(port, "PUT", "/api/files/typed.json", h, json.dumps(SKILL_LIKE).encode())
     assert status == 415, a
+    assert list(d.iterdir()) == []
+
+
+def test_bytes_that_are_not_utf8_are_quoted_not_thrown(loopback):
+    """A refusal or parse error quoting the request's own bytes (not UTF-8) is still one JSON line
+    (found by fuzz_studio: the error answer's dump() threw on an invalid byte)."""
+    port, d = loopback
+    status, _, a = raw(port, "GET", "/api/files", {"Host": f"evil\udcff.example:{port}"})
+    assert status == 403 and "Host" in a["error"] and "\ufffd" in a["error"], a
+    status, _, a = raw(port, "POST", "/api/fit",
+                       own(port, Origin="http://\udcfe\udcff", **{"Content-Type": JSON}), b"{}")
+    assert status == 403 and "Origin" in a["error"], a
+    status, _, a = raw(port, "POST", "/api/fit", own(port, **{"Content-Type": JSON}),
+                       b'{"k": 3, "demonstrations": "\xd1\x27"}')
+    assert status == 400 and isinstance(a, dict) and a["error"], a
+    status, _, a = raw(port, "POST", "/api/fit", own(port, **{"Content-Type": JSON}),
+                       b'{"k": 3, \xd1')
+    assert status == 400 and isinstance(a, dict) and a["error"], a
     assert list(d.iterdir()) == []
 
 
