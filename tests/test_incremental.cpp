@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -332,26 +333,101 @@ TEST(IncrementalMemory, TechniquesSayWhatMemoryTheyNeed) {
   EXPECT_EQ(r.skill.memory.sample_count, 700);
 }
 
-// Direct update with new data from the same distribution as the old moves the model little:
-// the learned demonstrations' eq. 17 error changes by less than 20 % and every prior by less
-// than 0.1 (measured: see the output).
+// Largest |a - b| over the priors, over every mean entry and over every covariance entry, each
+// relative to the largest entry of its kind in `b`.
+struct ModelDistance {
+  double priors = 0.0, mu = 0.0, sigma = 0.0;
+};
+ModelDistance distance(const Model& a, const Model& b) {
+  ModelDistance d;
+  d.priors = (a.priors() - b.priors()).cwiseAbs().maxCoeff() / b.priors().cwiseAbs().maxCoeff();
+  double mu_scale = 0.0, sigma_scale = 0.0;
+  for (Eigen::Index j = 0; j < b.frames(); ++j)
+    for (Eigen::Index i = 0; i < b.components(); ++i) {
+      mu_scale = std::max(mu_scale, b.mu(j, i).cwiseAbs().maxCoeff());
+      sigma_scale = std::max(sigma_scale, b.sigma(j, i).cwiseAbs().maxCoeff());
+    }
+  for (Eigen::Index j = 0; j < b.frames(); ++j)
+    for (Eigen::Index i = 0; i < b.components(); ++i) {
+      d.mu = std::max(d.mu, (a.mu(j, i) - b.mu(j, i)).cwiseAbs().maxCoeff() / mu_scale);
+      d.sigma =
+          std::max(d.sigma, (a.sigma(j, i) - b.sigma(j, i)).cwiseAbs().maxCoeff() / sigma_scale);
+    }
+  return d;
+}
+
+// Direct update with new data from the same distribution as the old moves the model little, but
+// moves it: toward the batch fit of all eight demonstrations. Little: the learned demonstrations'
+// eq. 17 error changes by less than 20 % and every prior by less than 0.1 (measured: see the
+// output). Moves: the new data carry 2/8 of the samples, so an update that returns the old model
+// unchanged (or ignores the new data) stays where it was. Measured: the updated means are 0.0108
+// (relative to the largest mean entry) from the batch fit's, the old model's 0.0289, so the update
+// must close at least a quarter of that distance (it closes 63 %), and its means must move by at
+// least 1e-3 relative (measured 0.023). Under clang the data differ (tests/synthetic.hpp draws in
+// one expression too, in unspecified order): the means move 0.044, from the batch fit 0.0526 ->
+// 0.0179. An update that returns the old model (put in by hand) moves 0 and stays 0.0526 away.
 TEST(DirectUpdate, SameDistributionMovesModelLittle) {
   const auto all = synthetic_set("d", 8, {1.0, 0.6}, 0.15, 21);
   const std::vector<Demonstration> old(all.begin(), all.begin() + 6),
       added(all.begin() + 6, all.end());
   const Skill skill = fit_skill(old, k_options(4));
   const AddResult r = add_by_direct_update(skill, added);
+  const Model batch = batch_refit(old, added, k_options(4)).skill.model;
   const double before = error_on(skill.model, old), after = error_on(r.skill.model, old);
   const double prior_change = (r.skill.model.priors() - skill.model.priors()).cwiseAbs().maxCoeff();
+  const ModelDistance moved = distance(r.skill.model, skill.model);
+  const ModelDistance old_to_batch = distance(skill.model, batch);
+  const ModelDistance new_to_batch = distance(r.skill.model, batch);
   std::printf(
-      "direct update, same distribution: learned error %.5f -> %.5f, largest prior change %.4f\n",
-      before, after, prior_change);
+      "direct update, same distribution: learned error %.5f -> %.5f, largest prior change %.4f, "
+      "means moved %.3g, means from the batch fit %.3g -> %.3g, priors %.3g -> %.3g\n",
+      before, after, prior_change, moved.mu, old_to_batch.mu, new_to_batch.mu, old_to_batch.priors,
+      new_to_batch.priors);
   EXPECT_LT(std::abs(after - before), 0.2 * before);
   EXPECT_LT(prior_change, 0.1);
+  EXPECT_GT(moved.mu, 1e-3);
+  EXPECT_LT(new_to_batch.mu, 0.75 * old_to_batch.mu);
 }
 
-// eq. 14-16 closed form: a direct update whose new data are the old data again, started from the
-// old model, keeps the means (the merged weighted mean of two identical sets).
+// Re-adding the old data keeps the model, by eq. 14-16 in closed form: when the new data are the
+// old data again and the current estimate is the old model, a converged EM fixed point of the old
+// data, eq. 15's responsibilities are the old model's, so E~_i = N pi_i = E_i, and eq. 16 gives
+// pi_i (E_i + E~_i)/(2N) = pi_i, the merged mean (E_i mu_i + sum h x)/(2 E_i) = mu_i, and the
+// merged covariance (E_i Sigma_i + sum h (x - mu)(x - mu)^T)/(2 E_i) + reg' I = Sigma_i - reg/2 I
+// + reg' I: with the update's reg' = reg/2 the old model is an exact fixed point of the update.
+// Both EMs are run to convergence (tol 1e-12, up to 3000 iterations) so the update reaches it from
+// its time-based init; priors, means and covariances agree within 1e-8 relative to the largest
+// entry of their kind. Measured (31 iterations): priors 4.6e-12, means 1.4e-12, covariances
+// 1.3e-11, what is left of both EMs' convergence; 1e-8 leaves ~1000x for other compilers and
+// rounding, and an update that weights the old statistics wrongly (E_i = N/K instead of N pi_i,
+// put in by hand) moves the priors by 0.119, the means by 7.3e-4 and the covariances by 1.4e-3.
+TEST(DirectUpdate, ReAddingTheOldDataKeepsTheModel) {
+  const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
+  FitOptions o = k_options(4);
+  o.tol = 1e-12;
+  o.max_iter = 3000;
+  const Skill skill = fit_skill(old, o);
+  ASSERT_EQ(skill.fit.stop, StopReason::Converged) << skill.fit.message;
+  std::vector<Demonstration> again = old;
+  for (auto& d : again) d.name += "-again";
+  DirectUpdateOptions du;
+  du.reg = skill.fit.reg / 2.0;
+  du.em.tol = 1e-12;
+  du.em.max_iter = 3000;
+  const AddResult r = add_by_direct_update(skill, again, du);
+  const ModelDistance d = distance(r.skill.model, skill.model);
+  std::printf(
+      "direct update re-adding the old data: %d iterations (%s), relative change priors %.3g, "
+      "means %.3g, covariances %.3g\n",
+      r.report.em.iterations, to_string(r.report.em.stop), d.priors, d.mu, d.sigma);
+  EXPECT_LT(d.priors, 1e-8);
+  EXPECT_LT(d.mu, 1e-8);
+  EXPECT_LT(d.sigma, 1e-8);
+  EXPECT_EQ(r.skill.memory.sample_count, 2 * skill.memory.sample_count);
+}
+
+// The sample count and the report of a direct update: N_old + N_new, the method's name, at least
+// one EM iteration.
 TEST(DirectUpdate, SampleCountBookkeeping) {
   const auto old = synthetic_set("learn", 6, {1.0, 0.6}, 0.15, 11);
   const auto added = synthetic_set("new", 2, {1.0, -0.6}, 0.15, 12);
@@ -403,31 +479,55 @@ void expect_pinned(const nlohmann::json& pin, const AddResult& r, const std::str
   EXPECT_EQ(r.skill.memory.sample_count, pin.at("sample_count").get<Eigen::Index>()) << what;
 }
 
-// Model addition is pinned at the level of its optimum, not of its parameters: eq. 13 is flat in
-// the mixing matrix w near its minimum, so rounding-level changes of the objective's code (the
-// shared product of Gaussians and GMR) send L-BFGS along another path to another end point that
-// is as good (measured when eq. 13's gradient moved onto the shared code: sweeping 249 -> 279
-// evaluations, eq. 13 8.2e-4 lower, the error 2.7e-4 lower; pbdlib 163 evaluations both, eq. 13
-// and the error within 3e-8).
-// Nor is the end point unique: with the other work's rounding-level EM changes in the tree
-// (em_loglik still within 1e-12), L-BFGS stopped by ftol in another local minimum, eq. 13 7.7 %
-// higher and the error 0.7 % lower (198 evaluations). What is pinned is what the technique
-// promises: the new demonstrations' EM (1e-12, as the other techniques), eq. 13 at the start w0
-// (1e-12: the forward pass is deterministic), eq. 13 at the end within kObjectiveTolerance and the
-// eq. 17 error of the result on all demonstrations (learned and added, smoothed as §5) within
-// kErrorTolerance relative, and convergence; eq. 13 falls by 60-63 % from w0, so a failed
-// optimisation is still caught.
-constexpr double kObjectiveTolerance = 0.1;
-constexpr double kErrorTolerance = 2e-2;
+// Model addition is pinned at the level of its optimum, not of its parameters nor of its
+// objective value: eq. 13 is flat in the mixing matrix w near its minimum, so rounding-level
+// changes of the objective's code (the shared product of Gaussians and GMR) send L-BFGS along
+// another path to another end point (measured when eq. 13's gradient moved onto the shared code:
+// sweeping 249 -> 279 evaluations, eq. 13 8.2e-4 lower), and the end point is not unique either:
+// with rounding-level EM changes in the tree (em_loglik still within 1e-12) L-BFGS stopped in
+// another local minimum, eq. 13 7.7 % higher (0400a8a). A pin of the value therefore had to be
+// loose (0.1 relative) and let an optimiser that stops 9 % short pass.
+// What is pinned instead is path-independent: the new demonstrations' EM (1e-12, as the other
+// techniques), eq. 13 at the start w0 (1e-12: the forward pass is deterministic), convergence,
+// and first-order optimality of the end point on the box 0 <= w <= 1, which every local minimum
+// satisfies whichever path reached it: the projected gradient ||w - clamp(w - grad, 0, 1)||_inf
+// of eq. 13 (the exact gradient, checked against central differences by
+// ExactGradientMatchesFiniteDifferences) at most kStationarity times its value at w0.
+// kStationarity: measured 1.0e-5 (pbdlib) and 4.8e-6 (sweeping) at the end points L-BFGS reaches
+// with ftol_rel 1e-8 (GCC 12 -O3 and clang 14 alike); 1e-3 is 100x above the larger, for another
+// path to another end point. An optimisation stopped short is above it: with ftol_rel 1e-2 put
+// into the optimiser by hand (eq. 13 64 % and 169 % above the end point) the measure is 0.035
+// (pbdlib) and 0.46 (sweeping); stopped 8-12 % short (ftol_rel 1e-3 or 60 evaluations on pbdlib,
+// 120 evaluations on sweeping) 0.0135-0.042; every stop measured 1 % or more above the end point
+// gave at least 2.0e-3 (ftol_rel 1e-4 on pbdlib, 0.96 % above), and 0.2 % above, 6.1e-4. The
+// 1e-2 of a looser bound would pass a stop 113 % above (sweeping, 30 evaluations: 7.0e-3).
+constexpr double kStationarity = 1e-3;
 
-void expect_pinned_optimum(const nlohmann::json& pin, const AddResult& r,
+// First-order optimality on the box [0, 1]^n: || w - clamp(w - g, 0, 1) ||_inf (zero exactly at
+// a KKT point: g = 0 inside, g >= 0 at 0, g <= 0 at 1).
+double projected_gradient(const std::vector<double>& w, const std::vector<double>& g) {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < w.size(); ++k)
+    worst = std::max(worst, std::abs(w[k] - std::clamp(w[k] - g[k], 0.0, 1.0)));
+  return worst;
+}
+
+void expect_pinned_optimum(const nlohmann::json& pin, const Skill& s,
+                           const std::vector<Demonstration>& added,
                            const std::vector<Demonstration>& all, const std::string& what) {
-  const double after = pin.at("objective_after").get<double>();
-  const double error = pin.at("error").get<double>();
-  const double got_error = error_on(r.skill.model, all);
+  const detail::Eq13EndPoint end = detail::model_addition_end_point(s, added);
+  const AddResult& r = end.result;
+  ModelAdditionOptions first;
+  first.max_evaluations = 1;  // one evaluation: the end point is w0 itself
+  const detail::Eq13EndPoint start = detail::model_addition_end_point(s, added, first);
+  const double pg = projected_gradient(end.w, end.gradient);
+  const double pg0 = projected_gradient(start.w, start.gradient);
   std::printf(
-      "pinned %-22s eq. 13 %.17g (pinned %.17g), error %.17g (pinned %.17g), %d evaluations\n",
-      what.c_str(), r.report.objective_after, after, got_error, error, r.report.evaluations);
+      "pinned %-22s eq. 13 %.17g (recorded %.17g), error %.17g (recorded %.17g), %d evaluations, "
+      "projected gradient %.3g at the end, %.3g at w0 (ratio %.3g)\n",
+      what.c_str(), r.report.objective_after, pin.at("objective_after").get<double>(),
+      error_on(r.skill.model, all), pin.at("error").get<double>(), r.report.evaluations, pg, pg0,
+      pg / pg0);
   EXPECT_EQ(r.report.em.iterations, pin.at("em_iterations").get<int>()) << what;
   EXPECT_NEAR(r.report.em.loglik, pin.at("em_loglik").get<double>(),
               1e-12 * std::abs(pin.at("em_loglik").get<double>()))
@@ -435,48 +535,71 @@ void expect_pinned_optimum(const nlohmann::json& pin, const AddResult& r,
   EXPECT_NEAR(r.report.objective_before, pin.at("objective_before").get<double>(),
               1e-12 * std::abs(pin.at("objective_before").get<double>()))
       << what;
-  EXPECT_NEAR(r.report.objective_after, after, kObjectiveTolerance * after) << what;
-  EXPECT_NEAR(got_error, error, kErrorTolerance * error) << what;
   EXPECT_TRUE(r.report.converged) << what << ": " << r.report.message;
   EXPECT_EQ(r.skill.memory.sample_count, pin.at("sample_count").get<Eigen::Index>()) << what;
+  // The end point is the reported one: eq. 13 there is the reported objective (the same code,
+  // so to rounding) and w0's is objective_before.
+  EXPECT_NEAR(end.objective, r.report.objective_after, 1e-12 * r.report.objective_after) << what;
+  EXPECT_NEAR(start.objective, r.report.objective_before, 1e-12 * r.report.objective_before)
+      << what;
+  EXPECT_GT(pg0, 0.0) << what;
+  EXPECT_LE(pg, kStationarity * pg0)
+      << what << ": eq. 13's projected gradient at the end point is " << pg / pg0
+      << " of w0's; the optimiser stopped short of a minimum";
+  // The same run as add_by_model_addition, bit for bit.
+  const AddResult called = add_by_model_addition(s, added);
+  EXPECT_EQ(called.skill.model.priors(), r.skill.model.priors()) << what;
+  EXPECT_EQ(called.report.objective_after, r.report.objective_after) << what;
 }
 
-TEST(PinnedResults, EveryTechniqueAsRecordedBeforeTheRestructuring) {
+// One case of tests/pinned/incremental.json: K = 3 on pbdlib-tpgmm01 (learn demo01-03, add
+// demo04) or K = 4 on the sweeping task (seed 1, learn demo01-06, add demo07).
+void expect_pinned_case(const std::string& name) {
   std::ifstream f(std::string(TPGMM_SOURCE_DIR) + "/tests/pinned/incremental.json");
   ASSERT_TRUE(f) << "tests/pinned/incremental.json";
   const nlohmann::json pin = nlohmann::json::parse(f);
-  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
-  const TaskSet sweep = make_sweeping({});
-  const std::vector<
-      std::tuple<std::string, std::vector<Demonstration>, std::vector<Demonstration>, Eigen::Index>>
-      cases = {{"pbdlib", {all.begin(), all.begin() + 3}, {all.begin() + 3, all.end()}, 3},
-               {"sweeping", sweep.select(sweep.learn), sweep.select({sweep.add.front()}), 4}};
-  for (const auto& [name, old, added, K] : cases) {
-#ifdef __clang__
-    // The pins are GCC 12 -O3's numbers (the Release stage). clang's floating-point code (the
-    // sanitizer stages) rounds differently; on pbdlib that changes nothing (difference 0), but on
-    // the sweeping case the EM's stop rule then ends at another iteration (priors differ by 1e-2).
-    if (name == "sweeping") continue;
-#endif
-    const Skill s = fit_skill(old, k_options(K));
-    const auto& p = pin.at(name);
-    std::vector<Demonstration> every = old;
-    every.insert(every.end(), added.begin(), added.end());
-    expect_pinned(p.at("generative"), add_generative(s, added), name + " generative");
-    const AddResult addition = add_by_model_addition(s, added);
-    expect_pinned_optimum(p.at("addition"), addition, every, name + " addition");
-    expect_pinned(p.at("direct"), add_by_direct_update(s, added), name + " direct");
-    expect_pinned(p.at("batch"), batch_refit(old, added, k_options(K)), name + " batch");
-    // The registry runs the same functions: the same results through tpgmm::add (model addition
-    // bit for bit with the direct call).
-    for (const char* m : {"generative", "direct"})
-      expect_pinned(p.at(m), tpgmm::add(s, added, m), name + " registry " + m);
-    const AddResult via_registry = tpgmm::add(s, added, "addition");
-    EXPECT_EQ(via_registry.skill.model.priors(), addition.skill.model.priors()) << name;
-    EXPECT_EQ(via_registry.report.evaluations, addition.report.evaluations) << name;
-    EXPECT_EQ(via_registry.report.objective_after, addition.report.objective_after) << name;
+  std::vector<Demonstration> old, added;
+  Eigen::Index K = 0;
+  if (name == "pbdlib") {
+    const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+    old.assign(all.begin(), all.begin() + 3);
+    added.assign(all.begin() + 3, all.end());
+    K = 3;
+  } else {
+    const TaskSet sweep = make_sweeping({});
+    old = sweep.select(sweep.learn);
+    added = sweep.select({sweep.add.front()});
+    K = 4;
   }
+  const Skill s = fit_skill(old, k_options(K));
+  const auto& p = pin.at(name);
+  std::vector<Demonstration> every = old;
+  every.insert(every.end(), added.begin(), added.end());
+  expect_pinned(p.at("generative"), add_generative(s, added), name + " generative");
+  expect_pinned_optimum(p.at("addition"), s, added, every, name + " addition");
+  expect_pinned(p.at("direct"), add_by_direct_update(s, added), name + " direct");
+  expect_pinned(p.at("batch"), batch_refit(old, added, k_options(K)), name + " batch");
+  // The registry runs the same functions: the same results through tpgmm::add (model addition
+  // bit for bit with the direct call).
+  for (const char* m : {"generative", "direct"})
+    expect_pinned(p.at(m), tpgmm::add(s, added, m), name + " registry " + m);
+  const AddResult addition = add_by_model_addition(s, added);
+  const AddResult via_registry = tpgmm::add(s, added, "addition");
+  EXPECT_EQ(via_registry.skill.model.priors(), addition.skill.model.priors()) << name;
+  EXPECT_EQ(via_registry.report.evaluations, addition.report.evaluations) << name;
+  EXPECT_EQ(via_registry.report.objective_after, addition.report.objective_after) << name;
 }
+
+TEST(PinnedResults, PbdlibAsRecordedBeforeTheRestructuring) { expect_pinned_case("pbdlib"); }
+
+// The sweeping task is generated (make_sweeping), the same demonstrations with every compiler:
+// its draws used to share expressions (Eigen::Vector2d(rng.uniform(..), rng.uniform(..))),
+// whose order C++ leaves unspecified, and clang, drawing left to right where GCC drew right to
+// left, generated another task, so this case was skipped under clang (the sanitizer stages).
+// src/tasks.cpp now draws in statements of their own, in GCC 12's order: `tpgmm generate` gives
+// the same bytes as before with GCC 12 and, since, with clang 14 (all three tasks, seeds 1, 2,
+// 3, 7, 42, 12345, T = 200 and 60, measured for issue 19), and the case runs everywhere.
+TEST(PinnedResults, SweepingAsRecordedBeforeTheRestructuring) { expect_pinned_case("sweeping"); }
 
 // ---- eq. 14-16 against an independent computation ----------------------------------------------
 

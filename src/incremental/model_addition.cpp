@@ -204,6 +204,7 @@ struct Simplified {
   Model model;
   Eq13Report eq;
   std::string stop;
+  std::vector<double> w;  // the mixing matrix of `model` (the best point found)
 };
 
 Simplified simplify_by_eq13(const Skill& skill, const Model& added,
@@ -263,7 +264,8 @@ Simplified simplify_by_eq13(const Skill& skill, const Model& added,
   if (st.stopped) std::rethrow_exception(st.stopped);
   if (st.evaluations > options.max_evaluations) converged = false;
 
-  Simplified out{Model(Kout, skill.model.frames(), skill.model.dim()), {}, std::move(stop)};
+  Simplified out{
+      Model(Kout, skill.model.frames(), skill.model.dim()), {}, std::move(stop), st.best_x};
   if (st.best_x.empty() || !simplifier.simplify(st.best_x.data(), out.model)) {
     throw NumericalError("model addition: no valid mixing matrix found");
   }
@@ -330,6 +332,138 @@ std::vector<double> start_point(Eigen::Index K, Eigen::Index Kn,
   return x;
 }
 
+// The technique's estimation (the driver does the rest). With `end`, also the end point of the
+// K-component simplification: w, eq. 13 and its exact gradient there (the tests' stationarity
+// check, detail::model_addition_end_point).
+detail::Outcome model_addition_outcome(const Skill& skill,
+                                       const std::vector<Demonstration>& new_demos,
+                                       const ModelAdditionOptions& options, Clock::time_point t0,
+                                       detail::Eq13EndPoint* end) {
+  const Eigen::Index K = skill.model.components();
+
+  // Step 1: the model of the new demonstrations (time-based init + EM), K components.
+  const FitOptions fo = detail::em_options(skill, options.em, options.reg);
+  const FitResult added = fit(new_demos, fo);
+
+  // Eq. 13 targets: the existing model's reproductions of the remembered demonstrations,
+  // and the new demonstrations themselves.
+  std::vector<Demonstration> targets = detail::replay(skill, 1);
+  targets.insert(targets.end(), new_demos.begin(), new_demos.end());
+
+  // Steps 2-3: concatenate (eq. 6) and simplify (eq. 7-9) by optimising w from eq. 12.
+  Simplified best = simplify_by_eq13(skill, added.model, targets, K,
+                                     start_point(K, K, {}, options.w0), options, t0);
+  if (end != nullptr) {
+    const Simplifier simplifier(skill.model, added.model, options.f1, K);
+    const Eq13Gradient gradient(simplifier, targets);
+    Model work(K, skill.model.frames(), skill.model.dim());
+    end->w = best.w;
+    end->gradient.assign(best.w.size(), 0.0);
+    if (!gradient(end->w.data(), work, end->objective, end->gradient.data()))
+      throw NumericalError("model addition: the end point's mixing matrix is invalid");
+  }
+
+  // --grow: K' = K .. K + K_new, the lowest BIC on the replayed + new data.
+  std::optional<GrowReport> grow;
+  if (options.grow) {
+    GrowReport g;
+    g.K_before = K;
+    const LocalData data = to_local(targets);
+    g.samples = data.N;
+    const Eigen::Index Kn = added.model.components(), P = skill.model.frames(),
+                       D = skill.model.dim();
+    auto candidate = [&](const Simplified& s) {
+      KCandidate c;
+      c.K = s.model.components();
+      c.parameters = parameter_count(c.K, P, D);
+      c.loglik = mean_log_likelihood(data, s.model);
+      c.bic = tpgmm::bic(c.loglik, data.N, c.parameters);
+      c.iterations = s.eq.evaluations;
+      return c;
+    };
+    g.candidates.push_back(candidate(best));
+    double lowest = g.candidates.back().bic;
+    g.K_after = K;
+    const std::vector<Eigen::Index> order = novelty_order(skill.model, added.model);
+    for (Eigen::Index m = 1; m <= Kn; ++m) {
+      const std::vector<Eigen::Index> kept(order.begin(), order.begin() + m);
+      try {
+        Simplified s = simplify_by_eq13(skill, added.model, targets, K + m,
+                                        start_point(K, Kn, kept, options.w0), options, t0);
+        KCandidate c = candidate(s);
+        if (std::isfinite(c.bic) && c.bic < lowest) {  // ties keep the smaller K'
+          lowest = c.bic;
+          g.K_after = K + m;
+          best = std::move(s);
+        }
+        g.candidates.push_back(std::move(c));
+      } catch (const NumericalError& e) {
+        KCandidate c;
+        c.K = K + m;
+        c.parameters = parameter_count(c.K, P, D);
+        c.failed = e.what();
+        g.candidates.push_back(std::move(c));
+      }
+    }
+    grow = std::move(g);
+  }
+  Model result = std::move(best.model);
+  const Eq13Report& eq = best.eq;
+  const bool converged = eq.converged;
+
+  detail::Outcome o;
+  AddReport& rep = o.report;
+  rep.eq13 = eq;
+  rep.objective_before = eq.before;
+  rep.objective_after = eq.after;
+  rep.evaluations = eq.evaluations;
+  rep.converged = converged;
+  rep.em = added.report;
+  rep.message = std::string(to_string(options.optimizer)) + ": eq. 13 " +
+                std::to_string(eq.before) + " -> " + std::to_string(eq.after) + " in " +
+                std::to_string(eq.evaluations) + " evaluations; " + best.stop;
+  rep.summary = "eq. 13 objective " + std::to_string(eq.before) + " -> " +
+                std::to_string(eq.after) + " in " + std::to_string(eq.evaluations) +
+                " evaluations (" +
+                (converged ? "converged" : "budget reached, best point returned") + ")";
+  if (grow) {
+    rep.summary += "; grow: K " + std::to_string(grow->K_before) + " -> " +
+                   std::to_string(grow->K_after) +
+                   " by BIC over K' = " + std::to_string(grow->K_before) + ".." +
+                   std::to_string(grow->candidates.back().K) +
+                   " (N = " + std::to_string(grow->samples) + " replayed + new samples)";
+    rep.grow = grow;
+  }
+
+  // The skill's fit report is that of an estimation by optimisation, not EM: no EM
+  // iterations (the evaluations are in the history's report), the log-likelihood of the
+  // added demonstrations under the result.
+  FitReport fr;
+  fr.iterations = 0;
+  fr.converged = converged;
+  fr.stop = converged ? StopReason::Converged : StopReason::MaxIterations;
+  fr.reg = fo.reg;
+  fr.loglik = mean_log_likelihood(to_local(new_demos), result);
+  fr.message = "model addition (" + rep.message + "); loglik is that of the added demonstrations";
+  o.fit = std::move(fr);
+  o.options = {{"method", std::string("addition")},
+               {"f1", options.f1},
+               {"w0", options.w0},
+               {"optimizer", std::string(to_string(options.optimizer))},
+               {"max_evaluations", static_cast<std::int64_t>(options.max_evaluations)},
+               {"ftol_rel", options.ftol_rel},
+               {"xtol_rel", options.xtol_rel},
+               {"reg", fo.reg}};
+  if (grow) {
+    o.options.emplace_back("grow", true);
+    o.options.emplace_back("K_before", static_cast<std::int64_t>(grow->K_before));
+    o.options.emplace_back("K_after", static_cast<std::int64_t>(grow->K_after));
+  }
+  o.sample_count = skill.memory.sample_count + detail::total_samples(new_demos);
+  o.model = std::move(result);
+  return o;
+}
+
 }  // namespace
 
 AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
@@ -338,123 +472,24 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
   return detail::drive(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
       [&] { options.validate(); },
-      [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
-        const Eigen::Index K = skill.model.components();
-
-        // Step 1: the model of the new demonstrations (time-based init + EM), K components.
-        const FitOptions fo = detail::em_options(skill, options.em, options.reg);
-        const FitResult added = fit(new_demos, fo);
-
-        // Eq. 13 targets: the existing model's reproductions of the remembered demonstrations,
-        // and the new demonstrations themselves.
-        std::vector<Demonstration> targets = detail::replay(skill, 1);
-        targets.insert(targets.end(), new_demos.begin(), new_demos.end());
-
-        // Steps 2-3: concatenate (eq. 6) and simplify (eq. 7-9) by optimising w from eq. 12.
-        Simplified best = simplify_by_eq13(skill, added.model, targets, K,
-                                           start_point(K, K, {}, options.w0), options, t0);
-
-        // --grow: K' = K .. K + K_new, the lowest BIC on the replayed + new data.
-        std::optional<GrowReport> grow;
-        if (options.grow) {
-          GrowReport g;
-          g.K_before = K;
-          const LocalData data = to_local(targets);
-          g.samples = data.N;
-          const Eigen::Index Kn = added.model.components(), P = skill.model.frames(),
-                             D = skill.model.dim();
-          auto candidate = [&](const Simplified& s) {
-            KCandidate c;
-            c.K = s.model.components();
-            c.parameters = parameter_count(c.K, P, D);
-            c.loglik = mean_log_likelihood(data, s.model);
-            c.bic = tpgmm::bic(c.loglik, data.N, c.parameters);
-            c.iterations = s.eq.evaluations;
-            return c;
-          };
-          g.candidates.push_back(candidate(best));
-          double lowest = g.candidates.back().bic;
-          g.K_after = K;
-          const std::vector<Eigen::Index> order = novelty_order(skill.model, added.model);
-          for (Eigen::Index m = 1; m <= Kn; ++m) {
-            const std::vector<Eigen::Index> kept(order.begin(), order.begin() + m);
-            try {
-              Simplified s = simplify_by_eq13(skill, added.model, targets, K + m,
-                                              start_point(K, Kn, kept, options.w0), options, t0);
-              KCandidate c = candidate(s);
-              if (std::isfinite(c.bic) && c.bic < lowest) {  // ties keep the smaller K'
-                lowest = c.bic;
-                g.K_after = K + m;
-                best = std::move(s);
-              }
-              g.candidates.push_back(std::move(c));
-            } catch (const NumericalError& e) {
-              KCandidate c;
-              c.K = K + m;
-              c.parameters = parameter_count(c.K, P, D);
-              c.failed = e.what();
-              g.candidates.push_back(std::move(c));
-            }
-          }
-          grow = std::move(g);
-        }
-        Model result = std::move(best.model);
-        const Eq13Report& eq = best.eq;
-        const bool converged = eq.converged;
-
-        detail::Outcome o;
-        AddReport& rep = o.report;
-        rep.eq13 = eq;
-        rep.objective_before = eq.before;
-        rep.objective_after = eq.after;
-        rep.evaluations = eq.evaluations;
-        rep.converged = converged;
-        rep.em = added.report;
-        rep.message = std::string(to_string(options.optimizer)) + ": eq. 13 " +
-                      std::to_string(eq.before) + " -> " + std::to_string(eq.after) + " in " +
-                      std::to_string(eq.evaluations) + " evaluations; " + best.stop;
-        rep.summary = "eq. 13 objective " + std::to_string(eq.before) + " -> " +
-                      std::to_string(eq.after) + " in " + std::to_string(eq.evaluations) +
-                      " evaluations (" +
-                      (converged ? "converged" : "budget reached, best point returned") + ")";
-        if (grow) {
-          rep.summary += "; grow: K " + std::to_string(grow->K_before) + " -> " +
-                         std::to_string(grow->K_after) +
-                         " by BIC over K' = " + std::to_string(grow->K_before) + ".." +
-                         std::to_string(grow->candidates.back().K) +
-                         " (N = " + std::to_string(grow->samples) + " replayed + new samples)";
-          rep.grow = grow;
-        }
-
-        // The skill's fit report is that of an estimation by optimisation, not EM: no EM
-        // iterations (the evaluations are in the history's report), the log-likelihood of the
-        // added demonstrations under the result.
-        FitReport fr;
-        fr.iterations = 0;
-        fr.converged = converged;
-        fr.stop = converged ? StopReason::Converged : StopReason::MaxIterations;
-        fr.reg = fo.reg;
-        fr.loglik = mean_log_likelihood(to_local(new_demos), result);
-        fr.message =
-            "model addition (" + rep.message + "); loglik is that of the added demonstrations";
-        o.fit = std::move(fr);
-        o.options = {{"method", std::string("addition")},
-                     {"f1", options.f1},
-                     {"w0", options.w0},
-                     {"optimizer", std::string(to_string(options.optimizer))},
-                     {"max_evaluations", static_cast<std::int64_t>(options.max_evaluations)},
-                     {"ftol_rel", options.ftol_rel},
-                     {"xtol_rel", options.xtol_rel},
-                     {"reg", fo.reg}};
-        if (grow) {
-          o.options.emplace_back("grow", true);
-          o.options.emplace_back("K_before", static_cast<std::int64_t>(grow->K_before));
-          o.options.emplace_back("K_after", static_cast<std::int64_t>(grow->K_after));
-        }
-        o.sample_count = skill.memory.sample_count + detail::total_samples(new_demos);
-        o.model = std::move(result);
-        return o;
+      [&](const Skill& s, const std::vector<Demonstration>& d) {
+        return model_addition_outcome(s, d, options, t0, nullptr);
       });
+}
+
+detail::Eq13EndPoint detail::model_addition_end_point(const Skill& skill,
+                                                      const std::vector<Demonstration>& new_demos,
+                                                      const ModelAdditionOptions& options) {
+  if (options.grow) throw InvalidInput("model_addition_end_point: grow is not supported");
+  const auto t0 = Clock::now();
+  Eq13EndPoint end;
+  end.result = detail::drive(
+      skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
+      [&] { options.validate(); },
+      [&](const Skill& s, const std::vector<Demonstration>& d) {
+        return model_addition_outcome(s, d, options, t0, &end);
+      });
+  return end;
 }
 
 namespace detail {
