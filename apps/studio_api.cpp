@@ -334,6 +334,11 @@ Answer Api::handle(const std::string& route, const std::string& body,
     return error_answer(409, e.what());
   } catch (const InvalidInput& e) {
     return error_answer(400, e.what());
+  } catch (const NumericalError& e) {
+    // The estimation failed on these data and options (e.g. a covariance not positive definite:
+    // "increase reg"): the request's to change, not the server's fault (found by fuzz_studio,
+    // which answered 500 to a stats addition on a skill whose EM had stopped at a decrease).
+    return error_answer(400, e.what());
   } catch (const std::exception& e) {
     return error_answer(500, std::string("internal error: ") + e.what());
   }

@@ -362,6 +362,18 @@ def test_bad_shapes_and_limits(server, learned, drawn):
     assert got == 400 and "1 frames do not match the skill's 3" in a["error"], a
 
 
+def test_an_estimation_that_fails_on_the_data_is_400(server):
+    """A NumericalError (here EM's covariance not positive definite in a stats addition) is the
+    request's to change, 400 with the library's message, not 500 'internal error' (found by
+    fuzz_studio; the body is its finding, kept as a seed: byte 0 selects the route, 5 = add)."""
+    seeds = Path(__file__).resolve().parents[2] / "fuzz/seeds/studio"
+    seed = seeds / "regression_add_stats_not_positive_definite"
+    body = seed.read_bytes()[1:]
+    got, a = request(server, "POST", "/api/add", raw=body)
+    assert got == 400, a
+    assert "not positive definite" in a["error"] and "internal" not in a["error"], a
+
+
 def test_body_over_the_limit_is_413(server):
     got, a = request(server, "POST", "/api/fit", raw=b" " * (8 * 1024 * 1024 + 1))
     assert got == 413, a
