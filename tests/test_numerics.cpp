@@ -5,6 +5,13 @@
 // finite — or stop with tpgmm::InvalidInput / tpgmm::NumericalError carrying a message. Never a
 // NaN, never another exception, never a crash. Each case also pins which of the two happened (as
 // measured; docs/RELIABILITY.md has the table), so a change of behaviour is seen.
+// Finite is not enough: an EM that returns its start unchanged gives finite results everywhere.
+// So each case's results are also held against the clean case (pbdlib-tpgmm01 unchanged, the
+// first case): the EM's gain in mean log-likelihood over its start on the learned data (zero for
+// an EM that returns its start; invariant under scaling, the log-determinants cancel) at least a
+// stated fraction of the clean case's, and, where the degenerate data are the clean data in other
+// units or frames (scaled, held samples, nearly singular frames), each result's eq. 17 errors
+// within a stated relative distance of the clean case's (below, Bounds).
 //
 // The cases: duplicated demonstrations, duplicated (held) samples, collinear and constant
 // demonstrations, data scaled by 1e-6 and 1e6, 10 frames, D = 10, K equal to the number of time
@@ -26,6 +33,7 @@
 #include "tpgmm/fit.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/local_data.hpp"
 #include "tpgmm/reproduce.hpp"
 #include "tpgmm/skill.hpp"
 
@@ -133,11 +141,35 @@ struct Case {
   // Expected outcome of fit, reproduce, generative, addition, direct: 'F' finite, 'E' a clear
   // InvalidInput / NumericalError (as measured, docs/RELIABILITY.md).
   const char* expected;
+  // With a fit: the EM's log-likelihood gain over its start at least gain_floor times the clean
+  // case's. Each floor is half the ratio measured (GCC 12 -O3; the comment gives it), so an EM
+  // returning its start (gain 0) fails every case.
+  double gain_floor = 0.0;
+  // The clean data in other units or frames: the mean normalised eq. 17 error on the learned
+  // demonstrations of each finite result (reproduce, generative, addition, direct) within
+  // same_as_clean relative of the clean case's (NAN: not comparable, the data differ). Each is
+  // the largest measured difference, stated in the comment, with room for other compilers.
+  double same_as_clean = NAN;
 };
 
+// The clean case's loglik gain: measured 0.280886 (8 EM iterations from the time-based init).
+// 0.25 is 11 % below; an EM that returns its start gives 0.
+constexpr double kCleanGainFloor = 0.25;
+
+// The numbers after each case's expected outcomes are its gain_floor and same_as_clean (Case).
+// Measured (GCC 12 -O3), the EM's gain as a ratio of the clean case's, and for the comparable
+// cases the largest relative difference of a learned eq. 17 error from the clean case's:
+// baseline 1; duplicated_demos 0.9995 (the added demonstration differs: not comparable);
+// held_samples 1.029, 3.1e-3; collinear 0.719; constant 0.00697; scaled_1e-6 0.00446 (reg 1e-4
+// swamps data of size 1e-6: not comparable); scaled_1e-6_reg_1e-16 142.5, 0.212 (model addition;
+// the others 3.5e-4); scaled_1e6 1.026, 0.014; time_scaled_1e-6 1.223 (not comparable: the time
+// bins' reg); time_scaled_1e6 0.9999, 4.4e-4; frames_10 0.206; dim_10 64.7; K_equals_T and
+// K_equals_T_two_added 0.539; nearly_singular_frame and frame_at_the_limit 0.9998, 1.2e-4.
+// The tolerances are 0.02 where the difference measured is below 5e-3, else the measured
+// difference rounded up with at least 40 % room (0.05 for 0.014, 0.3 for 0.212).
 const std::vector<Case>& cases() {
   static const std::vector<Case> c = {
-      {"baseline", "pbdlib-tpgmm01, K = 3 (the reference point)", pbdlib, "FFFFF"},
+      {"baseline", "pbdlib-tpgmm01, K = 3 (the reference point)", pbdlib, "FFFFF", 0.5, 0.0},
       {"duplicated_demos", "every learned demonstration twice; the added one a copy of demo01",
        [] {
          Data x = pbdlib();
@@ -150,7 +182,7 @@ const std::vector<Case>& cases() {
          x.add.front().name = "demo01-again";
          return x;
        },
-       "FFFFF"},
+       "FFFFF", 0.5, NAN},
       {"held_samples", "every position held for two samples (y[2k+1] = y[2k])",
        [] {
          Data x = pbdlib();
@@ -159,44 +191,44 @@ const std::vector<Case>& cases() {
          });
          return x;
        },
-       "FFFFF"},
+       "FFFFF", 0.5, 0.02},
       {"collinear", "every sample on the line y2 = 0.5 y1 + 1 (rank-one spatial data)",
        [] {
          Data x = pbdlib();
          for_each_demo(x, [](Demonstration& d) { d.y.col(1) = 0.5 * d.y.col(0).array() + 1.0; });
          return x;
        },
-       "FFFFF"},
+       "FFFFF", 0.35, NAN},
       {"constant", "every demonstration stands still at its first sample",
        [] {
          Data x = pbdlib();
          for_each_demo(x, [](Demonstration& d) { d.y.rowwise() = Eigen::RowVectorXd(d.y.row(0)); });
          return x;
        },
-       "FFFFF"},
+       "FFFFF", 0.0034, NAN},
       {"scaled_1e-6", "positions and frame origins multiplied by 1e-6 (reg 1e-4 as usual)",
-       [] { return scaled(1e-6, 1.0); }, "FFFFF"},
+       [] { return scaled(1e-6, 1.0); }, "FFFFF", 0.0022, NAN},
       {"scaled_1e-6_reg_1e-16", "the same with reg scaled to the data (1e-16)",
        [] {
          Data x = scaled(1e-6, 1.0);
          x.reg = 1e-16;
          return x;
        },
-       "FFFFF"},
+       "FFFFF", 71, 0.3},
       {"scaled_1e6", "positions and frame origins multiplied by 1e6",
-       [] { return scaled(1e6, 1.0); }, "FFFFF"},
+       [] { return scaled(1e6, 1.0); }, "FFFFF", 0.5, 0.05},
       {"time_scaled_1e-6", "time multiplied by 1e-6 (t in 1e-8 .. 2e-6)",
-       [] { return scaled(1.0, 1e-6); }, "FFFFF"},
+       [] { return scaled(1.0, 1e-6); }, "FFFFF", 0.6, NAN},
       {"time_scaled_1e6", "time multiplied by 1e6 (t in 1e4 .. 2e6)",
-       [] { return scaled(1.0, 1e6); }, "FFFFF"},
+       [] { return scaled(1.0, 1e6); }, "FFFFF", 0.5, 0.02},
       {"frames_10", "synthetic, D = 2, P = 10 random frames, T = 100, K = 3",
-       [] { return synthetic_data(100, 2, 10, 3); }, "FFFFF"},
+       [] { return synthetic_data(100, 2, 10, 3); }, "FFFFF", 0.1, NAN},
       {"dim_10", "synthetic, D = 10, P = 2, T = 100, K = 3",
-       [] { return synthetic_data(100, 10, 2, 3); }, "FFFFF"},
+       [] { return synthetic_data(100, 10, 2, 3); }, "FFFFF", 32, NAN},
       {"K_equals_T", "synthetic, D = 2, P = 2, T = K = 12, 3 learned + 1 added",
-       [] { return synthetic_data(12, 2, 2, 12); }, "FFFEE"},
+       [] { return synthetic_data(12, 2, 2, 12); }, "FFFEE", 0.26, NAN},
       {"K_equals_T_two_added", "synthetic, D = 2, P = 2, T = K = 12, 3 learned + 2 added",
-       [] { return synthetic_data(12, 2, 2, 12, 3, 2); }, "FFFFF"},
+       [] { return synthetic_data(12, 2, 2, 12, 3, 2); }, "FFFFF", 0.26, NAN},
       {"K_equals_T_one_demo", "pbdlib demo01 alone, T = K = 200",
        [] {
          Data x = pbdlib();
@@ -204,11 +236,11 @@ const std::vector<Case>& cases() {
          x.K = 200;
          return x;
        },
-       "EEEEE"},
+       "EEEEE", 0.0, NAN},
       {"nearly_singular_frame", "frame 2's A = R diag(1, 1e-10) (condition number 1e10)",
-       [] { return nearly_singular(1e-10); }, "FFFFF"},
+       [] { return nearly_singular(1e-10); }, "FFFFF", 0.5, 0.02},
       {"frame_at_the_limit", "frame 2's A = R diag(1, 2e-12), just inside the accepted 1e-12",
-       [] { return nearly_singular(2e-12); }, "FFFFF"},
+       [] { return nearly_singular(2e-12); }, "FFFFF", 0.5, 0.02},
   };
   return c;
 }
@@ -219,18 +251,23 @@ const std::vector<Case>& cases() {
 struct Outcome {
   char kind = '?';  // F, E, or X (a failure of the contract)
   std::string text;
+  // 'F' with demonstrations: the eq. 17 error of each demonstration normalised by its spread (or,
+  // for one that stands still, by its size), the mean over the learned ones and the largest.
+  double learned = NAN, error = NAN;
 };
 
 // A result is finite if the model validates and its reproductions for every demonstration
 // (with covariance) are finite everywhere.
-Outcome check_model(const Model& m, const Demos& demos, const std::string& what) {
+Outcome check_model(const Model& m, const Demos& demos, const std::string& what,
+                    std::size_t n_learned = 0) {
   try {
     m.validate(what);
   } catch (const InvalidInput& e) {
     return {'X', std::string("invalid model: ") + e.what()};
   }
-  double worst = 0.0, worst_rel = 0.0;
-  for (const auto& d : demos) {
+  double worst = 0.0, worst_rel = 0.0, normalised = 0.0, learned = 0.0;
+  for (std::size_t n = 0; n < demos.size(); ++n) {
+    const Demonstration& d = demos[n];
     Trajectory tr;
     try {
       tr = reproduce(m, d.frames, d.t);
@@ -248,6 +285,10 @@ Outcome check_model(const Model& m, const Demos& demos, const std::string& what)
     worst = std::max(worst, e);
     const double size = d.y.cwiseAbs().maxCoeff();
     worst_rel = std::max(worst_rel, spread > 1e-12 * size ? e / spread : HUGE_VAL);
+    // Normalised: by the spread, or for a demonstration that stands still by its size.
+    const double e_n = e / (spread > 1e-12 * size ? spread : size);
+    normalised = std::max(normalised, e_n);
+    if (n < n_learned) learned += e_n / static_cast<double>(n_learned);
   }
   char buf[96];
   if (demos.empty()) return {'F', ""};
@@ -256,7 +297,7 @@ Outcome check_model(const Model& m, const Demos& demos, const std::string& what)
   } else {
     std::snprintf(buf, sizeof buf, "eq. 17 <= %.3g (no spread)", worst);
   }
-  return {'F', buf};
+  return {'F', buf, n_learned > 0 ? learned : NAN, normalised};
 }
 
 Outcome guarded(const std::function<Outcome()>& f) {
@@ -277,53 +318,111 @@ void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 class Numerics : public ::testing::TestWithParam<Case> {};
 
-TEST_P(Numerics, FiniteOrAClearError) {
-  const Case& c = GetParam();
-  const Data x = c.make();
+// Every operation on one case's data, and the EM's gain over its start.
+struct Results {
+  Outcome out[5];     // fit, reproduce, generative, addition, direct
+  Outcome start;      // the EM's start, reproduced on every demonstration
+  double gain = NAN;  // mean loglik on the learned data: the fit's minus its start's
+};
+const char* const kOps[] = {"fit", "reproduce", "generative", "addition", "direct"};
+
+Results run(const Data& x) {
+  Results r;
+  Outcome* out = r.out;
   Demos all = x.learn;
   all.insert(all.end(), x.add.begin(), x.add.end());
   FitOptions o;
   o.K = x.K;
   o.reg = x.reg;
-
-  const char* ops[] = {"fit", "reproduce", "generative", "addition", "direct"};
-  Outcome out[5];
   Skill skill;
   bool have_skill = false;
   out[0] = guarded([&] {
     skill = fit_skill(x.learn, o);
     have_skill = true;
-    Outcome r = check_model(skill.model, {}, "fit");  // the model only; reproduction is next
+    Outcome f = check_model(skill.model, {}, "fit");  // the model only; reproduction is next
     char buf[96];
     std::snprintf(buf, sizeof buf, "%d EM iterations (%s)", skill.fit.iterations,
                   to_string(skill.fit.stop));
-    if (r.kind == 'F') r.text = buf;
-    return r;
+    if (f.kind == 'F') f.text = buf;
+    return f;
   });
   if (have_skill && out[0].kind == 'F') {
-    out[1] = guarded([&] { return check_model(skill.model, all, "fit"); });
+    out[1] = guarded([&] { return check_model(skill.model, all, "fit", x.learn.size()); });
     ModelAdditionOptions ma;
     ma.max_evaluations = 3000;  // bounded: the cases are about numbers, not optimiser budgets
-    out[2] = guarded(
-        [&] { return check_model(add_generative(skill, x.add).skill.model, all, "generative"); });
-    out[3] = guarded([&] {
-      return check_model(add_by_model_addition(skill, x.add, ma).skill.model, all, "addition");
+    out[2] = guarded([&] {
+      return check_model(add_generative(skill, x.add).skill.model, all, "generative",
+                         x.learn.size());
     });
-    out[4] = guarded(
-        [&] { return check_model(add_by_direct_update(skill, x.add).skill.model, all, "direct"); });
+    out[3] = guarded([&] {
+      return check_model(add_by_model_addition(skill, x.add, ma).skill.model, all, "addition",
+                         x.learn.size());
+    });
+    out[4] = guarded([&] {
+      return check_model(add_by_direct_update(skill, x.add).skill.model, all, "direct",
+                         x.learn.size());
+    });
   } else {
     for (int k = 1; k < 5; ++k) out[k] = {'E', "(no skill: fit stopped)"};
   }
+  // The EM's start (the time-based init on the learned data), reproduced on every demonstration:
+  // what an EM that returns its start unchanged would give.
+  r.start = guarded([&] {
+    return check_model(initialise(to_local(x.learn), x.K, o.init), all, "start", x.learn.size());
+  });
+  if (have_skill && out[0].kind == 'F') {
+    const LocalData learned = to_local(x.learn);
+    r.gain = mean_log_likelihood(learned, skill.model) -
+             mean_log_likelihood(learned, initialise(learned, x.K, o.init));
+  }
+  return r;
+}
 
+const Results& clean() {
+  static const Results r = run(pbdlib());
+  return r;
+}
+
+TEST(Numerics, CleanCaseEmGainsOverItsStart) {
+  std::printf("[ numerics ] clean case: loglik gain over the start %.6g\n", clean().gain);
+  EXPECT_GT(clean().gain, kCleanGainFloor);
+}
+
+TEST_P(Numerics, FiniteOrAClearError) {
+  const Case& c = GetParam();
+  const Results r = run(c.make());
+  const Outcome* out = r.out;
   std::printf("[ numerics ] %s: %s\n", c.name, c.description);
   for (int k = 0; k < 5; ++k) {
-    std::printf("[ numerics ]   %-10s %c %s\n", ops[k], out[k].kind, out[k].text.c_str());
+    const double rel = out[k].learned / clean().out[k].learned - 1.0;
+    std::printf(
+        "[ numerics ]   %-10s %c %s (normalised: learned %.4g, largest %.4g; learned vs the clean "
+        "case %+.3g)\n",
+        kOps[k], out[k].kind, out[k].text.c_str(), out[k].learned, out[k].error, rel);
   }
+  std::printf("[ numerics ]   %-10s %c %s (normalised: learned %.4g, largest %.4g)\n", "start",
+              r.start.kind, r.start.text.c_str(), r.start.learned, r.start.error);
+  std::printf("[ numerics ]   loglik gain over the start %.6g (clean case %.6g, ratio %.4g)\n",
+              r.gain, clean().gain, r.gain / clean().gain);
   for (int k = 0; k < 5; ++k) {
-    EXPECT_NE(out[k].kind, 'X') << c.name << " / " << ops[k] << ": " << out[k].text;
+    EXPECT_NE(out[k].kind, 'X') << c.name << " / " << kOps[k] << ": " << out[k].text;
     EXPECT_EQ(out[k].kind, c.expected[k])
-        << c.name << " / " << ops[k] << ": expected "
+        << c.name << " / " << kOps[k] << ": expected "
         << (c.expected[k] == 'F' ? "finite results" : "a clear error") << ", got: " << out[k].text;
+  }
+  if (out[0].kind == 'F') {
+    EXPECT_GE(r.gain, c.gain_floor * clean().gain)
+        << c.name << ": the EM gained " << r.gain << " in mean log-likelihood over its start, "
+        << r.gain / clean().gain << " of the clean case's (floor " << c.gain_floor << ")";
+  }
+  if (!std::isnan(c.same_as_clean)) {
+    for (int k = 1; k < 5; ++k) {
+      if (out[k].kind != 'F') continue;
+      EXPECT_NEAR(out[k].learned, clean().out[k].learned, c.same_as_clean * clean().out[k].learned)
+          << c.name << " / " << kOps[k]
+          << ": the learned demonstrations' normalised eq. 17 error differs from the clean "
+             "case's";
+    }
   }
 }
 
