@@ -126,6 +126,14 @@ Scenario make_scenario() {
   return s;
 }
 
+// No temporary file beside SKILL is SKILL itself (fs::equivalent: the same device and inode).
+void expect_no_temp_is_the_skill(const Scenario& s, const std::string& when) {
+  for (const auto& t : temp_files(s.dir, "skill.json")) {
+    EXPECT_FALSE(fs::equivalent(s.dir / t, s.skill))
+        << when << ": temporary file " << t << " is the same file as SKILL";
+  }
+}
+
 std::vector<std::string> add_args(const Scenario& s) {
   return {"add", s.skill, s.news, "--method", "addition", "-o", s.skill, "-q"};
 }
@@ -199,10 +207,10 @@ TEST(CrashSafety, SigkillDuringAddLeavesTheOldOrTheNewSkillWhole) {
     } else {
       ++finished_new;
     }
-    // No temporary file ever takes SKILL's place, whatever is left beside it.
-    for (const auto& t : temp_files(s.dir, "skill.json")) {
-      EXPECT_NE(t, "skill.json");
-    }
+    // No temporary file ever takes SKILL's place, whatever is left beside it: by identity (the
+    // same inode, as a hard link or a copy-free swap would make it), not by name — every
+    // candidate's name starts with "skill.json.tmp." and so can never equal "skill.json".
+    expect_no_temp_is_the_skill(s, "kill " + std::to_string(k));
   }
   const auto left = temp_files(s.dir, "skill.json");
   std::cout << "[ crash    ] " << kKills << " kills over a " << run << " s add: " << killed_old
@@ -241,6 +249,7 @@ TEST(CrashSafety, CrashPointsOfTheWrite) {
       // Its temporary file is there, incomplete (or complete but never renamed) before 4.
       EXPECT_FALSE(temp_files(s.dir, "skill.json").empty()) << "crash point " << point;
     }
+    expect_no_temp_is_the_skill(s, "crash point " + std::to_string(point));
   }
   // Leftovers of all five do not stop an uninterrupted add.
   write_bytes(s.skill, s.old_bytes);
@@ -249,6 +258,7 @@ TEST(CrashSafety, CrashPointsOfTheWrite) {
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
   EXPECT_EQ(classify(s), "new");
+  expect_no_temp_is_the_skill(s, "after the uninterrupted add");
   fs::remove_all(s.dir);
 }
 
