@@ -8,12 +8,30 @@
 #               PYTHONPATH=${CMAKE_BINARY_DIR}/python /usr/bin/python3 -c 'import tpgmm'
 # Install tree: <prefix>/${TPGMM_PYTHON_INSTALL_DIR}/tpgmm (docs/PYTHON.md)
 
+# Sanitizer builds: the module carries the sanitizer, and /usr/bin/python3 (not instrumented)
+# loads it only with the sanitizer's runtime preloaded. With AddressSanitizer (+ UBSan) the module
+# is built and its tests run as the ctest python_pytest_asan below, under LD_PRELOAD of the
+# compiler's shared ASan runtime; other sanitizers (thread, the fuzz build) do not build it.
+set(TPGMM_ASAN_RUNTIME "")
 if(TPGMM_SANITIZE)
-  # The library's objects would carry the sanitizer, and /usr/bin/python3 cannot load such a
-  # module without preloading the sanitizer runtime. Sanitizer builds test the C++ side only.
-  message(WARNING "TPGMM_SANITIZE is set: the Python module is not built "
-                  "(configure with -DTPGMM_BUILD_PYTHON=OFF to silence this)")
-  return()
+  if(NOT TPGMM_SANITIZE MATCHES "address" OR TPGMM_SANITIZE MATCHES "thread|fuzzer|memory")
+    message(WARNING "TPGMM_SANITIZE=${TPGMM_SANITIZE}: the Python module is built under "
+                    "AddressSanitizer only, not here (configure with -DTPGMM_BUILD_PYTHON=OFF to "
+                    "silence this)")
+    return()
+  endif()
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    set(_asan_name libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so)
+  else()
+    set(_asan_name libasan.so)
+  endif()
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${_asan_name}
+                  OUTPUT_VARIABLE TPGMM_ASAN_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT IS_ABSOLUTE "${TPGMM_ASAN_RUNTIME}" OR NOT EXISTS "${TPGMM_ASAN_RUNTIME}")
+    message(FATAL_ERROR "TPGMM_SANITIZE=${TPGMM_SANITIZE} with the Python module: the shared "
+            "ASan runtime ${_asan_name} of ${CMAKE_CXX_COMPILER} was not found (got "
+            "'${TPGMM_ASAN_RUNTIME}'); configure with -DTPGMM_BUILD_PYTHON=OFF")
+  endif()
 endif()
 
 if(NOT DEFINED Python_EXECUTABLE)
@@ -57,7 +75,27 @@ set(TPGMM_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
 install(TARGETS _tpgmm LIBRARY DESTINATION ${TPGMM_PYTHON_INSTALL_DIR}/tpgmm)
 install(FILES ${TPGMM_PYTHON_SOURCES} DESTINATION ${TPGMM_PYTHON_INSTALL_DIR}/tpgmm)
 
-if(TPGMM_BUILD_TESTS)
+if(TPGMM_BUILD_TESTS AND TPGMM_ASAN_RUNTIME)
+  set(TPGMM_DATA "${PROJECT_SOURCE_DIR}/data" CACHE PATH
+      "The pbdlib demonstrations and golden reference files (data/ of the source tree)")
+  # The Python tests against the ASan build of the module: /usr/bin/python3 with the compiler's
+  # ASan runtime preloaded; detect_leaks=0 because CPython itself does not free everything at exit
+  # (UBSAN_OPTIONS, e.g. halt_on_error=1, come from the caller). The tool the tests run is this
+  # build's, through a wrapper that drops LD_PRELOAD: a clang-built tool has the runtime linked in
+  # statically and refuses a second one. TPGMM_BUILD_DIR is not set, so the install tests (which
+  # install and run this build's tool without the wrapper) skip.
+  file(GENERATE OUTPUT ${CMAKE_BINARY_DIR}/python/tpgmm-without-preload
+       CONTENT "#!/bin/sh\nunset LD_PRELOAD\nexec '$<TARGET_FILE:tpgmm_cli>' \"$@\"\n"
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                        WORLD_READ WORLD_EXECUTE)
+  add_test(NAME python_pytest_asan
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider tests/python
+                   --ignore=tests/python/test_pip_install.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(python_pytest_asan PROPERTIES
+    TIMEOUT 1800
+    ENVIRONMENT "LD_PRELOAD=${TPGMM_ASAN_RUNTIME};ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:strict_string_checks=1;PYTHONPATH=${CMAKE_BINARY_DIR}/python;TPGMM_CLI=${CMAKE_BINARY_DIR}/python/tpgmm-without-preload;TPGMM_DATA=${TPGMM_DATA};PYTHONDONTWRITEBYTECODE=1")
+elseif(TPGMM_BUILD_TESTS)
   set(TPGMM_DATA "${PROJECT_SOURCE_DIR}/data" CACHE PATH
       "The pbdlib demonstrations and golden reference files (data/ of the source tree)")
   # tests/python/conftest.py describes the environment; TPGMM_BUILD_DIR and TPGMM_CMAKE let

@@ -6,8 +6,10 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <iostream>
 #include <numbers>
 #include <random>
@@ -441,11 +443,16 @@ TEST(RoundTrip, PerSampleFramesThroughJsonAreBitExact) {
   ASSERT_FALSE(sb.memory.demos[0].frames[1].is_constant());
 }
 
-TEST(RoundTrip, PerSampleTrackOfEqualFramesReproducesLikeTheConstantFrame) {
-  const auto demos = tpgmm01();
+// The model of K = 3 on pbdlib-tpgmm01 that the per-sample frame tests reproduce.
+Model tpgmm01_k3(const std::vector<Demonstration>& demos) {
   FitOptions o;
   o.K = 3;
-  const Model model = fit(demos, o).model;
+  return fit(demos, o).model;
+}
+
+TEST(RoundTrip, PerSampleTrackOfEqualFramesReproducesLikeTheConstantFrame) {
+  const auto demos = tpgmm01();
+  const Model model = tpgmm01_k3(demos);
   const Demonstration& d = demos[1];
   TaskParameters per_sample = d.frames;
   for (auto& track : per_sample) {
@@ -454,11 +461,92 @@ TEST(RoundTrip, PerSampleTrackOfEqualFramesReproducesLikeTheConstantFrame) {
   }
   const Trajectory a = reproduce(model, d.frames, d.t);
   const Trajectory b = reproduce(model, per_sample, d.t);
-  // The same arithmetic per sample; 1e-12 absolute on O(1) positions and covariances.
+  // Equal tracks are collapsed to constant frames (the same arithmetic); 1e-12 absolute on O(1)
+  // positions and covariances. The per-sample path itself is the next test's.
   EXPECT_MATRIX_NEAR(b.mean, a.mean, 1e-12);
   ASSERT_EQ(a.sigma.size(), b.sigma.size());
   for (std::size_t n = 0; n < a.sigma.size(); ++n)
     EXPECT_MATRIX_NEAR(b.sigma[n], a.sigma[n], 1e-12);
+}
+
+// Per-sample frame tracks that really move (every sample its own frame, both frames: a rotation
+// of up to 0.05 rad and a shift of up to 0.05, different at every sample, so no track is constant
+// in value and reproduce() cannot collapse it) reproduce as the product of Gaussians (eq. 1-2)
+// and GMR on time (eq. 3-5) written out here, sample by sample, from the model's parameters:
+// per component, precisions of the mapped Gaussians A_j Sigma A_j^T summed, the mean from the
+// precision-weighted mapped means; then the weights pi_i N(t | mu_t, sigma_tt), the conditional
+// means and covariances, and the mixture's moments. O(1) positions and covariances, a few
+// 3 x 3 inversions of well-conditioned matrices and the raw-moment covariance (one digit of
+// cancellation): 1e-11 absolute (measured 8e-14).
+TEST(RoundTrip, PerSampleTracksReproduceAsTheProductsWrittenOutSampleBySample) {
+  const auto demos = tpgmm01();
+  const Model model = tpgmm01_k3(demos);
+  const Demonstration& d = demos[1];
+  const Eigen::Index T = d.samples(), D = model.dim(), K = model.components(), P = model.frames();
+  TaskParameters moving = d.frames;
+  for (std::size_t j = 0; j < moving.size(); ++j) {
+    const Frame f0 = d.frames[j].at(0);
+    std::vector<Frame> track;
+    for (Eigen::Index k = 0; k < T; ++k) {
+      const double u = static_cast<double>(k) + 1.7 * static_cast<double>(j);
+      track.push_back({rotation(0.05 * std::sin(0.37 * u)) * f0.A,
+                       f0.b + 0.05 * Eigen::Vector2d(std::cos(0.23 * u), std::sin(0.41 * u))});
+    }
+    moving[j] = FrameTrack(std::move(track));
+  }
+  const Trajectory tr = reproduce(model, moving, d.t);
+  ASSERT_EQ(tr.mean.rows(), T);
+  ASSERT_EQ(tr.sigma.size(), static_cast<std::size_t>(T));
+  double worst = 0.0, moved = 0.0;
+  const Trajectory still = reproduce(model, d.frames, d.t);
+  for (Eigen::Index k = 0; k < T; ++k) {
+    const double t = d.t[k];
+    std::vector<Eigen::VectorXd> m(static_cast<std::size_t>(K));
+    std::vector<Eigen::MatrixXd> c(static_cast<std::size_t>(K));
+    Eigen::VectorXd w(K);
+    for (Eigen::Index i = 0; i < K; ++i) {
+      Eigen::MatrixXd precision = Eigen::MatrixXd::Zero(D + 1, D + 1);
+      Eigen::VectorXd weighted = Eigen::VectorXd::Zero(D + 1);
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const Frame& f = moving[static_cast<std::size_t>(j)].at(k);
+        const Eigen::MatrixXd A = lift(f.A);
+        const Eigen::MatrixXd S = A * model.sigma(j, i) * A.transpose();
+        const Eigen::MatrixXd Sinv = S.inverse();
+        precision += Sinv;
+        weighted += Sinv * (A * model.mu(j, i) + lift(f.b));
+      }
+      const Eigen::MatrixXd sigma = precision.inverse();
+      const Eigen::VectorXd mu = sigma * weighted;
+      const double s_tt = sigma(0, 0);
+      const Eigen::VectorXd s_yt = sigma.col(0).tail(D);
+      w[i] = model.priors()[i] * normal_pdf(t, mu[0], s_tt);
+      m[static_cast<std::size_t>(i)] = mu.tail(D) + s_yt / s_tt * (t - mu[0]);
+      c[static_cast<std::size_t>(i)] =
+          sigma.bottomRightCorner(D, D) - s_yt * s_yt.transpose() / s_tt;
+    }
+    w /= w.sum();
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(D);
+    Eigen::MatrixXd second = Eigen::MatrixXd::Zero(D, D);
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const auto& mi = m[static_cast<std::size_t>(i)];
+      mean += w[i] * mi;
+      second += w[i] * (c[static_cast<std::size_t>(i)] + mi * mi.transpose());
+    }
+    const Eigen::MatrixXd cov = second - mean * mean.transpose();
+    worst = std::max(
+        {worst, (tr.mean.row(k).transpose() - mean).cwiseAbs().maxCoeff(),
+         (Eigen::MatrixXd(tr.sigma[static_cast<std::size_t>(k)]) - cov).cwiseAbs().maxCoeff()});
+    moved = std::max(moved, (still.mean.row(k) - tr.mean.row(k)).cwiseAbs().maxCoeff());
+  }
+  std::printf(
+      "per-sample tracks: largest difference to the products written out %.3g; the moving frames "
+      "move the reproduction by up to %.3g\n",
+      worst, moved);
+  EXPECT_LT(worst, 1e-11);
+  // The perturbation matters: the reproduction with the moving frames is not the constant one
+  // (measured 0.066; a per-sample path that used each track's first frame would show 0 here and
+  // fail the comparison above).
+  EXPECT_GT(moved, 1e-3);
 }
 
 // ---- 8. moving average and eq. 17 ----------------------------------------------------------

@@ -154,6 +154,38 @@ def test_every_frame_form_gives_identical_predictions(fitted, demos):
                                             d.t, random_state=5)), name
 
 
+def test_moving_frames_in_every_per_sample_form_predict_the_products_written_out(
+        fitted, demos, moving_frames, gmr_written_out):
+    """The per-sample forms above hold equal frames, which the library collapses to constant
+    ones, so they never run the per-sample path. Here every sample has its own frame (both frames
+    move) in every per-sample form: identical predictions bit for bit, equal to the products of
+    Gaussians and GMR computed in numpy sample by sample (conftest.py) within 1e-11 absolute
+    (O(1) values, 3 x 3 inversions, the raw-moment covariance; measured ~1e-14)."""
+    d = demos[2]
+    pairs = moving_frames(d)
+    At = np.stack([np.stack([A for A, _ in track]) for track in pairs], axis=1)  # T x P x D x D
+    bt = np.stack([np.stack([b for _, b in track]) for track in pairs], axis=1)  # T x P x D
+    forms = {
+        "per-sample stacked (T, P, D, D), (T, P, D)": (At, bt),
+        "per frame: stacked (T, D, D), (T, D)": [(At[:, j], bt[:, j]) for j in range(len(pairs))],
+        "per frame: a list of T Frames": [[tpgmm.Frame(A, b) for A, b in track]
+                                          for track in pairs],
+        "per frame: a list of T (A, b) pairs": pairs,
+    }
+    ref_mean, ref_cov = gmr_written_out(fitted.skill_.model, pairs, d.t)
+    first = None
+    for name, frames in forms.items():
+        m, c = fitted.reproduce(frames, d.t)
+        if first is None:
+            first = (m, c)
+        assert np.array_equal(m, first[0]) and np.array_equal(c, first[1]), name
+        assert np.array_equal(fitted.predict(frames, d.t), m), name
+        assert np.abs(m - ref_mean).max() <= 1e-11, name
+        assert np.abs(c - ref_cov).max() <= 1e-11, name
+    still, _ = fitted.reproduce(d.frames, d.t)
+    assert np.abs(first[0] - still).max() > 1e-3  # the frames do move it (measured ~5e-2)
+
+
 def test_as_frames_returns_the_canonical_pairs(demos):
     d = demos[0]
     out = as_frames(frame_forms(d)["stacked (P, D, D), (P, D)"][0], D=2, P=2)

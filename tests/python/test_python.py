@@ -209,6 +209,34 @@ def test_frames_in_every_accepted_form_give_the_same_reproduction(demos):
     np.testing.assert_allclose(a_sigma, reference_sigma, rtol=1e-12, atol=1e-14)
 
 
+def test_moving_per_sample_frames_reproduce_as_the_products_written_out(
+        demos, moving_frames, gmr_written_out):
+    """Equal per-sample tracks are collapsed to one constant frame by the library, so the test
+    above never runs the per-sample path. Here every sample has its own frame (both frames move),
+    given as lists of Frames, lists of (A, b) pairs and stacked arrays: the three are identical bit
+    for bit and equal the products of Gaussians and GMR computed in numpy sample by sample
+    (conftest.py). Tolerance 1e-11 absolute: O(1) positions and covariances, 3 x 3 inversions and
+    the raw-moment covariance (one digit of cancellation); measured ~1e-14."""
+    skill = tpgmm.fit(demos, K=3)
+    d = demos[2]
+    pairs = moving_frames(d)
+    frames = [[tpgmm.Frame(A, b) for A, b in track] for track in pairs]
+    stacked = [(np.stack([A for A, _ in track]), np.stack([b for _, b in track]))
+               for track in pairs]
+    mean, sigma = tpgmm.reproduce(skill, frames, d.t)
+    for other in (pairs, stacked):
+        m, s = tpgmm.reproduce(skill, other, d.t)
+        np.testing.assert_array_equal(m, mean)
+        np.testing.assert_array_equal(s, sigma)
+    ref_mean, ref_sigma = gmr_written_out(skill.model, pairs, d.t)
+    assert np.abs(mean - ref_mean).max() <= 1e-11
+    assert np.abs(sigma - ref_sigma).max() <= 1e-11
+    # The frames do move the reproduction (measured ~5e-2): a per-sample path that kept each
+    # track's first frame would fail the comparison above.
+    still, _ = tpgmm.reproduce(skill, d.frames, d.t)
+    assert np.abs(mean - still).max() > 1e-3
+
+
 def test_moving_frames_reproduce_sample_by_sample(demos):
     skill = tpgmm.fit(demos, K=3)
     d = demos[0]
@@ -267,7 +295,47 @@ def test_demonstrations_round_trip_through_json(demos, tmp_path):
     assert tpgmm.demonstrations_to_json(tpgmm.demonstrations_from_json(text)) == text
 
 
-def test_the_gil_is_released_and_threads_agree(demos):
+def test_the_gil_is_released_during_a_long_fit(demos):
+    """A Python thread counts while a long fit runs in the main thread. With the GIL released
+    (py::gil_scoped_release around the C++ call) it keeps counting at its own pace; with the GIL
+    held it cannot run at all until the call returns (a C++ call never reaches the interpreter's
+    switch points). Its pace is measured first, for CALIBRATION_S with the main thread asleep;
+    during the fit it must reach at least a fifth of that pace. Measured (2 cores, other builds
+    running): 0.43 of the pace with the release (Release build, a fuzzer busy on the other core),
+    0.008 with the GIL held (py::gil_scoped_release taken out of the fit binding by hand, ASan
+    build), so 0.2 leaves room for a loaded machine on either side."""
+    copies = [tpgmm.Demonstration(f"{d.name}-{c}", d.t, d.y, d.frames)
+              for c in range(40) for d in demos]
+    count, stop = [0], threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            count[0] += 1
+
+    spinner = threading.Thread(target=spin)
+    spinner.start()
+    try:
+        time.sleep(0.05)  # the thread is running
+        c0, t0 = count[0], time.perf_counter()
+        time.sleep(CALIBRATION_S)
+        pace = (count[0] - c0) / (time.perf_counter() - t0)
+        c0, t0 = count[0], time.perf_counter()
+        tpgmm.fit(copies, K=6, min_iter=60, max_iter=61, tol=0.0, threads=1)
+        during, seconds = count[0] - c0, time.perf_counter() - t0
+    finally:
+        stop.set()
+        spinner.join()
+    share = during / (pace * seconds)
+    print(f"GIL: the counting thread ran at {share:.3f} of its pace during a {seconds:.3f} s fit")
+    assert seconds > 0.1, "the fit is too short to tell"
+    assert share > 0.2, (f"the counting thread ran at {share:.3f} of its pace during the fit: "
+                         "the GIL was held")
+
+
+CALIBRATION_S = 0.3
+
+
+def test_threads_agree(demos):
     expected = tpgmm.fit(demos, K=4).model
     results = [None] * 4
 
