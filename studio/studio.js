@@ -895,7 +895,9 @@
       gesture = { kind: drag, key, offset: [m.at[0] - p[0], m.at[1] - p[1]], el: markerEl };
       markerEl.classList.add('dragging');
     } else {
-      gesture = { kind: 'stroke', points: [[e.timeStamp, p[0], p[1]]] };
+      // a stroke's times are its events' own (timeStamp: when the input happened, not when this
+      // handler ran), in whole milliseconds from the press
+      gesture = { kind: 'stroke', t0: e.timeStamp, points: [[0, p[0], p[1]]] };
     }
     svg.setPointerCapture(e.pointerId);
     e.preventDefault();
@@ -905,11 +907,17 @@
     const events = typeof e.getCoalescedEvents === 'function' && gesture.kind === 'stroke' ? e.getCoalescedEvents() : [];
     const list = events.length ? events : [e];
     if (gesture.kind === 'stroke') {
+      // Every position the pointer reported (the coalesced events of one frame too), each at its
+      // own event's time. Whole milliseconds: the browser reports event times to 0.1 ms with a
+      // random jitter (reduced time precision), which rounding removes, so a stroke's times are
+      // its input's whatever the load of the machine. A later event in the same millisecond
+      // replaces the one before (not the press: the stroke starts where it was pressed).
       for (const ev of list) {
         const p = pointInWorld(ev);
-        const last = gesture.points[gesture.points.length - 1];
-        if (ev.timeStamp <= last[0]) { last[1] = p[0]; last[2] = p[1]; continue; }
-        gesture.points.push([ev.timeStamp, p[0], p[1]]);
+        const t = Math.round(ev.timeStamp - gesture.t0);
+        const pts = gesture.points, last = pts[pts.length - 1];
+        if (t <= last[0]) { if (pts.length > 1) { last[1] = p[0]; last[2] = p[1]; } continue; }
+        pts.push([t, p[0], p[1]]);
       }
       renderStrokes(gesture.points);
       return;
@@ -943,8 +951,7 @@
       showInfo('too short for a demonstration: press, drag from the start through the object to the dustpan, then release');
       return;
     }
-    const t0 = pts[0][0];
-    const stroke = pts.map((q) => [Math.round((q[0] - t0) * 1000) / 1000, q[1], q[2]]);
+    const stroke = pts.map((q) => [q[0], q[1], q[2]]);
     clearMessage();
     submitStroke({ name: nextName(), stroke, object: state.markers.object.at.slice(), status: 'pending' });
   }

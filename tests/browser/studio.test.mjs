@@ -6,9 +6,12 @@
 // default /usr/bin/chromium) through playwright-core with real mouse events, and checks what a
 // person teaching the sweeping task would see. Screenshots of the main states go to
 // $TPGMM_SCREENSHOTS (default ./studio-screenshots). Exit code 0 when every check passes.
+// TPGMM_STUDIO_CPU_THROTTLE=N slows the page's CPU N times (CDP Emulation.setCPUThrottlingRate),
+// a stand-in for a slow or loaded machine.
 import { spawn, execFileSync } from 'node:child_process';
-import { mkdtempSync, mkdirSync, rmSync, readFileSync } from 'node:fs';
+import { mkdtempSync, mkdirSync, rmSync, readFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
+import { createHash } from 'node:crypto';
 import path from 'node:path';
 import assert from 'node:assert/strict';
 import { createInterface } from 'node:readline';
@@ -19,14 +22,42 @@ const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 const SHOTS = path.resolve(process.env.TPGMM_SCREENSHOTS || './studio-screenshots');
 const WATCHDOG_S = Number(process.env.TPGMM_STUDIO_TEST_TIMEOUT || 300);
 
-// Tolerances, in workspace units (the workspace is 2.6 x 1.8).
-// A TP-GMM of K = 4 from four hand-drawn demonstrations generalises to a new situation within a
-// few hundredths; these bounds leave room for the strokes' timing, which the machine's load shifts.
-const TOL_START = 0.10;   // the reproduction's first sample from the start marker
-const TOL_END = 0.10;     // its last sample from the dustpan marker
-const TOL_OBJECT = 0.08;  // its nearest sample from the object marker
+// Strokes are fixed in space and in time: one mouse event per point of a stroke, sent through CDP
+// Input.dispatchMouseEvent with its own timestamp, STROKE_DT ms after the one before (the page
+// takes a stroke's times from its events, in whole ms). Before, the events were sent by
+// page.mouse.move on a 12 ms clock and stamped when Chromium received them, so a loaded machine
+// (the sanitizer stage) stretched and compressed a stroke's time axis, and the learned errors and
+// distances below with it; the bounds had been loosened from 0.06 to 0.10 for that (d9ab401)
+// without a measurement.
+const STROKE_DT = 12;     // ms between the events of a stroke (a 83 Hz mouse)
 const SAMPLES = 200;
-const STROKE_DT = 12;      // ms between the mouse events of a stroke
+const THROTTLE = Number(process.env.TPGMM_STUDIO_CPU_THROTTLE || 1);
+// Bounds, in workspace units (the workspace is 2.6 x 1.8); each one's source:
+// - POS_TOL: a sent point from the point the test drew. Chromium reports pointer positions as
+//   float32 CSS pixels (below 1024 px: within 3.1e-5 px in x and in y), and the workspace has
+//   2.65e-3 world units a pixel at this viewport: within 1.2e-7. Measured: at most 9.0e-8.
+const POS_TOL = 1e-6;
+// - SPLINE_TOL: the server's demonstration from an independent natural cubic spline (below) over
+//   the points the page sent: the same function, other arithmetic; measured at most 2.3e-16.
+const SPLINE_TOL = 1e-9;
+// - TOOL_TOL: the page's eq. 17 errors from `tpgmm fit` + `tpgmm evaluate` on the same
+//   demonstrations: the same library; measured 0 (the tool's JSON prints 17 digits).
+const TOOL_TOL = 1e-9;
+// - The learning bounds below: the values measured on these fixed strokes + 25 %, rounded up.
+//   They are deterministic: every run gave bit-identical strokes (the digest printed at the end),
+//   demonstrations and errors (measured for issue 19: 6 runs against the Release server, 3 with
+//   the page's CPU throttled 4x, 35-41 s and 88-93 s a run, and one against the clang ASan
+//   server, 48 s: the same numbers to the last digit and strokes digest 6b841509d5011e3e in all
+//   ten). The margin is for other compilers' rounding and for changes of the library that move a
+//   reproduction by less than a quarter of its distance.
+const ERR_LEARNED = 0.0316;  // eq. 17 of each learned demonstration: measured 0.0174 ... 0.0252
+// the reproduction's first sample from the start marker, its nearest from the object marker, its
+// last from the dustpan marker; measured: new situation 0.0202, 0.0122, 0.0636; object dragged
+// 0.0182, 0.0556, 0.0764
+const BOUNDS = {
+  'new situation': { start: 0.0253, object: 0.0153, dustpan: 0.0795 },
+  'object dragged': { start: 0.0228, object: 0.0695, dustpan: 0.0955 },
+};
 
 if (!TOOL) {
   console.error('studio.test.mjs: set TPGMM_TOOL to the tpgmm binary (e.g. TPGMM_TOOL=build/tpgmm)');
@@ -38,6 +69,9 @@ const log = (msg) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1).padSt
 const others = [];
 const dirsToRemove = [];
 let server = null, context = null, userDataDir = null, failed = false, activePage = null;
+const numbers = {};  // the measured values behind the bounds, printed in full at the end
+const sentStrokes = new Map();  // name -> the body of the page's POST /api/demonstration
+let handleRetries = 0;  // marker handles read again (handleBox)
 
 const watchdog = setTimeout(() => {
   console.error(`studio.test.mjs: timed out after ${WATCHDOG_S} s`);
@@ -80,6 +114,34 @@ function nearest(line, p) {
   line.forEach((q, i) => { const d = dist(q, p); if (d < best) { best = d; at = q; k = i; } });
   return { d: best, at, k };
 }
+// The natural cubic spline through a stroke's [t, x, y] points over t, at `samples` uniform times
+// from the first to the last: written here from the first derivatives (Hermite form), apart from
+// the server's (src/spline.cpp: second derivatives), to check the demonstration it answers.
+function splineResample(stroke, samples) {
+  const n = stroke.length, t = stroke.map((q) => q[0]);
+  const h = []; for (let i = 0; i + 1 < n; i++) h.push(t[i + 1] - t[i]);
+  const out = Array.from({ length: samples }, () => []);
+  for (const c of [1, 2]) {
+    const y = stroke.map((q) => q[c]);
+    const d = h.map((hi, i) => (y[i + 1] - y[i]) / hi);
+    // slopes m: 2 m0 + m1 = 3 d0; h(i) m(i-1) + 2 (h(i-1) + h(i)) m(i) + h(i-1) m(i+1) =
+    // 3 (h(i) d(i-1) + h(i-1) d(i)); m(n-2) + 2 m(n-1) = 3 d(n-2) (zero second derivative at the ends)
+    const a = [], b = [], e = [], r = [];
+    a[0] = 0; b[0] = 2; e[0] = 1; r[0] = 3 * d[0];
+    for (let i = 1; i < n - 1; i++) { a[i] = h[i]; b[i] = 2 * (h[i - 1] + h[i]); e[i] = h[i - 1]; r[i] = 3 * (h[i] * d[i - 1] + h[i - 1] * d[i]); }
+    a[n - 1] = 1; b[n - 1] = 2; e[n - 1] = 0; r[n - 1] = 3 * d[n - 2];
+    for (let i = 1; i < n; i++) { const w = a[i] / b[i - 1]; b[i] -= w * e[i - 1]; r[i] -= w * r[i - 1]; }
+    const m = new Array(n); m[n - 1] = r[n - 1] / b[n - 1];
+    for (let i = n - 2; i >= 0; i--) m[i] = (r[i] - e[i] * m[i + 1]) / b[i];
+    for (let k = 0, i = 0; k < samples; k++) {
+      const x = k === samples - 1 ? t[n - 1] : t[0] + (t[n - 1] - t[0]) * k / (samples - 1);
+      while (i < n - 2 && x > t[i + 1]) i++;
+      const u = (x - t[i]) / h[i], u2 = u * u, u3 = u2 * u;
+      out[k].push((2 * u3 - 3 * u2 + 1) * y[i] + (u3 - 2 * u2 + u) * h[i] * m[i] + (-2 * u3 + 3 * u2) * y[i + 1] + (u3 - u2) * h[i] * m[i + 1]);
+    }
+  }
+  return out;
+}
 // A sweeping stroke: start -> object -> dustpan, two quadratic Bezier arcs bulging by b1, b2
 // (fractions of each segment's length, to the left of travel), n points per arc.
 function sweep(S, O, D, b1, b2, n = 24) {
@@ -115,7 +177,20 @@ async function main() {
   });
   const page = context.pages()[0] || await context.newPage();
   activePage = page;
+  const cdp = await context.newCDPSession(page);
+  if (THROTTLE > 1) {
+    await cdp.send('Emulation.setCPUThrottlingRate', { rate: THROTTLE });
+    log(`the page's CPU throttled ${THROTTLE}x (CDP Emulation.setCPUThrottlingRate)`);
+  }
   const pageErrors = [];
+  // what the page sends: every stroke's points, and a JSON content type on every body (the
+  // server refuses other API bodies with 415)
+  page.on('request', (r) => {
+    if (r.method() !== 'POST' && r.method() !== 'PUT') return;
+    const type = r.headers()['content-type'];
+    if (type !== 'application/json') pageErrors.push(`${r.method()} ${r.url()} sent Content-Type ${JSON.stringify(type)}`);
+    if (r.url().endsWith('/api/demonstration')) { const b = r.postDataJSON(); sentStrokes.set(b.name, b); }
+  });
   page.on('pageerror', (e) => pageErrors.push(e.message));
   // the browser logs every 4xx/5xx answer as 'Failed to load resource'; the failing requests below are meant
   page.on('console', (m) => { if (m.type() === 'error' && !m.text().startsWith('Failed to load resource')) pageErrors.push(`console: ${m.text()}`); });
@@ -159,8 +234,21 @@ async function main() {
     const after = (await S()).markers[key].at;
     assert.ok(dist(after, to) < 0.004, `${key} marker dragged to ${to} (is at ${after})`);
   }
+  // The page draws its markers anew on every change (renderMarkers replaces their elements), so
+  // a handle's box read while it redraws can come back null (seen once in a run of this test:
+  // TypeError at handle.x): wait until the page is idle and read it again.
+  async function handleBox(key) {
+    for (let k = 0; k < 50; k++) {
+      await idle();
+      const box = await page.locator(`[data-testid=marker-${key}-handle]`).boundingBox();
+      if (box) return box;
+      handleRetries++;
+      await new Promise((r) => setTimeout(r, 20));
+    }
+    throw new Error(`the ${key} marker's handle has no box on the page`);
+  }
   async function turnMarker(key, angle) {
-    const handle = await page.locator(`[data-testid=marker-${key}-handle]`).boundingBox();
+    const handle = await handleBox(key);
     const s = await S();
     const at = s.markers[key].at;
     const target = await toClient([at[0] + 0.25 * Math.cos(angle), at[1] + 0.25 * Math.sin(angle)]);
@@ -171,26 +259,31 @@ async function main() {
     const got = (await S()).markers[key].angle;
     assert.ok(Math.abs(Math.atan2(Math.sin(got - angle), Math.cos(got - angle))) < 0.03, `${key} turned to ${angle} (is ${got})`);
   }
-  // Move through client points at a steady pace (one point every STROKE_DT ms by the clock, so a
-  // late event does not delay the rest): the page keeps the speed a stroke was drawn with.
-  async function moveAlong(c) {
-    const begin = performance.now();
-    for (let i = 1; i < c.length; i++) {
-      const wait = begin + i * STROKE_DT - performance.now();
+  // Press at client point c[0], move through c[1..], release: event k carries the timestamp
+  // T0 + k STROKE_DT. Event k is sent once that time has passed (a timestamp never lies in the
+  // future, as with a real mouse); when the machine is slow it arrives late, but its time and
+  // position are what the stroke says.
+  async function strokeThrough(c, { shift = false } = {}) {
+    const T0 = Date.now();
+    const send = async (type, p, k, buttons) => {
+      const wait = T0 + k * STROKE_DT - Date.now();
       if (wait > 0) await new Promise((r) => setTimeout(r, wait));
-      await page.mouse.move(c[i][0], c[i][1]);
-    }
+      await cdp.send('Input.dispatchMouseEvent', {
+        type, x: p[0], y: p[1], timestamp: (T0 + k * STROKE_DT) / 1000, modifiers: shift ? 8 : 0,
+        button: type === 'mouseMoved' && !buttons ? 'none' : 'left', buttons, clickCount: type === 'mouseMoved' ? 0 : 1,
+      });
+    };
+    await send('mouseMoved', c[0], 0, 0);
+    await send('mousePressed', c[0], 0, 1);
+    for (let k = 1; k < c.length; k++) await send('mouseMoved', c[k], k, 1);
+    await send('mouseReleased', c[c.length - 1], c.length, 0);
+    await page.mouse.move(c[c.length - 1][0], c[c.length - 1][1]);  // playwright's mouse is there too
   }
   async function drawStroke(points, { shift = false } = {}) {
     const before = (await S()).demos.length;
     const c = [];
     for (const p of points) c.push(await toClient(p));
-    if (shift) await page.keyboard.down('Shift');
-    await page.mouse.move(c[0][0], c[0][1]);
-    await page.mouse.down();
-    await moveAlong(c);
-    await page.mouse.up();
-    if (shift) await page.keyboard.up('Shift');
+    await strokeThrough(c, { shift });
     await page.waitForFunction((n) => window.studioState.demos.length === n + 1 || (window.studioState.message || {}).kind === 'error', before, { timeout: 10000 });
     await idle();
     const s = await S();
@@ -206,8 +299,22 @@ async function main() {
     // a person starts the stroke beside the start marker (pressing on it would move it), or on
     // it with Shift held
     const begin = opts && opts.shift ? start : [start[0] - 0.05, start[1] - 0.04];
-    const demo = await drawStroke(sweep(begin, object, dustpan, shape[0], shape[1]), opts);
+    const drawn = sweep(begin, object, dustpan, shape[0], shape[1]);
+    const demo = await drawStroke(drawn, opts);
     const s = await S();
+    // what the page sent is what was drawn: one point per event, at its event's time
+    const sent = sentStrokes.get(demo.name).stroke;
+    assert.equal(sent.length, drawn.length, `${demo.name}: one stroke point per mouse event`);
+    let offset = 0;
+    sent.forEach((q, k) => {
+      assert.equal(q[0], k * STROKE_DT, `${demo.name}: point ${k + 1} at its event's time`);
+      offset = Math.max(offset, dist([q[1], q[2]], drawn[k]));
+    });
+    assert.ok(offset < POS_TOL, `${demo.name}: the sent points are the drawn ones (max offset ${offset})`);
+    const spline = splineResample(sent, SAMPLES);
+    const splineDev = Math.max(...spline.map((p, k) => dist(p, demo.y[k])));
+    assert.ok(splineDev < SPLINE_TOL, `${demo.name}: the demonstration is the spline of the sent points (max deviation ${splineDev})`);
+    log(`${demo.name}: ${sent.length} points over ${sent[sent.length - 1][0]} ms, max offset ${offset.toExponential(1)} from the drawn points, spline ${splineDev.toExponential(1)}`);
     // snapping: start to the stroke's first sample, dustpan to its last; the object stays
     assert.ok(dist(s.markers.start.at, begin) < 0.01, `start snapped to the stroke's start (${s.markers.start.at} vs ${begin})`);
     assert.ok(dist(s.markers.dustpan.at, dustpan) < 0.01, `dustpan snapped to the stroke's end (${s.markers.dustpan.at} vs ${dustpan})`);
@@ -224,9 +331,11 @@ async function main() {
     const dStart = dist(m[0], markers.start.at), dEnd = dist(m[m.length - 1], markers.dustpan.at);
     const near = nearest(m, markers.object.at);
     log(`${label}: start ${dStart.toFixed(4)}, object ${near.d.toFixed(4)} (sample ${near.k + 1}), dustpan ${dEnd.toFixed(4)}`);
-    assert.ok(dStart < TOL_START, `${label}: the reproduction starts within ${TOL_START} of the start marker (${dStart})`);
-    assert.ok(near.d < TOL_OBJECT, `${label}: the reproduction passes within ${TOL_OBJECT} of the object (${near.d})`);
-    assert.ok(dEnd < TOL_END, `${label}: the reproduction ends within ${TOL_END} of the dustpan (${dEnd})`);
+    numbers[label] = { start: dStart, object: near.d, dustpan: dEnd };
+    const b = BOUNDS[label];
+    assert.ok(dStart < b.start, `${label}: the reproduction starts within ${b.start} of the start marker (${dStart})`);
+    assert.ok(near.d < b.object, `${label}: the reproduction passes within ${b.object} of the object (${near.d})`);
+    assert.ok(dEnd < b.dustpan, `${label}: the reproduction ends within ${b.dustpan} of the dustpan (${dEnd})`);
     return near;
   }
 
@@ -258,7 +367,27 @@ async function main() {
   s = await S();
   assert.equal(s.skill.model.priors.length, 4, 'K = 4');
   assert.deepEqual(s.demos.map((d) => d.status), ['learned', 'learned', 'learned', 'learned']);
-  assert.ok(s.demos.every((d) => typeof d.error === 'number' && d.error < 0.1), `eq. 17 errors listed: ${s.demos.map((d) => d.error)}`);
+  // the page's eq. 17 errors are the tool's: `tpgmm evaluate` of the page's skill, and `tpgmm fit`
+  // + `tpgmm evaluate` from the same demonstrations
+  const toolDir = mkdtempSync(path.join(tmpdir(), 'tpgmm-studio-tool-'));
+  dirsToRemove.push(toolDir);
+  const learnedFile = path.join(toolDir, 'learned.json'), pageSkillFile = path.join(toolDir, 'page.skill.json');
+  const toolSkillFile = path.join(toolDir, 'tool.skill.json');
+  writeFileSync(learnedFile, JSON.stringify({ format: 'tpgmm.demonstrations', version: 1, dim: 2, frames: 3,
+    demos: s.demos.map(({ name, t, y, frames }) => ({ name, t, y, frames })) }));
+  writeFileSync(pageSkillFile, JSON.stringify(s.skill));
+  execFileSync(TOOL, ['fit', learnedFile, '-k', '4', '--reg', await page.inputValue('#reg'), '-o', toolSkillFile, '-q']);
+  const smooth = await page.inputValue('#smooth');
+  const toolErrors = (file) => JSON.parse(execFileSync(TOOL, ['evaluate', file, learnedFile, '--format', 'json', '--smooth', smooth], { encoding: 'utf8' })).demos;
+  const ofPageSkill = toolErrors(pageSkillFile), ofToolSkill = toolErrors(toolSkillFile);
+  s.demos.forEach((d, i) => {
+    assert.equal(ofPageSkill[i].name, d.name);
+    assert.ok(Math.abs(d.error - ofPageSkill[i].error) <= TOOL_TOL, `${d.name}: the page's error ${d.error} is tpgmm evaluate's ${ofPageSkill[i].error}`);
+    assert.ok(Math.abs(d.error - ofToolSkill[i].error) <= TOOL_TOL, `${d.name}: the page's error ${d.error} is tpgmm fit + evaluate's ${ofToolSkill[i].error}`);
+  });
+  log(`learned: eq. 17 errors ${s.demos.map((d) => d.error.toFixed(6)).join(', ')} (tpgmm fit + evaluate: largest difference ${Math.max(...s.demos.map((d, i) => Math.abs(d.error - ofToolSkill[i].error))).toExponential(1)})`);
+  numbers.learned = s.demos.map((d) => d.error);
+  s.demos.forEach((d) => assert.ok(d.error < ERR_LEARNED, `${d.name}: eq. 17 error ${d.error} below ${ERR_LEARNED} (measured + 25 %)`));
   assert.equal(s.reproduction.mean.length, SAMPLES);
   assert.equal(s.reproduction.products.length, 4, 'four product Gaussians');
   assert.equal(await page.locator('[data-testid^=product-]').count(), 4, 'the product Gaussians are drawn');
@@ -317,6 +446,7 @@ async function main() {
   const listed = Number(await page.getAttribute(`[data-testid=demo-error-${demo5.name}]`, 'data-value'));
   assert.equal(listed, existingError, 'the list shows the existing skill\'s error on the new demonstration');
   log(`${demo5.name}: the existing skill's error ${existingError.toFixed(4)}`);
+  numbers.fifth = existingError;
   await reproductionCurrent();
   await shot('05-fifth-demonstration.png');
   const baseSkill = JSON.stringify(s.skill);
@@ -430,9 +560,7 @@ async function main() {
   await page.route('**/api/demonstration', (route) => route.fulfill({ status: 500, contentType: 'application/json', body: '{"error": "injected failure"}' }));
   const c = [];
   for (const p of sweep([-0.9, -0.1], [0.0, 0.2], [0.8, -0.1], 0.2, 0.2)) c.push(await toClient(p));
-  await page.mouse.move(c[0][0], c[0][1]); await page.mouse.down();
-  await moveAlong(c);
-  await page.mouse.up();
+  await strokeThrough(c);
   await page.waitForFunction(() => window.studioState.strokes.some((x) => x.status === 'failed'));
   s = await S();
   assert.equal(await page.textContent('[data-testid=message-text]'), 'injected failure');
@@ -548,6 +676,10 @@ try {
     try { await activePage.screenshot({ path: path.join(SHOTS, 'failure.png') }); console.error(`the page at the failure: ${path.join(SHOTS, 'failure.png')}`); } catch (_) { /* no page */ }
   }
 } finally {
+  // a digest of every stroke the page sent (times and positions): equal digests, equal strokes
+  numbers.handleRetries = handleRetries;
+  numbers.strokes = createHash('sha256').update(JSON.stringify([...sentStrokes.values()].map((b) => b.stroke))).digest('hex').slice(0, 16);
+  log(`numbers ${JSON.stringify(numbers)}`);
   await cleanup();
   clearTimeout(watchdog);
   log(failed ? 'studio browser test FAILED' : 'studio browser test passed');
