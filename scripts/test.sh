@@ -3,7 +3,7 @@
 # (GoogleTest + pytest, registered with ctest), then runs it again under sanitizers:
 #   1. release  build/       Release, everything (library, tool, tests, Python, benchmarks), ctest
 #   2. asan     build-asan/  AddressSanitizer + UndefinedBehaviorSanitizer (fatal), RelWithDebInfo,
-#                            no Python module or benchmarks; every GoogleTest suite, ctest
+#                            no benchmarks; every GoogleTest suite and the Python tests, ctest
 #   3. tsan     build-tsan/  ThreadSanitizer: test_threads (concurrent reproduction) and the studio's
 #                            server (tests/studio: concurrent requests, cancel, signals)
 #   4. fuzz     build-fuzz/  every libFuzzer target (clang, ASan + UBSan) built, each run 30 s
@@ -44,8 +44,10 @@ stage_release() {
 }
 
 stage_asan() {
+  # The Python module too: its tests run as ctest python_pytest_asan under the preloaded ASan
+  # runtime (python/CMakeLists.txt).
   cmake -S . -B build-asan -G Ninja -DCMAKE_CXX_COMPILER="$SAN_CXX" -DTPGMM_SANITIZE=address,undefined \
-    -DTPGMM_BUILD_PYTHON=OFF -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DTPGMM_BUILD_PYTHON=ON -DTPGMM_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DTPGMM_REQUIRE_BROWSER_TESTS=ON
   cmake --build build-asan -j "$JOBS"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1 \
