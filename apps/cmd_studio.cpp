@@ -227,9 +227,8 @@ int run_studio(const StudioArgs& a) {
     if (env != nullptr) token = env;
   }
   if (token.empty() && !studio::Access::is_loopback(a.host)) token = studio::Access::random_token();
-  // Checked now, before the port is bound (the port itself is known only after binding).
-  (void)studio::Access(a.host, 1, a.allow_hosts, token);
-  std::unique_ptr<studio::Access> access;
+  // Checked now, before the port is bound; the port is given once bound (bind_port below).
+  studio::Access access(a.host, a.allow_hosts, token);
 
   studio::Limits limits;
   studio::Api api(limits, !dir.empty());
@@ -241,7 +240,7 @@ int run_studio(const StudioArgs& a) {
   // the next request.
   server.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
     const std::string query_token = req.has_param("token") ? req.get_param_value("token") : "";
-    const auto refusal = access->check(
+    const auto refusal = access.check(
         req.method, req.path,
         [&req](const std::string& name) { return req.get_header_value(name); }, query_token);
     if (refusal) {
@@ -250,8 +249,8 @@ int run_studio(const StudioArgs& a) {
       if (req.get_header_value("Connection") != "close") res.set_header("Connection", "close");
       return httplib::Server::HandlerResponse::Handled;
     }
-    if (access->needs_token() && query_token == access->token()) {
-      res.set_header("Set-Cookie", access->set_cookie());
+    if (access.needs_token() && access.token_matches(query_token)) {
+      res.set_header("Set-Cookie", access.set_cookie());
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
@@ -359,7 +358,7 @@ int run_studio(const StudioArgs& a) {
   // (measured: 4 resets in 3649 requests, ListenOverflows 270). listen() again on the bound socket
   // only raises its backlog.
   if (listening != INVALID_SOCKET) ::listen(listening, SOMAXCONN);
-  access = std::make_unique<studio::Access>(a.host, port, a.allow_hosts, token);
+  access.bind_port(port);
   const bool v6 = a.host.find(':') != std::string::npos;
   std::cout << "tpgmm studio: http://" << (v6 ? "[" + a.host + "]" : a.host) << ":" << port << "/"
             << (token.empty() ? "" : "?token=" + token) << std::endl;

@@ -100,16 +100,10 @@ std::string Access::random_token() {
   return t;
 }
 
-Access::Access(const std::string& listen_host, int port,
-               const std::vector<std::string>& allow_hosts, std::string token)
-    : port_(port), token_(std::move(token)) {
-  const std::string h = lower(listen_host);
-  any_address_ = h == "0.0.0.0" || h == "::" || h == "[::]";
-  const std::string suffix = std::string(":") + std::to_string(port);
-  exact_.insert(bracketed(h) + suffix);
-  if (is_loopback(h)) {
-    for (const char* name : {"localhost", "127.0.0.1", "[::1]"}) exact_.insert(name + suffix);
-  }
+Access::Access(const std::string& listen_host, const std::vector<std::string>& allow_hosts,
+               std::string token)
+    : listen_host_(lower(listen_host)), token_(std::move(token)) {
+  any_address_ = listen_host_ == "0.0.0.0" || listen_host_ == "::" || listen_host_ == "[::]";
   for (const auto& n : allow_hosts) {
     const std::string name = lower(n);
     const std::string bare = !name.empty() && name[0] == '.' ? name.substr(1) : name;
@@ -132,12 +126,23 @@ Access::Access(const std::string& listen_host, int port,
   }
 }
 
+void Access::bind_port(int port) {
+  port_ = port;
+  // Appended, not `a + b` of temporaries: GCC 12 -O3 reports a false -Wrestrict overlap there.
+  std::string suffix = ":";
+  suffix += std::to_string(port);
+  exact_ = {bracketed(listen_host_) + suffix};
+  if (is_loopback(listen_host_)) {
+    for (const char* name : {"localhost", "127.0.0.1", "[::1]"}) exact_.insert(name + suffix);
+  }
+}
+
 bool Access::host_allowed(const std::string& host_header) const {
   std::string host;
   int port = 0;
   if (!split_authority(lower(trim(host_header)), 80, host, port)) return false;
   if (exact_.count(host + ":" + std::to_string(port)) != 0) return true;
-  if (any_address_ && port == port_) {
+  if (any_address_ && port_ != 0 && port == port_) {
     const bool v6 = host.size() > 2 && host[0] == '[';
     if (v6 || ipv4_literal(host)) return true;  // an IP literal cannot be rebound
   }
@@ -227,18 +232,12 @@ std::optional<Access::Refusal> Access::check(
   const bool changes_state =
       method == "POST" || method == "PUT" || method == "DELETE" || method == "PATCH";
   if (changes_state) {
-    const std::string origin = header("Origin");
-    if (!origin.empty()) {
-      if (!origin_allowed(origin)) {
-        return Refusal{403, std::string("refused: Origin \"") + origin.substr(0, 200) +
-                                "\" is not this studio's (cross-site request)"};
-      }
-    } else {
-      const std::string referer = header("Referer");
-      if (!referer.empty() && !origin_allowed(referer)) {
-        return Refusal{403, std::string("refused: Referer \"") + referer.substr(0, 200) +
-                                "\" is not this studio's (cross-site request)"};
-      }
+    // The Origin, or without one the Referer (older browsers, some same-origin form posts).
+    std::string which = "Origin", source = header("Origin");
+    if (source.empty()) which = "Referer", source = header("Referer");
+    if (!source.empty() && !origin_allowed(source)) {
+      return Refusal{403, "refused: " + which + " \"" + source.substr(0, 200) +
+                              "\" is not this studio's (cross-site request)"};
     }
     if (path.rfind("/api/", 0) == 0) {
       const std::string type = header("Content-Type");

@@ -23,12 +23,15 @@ namespace tpgmm::studio {
 /// What the server was started with, reduced to what the checks need.
 class Access {
  public:
-  /// `listen_host` as given to --host (an IPv6 address without brackets), the bound `port`,
-  /// the --allow-host names (a name matches that host name at any port; ".example.org" matches
-  /// example.org and its subdomains), and the token (empty: none needed). Throws InvalidInput on
-  /// an --allow-host that is not a host name or on a token that is not 16..256 URL-safe characters.
-  Access(const std::string& listen_host, int port, const std::vector<std::string>& allow_hosts,
+  /// `listen_host` as given to --host (an IPv6 address without brackets), the --allow-host names
+  /// (a name matches that host name at any port; ".example.org" matches example.org and its
+  /// subdomains), and the token (empty: none needed). Throws InvalidInput on an --allow-host that
+  /// is not a host name or on a token that is not 16..256 URL-safe characters, so that a bad
+  /// option is refused before the port is bound.
+  Access(const std::string& listen_host, const std::vector<std::string>& allow_hosts,
          std::string token);
+  /// The port bound (known only after binding); before it, every Host is refused.
+  void bind_port(int port);
 
   /// The refusal of a request, if it is refused: status (401, 403 or 415) and one line.
   struct Refusal {
@@ -43,7 +46,8 @@ class Access {
 
   /// Whether a token is needed, and the cookie that carries it once the page was opened with it.
   bool needs_token() const { return !token_.empty(); }
-  const std::string& token() const { return token_; }
+  /// `candidate` is the token, compared in constant time.
+  bool token_matches(const std::string& candidate) const;
   static constexpr const char* cookie_name = "tpgmm_studio_token";
   std::string set_cookie() const;
 
@@ -55,9 +59,9 @@ class Access {
  private:
   bool host_allowed(const std::string& host_header) const;
   bool origin_allowed(const std::string& origin) const;
-  bool token_matches(const std::string& candidate) const;
 
-  int port_;
+  std::string listen_host_;  ///< lower case
+  int port_ = 0;
   bool any_address_;                ///< listening on 0.0.0.0 / ::: any IP literal is the studio's
   std::set<std::string> exact_;     ///< "host:port", lower case (IPv6 in brackets)
   std::vector<std::string> names_;  ///< --allow-host, lower case

@@ -75,9 +75,12 @@ set(TPGMM_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
 install(TARGETS _tpgmm LIBRARY DESTINATION ${TPGMM_PYTHON_INSTALL_DIR}/tpgmm)
 install(FILES ${TPGMM_PYTHON_SOURCES} DESTINATION ${TPGMM_PYTHON_INSTALL_DIR}/tpgmm)
 
-if(TPGMM_BUILD_TESTS AND TPGMM_ASAN_RUNTIME)
+if(TPGMM_BUILD_TESTS)
   set(TPGMM_DATA "${PROJECT_SOURCE_DIR}/data" CACHE PATH
       "The pbdlib demonstrations and golden reference files (data/ of the source tree)")
+endif()
+
+if(TPGMM_BUILD_TESTS AND TPGMM_ASAN_RUNTIME)
   # The Python tests against the ASan build of the module: /usr/bin/python3 with the compiler's
   # ASan runtime preloaded; detect_leaks=0 because CPython itself does not free everything at exit
   # (UBSAN_OPTIONS, e.g. halt_on_error=1, come from the caller). The tool the tests run is this
@@ -96,8 +99,6 @@ if(TPGMM_BUILD_TESTS AND TPGMM_ASAN_RUNTIME)
     TIMEOUT 1800
     ENVIRONMENT "LD_PRELOAD=${TPGMM_ASAN_RUNTIME};ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:strict_string_checks=1;PYTHONPATH=${CMAKE_BINARY_DIR}/python;TPGMM_CLI=${CMAKE_BINARY_DIR}/python/tpgmm-without-preload;TPGMM_DATA=${TPGMM_DATA};PYTHONDONTWRITEBYTECODE=1")
 elseif(TPGMM_BUILD_TESTS)
-  set(TPGMM_DATA "${PROJECT_SOURCE_DIR}/data" CACHE PATH
-      "The pbdlib demonstrations and golden reference files (data/ of the source tree)")
   # tests/python/conftest.py describes the environment; TPGMM_BUILD_DIR and TPGMM_CMAKE let
   # test_install.py try the documented install. -p no:cacheprovider and
   # PYTHONDONTWRITEBYTECODE keep the source tree clean.
