@@ -53,7 +53,8 @@ pybind11_add_module(_tpgmm
   bindings_incremental.cpp
   bindings_tasks.cpp
   bindings_model_selection.cpp
-  bindings_riemannian.cpp)
+  bindings_riemannian.cpp
+  bindings_control.cpp)
 target_link_libraries(_tpgmm PRIVATE tpgmm)
 target_compile_definitions(_tpgmm PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
 tpgmm_warnings(_tpgmm)

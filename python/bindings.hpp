@@ -33,6 +33,7 @@ void init_incremental(py::module_& m);  // bindings_incremental.cpp: §4 techniq
 void init_tasks(py::module_& m);        // bindings_tasks.cpp: Appendix A frames, task generators
 void init_model_selection(py::module_& m);  // bindings_model_selection.cpp: K by BIC
 void init_riemannian(py::module_& m);  // bindings_riemannian.cpp: geometry riemannian (issue 12)
+void init_control(py::module_& m);     // bindings_control.cpp: linear quadratic tracking (issue 20)
 
 /// A float64 matrix from a 2-D array-like; InvalidInput naming `what` otherwise.
 Eigen::MatrixXd to_matrix(py::handle h, const std::string& what);

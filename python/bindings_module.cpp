@@ -46,4 +46,5 @@ PYBIND11_MODULE(_tpgmm, m) {
   tpgmm::python::init_tasks(m);
   tpgmm::python::init_model_selection(m);
   tpgmm::python::init_riemannian(m);  // after init_core: adds to Demonstration and Skill
+  tpgmm::python::init_control(m);     // after init_core: takes Model and Skill
 }

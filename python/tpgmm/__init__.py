@@ -29,6 +29,11 @@ The paper's tasks: :func:`make_sweeping`, :func:`make_grid`, :func:`make_sleeve`
 :func:`make_task` by name) generate seeded demonstrations as a :class:`TaskSet`, the same as
 ``tpgmm generate``; :func:`frame_from_points` and its siblings build Appendix A's frames.
 
+A skill as a controller: :func:`lqt` (linear quadratic tracking over a chain of integrators,
+the learned covariance as the stiffness; states, controls, gains and feed-forward) and the
+online :class:`Controller` (``u = controller.step(t, x, frames)``), as ``tpgmm reproduce
+--controller lqt`` and ``tpgmm simulate``.
+
 Bad input raises :class:`InvalidInput`, a :class:`ValueError`, with the C++ library's message;
 a numerical failure raises :class:`NumericalError`, a :class:`RuntimeError`.
 
@@ -198,3 +203,16 @@ __all__ += ["KCandidate", "KSelection", "parameter_count", "select_components"]
 from ._tpgmm import add, techniques  # noqa: E402
 
 __all__ += ["add", "techniques"]
+
+# ---- Linear quadratic tracking: the skill as a controller (tpgmm/control.hpp; issue 20) ---------
+# (`tpgmm reproduce --controller lqt`, `tpgmm simulate`; docs/PYTHON.md)
+from ._tpgmm import (  # noqa: E402
+    Controller,
+    LqtSolution,
+    integrator_chain,
+    lqt,
+    lqt_solve,
+    lqt_targets,
+)
+
+__all__ += ["Controller", "LqtSolution", "integrator_chain", "lqt", "lqt_solve", "lqt_targets"]

@@ -69,6 +69,9 @@ ADD_METHODS: Dict[str, Callable[..., Any]] = {
 #: registry's order. Those of ADD_METHODS run through their functions (which take the estimator's
 #: EM options); the others through the registry's :func:`tpgmm.add` (with reg_covar as reg).
 TECHNIQUES: Tuple[str, ...] = tuple(t["name"] for t in _core.techniques())
+#: The keywords of ``predict(..., controller="lqt")``: those of :func:`tpgmm.lqt` besides the
+#: model, frames, times and smooth.
+LQT_OPTIONS: Tuple[str, ...] = ("order", "r", "target", "x0")
 
 
 # ---- argument conversion ------------------------------------------------------------------------
@@ -590,7 +593,8 @@ class TaskParameterizedGMM:
 
     # ---- using the model -----------------------------------------------------------------------
 
-    def predict(self, frames: Any, t: Any, return_cov: bool = False, *, smooth: int = 1):
+    def predict(self, frames: Any, t: Any, return_cov: bool = False, *, smooth: int = 1,
+                controller: Optional[str] = None, **lqt_options: Any):
         """The reproduction for task parameters `frames` at times `t` (T): the product of the
         frame Gaussians (eq. 1-2), then Gaussian mixture regression on time, then a causal
         moving average of `smooth` samples on the mean (1 = none): :func:`tpgmm.reproduce`.
@@ -599,9 +603,38 @@ class TaskParameterizedGMM:
         Returns the mean (T x D), and with ``return_cov=True`` also the GMR covariance
         (T x D x D): ``(mean, cov)``. With geometry="riemannian" the mean's quaternions have
         unit norm and cov is T x d x d, in the tangent space at the mean (d = 3 per S3 part).
+
+        controller: None (or "none", the default: the above) or "lqt": the path a linear
+        quadratic tracking controller drives over the reproduction, :func:`tpgmm.lqt` with
+        ``lqt_options`` (``order=2``, ``r=1e-3``, ``target="gmr"``, ``x0=None``, as there) and
+        this `smooth`. Then the first value is the position block of the LQT states,
+        ``lqt(...).x[:, :D]`` (T x D, a new C-contiguous array): the integrator chain's
+        positions y_1..y_T from x_1 (default ``[mean[0]; 0]``), not the GMR mean; and with
+        ``return_cov=True`` the second is still the GMR covariance (T x D x D), exactly what
+        it is without a controller. Euclidean geometry only.
         """
-        mean, cov = self._reproduce("predict", frames, t, smooth, bool(return_cov))
-        return (mean, cov) if return_cov else mean
+        unknown = sorted(set(lqt_options) - set(LQT_OPTIONS))
+        if unknown:
+            raise InvalidInput(f"predict: unexpected keyword {', '.join(unknown)}; the options "
+                               f"of controller='lqt' are {', '.join(LQT_OPTIONS)}")
+        if controller is None or controller == "none":
+            if lqt_options:
+                raise InvalidInput(f"predict: {', '.join(sorted(lqt_options))} need "
+                                   "controller='lqt'")
+            mean, cov = self._reproduce("predict", frames, t, smooth, bool(return_cov))
+            return (mean, cov) if return_cov else mean
+        if controller != "lqt":
+            raise InvalidInput(f"predict: controller must be None, 'none' or 'lqt', got "
+                               f"{controller!r}")
+        self._check_fitted("predict")
+        if self._riemannian():
+            raise InvalidInput("predict: controller='lqt' needs geometry 'euclidean' (linear "
+                               "quadratic tracking over a chain of integrators is Euclidean only)")
+        t = _as_times(t, "predict")
+        tp = as_frames(frames, where="predict", D=self.n_dims_, P=self.n_frames_, T=t.shape[0])
+        solution = _core.lqt(self.skill_.model, tp, t, smooth=smooth, **lqt_options)
+        y = np.array(solution.x[:, :self.n_dims_], order="C")
+        return (y, solution.sigma) if return_cov else y
 
     def _reproduce(self, where: str, frames: Any, t: Any, smooth: int, covariance: bool):
         self._check_fitted(where)
@@ -685,4 +718,4 @@ class TaskParameterizedGMM:
         return float(_core.mean_error(errors))
 
 
-__all__ = ["ADD_METHODS", "GEOMETRIES", "NotFittedError", "RIEMANNIAN_ADD_METHODS", "TECHNIQUES", "TaskParameterizedGMM", "as_frames"]
+__all__ = ["ADD_METHODS", "GEOMETRIES", "LQT_OPTIONS", "NotFittedError", "RIEMANNIAN_ADD_METHODS", "TECHNIQUES", "TaskParameterizedGMM", "as_frames"]
