@@ -84,7 +84,7 @@ LqtTargets random_targets(std::mt19937_64& rng, Eigen::Index T, Eigen::Index N) 
 TEST(Lqt, RecursionEqualsBatchOnRandomTargets) {
   std::mt19937_64 rng(20);
   for (int order = 1; order <= 3; ++order) {
-    for (Eigen::Index D : {1, 2, 3}) {
+    for (Eigen::Index D : {1, 2, 3, 4}) {  // 2, 3: fixed-size recursion; 1, 4: dynamic
       const Eigen::Index T = 60, N = order * D;
       const IntegratorChain chain = integrator_chain(D, order, 0.05);
       const LqtTargets tg = random_targets(rng, T, N);

@@ -98,57 +98,123 @@ void check_problem(const IntegratorChain& chain, const LqtTargets& targets, doub
   if (!x1.allFinite()) throw InvalidInput("lqt: start state is not finite");
 }
 
+// The backward Riccati recursion and the forward pass, over matrices of N × N (state) and D × D
+// (control) whose sizes are known at compile time for the common chains (D = 2, 3, order <= 3:
+// 4 × 4 and 2 × 2 products are a few nanoseconds fixed, ~100 ns through Eigen's dynamic-size
+// kernels, and the recursion does ~12 of them per sample; perf showed those kernels at > 50 % of
+// the time). Eigen::Dynamic for the others (D = 1 too: GCC 12 warns falsely on 1 × 1 blocks):
+// one algorithm, two speeds.
+template <int N, int D>
+void riccati(const IntegratorChain& chain, const LqtTargets& targets, double r,
+             const Eigen::Ref<const Eigen::VectorXd>& x1, LqtSolution& s) {
+  using MatNN = Eigen::Matrix<double, N, N>;
+  using MatND = Eigen::Matrix<double, N, D>;
+  using MatDN = Eigen::Matrix<double, D, N>;
+  using MatDD = Eigen::Matrix<double, D, D>;
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using VecD = Eigen::Matrix<double, D, 1>;
+  const Eigen::Index n = chain.state_dim(), d = chain.dim, T = targets.m.rows();
+  const MatNN A = chain.A;
+  const MatND B = chain.B;
+  // Value function V_k(x) = x^T P x - 2 p^T x + c, from V_T = (x - m_T)^T Q_T (x - m_T).
+  MatNN P = targets.Q[static_cast<std::size_t>(T - 1)];
+  VecN p = P * targets.m.row(T - 1).transpose();
+  // resize() sets the dynamic sizes and checks the fixed ones (constructors taking sizes would read
+  // them as coefficients for fixed-size vectors).
+  MatND PB;
+  MatDD S;
+  MatDN Kk;
+  MatNN Acl, Pn, Qk;
+  VecN pn, x, xn;
+  VecD fk, u;
+  PB.resize(n, d);
+  S.resize(d, d);
+  Kk.resize(d, n);
+  Acl.resize(n, n);
+  Pn.resize(n, n);
+  Qk.resize(n, n);
+  pn.resize(n);
+  xn.resize(n);
+  fk.resize(d);
+  u.resize(d);
+  Eigen::LLT<MatDD> llt(d);
+  for (Eigen::Index k = T - 2; k >= 0; --k) {
+    PB.noalias() = P * B;
+    S.noalias() = B.transpose() * PB;
+    S.diagonal().array() += r;
+    // r I + B^T P B is positive definite (r > 0, P >= 0). Fixed D <= 3: its closed-form inverse
+    // (Eigen's cofactors; ~40 % of the recursion's time went to LLT's general triangular solves);
+    // otherwise a Cholesky solve.
+    Kk.noalias() = PB.transpose() * A;
+    fk.noalias() = B.transpose() * p;
+    if constexpr (D == Eigen::Dynamic) {
+      llt.compute(S);
+      llt.solveInPlace(Kk);
+      llt.solveInPlace(fk);
+    } else {
+      const MatDD Sinv = S.inverse();
+      Kk = Sinv * Kk;
+      fk = Sinv * fk;
+    }
+    s.K.middleCols(k * n, n) = Kk;
+    s.f.row(k) = fk.transpose();
+    Acl = A;
+    Acl.noalias() -= B * Kk;
+    Qk = targets.Q[static_cast<std::size_t>(k)];
+    pn.noalias() = Qk * targets.m.row(k).transpose();
+    pn.noalias() += Acl.transpose() * p;
+    p = pn;
+    Pn = Qk;
+    Pn.noalias() += A.transpose() * (P * Acl);
+    P = 0.5 * (Pn + Pn.transpose());  // symmetric in exact arithmetic; keep it so in floating point
+  }
+  x = x1;
+  s.x.row(0) = x.transpose();
+  for (Eigen::Index k = 0; k + 1 < T; ++k) {
+    Kk = s.gain(k);
+    u.noalias() = -Kk * x;
+    u += s.f.row(k).transpose();
+    xn.noalias() = A * x;
+    xn.noalias() += B * u;
+    x = xn;
+    s.u.row(k) = u.transpose();
+    s.x.row(k + 1) = x.transpose();
+  }
+}
+
+template <int D>
+void riccati_order(const IntegratorChain& chain, const LqtTargets& targets, double r,
+                   const Eigen::Ref<const Eigen::VectorXd>& x1, LqtSolution& s) {
+  switch (chain.order) {
+    case 1:
+      return riccati<D, D>(chain, targets, r, x1, s);
+    case 2:
+      return riccati<2 * D, D>(chain, targets, r, x1, s);
+    default:
+      return riccati<3 * D, D>(chain, targets, r, x1, s);
+  }
+}
+
 }  // namespace
 
 LqtSolution lqt(const IntegratorChain& chain, const LqtTargets& targets, double r,
                 const Eigen::Ref<const Eigen::VectorXd>& x1) {
   check_problem(chain, targets, r, x1);
   const Eigen::Index N = chain.state_dim(), D = chain.dim, T = targets.m.rows();
-  const Eigen::MatrixXd& A = chain.A;
-  const Eigen::MatrixXd& B = chain.B;
   LqtSolution s;
   s.K.resize(D, (T - 1) * N);
   s.f.resize(T - 1, D);
-  // Value function V_k(x) = x^T P x - 2 p^T x + c, from V_T = (x - m_T)^T Q_T (x - m_T).
-  Eigen::MatrixXd P = targets.Q[static_cast<std::size_t>(T - 1)];
-  Eigen::VectorXd p = P * targets.m.row(T - 1).transpose();
-  Eigen::MatrixXd PB(N, D), S(D, D), Acl(N, N), Pn(N, N), PAcl(N, N);
-  Eigen::VectorXd pn(N), fk(D);
-  Eigen::LLT<Eigen::MatrixXd> llt(D);
-  for (Eigen::Index k = T - 2; k >= 0; --k) {
-    PB.noalias() = P * B;
-    S.noalias() = B.transpose() * PB;
-    S.diagonal().array() += r;
-    llt.compute(S);  // r I + B^T P B, positive definite since r > 0 and P >= 0
-    auto Kk = s.K.middleCols(k * N, N);
-    Kk.noalias() = PB.transpose() * A;
-    llt.solveInPlace(Kk);
-    fk.noalias() = B.transpose() * p;
-    llt.solveInPlace(fk);
-    s.f.row(k) = fk.transpose();
-    Acl = A;
-    Acl.noalias() -= B * Kk;
-    const auto Qk = targets.Q[static_cast<std::size_t>(k)];
-    pn.noalias() = Qk * targets.m.row(k).transpose();
-    pn.noalias() += Acl.transpose() * p;
-    p.swap(pn);
-    PAcl.noalias() = P * Acl;
-    Pn = Qk;
-    Pn.noalias() += A.transpose() * PAcl;
-    P = 0.5 * (Pn + Pn.transpose());  // symmetric in exact arithmetic; keep it so in floating point
-  }
   s.x.resize(T, N);
   s.u.resize(T - 1, D);
-  Eigen::VectorXd x = x1, u(D), xn(N);
-  s.x.row(0) = x.transpose();
-  for (Eigen::Index k = 0; k + 1 < T; ++k) {
-    u.noalias() = -s.gain(k) * x;
-    u += s.f.row(k).transpose();
-    xn.noalias() = A * x;
-    xn.noalias() += B * u;
-    x.swap(xn);
-    s.u.row(k) = u.transpose();
-    s.x.row(k + 1) = x.transpose();
+  switch (D) {
+    case 2:
+      riccati_order<2>(chain, targets, r, x1, s);
+      break;
+    case 3:
+      riccati_order<3>(chain, targets, r, x1, s);
+      break;
+    default:
+      riccati<Eigen::Dynamic, Eigen::Dynamic>(chain, targets, r, x1, s);
   }
   return s;
 }

@@ -2,6 +2,7 @@
 // and `components` (the product Gaussians, eq. 2, along q_k = argmax_i h_i(t_k)).
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <cmath>
 
 #include "tpgmm/control.hpp"
@@ -32,21 +33,40 @@ void LqtOptions::validate() const {
 
 namespace {
 
+// sigma^-1 into Q's top-left D × D block, sigma checked positive definite by its Cholesky factor.
+// D = 2, 3 with fixed sizes (closed-form inverse): the dynamic-size Cholesky solve against the
+// identity was ~40 % of `lqt` from a skill (perf, T = 200, D = 2).
+template <int D, typename Sigma, typename Block>
+bool invert_into(const Sigma& sigma, Block&& Q) {
+  using MatDD = Eigen::Matrix<double, D, D>;
+  MatDD S = sigma;
+  const Eigen::LLT<MatDD> llt(S);
+  if (llt.info() != Eigen::Success) return false;
+  if constexpr (D == Eigen::Dynamic) {
+    S = llt.solve(MatDD::Identity(S.rows(), S.cols()));
+  } else {
+    S = S.inverse().eval();
+  }
+  Q = 0.5 * (S + S.transpose());
+  return true;
+}
+
 // Position block: mean y with precision inverse(sigma); zero on the derivatives.
-void position_target(const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::MatrixXd& sigma,
-                     Eigen::Index k, LqtTargets& out, Eigen::LLT<Eigen::MatrixXd>& llt) {
+template <typename Sigma>
+void position_target(const Eigen::Ref<const Eigen::VectorXd>& y, const Sigma& sigma, Eigen::Index k,
+                     LqtTargets& out) {
   const Eigen::Index D = y.size();
   out.m.row(k).setZero();
   out.m.row(k).head(D) = y.transpose();
   auto Qk = out.Q[static_cast<std::size_t>(k)];
   Qk.setZero();
-  llt.compute(sigma);
-  if (llt.info() != Eigen::Success) {
+  const bool ok = D == 2   ? invert_into<2>(sigma, Qk.topLeftCorner(D, D))
+                  : D == 3 ? invert_into<3>(sigma, Qk.topLeftCorner(D, D))
+                           : invert_into<Eigen::Dynamic>(sigma, Qk.topLeftCorner(D, D));
+  if (!ok) {
     throw NumericalError("lqt: the covariance at sample " + std::to_string(k + 1) +
                          " is not positive definite");
   }
-  Qk.topLeftCorner(D, D) = llt.solve(Eigen::MatrixXd::Identity(D, D));
-  Qk.topLeftCorner(D, D) = 0.5 * (Qk.topLeftCorner(D, D) + Qk.topLeftCorner(D, D).transpose());
 }
 
 void allocate(LqtTargets& out, Eigen::Index T, Eigen::Index N) {
@@ -73,10 +93,9 @@ LqtTargets gmr_targets(const Trajectory& reproduction, int order) {
   }
   LqtTargets out;
   allocate(out, T, order * D);
-  Eigen::LLT<Eigen::MatrixXd> llt(D);
   for (Eigen::Index k = 0; k < T; ++k) {
     position_target(reproduction.mean.row(k).transpose(),
-                    Eigen::MatrixXd(reproduction.sigma[static_cast<std::size_t>(k)]), k, out, llt);
+                    reproduction.sigma[static_cast<std::size_t>(k)], k, out);
   }
   set_start(reproduction, order, out);
   return out;
@@ -121,7 +140,6 @@ LqtTargets lqt_targets(const Model& model, const TaskParameters& frames,
     for (const auto& f : frames) constant = constant && f.is_constant();
     std::vector<Frame> at(frames.size());
     std::vector<Gaussian> products;
-    Eigen::LLT<Eigen::MatrixXd> llt(D);
     for (Eigen::Index k = 0; k < T; ++k) {
       if (k == 0 || !constant) {
         for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(k);
@@ -130,7 +148,7 @@ LqtTargets lqt_targets(const Model& model, const TaskParameters& frames,
       const Gaussian& g =
           products[static_cast<std::size_t>(most_likely(model.priors(), products, t[k]))];
       // The product Gaussian's marginal on y (time dropped).
-      position_target(g.mu.tail(D), Eigen::MatrixXd(g.sigma.bottomRightCorner(D, D)), k, out, llt);
+      position_target(g.mu.tail(D), g.sigma.bottomRightCorner(D, D), k, out);
     }
     set_start(rep, options.order, out);
   }
