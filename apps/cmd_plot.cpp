@@ -31,6 +31,7 @@ constexpr int kScriptMissingModule = 3;
 
 struct PlotArgs {
   std::string skill, demos, out, demo, json_path, script, python = "/usr/bin/python3";
+  std::string executed;  // a trajectories file with "executed" (tpgmm simulate)
   int smooth = 1;
   std::vector<int> coords = {1, 2};
   bool no_draw = false;
@@ -171,6 +172,93 @@ json local_data_json(const Demonstration& d) {
   return per_frame;
 }
 
+// The run of `tpgmm simulate` (or the plan of `reproduce --controller lqt`) for the chosen
+// situation, from a trajectories file: the entry named like the situation, its planned states
+// (lqt.x) and, if there, the executed ones, position blocks only (what is drawn). Every shape is
+// checked against the reproduction it is drawn over (same T, D, time samples).
+json executed_json(const std::string& path, const Chosen& s, Eigen::Index D) {
+  const std::string where = "plot: --executed '" + path + "'";
+  json root;
+  try {
+    root = json::parse(read_text_file(path));
+  } catch (const json::exception& e) {
+    throw InvalidInput(where + ": not JSON (" + e.what() + ")");
+  }
+  if (!root.is_object() || root.value("format", json()) != "tpgmm.trajectories" ||
+      !root.contains("trajectories") || !root["trajectories"].is_array()) {
+    throw InvalidInput(where + ": not a tpgmm.trajectories file");
+  }
+  const json* entry = nullptr;
+  std::string names;
+  for (const auto& e : root["trajectories"]) {
+    if (!e.is_object() || !e.contains("name") || !e["name"].is_string()) {
+      throw InvalidInput(where + ": an entry without a name");
+    }
+    if (e["name"] == s.name) entry = &e;
+    names += (names.empty() ? "'" : ", '") + e["name"].get<std::string>() + "'";
+  }
+  if (!entry) {
+    throw InvalidInput(where + ": has no entry '" + s.name + "' (the situation drawn; it has " +
+                       names + "); choose one with --demo");
+  }
+  if (!entry->contains("lqt") || !(*entry)["lqt"].is_object()) {
+    throw InvalidInput(where + ": entry '" + s.name +
+                       "' has no \"lqt\" (write it with tpgmm simulate or reproduce "
+                       "--controller lqt)");
+  }
+  const json& lqt = (*entry)["lqt"];
+  const json order_j = lqt.value("order", json());
+  const int order = order_j.is_number_integer() ? order_j.get<int>() : 0;
+  if (order < 1 || order > 3) throw InvalidInput(where + ": lqt.order must be 1, 2 or 3");
+  const json target = lqt.value("target", json("gmr"));
+  const Eigen::Index T = s.t.size(), nD = order * D;
+  // Rows [T][nD] of finite numbers, returned as their position block [T][D].
+  auto positions = [&](const json& rows, const std::string& field) {
+    if (!rows.is_array() || static_cast<Eigen::Index>(rows.size()) != T) {
+      throw InvalidInput(where + ": " + field + " must have " + std::to_string(T) +
+                         " rows (the time samples of '" + s.name + "')");
+    }
+    json out = json::array();
+    for (const auto& row : rows) {
+      if (!row.is_array() || static_cast<Eigen::Index>(row.size()) != nD) {
+        throw InvalidInput(where + ": " + field + " rows must have " + std::to_string(nD) +
+                           " numbers (order " + std::to_string(order) + " x dim " +
+                           std::to_string(D) + ")");
+      }
+      json p = json::array();
+      for (Eigen::Index c = 0; c < nD; ++c) {
+        if (!row[static_cast<std::size_t>(c)].is_number() ||
+            !std::isfinite(row[static_cast<std::size_t>(c)].get<double>())) {
+          throw InvalidInput(where + ": " + field + " holds a value that is not a finite number");
+        }
+        if (c < D) p.push_back(row[static_cast<std::size_t>(c)]);
+      }
+      out.push_back(std::move(p));
+    }
+    return out;
+  };
+  if (entry->contains("t")) {
+    const json& t = (*entry)["t"];
+    bool same = t.is_array() && static_cast<Eigen::Index>(t.size()) == T;
+    for (Eigen::Index k = 0; same && k < T; ++k) {
+      same = t[static_cast<std::size_t>(k)].is_number() &&
+             std::abs(t[static_cast<std::size_t>(k)].get<double>() - s.t[k]) <=
+                 1e-9 * (1.0 + std::abs(s.t[k]));
+    }
+    if (!same) {
+      throw InvalidInput(where + ": entry '" + s.name +
+                         "' has other time samples than the situation drawn");
+    }
+  }
+  json out = {{"file", path},
+              {"order", order},
+              {"target", target.is_string() ? target : json("gmr")},
+              {"planned", positions(lqt.value("x", json()), "lqt.x")}};
+  out["executed"] =
+      entry->contains("executed") ? positions((*entry)["executed"], "executed") : json(nullptr);
+  return out;
+}
+
 json plot_data(const Skill& skill, const std::vector<Demonstration>& demos, const Chosen& s,
                const PlotArgs& a) {
   const Model& m = skill.model;
@@ -197,25 +285,27 @@ json plot_data(const Skill& skill, const std::vector<Demonstration>& demos, cons
     }
     ds.push_back(std::move(e));
   }
-  return {{"format", "tpgmm.plot"},
-          {"version", 1},
-          {"skill", a.skill},
-          {"demos_file", a.demos.empty() ? json(nullptr) : json(a.demos)},
-          {"figure", a.out},
-          {"K", m.components()},
-          {"frames", m.frames()},
-          {"dim", m.dim()},
-          {"coords", a.coords},
-          {"priors", to_json(m.priors())},
-          {"local", std::move(local)},
-          {"situation", {{"name", s.name}, {"source", s.source}, {"frames", to_json(s.frames)}}},
-          {"products", products_json(m, s)},
-          {"reproduction",
-           {{"smooth", a.smooth},
-            {"t", to_json(traj.t)},
-            {"mean", to_json(traj.mean)},
-            {"sigma", std::move(sig)}}},
-          {"demos", std::move(ds)}};
+  return {
+      {"format", "tpgmm.plot"},
+      {"version", 1},
+      {"skill", a.skill},
+      {"demos_file", a.demos.empty() ? json(nullptr) : json(a.demos)},
+      {"figure", a.out},
+      {"K", m.components()},
+      {"frames", m.frames()},
+      {"dim", m.dim()},
+      {"coords", a.coords},
+      {"priors", to_json(m.priors())},
+      {"local", std::move(local)},
+      {"situation", {{"name", s.name}, {"source", s.source}, {"frames", to_json(s.frames)}}},
+      {"products", products_json(m, s)},
+      {"reproduction",
+       {{"smooth", a.smooth},
+        {"t", to_json(traj.t)},
+        {"mean", to_json(traj.mean)},
+        {"sigma", std::move(sig)}}},
+      {"demos", std::move(ds)},
+      {"controller", a.executed.empty() ? json(nullptr) : executed_json(a.executed, s, m.dim())}};
 }
 
 // A unique temporary file name for the plot data (removed after drawing).
@@ -338,6 +428,9 @@ Command add_plot_command(CLI::App& app) {
       ->delimiter(',')
       ->expected(2)
       ->capture_default_str();
+  plot->add_option("--executed", a->executed,
+                   "TRAJ.json from `tpgmm simulate` (or `reproduce --controller lqt`): draw its "
+                   "planned and executed paths for the drawn situation over the reproduction");
   plot->add_option("--json", a->json_path,
                    "also keep the numbers drawn (tpgmm.plot JSON) at this path");
   plot->add_flag("--no-draw", a->no_draw, "write the --json data only, do not run the script");

@@ -10,7 +10,8 @@ Every number is computed by the tool (the library); this script only draws:
   demonstrations seen from that frame (x = A^-1 (y - b)) and the frame's own axes;
 - the global panel: the product Gaussians for the chosen task parameters, the reproduction
   (GMR mean and its covariance as 1-std ellipses along it), the demonstrations and the frames
-  (one colour per frame axis, in the legend).
+  (one colour per frame axis, in the legend); with `tpgmm plot --executed TRAJ.json` also the
+  LQT plan (dashed) and the states a closed-loop run visited (`tpgmm simulate`).
 
 Skills with D > 2 are drawn on two spatial coordinates, by default the first two (`tpgmm plot
 --coords I,J`, the JSON's 1-based "coords"); the titles say so.
@@ -35,6 +36,8 @@ COMPONENT_COLORS = ["#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2", "#bcb
                     "#6b4c9a", "#d98c00", "#0e8088"]
 REPRO_COLOR = "#1f3fbf"
 DEMO_COLOR = "#f0b000"
+PLAN_COLOR = "#d62728"
+EXECUTED_COLOR = "#111111"  # not the frame axes' green or any component colour
 
 
 def component_color(i):
@@ -138,6 +141,16 @@ def global_panel(ax, data, dims, projected):
         ax.add_patch(ellipse(mean[k], sigma[k], 1.0, facecolor=REPRO_COLOR,
                              edgecolor="none", alpha=0.12, zorder=2))
     ax.plot(mean[:, 0], mean[:, 1], color=REPRO_COLOR, lw=2, zorder=3)
+    run = data.get("controller")
+    if run:
+        planned = np.asarray(run["planned"], dtype=float)[:, dims]
+        ax.plot(planned[:, 0], planned[:, 1], color=PLAN_COLOR, lw=1.5, ls="--", zorder=4)
+        pts.append(planned)
+        if run.get("executed") is not None:
+            executed = np.asarray(run["executed"], dtype=float)[:, dims]
+            ax.plot(executed[:, 0], executed[:, 1], color=EXECUTED_COLOR, lw=2, zorder=5)
+            ax.plot(*executed[-1], "o", color=EXECUTED_COLOR, ms=5, zorder=5)
+            pts.append(executed)
     for j, f in enumerate(situation["frames"]):
         draw_frame(ax, f, scale, lw=2.0, label=f"frame {j + 1}", dims=dims)
         pts.append(np.asarray(f["b"], dtype=float).reshape(-1, data["dim"])[:, dims])
@@ -159,6 +172,12 @@ def global_panel(ax, data, dims, projected):
     if shown is not None:
         handles.insert(0, Line2D([], [], color=DEMO_COLOR, lw=3,
                                  label=f"{situation['name']} (demonstration)"))
+    if run:
+        handles.append(Line2D([], [], color=PLAN_COLOR, lw=1.5, ls="--",
+                              label=f"LQT plan (order {run['order']}, {run['target']} target)"))
+        if run.get("executed") is not None:
+            handles.append(Line2D([], [], color=EXECUTED_COLOR, lw=2, marker="o", ms=4,
+                                  label="executed (closed loop; dot: end)"))
     if len(demos) > (1 if shown is not None else 0):
         handles.append(Line2D([], [], color="0.7", lw=0.8, label="other demonstrations"))
     handles += frame_legend_handles(dims=dims)

@@ -199,3 +199,60 @@ def test_plot_with_a_situations_file_and_chosen_coordinates(cli, skill_file, tpg
     for coords in ("1,1", "1,3", "0,2"):
         r = cli("plot", skill_file, "--coords", coords, "-o", tmp_path / "c.png", check=False)
         assert r.returncode == 2 and "--coords" in one_line(r)
+
+
+# ---- an executed run over the reproduction (tpgmm plot --executed) ----------------------------
+
+def test_plot_draws_an_executed_run(cli, skill_file, tpgmm01, tmp_path):
+    """The plan and the executed states handed to the script are the ones `simulate` wrote
+    (position block, exactly: the numbers are copied, not recomputed), and the figure is drawn."""
+    run = tmp_path / "run.json"
+    cli("simulate", skill_file, tpgmm01 / "demos.json", "--push", "1:0.02,-0.02", "-o", run)
+    entry = json.loads(run.read_text())["trajectories"][1]
+    assert entry["name"] == "demo02"
+    data_path, png = tmp_path / "plot.json", tmp_path / "run.png"
+    cli("plot", skill_file, tpgmm01 / "demos.json", "--demo", "demo02", "--executed", run, "-o",
+        png, "--json", data_path)
+    assert_picture(png)
+    c = json.loads(data_path.read_text())["controller"]
+    D = 2
+    assert c["order"] == 2 and c["target"] == "gmr"
+    np.testing.assert_array_equal(c["planned"], np.asarray(entry["lqt"]["x"])[:, :D])
+    np.testing.assert_array_equal(c["executed"], np.asarray(entry["executed"])[:, :D])
+    # The push is in what is drawn: the executed path leaves the plan by the push (0.02 per axis).
+    gap = np.abs(np.asarray(c["executed"]) - np.asarray(c["planned"])).max()
+    assert 0.015 < gap < 0.03, gap
+
+
+def test_plot_executed_bad_input(cli, skill_file, tpgmm01, tmp_path):
+    plain = tmp_path / "plain.json"
+    cli("reproduce", skill_file, tpgmm01 / "demos.json", "-o", plain)
+    run = tmp_path / "run.json"
+    cli("simulate", skill_file, tpgmm01 / "demos.json", "-o", run)
+    short = json.loads(run.read_text())
+    short["trajectories"][0]["executed"] = short["trajectories"][0]["executed"][:-1]
+    (tmp_path / "short.json").write_text(json.dumps(short))
+    nan = json.loads(run.read_text())
+    nan["trajectories"][0]["lqt"]["x"][3][1] = "NaN"
+    (tmp_path / "nan.json").write_text(json.dumps(nan))
+    (tmp_path / "broken.json").write_text("{")
+    cases = {
+        plain: "has no \"lqt\"",
+        tmp_path / "short.json": "executed must have 200 rows",
+        tmp_path / "nan.json": "not a finite number",
+        tmp_path / "broken.json": "not JSON",
+        skill_file: "not a tpgmm.trajectories file",
+    }
+    for path, message in cases.items():
+        r = cli("plot", skill_file, tpgmm01 / "demos.json", "--executed", path, "-o",
+                tmp_path / "f.png", check=False)
+        assert r.returncode == 2, (path, r.stderr)
+        assert message in one_line(r), (path, r.stderr)
+    r = cli("plot", skill_file, tpgmm01 / "demos.json", "--demo", "demo02", "--executed",
+            tmp_path / "short.json", "-o", tmp_path / "f.png", "--json", tmp_path / "d.json",
+            "--no-draw")
+    assert r.returncode == 0  # only demo01's entry is short; demo02's is drawn
+    r = cli("plot", skill_file, "--demo", "demo04", "--executed", run, "-o", tmp_path / "f.png",
+            "--no-draw", "--json", tmp_path / "d.json")
+    assert r.returncode == 0
+    assert not (tmp_path / "f.png").exists()
