@@ -804,6 +804,11 @@ TEST(Tool, BadInput) {
   const std::string short_file = tmp("short.json");
   write_text(short_file, shorter.dump());
   const std::string s = skill_file(), d = demos_file(), out = tmp("never.json");
+  // A riemannian skill (orientation on S^3): the controller is Euclidean only, said in one line.
+  const std::string sleeve = tmp("sleeve.json"), rskill = tmp("sleeve-riemannian.json");
+  ASSERT_EQ(run_cli("generate sleeve --group learn -q -o " + sleeve, "sleeve").code, 0);
+  ASSERT_EQ(run_cli("fit " + sleeve + " -k 2 --geometry riemannian -q -o " + rskill, "fitr").code,
+            0);
   const std::string rl = "reproduce " + s + " " + d + " --controller lqt ";
   const std::string sim = "simulate " + s + " " + d + " ";
   struct Case {
@@ -834,6 +839,10 @@ TEST(Tool, BadInput) {
       {sim + "--moving 2:1:0,nan", {"--moving", "not a finite number"}},
       {sim + "--x0 1,2,3", {"--x0: 3 values"}},
       {"simulate " + s + " " + bent_file, {bent_file, "demo02", "time grid is not uniform"}},
+      {"reproduce " + rskill + " " + sleeve + " --controller lqt",
+       {rskill, "--controller lqt needs a euclidean skill (this one is riemannian)"}},
+      {"simulate " + rskill + " " + sleeve,
+       {rskill, "simulate needs a euclidean skill (this one is riemannian)"}},
   };
   int n = 0;
   for (const auto& c : cases) {
