@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "control_args.hpp"
+#include "tpgmm/control.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/io.hpp"
@@ -33,6 +35,9 @@ struct Cancelled : std::exception {
 // Coordinates of markers and strokes: the workspace is about 2.6 x 1.8; anything beyond this is a
 // mistake (and would make the frames' solves meaningless), not a place.
 constexpr double kCoordinateLimit = 100.0;
+// A start state's positions and derivatives (workspace units per unit of the skill's time): the
+// page's are within a few units; far beyond, the controls would overflow.
+constexpr double kStateLimit = 1e6;
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -166,6 +171,29 @@ json matrix_json(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   json rows = json::array();
   for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vector_json(m.row(r).transpose()));
   return rows;
+}
+
+// The reproduction as /api/reproduce answers it (without "ms"): the GMR at times t for `frames`,
+// the K product Gaussians (eq. 2) in the global frame, and the frames.
+json reproduction_json(const Model& model, const std::vector<Frame>& frames,
+                       const Eigen::VectorXd& t, const Trajectory& traj) {
+  const auto products = product_of_gaussians(model, frames);
+  const Eigen::Index D = model.dim();
+  json sigma = json::array(), prods = json::array();
+  for (const auto& s : traj.sigma) sigma.push_back(matrix_json(s));
+  for (std::size_t i = 0; i < products.size(); ++i) {
+    const auto& g = products[i];
+    prods.push_back({{"prior", model.priors()(static_cast<Eigen::Index>(i))},
+                     {"t", g.mu(0)},
+                     {"mu", vector_json(g.mu.tail(D))},
+                     {"sigma", matrix_json(g.sigma.bottomRightCorner(D, D))}});
+  }
+  const TaskParameters tracks(frames.begin(), frames.end());
+  return {{"t", vector_json(t)},
+          {"mean", matrix_json(traj.mean)},
+          {"sigma", sigma},
+          {"products", prods},
+          {"frames", json::parse(frames_to_json(tracks))}};
 }
 
 json option_value_json(const OptionValue& v) {
@@ -325,6 +353,7 @@ Answer Api::handle(const std::string& route, const std::string& body,
     if (route == "demonstration") return demonstration(body);
     if (route == "fit") return fit(body);
     if (route == "reproduce") return reproduce(body);
+    if (route == "control") return control(body);
     if (route == "evaluate") return evaluate(body);
     if (route == "add") return add(body, client_gone);
     if (route == "batch") return batch(body);
@@ -459,35 +488,113 @@ Answer Api::fit(const std::string& text) const {
   return {200, skill_answer(skill, report)};
 }
 
+// What /api/reproduce and /api/control share: the skill, the situation (markers or frames) and
+// the time grid t = 0 ... 1 of `samples` points with the moving-average window `smooth`.
+namespace {
+
+struct SituationRequest {
+  Skill skill;
+  std::vector<Frame> frames;
+  TaskParameters tracks;
+  Eigen::VectorXd t;
+  int smooth = 1;
+};
+
+SituationRequest situation_fields(const json& body, int samples_max) {
+  SituationRequest s;
+  s.skill = skill_field(body);
+  const int T = integer_field(body, "samples", 200, 2, samples_max);
+  s.smooth = integer_field(body, "smooth", 1, 1, T);
+  s.frames = frames_field(body, s.skill.model);
+  for (const auto& f : s.frames) s.tracks.emplace_back(f);
+  s.t = Eigen::VectorXd::LinSpaced(T, 0.0, 1.0);
+  return s;
+}
+
+}  // namespace
+
 Answer Api::reproduce(const std::string& text) const {
   const auto t0 = std::chrono::steady_clock::now();
-  const json body = parse_body(text);
-  const Skill skill = skill_field(body);
-  const int T = integer_field(body, "samples", 200, 2, limits_.samples_max);
+  const SituationRequest s = situation_fields(parse_body(text), limits_.samples_max);
   ReproduceOptions o;
-  o.smooth = integer_field(body, "smooth", 1, 1, T);
-  const std::vector<Frame> frames = frames_field(body, skill.model);
-  TaskParameters tracks;
-  for (const auto& f : frames) tracks.emplace_back(f);
-  const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(T, 0.0, 1.0);
-  const Trajectory traj = tpgmm::reproduce(skill.model, tracks, t, o);
-  const auto products = product_of_gaussians(skill.model, frames);
-  const Eigen::Index D = skill.model.dim();
-  json sigma = json::array(), prods = json::array();
-  for (const auto& s : traj.sigma) sigma.push_back(matrix_json(s));
-  for (std::size_t i = 0; i < products.size(); ++i) {
-    const auto& g = products[i];
-    prods.push_back({{"prior", skill.model.priors()(static_cast<Eigen::Index>(i))},
-                     {"t", g.mu(0)},
-                     {"mu", vector_json(g.mu.tail(D))},
-                     {"sigma", matrix_json(g.sigma.bottomRightCorner(D, D))}});
+  o.smooth = s.smooth;
+  json j = reproduction_json(s.skill.model, s.frames, s.t,
+                             tpgmm::reproduce(s.skill.model, s.tracks, s.t, o));
+  j["ms"] = ms_since(t0);
+  return {200, j.dump()};
+}
+
+Answer Api::control(const std::string& text) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const json body = parse_body(text);
+  const SituationRequest s = situation_fields(body, limits_.samples_max);
+  const auto T = static_cast<int>(s.t.size());
+  LqtOptions o;
+  o.smooth = s.smooth;
+  o.order = integer_field(body, "order", 2, 1, 3);
+  if (const auto it = body.find("r"); it != body.end() && !it->is_null()) {
+    if (!it->is_number() || !std::isfinite(it->get<double>()) || !(it->get<double>() > 0.0)) {
+      throw InvalidInput("request: \"r\" (the control cost) must be a finite number > 0, got " +
+                         it->dump());
+    }
+    o.r = it->get<double>();
   }
-  const json j = {{"t", vector_json(t)},
-                  {"mean", matrix_json(traj.mean)},
-                  {"sigma", sigma},
-                  {"products", prods},
-                  {"frames", json::parse(frames_to_json(tracks))},
-                  {"ms", ms_since(t0)}};
+  if (const auto it = body.find("target"); it != body.end() && !it->is_null()) {
+    if (!it->is_string()) {
+      throw InvalidInput("request: \"target\" must be \"gmr\" or \"components\"");
+    }
+    o.target = parse_lqt_target(it->get<std::string>());
+  }
+  // The plan runs from sample k0 (0-based; the default start is sample 0) in state x0.
+  const int k0 = integer_field(body, "k0", 0, 0, T - 2);
+  const Eigen::Index D = s.skill.model.dim(), N = o.order * D;
+  Eigen::VectorXd x0;
+  if (const auto it = body.find("x0"); it != body.end() && !it->is_null()) {
+    const std::string expected = std::to_string(D) + " (positions) or " + std::to_string(N) +
+                                 " (the state, order " + std::to_string(o.order) + " x dim " +
+                                 std::to_string(D) + ") numbers";
+    if (!it->is_array() ||
+        (it->size() != static_cast<std::size_t>(D) && it->size() != static_cast<std::size_t>(N))) {
+      throw InvalidInput("request: \"x0\" must be a list of " + expected + ", got " +
+                         (it->is_array() ? std::to_string(it->size()) + " numbers" : it->dump()));
+    }
+    x0 = Eigen::VectorXd::Zero(N);  // positions only: derivatives 0, as --x0
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const std::string where = "x0[" + std::to_string(i + 1) + "]";
+      x0[static_cast<Eigen::Index>(i)] = finite_number((*it)[i], where);
+      if (std::abs(x0[static_cast<Eigen::Index>(i)]) > kStateLimit) {
+        throw InvalidInput("request: " + where + " is beyond " + cli::fmt(kStateLimit) + ", got " +
+                           (*it)[i].dump());
+      }
+    }
+  } else if (k0 > 0) {
+    throw InvalidInput("request: \"k0\" needs \"x0\", the state at sample k0");
+  }
+  Trajectory reproduction;
+  const LqtTargets targets = lqt_targets(s.skill.model, s.tracks, s.t, o, &reproduction);
+  const IntegratorChain chain = integrator_chain(D, o.order, uniform_time_step(s.t, "request"));
+  const Eigen::VectorXd& x1 = x0.size() != 0 ? x0 : targets.start;
+  LqtSolution plan;
+  if (k0 == 0) {
+    plan = lqt(chain, targets, o.r, x1);
+  } else {
+    // The problem from sample k0 on: its backward recursion is the whole grid's from T down to
+    // k0, so its gains are the whole plan's K_k, f_k for k >= k0.
+    const Eigen::Index rest = T - k0;
+    LqtTargets tail;
+    tail.m = targets.m.bottomRows(rest);
+    tail.Q.resize(static_cast<std::size_t>(rest), N);
+    for (Eigen::Index k = 0; k < rest; ++k) {
+      tail.Q[static_cast<std::size_t>(k)] = targets.Q[static_cast<std::size_t>(k0 + k)];
+    }
+    plan = lqt(chain, tail, o.r, x1);
+  }
+  json j = reproduction_json(s.skill.model, s.frames, s.t, reproduction);
+  j["lqt"] = cli::lqt_json(plan, o, chain.dt);
+  j["A"] = matrix_json(chain.A);
+  j["B"] = matrix_json(chain.B);
+  j["k0"] = k0;
+  j["ms"] = ms_since(t0);
   return {200, j.dump()};
 }
 

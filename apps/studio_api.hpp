@@ -49,9 +49,10 @@ class Api {
   const Limits& limits() const { return limits_; }
 
   /// Routes of docs/STUDIO.md without the files ones: "info", "demonstration", "fit",
-  /// "reproduce", "evaluate", "add", "batch", "cancel". Unknown names: 404. Never throws: bad
-  /// input is 400 with the library's message, anything else 500. `client_gone`, when given, is
-  /// asked at an addition's progress calls: true cancels it (409), as POST /api/cancel does.
+  /// "reproduce", "control", "evaluate", "add", "batch", "cancel". Unknown names: 404. Never
+  /// throws: bad input is 400 with the library's message, anything else 500. `client_gone`, when
+  /// given, is asked at an addition's progress calls: true cancels it (409), as POST /api/cancel
+  /// does.
   Answer handle(const std::string& route, const std::string& body,
                 const std::function<bool()>& client_gone = {});
 
@@ -60,6 +61,8 @@ class Api {
   Answer demonstration(const std::string& body) const;
   Answer fit(const std::string& body) const;
   Answer reproduce(const std::string& body) const;
+  /// The LQT controller over the reproduction (play mode): GMR, the "lqt" entry, A and B.
+  Answer control(const std::string& body) const;
   Answer evaluate(const std::string& body) const;
   Answer add(const std::string& body, const std::function<bool()>& client_gone);
   Answer batch(const std::string& body) const;

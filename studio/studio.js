@@ -8,6 +8,9 @@
   const WORLD = { x0: -1.3, x1: 1.3, y0: -0.9, y1: 0.9 };
   const AXIS = 0.13;          // length of a marker's axes v1, v2 (world units)
   const ELLIPSE_EVERY = 10;   // a GMR covariance ellipse at every 10th sample
+  // Play: the linear quadratic tracking controller's order (2: acceleration control) and control
+  // cost r, the defaults of `tpgmm reproduce --controller lqt`.
+  const PLAY_ORDER = 2, PLAY_R = 1e-3;
   // The paper's colours (Fig. 2-7, 17): existing black/cyan, generative green, model addition red,
   // direct update magenta, batch re-estimate blue; further techniques take the rest.
   const COLOURS = { existing: '#1d2329', generative: '#2a9d3a', addition: '#d62728', direct: '#c2189b',
@@ -32,6 +35,7 @@
     reproduction: null,   // answer of /api/reproduce for `markers`, plus {markers}
     errors: null,         // {skillId, byName: {name: error}, mean}
     compare: null,        // {baseId, newNames, entries: [{key, label, colour, skill, report, ms, error, errors, repro}]}
+    play: null,           // the skill executing under the controller (startPlay)
     jobs: [],             // running addition job ids (cancel)
     busy: '',
     message: null,        // {kind: 'error'|'info', text}
@@ -363,6 +367,10 @@
         item(legendEllipse('#1f5fa8'), `GMR covariance, 1σ, every ${ELLIPSE_EVERY}th sample`, 'ellipses');
         item(legendEllipse('#7b3fb5', '4 2'), 'product Gaussians (eq. 2), 1σ', 'products');
       }
+      if (state.play) {
+        item(legendLine('var(--exec)', null, 2.4), 'executed under the LQT controller', 'executed');
+        item('<svg viewBox="0 0 28 12"><circle cx="14" cy="6" r="4.5" fill="var(--exec)" stroke="#fff" stroke-width="1.5"/></svg>', 'the point: grab it to push it', 'point');
+      }
     }
     item('<svg viewBox="0 0 28 12"><line x1="3" y1="9" x2="25" y2="9" stroke="#c0392b" stroke-width="2"/><line x1="3" y1="9" x2="3" y2="1" stroke="#2e8b57" stroke-width="2"/></svg>',
       'frame axes v1 (red), v2 (green)', 'axes');
@@ -374,6 +382,7 @@
     renderStrokes(live);
     renderReproduction();
     renderMarkers();
+    renderPlayLayer();
     renderLegend();
   }
 
@@ -573,10 +582,11 @@
     $('busy').textContent = parts.join(' ');
     const r = state.reproduction;
     $('repro-ms').textContent = r && typeof r.ms === 'number'
-      ? `reproduce: ${r.ms.toFixed(2)} ms server, ${r.roundTrip.toFixed(1)} ms round trip` : '';
+      ? `${r.lqt ? 'control' : 'reproduce'}: ${r.ms.toFixed(2)} ms server, ${r.roundTrip.toFixed(1)} ms round trip` : '';
   }
 
   function renderAll() {
+    renderPlayControls();
     renderWorkspace();
     renderDemoList();
     renderLearn();
@@ -591,6 +601,7 @@
   // marks the state wanted, and the answer's arrival sends the newest state.
   let reproWanted = false, reproInFlight = false, frameRequested = false;
   function requestReproduction() {
+    if (playing()) { requestControl(); return; }  // the control answer carries the reproduction
     reproWanted = true;
     if (!frameRequested) { frameRequested = true; requestAnimationFrame(runReproduction); }
   }
@@ -626,6 +637,184 @@
     }
   }
 
+
+  // ------------------------------------------------------------------ play: the skill under the controller
+  // The server plans (POST /api/control: the GMR and the linear quadratic tracking controller over
+  // it, u_k = -K_k x_k + f_k with x_{k+1} = A x_k + B u_k); the page runs that feedback law in
+  // closed loop, one control sample per animation frame. A push moves the state; it needs no new
+  // plan (the law is optimal from any state). Moved markers change the frames: the page asks for
+  // the new plan (at most one request in flight, the latest markers winning) and switches to its
+  // gains at the sample it has reached.
+  let playSerial = 0, playClockMode = 'frames', playFrame = false;
+  let controlWanted = false, controlInFlight = false;
+  const playing = () => !!(state.play && state.play.status === 'playing');
+
+  function controlBody(skill, markers, from) {
+    const b = { skill, markers, samples: defaults().samples, smooth: smoothValue(), order: PLAY_ORDER, r: PLAY_R };
+    if (from) { b.k0 = from.k0; b.x0 = from.x0; }
+    return b;
+  }
+  // The answer's controller becomes the play's (gains from its k0 on) and its reproduction the
+  // drawn one.
+  function adoptPlan(answer, markers, skill, roundTrip) {
+    const p = state.play;
+    const l = answer.lqt;
+    p.plan = { k0: answer.k0, K: l.K, f: l.f, A: answer.A, B: answer.B, x: l.x, mean: answer.mean,
+               order: l.order, r: l.r, markers, ms: answer.ms };
+    p.T = answer.t.length;
+    p.plans++;
+    state.reproduction = Object.assign({}, answer, { markers, skillId: skillId(skill), roundTrip });
+  }
+
+  async function startPlay() {
+    clearMessage();
+    if (!state.skill) { showError('learn a skill before playing it'); return; }
+    const skill = state.skill, markers = clone(state.markers);
+    const id = ++playSerial;
+    state.play = { id, status: 'planning', k: 0, T: defaults().samples, x: null, executed: [], held: false,
+                   pushed: [], markers, plan: null, plans: 0, requests: 1 };
+    renderPlayControls();
+    const t0 = performance.now();
+    try {
+      const a = await api('POST', '/api/control', controlBody(skill, markers, null));
+      const p = state.play;
+      if (!p || p.id !== id || skill !== state.skill) return;
+      adoptPlan(a, markers, skill, performance.now() - t0);
+      p.x = a.lqt.x[0].slice();  // the default start [yhat_1; 0]
+      p.executed = [p.x.slice()];
+      p.pushed = [false];
+      p.status = 'playing';
+      scheduleStep();
+    } catch (e) {
+      if (state.play && state.play.id === id) { state.play = null; showError(e.message); }
+    } finally {
+      renderWorkspace(); renderPlayControls(); renderStatus();
+    }
+  }
+
+  function stopPlay() {
+    const p = state.play;
+    if (!p) return;
+    if (p.status === 'planning') { state.play = null; } else if (p.status === 'playing') { p.status = 'stopped'; p.held = false; }
+    if (gesture && gesture.kind === 'push') gesture = null;
+    renderWorkspace(); renderPlayControls();
+  }
+
+  // One control sample: k -> k + 1. Held, the point is where the hand holds it, at rest.
+  function stepPlay() {
+    const p = state.play;
+    if (!p || p.status !== 'playing') return false;
+    const g = p.plan;
+    if (!p.held) {
+      const j = p.k - g.k0, K = g.K[j], f = g.f[j], x = p.x, N = x.length;
+      const u = f.map((fi, i) => { let v = fi; for (let c = 0; c < N; c++) v -= K[i][c] * x[c]; return v; });
+      const next = new Array(N);
+      for (let r = 0; r < N; r++) {
+        let v = 0;
+        for (let c = 0; c < N; c++) v += g.A[r][c] * x[c];
+        for (let c = 0; c < u.length; c++) v += g.B[r][c] * u[c];
+        next[r] = v;
+      }
+      p.x = next;
+    }
+    p.k++;
+    p.executed.push(p.x.slice());
+    p.pushed.push(p.held);
+    if (p.k >= p.T - 1) { p.status = 'done'; p.held = false; }
+    return true;
+  }
+  function scheduleStep() {
+    if (playClockMode !== 'frames' || playFrame || !playing()) return;
+    playFrame = true;
+    requestAnimationFrame(() => {
+      playFrame = false;
+      if (playClockMode !== 'frames') return;
+      if (stepPlay()) { renderPlayLayer(); renderPlayControls(); }
+      scheduleStep();
+    });
+  }
+  // The hand at world point w: the position part of the state (the grab offset kept), derivatives 0.
+  function hold(w) {
+    const p = state.play;
+    if (!p || p.status !== 'playing') return;
+    const x = new Array(p.x.length).fill(0);
+    const o = gesture && gesture.offset ? gesture.offset : [0, 0];
+    x[0] = clamp(w[0] + o[0], WORLD.x0, WORLD.x1);
+    x[1] = clamp(w[1] + o[1], WORLD.y0, WORLD.y1);
+    p.x = x;
+    p.held = true;
+    p.executed[p.k] = x.slice();  // the state at this sample is where the hand put it
+    p.pushed[p.k] = true;
+    renderPlayLayer(); renderPlayControls();
+  }
+
+  function requestControl() {
+    controlWanted = true;
+    if (!controlInFlight) sendControl();
+  }
+  async function sendControl() {
+    const p = state.play;
+    if (!controlWanted || !playing()) { controlWanted = false; return; }
+    controlWanted = false;
+    controlInFlight = true;
+    const skill = state.skill, markers = clone(state.markers);
+    const from = { k0: Math.min(p.k, p.T - 2), x0: p.x.slice() };
+    p.requests++;
+    const t0 = performance.now();
+    try {
+      const a = await api('POST', '/api/control', controlBody(skill, markers, from));
+      if (state.play === p && p.status === 'playing' && skill === state.skill) adoptPlan(a, markers, skill, performance.now() - t0);
+      if (state.message && state.message.source === 'control') clearMessage();
+    } catch (e) {
+      if (state.play === p) { showError(e.message); state.message.source = 'control'; }
+    } finally {
+      controlInFlight = false;
+      renderWorkspace(); renderStatus();
+      if (controlWanted) sendControl();
+      else if (!playing()) requestReproduction();  // play ended meanwhile: the markers' own reproduction
+    }
+  }
+
+  function renderPlayControls() {
+    const b = $('play'), p = state.play;
+    const active = !!p && (p.status === 'playing' || p.status === 'planning');
+    b.textContent = active ? '■ Stop' : '▶ Play';
+    b.classList.toggle('playing', active);
+    b.disabled = !state.skill;
+    b.title = !state.skill ? 'learn a skill first' : active ? 'stop: the executed path stays drawn'
+      : 'execute the skill for the current markers: a point under the linear quadratic tracking controller (stiff where the GMR covariance is small); grab the point to push it, drag a marker while it plays';
+    let text = '';
+    if (p && p.status === 'planning') text = 'planning…';
+    else if (p && p.plan) {
+      const what = p.status === 'playing' ? (p.held ? 'held' : 'playing') : p.status;
+      text = `${what}: sample ${p.k + 1} of ${p.T} · LQT order ${p.plan.order}, r = ${p.plan.r}`;
+      $('play-status').title = `sample ${p.k + 1} of ${p.T} under the linear quadratic tracking controller (order ${p.plan.order}, r = ${p.plan.r}); ${p.plans} plan${p.plans === 1 ? '' : 's'}`;
+    }
+    $('play-status').textContent = text;
+  }
+
+  function renderPlayLayer() {
+    const g = $('layer-play'); clear(g);
+    const p = state.play;
+    if (!p || !p.executed.length) return;
+    const pos = (x) => [x[0], x[1]];
+    const stale = p.status !== 'playing' && JSON.stringify(state.markers) !== JSON.stringify(p.plan ? p.plan.markers : p.markers);
+    const path = el('path', { d: pathD(p.executed.map(pos)), class: `exec-path${stale ? ' stale' : ''}` }, g);
+    path.dataset.testid = 'exec-path';
+    // the samples where the hand held the point, dashed beside the path
+    let run = [];
+    const flush = () => { if (run.length > 1) el('path', { d: pathD(run), class: 'exec-push' }, g); run = []; };
+    p.executed.forEach((x, k) => { if (p.pushed[k]) run.push(pos(x)); else flush(); });
+    flush();
+    if (p.status !== 'playing') return;
+    const at = pos(p.x);
+    el('circle', { cx: P(at[0]), cy: P(at[1]), r: 0.024, class: `play-point${p.held ? ' held' : ''}` }, g);
+    const grab = el('circle', { cx: P(at[0]), cy: P(at[1]), r: 0.05, class: `play-grab${p.held ? ' held' : ''}` }, g);
+    grab.dataset.drag = 'point';
+    grab.dataset.testid = 'play-point';
+    el('title', {}, grab).textContent = 'grab the point to push it';
+  }
+
   // ------------------------------------------------------------------ evaluation
   let evalSeq = 0;
   async function evaluateAll() {
@@ -657,6 +846,7 @@
   }
   function afterSkillChange() {
     state.reproduction = null;
+    state.play = null;  // the executed path belonged to the skill before
     $('add-status').textContent = '';
     renderAll();
     requestReproduction();
@@ -889,11 +1079,17 @@
     const drag = target && target.dataset ? target.dataset.drag : null;
     const markerEl = target && target.closest('[data-marker]');
     const p = pointInWorld(e);
-    if (drag && markerEl && !e.shiftKey) {
+    if (drag === 'point' && playing()) {
+      const pl = state.play;
+      gesture = { kind: 'push', offset: [pl.x[0] - p[0], pl.x[1] - p[1]], el: target };
+      hold(p);
+    } else if (drag && markerEl && !e.shiftKey) {
       const key = markerEl.dataset.marker;
       const m = state.markers[key];
       gesture = { kind: drag, key, offset: [m.at[0] - p[0], m.at[1] - p[1]], el: markerEl };
       markerEl.classList.add('dragging');
+    } else if (playing()) {
+      return;  // no strokes while the skill plays (a press off the point is not a push)
     } else {
       // a stroke's times are its events' own (timeStamp: when the input happened, not when this
       // handler ran), in whole milliseconds from the press
@@ -923,6 +1119,7 @@
       return;
     }
     const p = pointInWorld(e);
+    if (gesture.kind === 'push') { hold(p); return; }
     const m = state.markers[gesture.key];
     if (gesture.kind === 'move') {
       m.at = [clamp(p[0] + gesture.offset[0], WORLD.x0, WORLD.x1), clamp(p[1] + gesture.offset[1], WORLD.y0, WORLD.y1)];
@@ -936,6 +1133,11 @@
     if (!gesture) return;
     const g = gesture; gesture = null;
     try { svg.releasePointerCapture(e.pointerId); } catch (_) { /* already released */ }
+    if (g.kind === 'push') {
+      if (state.play) state.play.held = false;
+      renderPlayLayer(); renderPlayControls();
+      return;
+    }
     if (g.kind !== 'stroke') {
       g.el.classList.remove('dragging');
       renderMarkers();
@@ -1028,6 +1230,7 @@
 
   // ------------------------------------------------------------------ wiring
   $('message-close').addEventListener('click', clearMessage);
+  $('play').addEventListener('click', () => { if (playing() || (state.play && state.play.status === 'planning')) stopPlay(); else startPlay(); });
   $('learn').addEventListener('click', learn);
   $('add').addEventListener('click', addNew);
   $('cancel').addEventListener('click', cancelJobs);
@@ -1080,7 +1283,15 @@
       jobs: state.jobs,
       busy: state.busy,
       message: state.message ? { kind: state.message.kind, text: state.message.text } : null,
-      idle: state.inflight === 0 && !reproWanted && !reproInFlight && !frameRequested && !gesture,
+      play: state.play ? {
+        status: state.play.status, k: state.play.k, T: state.play.T, x: state.play.x, held: state.play.held,
+        executed: state.play.executed, pushed: state.play.pushed, markers: state.play.markers,
+        plans: state.play.plans, requests: state.play.requests,
+        plan: state.play.plan ? { k0: state.play.plan.k0, markers: state.play.plan.markers, x: state.play.plan.x,
+          mean: state.play.plan.mean, order: state.play.plan.order, r: state.play.plan.r, ms: state.play.plan.ms } : null,
+      } : null,
+      idle: state.inflight === 0 && !reproWanted && !reproInFlight && !frameRequested && !gesture &&
+        !controlWanted && !controlInFlight && !(state.play && state.play.status === 'planning'),
     });
   }
   Object.defineProperty(window, 'studioState', { get: snapshot, configurable: false, enumerable: true });
@@ -1088,6 +1299,11 @@
     value: Object.freeze({
       worldToClient: (x, y) => worldToClient(x, y),
       clientToWorld: (x, y) => clientToWorld(x, y),
+      // Play's clock: 'frames' (one control sample per animation frame, the default) or
+      // 'manual' (samples advance only by playStep(n), which returns the sample reached): a test
+      // or a console steps the loop by sample count, whatever the machine's speed.
+      playClock: (mode) => { playClockMode = mode === 'manual' ? 'manual' : 'frames'; scheduleStep(); return playClockMode; },
+      playStep: (n) => { for (let i = 0; i < (n || 1) && stepPlay(); i++) { /* one sample */ } renderPlayLayer(); renderPlayControls(); return state.play ? state.play.k : -1; },
     }),
     configurable: false, enumerable: true, writable: false,
   });

@@ -49,7 +49,11 @@ const TOOL_TOL = 1e-9;
 //   the page's CPU throttled 4x, 35-41 s and 88-93 s a run, and one against the clang ASan
 //   server, 48 s: the same numbers to the last digit and strokes digest 6b841509d5011e3e in all
 //   ten). The margin is for other compilers' rounding and for changes of the library that move a
-//   reproduction by less than a quarter of its distance.
+//   reproduction by less than a quarter of its distance. Since play (section 3b) the legend has a
+//   third line when the fifth demonstration is drawn, so the workspace is a little shorter then:
+//   that stroke, its error and the digest changed (c0c36e9f7884f34d), the first four and every
+//   number before section 4 did not (measured against the page before play: the same to the last
+//   digit); two runs, one with the CPU throttled 4x, gave the same numbers, play's included.
 const ERR_LEARNED = 0.0316;  // eq. 17 of each learned demonstration: measured 0.0174 ... 0.0252
 // the reproduction's first sample from the start marker, its nearest from the object marker, its
 // last from the dustpan marker; measured: new situation 0.0202, 0.0122, 0.0636; object dragged
@@ -58,6 +62,17 @@ const BOUNDS = {
   'new situation': { start: 0.0253, object: 0.0153, dustpan: 0.0795 },
   'object dragged': { start: 0.0228, object: 0.0695, dustpan: 0.0955 },
 };
+
+// Play (section 3b), the same numbers in every run (see above). PLAY_TOL: the page's closed loop (JavaScript) from the server's plan x
+// (Eigen): the same law and dynamics summed in another order; measured at most 4.7e-15.
+const PLAY_TOL = 1e-9;
+const PUSH_AT = 60, PUSH = 0.15, HOLD = 10, MOVE_AT = 30;  // samples (0-based) and workspace units
+// Bounds: the values measured on the fixed strokes + 25 %, rounded up. The push, held at
+// sample 61 to 71 (0.1998 off the reproduction at the release): 0.0134 off 20 samples after the
+// release, 8.7e-5 at the end. The object moved at sample 31: the executed path passes 0.0423 from
+// its new position (the plan before the move 0.2050; the new reproduction itself 0.0297).
+const PUSH_BOUNDS = { later20: 0.0168, end: 1.1e-4 };
+const MOVED_BOUND = 0.053;
 
 if (!TOOL) {
   console.error('studio.test.mjs: set TPGMM_TOOL to the tpgmm binary (e.g. TPGMM_TOOL=build/tpgmm)');
@@ -433,6 +448,165 @@ async function main() {
   assert.ok(reproMaxInFlight <= 1, `at most one reproduce request in flight (saw ${reproMaxInFlight})`);
   assert.ok(reproCount - countBefore >= 2, 'several reproductions during one drag');
   await shot('04-object-dragged.png');
+
+  // ------------------------------------------------------------ 3b. play: the skill under the LQT controller
+  // The page runs the closed loop one control sample per animation frame over the server's plan
+  // (POST /api/control). Nothing below depends on the machine's speed: the first run waits for the
+  // sample count the page reaches by itself; the others step the loop by sample count
+  // (studioView.playClock('manual') + playStep(n)), so the push and the object's move happen at
+  // fixed samples and every number is the same in every run.
+  const controlBodies = [];
+  let controlInFlight = 0, controlMaxInFlight = 0;
+  page.on('request', (r) => {
+    if (!r.url().endsWith('/api/control')) return;
+    controlBodies.push(r.postDataJSON());
+    controlInFlight++; controlMaxInFlight = Math.max(controlMaxInFlight, controlInFlight);
+  });
+  const controlDone = (r) => { if (r.url().endsWith('/api/control')) controlInFlight--; };
+  page.on('requestfinished', controlDone);
+  page.on('requestfailed', controlDone);
+  const controlDirect = async (body) => {
+    const res = await fetch(new URL('api/control', url), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+    assert.equal(res.status, 200, 'a direct /api/control');
+    return res.json();
+  };
+  // the page's loop, written again: x <- A x + B (-K_k x + f_k) from sample k0 + j on
+  const runLaw = (a, x0, from, to) => {
+    const xs = [x0.slice()];
+    for (let k = from; k < to; k++) {
+      const j = k - a.k0, x = xs[xs.length - 1];
+      const u = a.lqt.f[j].map((fi, i) => fi - a.lqt.K[j][i].reduce((v, kc, c) => v + kc * x[c], 0));
+      xs.push(a.A.map((row, r) => row.reduce((v, ac, c) => v + ac * x[c], 0) + a.B[r].reduce((v, bc, c) => v + bc * u[c], 0)));
+    }
+    return xs;
+  };
+  const maxDiff = (a, b) => Math.max(...a.map((row, k) => Math.max(...row.map((v, i) => Math.abs(v - b[k][i])))));
+  const pos = (x) => [x[0], x[1]];
+  const playStep = (n) => page.evaluate((m) => window.studioView.playStep(m), n);
+  const playing = () => page.waitForFunction(() => (window.studioState.play || {}).status === 'playing', null, { timeout: 20000 });
+
+  // A. undisturbed, on the page's own clock: the executed path is the plan
+  assert.equal(await page.textContent('#play'), '▶ Play', 'the Play button');
+  await page.click('#play');
+  await page.waitForFunction(() => (window.studioState.play || {}).status === 'done', null, { timeout: 120000 });
+  await idle();
+  s = await S();
+  let pl = s.play;
+  assert.equal(await page.textContent('#play'), '▶ Play', 'Play again once it ended');
+  assert.equal(pl.executed.length, SAMPLES, 'one executed state per sample');
+  assert.equal(controlBodies.length, 1, 'one /api/control request for a play without moved markers');
+  const bodyA = controlBodies[0];
+  assert.deepEqual([bodyA.order, bodyA.r, bodyA.samples, bodyA.k0, bodyA.x0], [2, 1e-3, SAMPLES, undefined, undefined]);
+  const planA = await controlDirect(bodyA);
+  assert.deepEqual(pl.plan.x, planA.lqt.x, 'the plan the page holds is /api/control\'s answer');
+  assert.deepEqual(s.reproduction.mean, planA.mean, 'the reproduction drawn behind is the answer\'s GMR');
+  const execA = maxDiff(pl.executed, planA.lqt.x);
+  numbers.playPlan = execA;
+  log(`play, undisturbed: ${pl.executed.length} samples, the executed states from /api/control's x within ${execA.toExponential(1)}; ends ${dist(pos(pl.executed[SAMPLES - 1]), s.markers.dustpan.at).toFixed(4)} from the dustpan`);
+  assert.ok(execA < PLAY_TOL, `undisturbed, the executed states are the plan's x (max difference ${execA}, tolerance ${PLAY_TOL})`);
+  assert.equal(await page.locator('[data-testid=exec-path]').count(), 1, 'the executed path stays drawn');
+  assert.equal(await page.locator('[data-testid=play-point]').count(), 0, 'no point once it ended');
+
+  // B. a push at sample 60: grab the point, pull it across the path, hold it 10 samples, release
+  await page.evaluate(() => window.studioView.playClock('manual'));
+  await page.click('#play');
+  await playing();
+  assert.equal(await playStep(PUSH_AT), PUSH_AT);
+  s = await S();
+  pl = s.play;
+  assert.ok(maxDiff(pl.executed, planA.lqt.x.slice(0, PUSH_AT + 1)) < PLAY_TOL, 'the same plan again up to the push');
+  const grabAt = pos(pl.x);
+  const tangent = [planA.mean[PUSH_AT + 1][0] - planA.mean[PUSH_AT - 1][0], planA.mean[PUSH_AT + 1][1] - planA.mean[PUSH_AT - 1][1]];
+  const nAlong = Math.hypot(...tangent);
+  const pushTo = [grabAt[0] - PUSH * tangent[1] / nAlong, grabAt[1] + PUSH * tangent[0] / nAlong];  // to the left of travel
+  const c0 = await toClient(grabAt), c1 = await toClient(pushTo);
+  await page.mouse.move(c0[0], c0[1]);
+  await page.mouse.down();
+  await page.mouse.move(c1[0], c1[1], { steps: 6 });
+  await playStep(HOLD);
+  s = await S();
+  assert.ok(s.play.held, 'the point is held');
+  assert.ok(dist(pos(s.play.x), pushTo) < 1e-3, `held where the pointer is (${pos(s.play.x)} vs ${pushTo})`);
+  await shot('10-play-push.png');
+  await page.mouse.up();
+  const released = PUSH_AT + HOLD;
+  await playStep(SAMPLES);
+  await idle();
+  s = await S();
+  pl = s.play;
+  assert.equal(pl.status, 'done');
+  assert.equal(pl.plans, 1, 'a push needs no new plan');
+  assert.equal(controlBodies.length, 2, 'one request for this play');
+  const heldSamples = pl.pushed.map((h, k) => (h ? k : -1)).filter((k) => k >= 0);
+  assert.deepEqual(heldSamples, Array.from({ length: HOLD + 1 }, (_, i) => PUSH_AT + i), 'held from the push to the release');
+  for (let k = PUSH_AT + 1; k <= released; k++) assert.deepEqual(pl.executed[k].slice(2), [0, 0], `held at sample ${k}: at rest`);
+  // after the release, the same law from the released state
+  const afterRelease = runLaw(planA, pl.executed[released], released, SAMPLES - 1);
+  const lawDiff = maxDiff(pl.executed.slice(released), afterRelease);
+  const offRepro = (k) => dist(pos(pl.executed[k]), planA.mean[k]);
+  const push = { atRelease: offRepro(released), later20: offRepro(released + 20), later40: offRepro(released + 40), end: offRepro(SAMPLES - 1), law: lawDiff };
+  numbers.playPush = push;
+  log(`play, pushed ${PUSH} at sample ${PUSH_AT + 1} and held ${HOLD}: ${push.atRelease.toFixed(4)} off the reproduction at the release, ${push.later20.toFixed(4)} 20 samples later, ${push.later40.toFixed(4)} 40 later, ${push.end.toFixed(4)} at the end; after the release the page's law within ${lawDiff.toExponential(1)} of the same gains run here`);
+  assert.ok(lawDiff < PLAY_TOL, `after the release the same gains from the released state (${lawDiff})`);
+  assert.ok(push.atRelease > 0.8 * PUSH, `the executed path deviates (${push.atRelease} off the reproduction)`);
+  assert.ok(push.later20 < PUSH_BOUNDS.later20 && push.later20 < 0.1 * push.atRelease, `it returns: ${push.later20} off 20 samples after the release (bound ${PUSH_BOUNDS.later20}; ${push.atRelease} at the release)`);
+  assert.ok(push.end < PUSH_BOUNDS.end, `it ends on the reproduction (${push.end} off, bound ${PUSH_BOUNDS.end})`);
+  await shot('11-play-pushed.png');
+
+  // C. the object dragged during play, at sample 30: the page asks for the new plan and follows it
+  await page.click('#play');
+  await playing();
+  await playStep(MOVE_AT);
+  const movedBefore = controlBodies.length;
+  controlMaxInFlight = 0;
+  const newObject = [0.05, 0.38];
+  await dragMarker('object', newObject);
+  await page.waitForFunction(() => {
+    const st = window.studioState;
+    return st.idle && st.play && st.play.plan && JSON.stringify(st.play.plan.markers) === JSON.stringify(st.markers);
+  }, null, { timeout: 20000 });
+  s = await S();
+  pl = s.play;
+  const sentC = controlBodies.slice(movedBefore);  // during the drag
+  assert.ok(sentC.length >= 1, 'a new /api/control request for the moved object');
+  assert.ok(controlMaxInFlight <= 1, `at most one /api/control request in flight (saw ${controlMaxInFlight})`);
+  for (const b of sentC) {
+    assert.equal(b.k0, MOVE_AT, 'each from the sample reached');
+    assert.deepEqual(b.x0, pl.executed[MOVE_AT], 'and the state there');
+  }
+  assert.equal(pl.plan.k0, MOVE_AT);
+  assert.ok(dist(pl.plan.markers.object.at, newObject) < 0.004, 'the plan is the moved object\'s');
+  assert.ok(dist(s.reproduction.markers.object.at, newObject) < 0.004, 'and so is the reproduction drawn behind');
+  const planC = await controlDirect(sentC[sentC.length - 1]);
+  assert.deepEqual(pl.plan.x, planC.lqt.x, 'the plan the page holds is /api/control\'s answer');
+  await playStep(SAMPLES);
+  await idle();
+  s = await S();
+  pl = s.play;
+  assert.equal(pl.status, 'done');
+  const execC = maxDiff(pl.executed.slice(MOVE_AT), planC.lqt.x);
+  const nearNew = nearest(pl.executed.map(pos), newObject), nearOld = nearest(planA.lqt.x.map(pos), newObject);
+  const nearRepro = nearest(planC.mean, newObject);
+  numbers.playMoved = { requests: sentC.length, plan: execC, object: nearNew.d, before: nearOld.d, reproduction: nearRepro.d };
+  log(`play, object moved to ${newObject} at sample ${MOVE_AT + 1}: ${sentC.length} /api/control requests, at most ${controlMaxInFlight} in flight; the executed path passes ${nearNew.d.toFixed(4)} from the new object (sample ${nearNew.k + 1}; the unmoved plan ${nearOld.d.toFixed(4)}, the new reproduction ${nearRepro.d.toFixed(4)}) and is the new plan within ${execC.toExponential(1)}`);
+  assert.ok(execC < PLAY_TOL, `from the move on the executed states are the new plan's (${execC})`);
+  assert.ok(nearNew.d < MOVED_BOUND, `the executed path passes within ${MOVED_BOUND} of the moved object (${nearNew.d})`);
+  assert.ok(nearNew.d < 0.5 * nearOld.d, `closer to the moved object than the plan before the move (${nearNew.d} vs ${nearOld.d})`);
+  await shot('12-play-object-moved.png');
+  // Stop ends a play early and keeps its path
+  await page.click('#play');
+  await playing();
+  await playStep(5);
+  assert.equal(await page.textContent('#play'), '■ Stop', 'the button stops a play');
+  await page.click('#play');
+  s = await S();
+  assert.equal(s.play.status, 'stopped');
+  assert.equal(s.play.executed.length, 6, 'the path so far is kept');
+  assert.equal(await playStep(5), 5, 'a stopped play does not go on');
+  assert.equal(await page.textContent('#play'), '▶ Play');
+  assert.equal(await page.locator('[data-testid=exec-path]').count(), 1, 'its path stays drawn');
+  assert.equal(await page.locator('[data-testid=play-point]').count(), 0);
+  await page.evaluate(() => window.studioView.playClock('frames'));
 
   // ------------------------------------------------------------ 4. a fifth demonstration elsewhere
   const fifth = { start: [-1.0, 0.2], object: [-0.25, 0.62], dustpan: [0.55, 0.05] };

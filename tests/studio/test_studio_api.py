@@ -1,7 +1,7 @@
 """The studio's HTTP API (docs/STUDIO.md) against a running `tpgmm studio --port 0 --dir DIR`.
 
 Every answer is checked against an independent computation: the tool's own subcommands on the
-same files (fit, reproduce, evaluate, add: the same numbers to 1e-12 relative, since both run the
+same files (fit, reproduce, reproduce --controller lqt, evaluate, add: the same numbers to 1e-12 relative, since both run the
 library's code on the same input), or a closed form (the spline of a straight stroke, the A.1
 frames). Then every bad-input class gets its status and message, path traversal in static and
 --dir requests is refused, 100 concurrent reproductions are all answered correctly, and a long
@@ -251,6 +251,150 @@ def test_reproduce_equals_the_tool(server, learned, drawn):
     status, b = post(server, "reproduce",
                      {"skill": learned["skill"], "frames": demo["frames"], "samples": 100})
     assert status == 200 and all_close(b["mean"], tool["mean"])
+
+
+def integrator_chain(order: int, dim: int, dt: float):
+    """A, B of DESIGN.md written out: A = kron(A1, I_D), A1[i][j] = dt^(j-i)/(j-i)! (j >= i),
+    B = kron(B1, I_D), B1[n-1-i] = dt^(i+1)/(i+1)!."""
+    n = order * dim
+    A = [[0.0] * n for _ in range(n)]
+    B = [[0.0] * dim for _ in range(n)]
+    for i in range(order):
+        for j in range(i, order):
+            for d in range(dim):
+                A[i * dim + d][j * dim + d] = dt ** (j - i) / math.factorial(j - i)
+        for d in range(dim):
+            B[(order - 1 - i) * dim + d][d] = dt ** (i + 1) / math.factorial(i + 1)
+    return A, B
+
+
+def closed_loop(A, B, K, f, x0):
+    """x_{k+1} = A x_k + B u_k with u_k = -K_k x_k + f_k, from x0."""
+    xs = [list(x0)]
+    for Kk, fk in zip(K, f):
+        x = xs[-1]
+        u = [fk[i] - sum(Kk[i][c] * x[c] for c in range(len(x))) for i in range(len(fk))]
+        xs.append([sum(A[r][c] * x[c] for c in range(len(x))) +
+                   sum(B[r][c] * u[c] for c in range(len(u))) for r in range(len(x))])
+    return xs
+
+
+@pytest.fixture(scope="module")
+def control_files(learned, drawn):
+    d = learned["dir"]
+    (d / "skill.json").write_text(json.dumps(learned["skill"]))
+    (d / "one.json").write_text(json.dumps(demos_file([drawn[0]["demonstration"]])))
+    return d
+
+
+@pytest.mark.parametrize("options", [
+    {},
+    {"order": 3, "r": 0.01, "x0": [-0.7, -0.1]},
+    {"order": 1, "r": 1e-4, "target": "components", "smooth": 2},
+])
+def test_control_equals_the_tool(server, learned, drawn, control_files, options):
+    # /api/control for the markers of the first demonstration and `tpgmm reproduce --controller
+    # lqt` for that demonstration: the GMR and the "lqt" entry (DESIGN.md) equal to 1e-9 (the
+    # frames rebuilt from an angle, as for /api/reproduce), and to 1e-12 through the explicit
+    # frames; A and B are DESIGN.md's, written out above.
+    d = control_files
+    args = ["--controller", "lqt"]
+    for key, flag in [("order", "--order"), ("r", "--r"), ("target", "--target"),
+                      ("smooth", "--smooth")]:
+        if key in options:
+            args += [flag, str(options[key])]
+    if "x0" in options:
+        args += ["--x0", ",".join(repr(v) for v in options["x0"])]
+    run_tool("reproduce", str(d / "skill.json"), str(d / "one.json"), "-o", str(d / "lqt.json"),
+             *args)
+    tool = json.loads((d / "lqt.json").read_text())["trajectories"][0]
+    demo = drawn[0]["demonstration"]
+    for situation, rel in [({"markers": drawn[0]["markers"]}, 1e-9),
+                           ({"frames": demo["frames"]}, REL)]:
+        status, a = post(server, "control", {"skill": learned["skill"], "samples": 100,
+                                             **situation, **options})
+        assert status == 200, a
+        assert a["k0"] == 0
+        assert all_close(a["t"], tool["t"])
+        assert all_close(a["mean"], tool["mean"], rel)
+        assert all_close(a["sigma"], tool["sigma"], rel)
+        lqt, want = a["lqt"], tool["lqt"]
+        assert set(lqt) == {"order", "r", "target", "dt", "x", "u", "K", "f"} == set(want)
+        assert (lqt["order"], lqt["r"], lqt["target"]) == (want["order"], want["r"],
+                                                           want["target"])
+        assert close(lqt["dt"], want["dt"])
+        for key in ["x", "u", "K", "f"]:
+            assert all_close(lqt[key], want[key], rel), key
+        A, B = integrator_chain(want["order"], 2, want["dt"])
+        assert all_close(a["A"], A) and all_close(a["B"], B)
+        # the law and the dynamics give the states (the page runs exactly this loop)
+        assert all_close(closed_loop(A, B, lqt["K"], lqt["f"], lqt["x"][0]), lqt["x"], 1e-10)
+        # the same reproduction as /api/reproduce
+        status, r = post(server, "reproduce", {"skill": learned["skill"], "samples": 100,
+                                               "smooth": options.get("smooth", 1), **situation})
+        assert status == 200 and r["mean"] == a["mean"] and r["products"] == a["products"]
+
+
+def test_control_from_a_later_sample(server, learned, drawn):
+    # From sample k0 in another state (a push): the gains are the whole plan's from k0 on (the
+    # same backward recursion), the states start at x0 and follow the law. Positions alone as
+    # x0 mean derivatives 0 (as --x0).
+    body = {"skill": learned["skill"], "markers": drawn[0]["markers"], "samples": 100}
+    status, whole = post(server, "control", body)
+    assert status == 200, whole
+    x0 = [v + dv for v, dv in zip(whole["lqt"]["x"][40], [0.1, -0.05, 0.3, 0.0])]
+    status, a = post(server, "control", {**body, "k0": 40, "x0": x0})
+    assert status == 200, a
+    lqt = a["lqt"]
+    assert a["k0"] == 40 and len(lqt["x"]) == 60 and len(lqt["K"]) == len(lqt["f"]) == 59
+    assert all_close(lqt["K"], whole["lqt"]["K"][40:]) and all_close(lqt["f"],
+                                                                     whole["lqt"]["f"][40:])
+    assert lqt["x"][0] == x0
+    assert all_close(closed_loop(a["A"], a["B"], lqt["K"], lqt["f"], x0), lqt["x"], 1e-10)
+    assert a["mean"] == whole["mean"]  # the reproduction is the whole grid's
+    # the pushed state returns: 0.1 off at sample 41, within 1e-2 of the plan at the end
+    end = math.dist(lqt["x"][-1][:2], whole["lqt"]["x"][-1][:2])
+    assert end < 1e-2, end
+    status, b = post(server, "control", {**body, "k0": 40, "x0": x0[:2]})
+    assert status == 200 and b["lqt"]["x"][0] == x0[:2] + [0.0, 0.0]
+
+
+@pytest.mark.parametrize("change,words", [
+    ({"r": 0}, '"r" (the control cost) must be a finite number > 0, got 0'),
+    ({"r": -1e-3}, '"r" (the control cost) must be a finite number > 0, got -0.001'),
+    ({"r": "1e-3"}, '"r" (the control cost) must be a finite number > 0, got "1e-3"'),
+    ({"order": 0}, '"order" must be an integer in [1, 3], got 0'),
+    ({"order": 4}, '"order" must be an integer in [1, 3], got 4'),
+    ({"order": 1.5}, '"order" must be an integer in [1, 3], got 1.5'),
+    ({"x0": [0.1, 0.2, 0.3]},
+     '"x0" must be a list of 2 (positions) or 4 (the state, order 2 x dim 2) numbers, got 3'),
+    ({"x0": 0.5}, '"x0" must be a list of 2 (positions) or 4'),
+    ({"x0": [0.1, None, 0, 0]}, "x0[2] must be a finite number, got null"),
+    ({"x0": [0.1, "nan", 0, 0]}, 'x0[2] must be a finite number, got "nan"'),
+    ({"x0": [1e300, 0]}, "x0[1] is beyond 1e+06"),
+    ({"k0": -1, "x0": [0, 0]}, '"k0" must be an integer in [0, 98], got -1'),
+    ({"k0": 99, "x0": [0, 0]}, '"k0" must be an integer in [0, 98], got 99'),
+    ({"k0": 10}, '"k0" needs "x0"'),
+    ({"target": "nope"}, "target must be 'gmr' or 'components'"),
+    ({"markers": None, "frames": [{"A": [[1, 0], [0, 1]], "b": [0, 0]}]},
+     "1 frames do not match the skill's 3"),
+])
+def test_control_bad_input(server, learned, drawn, change, words):
+    body = {"skill": learned["skill"], "markers": drawn[0]["markers"], "samples": 100, **change}
+    if body.get("markers") is None:
+        del body["markers"]
+    got, a = post(server, "control", body)
+    assert got == 400, a
+    assert words in a["error"] and "\n" not in a["error"], a
+
+
+def test_control_non_finite_json_is_400(server, learned, drawn):
+    # NaN and overflowing numbers cannot be JSON: the parser's one-line message.
+    body = json.dumps({"skill": learned["skill"], "markers": drawn[0]["markers"]})
+    for x0 in ["[NaN, 0]", "[1e999, 0]"]:
+        got, a = request(server, "POST", "/api/control",
+                         raw=(body[:-1] + ', "x0": ' + x0 + "}").encode())
+        assert got == 400 and "malformed JSON" in a["error"] and "\n" not in a["error"], a
 
 
 def test_evaluate_equals_the_tool(server, learned):
