@@ -71,6 +71,7 @@ add_library(tpgmm
   src/control/lqt.cpp
   src/control/targets.cpp
   src/control/controller.cpp
+  src/control/simulate.cpp
   src/evaluate.cpp
   src/skill.cpp
   src/model_selection.cpp
@@ -86,6 +87,7 @@ add_library(tpgmm
   src/experiment.cpp
   src/experiment_chained.cpp
   src/experiment_orientation.cpp
+  src/experiment_control.cpp
   src/import.cpp
   src/spline.cpp
   src/space.cpp

@@ -36,24 +36,33 @@ int run_experiment_cmd(const ExperimentArgs& a) {
   std::vector<std::string> names;
   if (a.name == "all")
     names = tpgmm::experiment_names();
-  else
+  else if (a.name != "control")
     names.push_back(a.name);
 
   // The pbdlib demonstrations: --data is a data directory or a demonstrations file; by default
   // the data/ that ships with tpgmm (the source tree's, or <prefix>/share/tpgmm/data installed).
+  // The control experiment reads pbdlib-tpgmm01 (the same trajectories at full precision, time
+  // in seconds) from a data directory, or the file given.
+  const bool control = a.name == "control" || a.name == "all";
   const bool needs_pbdlib =
       std::find(names.begin(), names.end(), std::string("pbdlib")) != names.end() ||
       a.name == "chained";
-  std::filesystem::path data =
+  const std::filesystem::path root =
       a.data.empty() ? find_resource("data") : std::filesystem::path(a.data);
-  if (std::filesystem::is_directory(data)) data = data / "pbdlib-tpgmr01" / "demos.json";
-  if (needs_pbdlib && (data.empty() || !std::filesystem::is_regular_file(data))) {
-    throw InvalidInput("experiment pbdlib: the pbdlib demonstrations were not found" +
-                       (data.empty() ? std::string(" (no data/ beside this tpgmm)")
-                                     : std::string(" at ") + data.string()) +
-                       "; give them with --data DIR|FILE");
-  }
-  o.pbdlib_demos = data.string();
+  auto demos_file = [&](const char* set, bool needed) {
+    const std::filesystem::path data =
+        std::filesystem::is_directory(root) ? root / set / "demos.json" : root;
+    if (needed && (data.empty() || !std::filesystem::is_regular_file(data))) {
+      throw InvalidInput(std::string("experiment ") + (needs_pbdlib ? "pbdlib" : "control") +
+                         ": the pbdlib demonstrations were not found" +
+                         (data.empty() ? std::string(" (no data/ beside this tpgmm)")
+                                       : std::string(" at ") + data.string()) +
+                         "; give them with --data DIR|FILE");
+    }
+    return data.string();
+  };
+  o.pbdlib_demos = demos_file("pbdlib-tpgmr01", needs_pbdlib);
+  if (control) o.control_demos = demos_file("pbdlib-tpgmm01", true);
 
   std::vector<std::string> written;
   // chained additions (issue 10): every technique, one addition at a time, batch at every step.
@@ -71,6 +80,14 @@ int run_experiment_cmd(const ExperimentArgs& a) {
     progress.finish();
     std::cout << tpgmm::experiment_markdown(r, false) << "\n";
     written.push_back(n);
+  }
+  // GMR against linear quadratic tracking (issue 20): `control`, and the last part of `all`.
+  if (control) {
+    const auto r = tpgmm::run_control(o);
+    tpgmm::write_control(a.out, r);
+    progress.finish();
+    std::cout << tpgmm::control_markdown(r) << "\n";
+    written.push_back("control");
   }
   std::cout << "tables (Markdown, CSV, JSON) in " << a.out << "/: ";
   for (std::size_t k = 0; k < written.size(); ++k)
@@ -113,10 +130,13 @@ Command add_experiment_command(CLI::App& app) {
                                  "Run the paper's experiments: existing skill, each technique, "
                                  "batch; eq. 17 tables and figures");
   exp->add_option("NAME", a->name,
-                  "sweeping, grid, sleeve, distant, pbdlib, all, or chained (additions one at a "
-                  "time by every technique, batch at every step; not part of all)")
+                  "sweeping, grid, sleeve, distant, pbdlib, control (GMR against linear quadratic "
+                  "tracking: eq. 17, a push, a moving object), all (every one of these), or "
+                  "chained (additions one at a time by every technique, batch at every step; not "
+                  "part of all)")
       ->required()
-      ->check(one_of({"sweeping", "grid", "sleeve", "distant", "pbdlib", "all", "chained"}));
+      ->check(
+          one_of({"sweeping", "grid", "sleeve", "distant", "pbdlib", "control", "all", "chained"}));
   exp->add_option("--out", a->out, "directory for NAME.md, NAME.csv, NAME.json and figures/")
       ->required();
   exp->add_option("--seed", a->seed, "seed of the task generators")->capture_default_str();
@@ -140,8 +160,9 @@ Command add_experiment_command(CLI::App& app) {
                 "model addition may grow K by BIC (tpgmm add --grow); the other techniques "
                 "ignore it");
   exp->add_option("--data", a->data,
-                  "pbdlib: a data directory (holding pbdlib-tpgmr01/demos.json) or a "
-                  "demonstrations file; default the data/ shipped with tpgmm");
+                  "pbdlib, control: a data directory (holding pbdlib-tpgmr01/demos.json and, for "
+                  "control, pbdlib-tpgmm01/demos.json) or a demonstrations file; default the "
+                  "data/ shipped with tpgmm");
   exp->add_option("--plot-script", a->plot_script,
                   "the figure script (default: experiments/plot.py of the source tree)");
   exp->add_flag("--no-plot", a->no_plot, "write the tables only");

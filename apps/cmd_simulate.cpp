@@ -22,18 +22,6 @@ struct SimArgs {
   std::vector<std::string> pushes, moves;
 };
 
-// --push T:DY1,...,DYD: add DY to the position at the first sample with t >= T.
-struct Push {
-  double t;
-  Eigen::VectorXd dy;
-};
-// --moving J:T:DB1,...,DBD: from the first sample with t >= T on, frame J's origin b moves by DB.
-struct Move {
-  std::size_t frame;
-  double t;
-  Eigen::VectorXd db;
-};
-
 std::pair<std::string, std::string> split_colon(const std::string& s, const std::string& what) {
   const auto c = s.find(':');
   if (c == std::string::npos) throw InvalidInput(what + ": '" + s + "' has no ':'");
@@ -49,20 +37,23 @@ Eigen::VectorXd offsets(const std::string& text, Eigen::Index D, const std::stri
   return Eigen::Map<const Eigen::VectorXd>(v.data(), D);
 }
 
+// --push T:DY1,...,DYD: add DY to the position at the first sample with t >= T.
 Push parse_push(const std::string& s, Eigen::Index D) {
   const auto [t, dy] = split_colon(s, "--push");
   return {parse_number(t, "--push time"), offsets(dy, D, "--push")};
 }
 
-Move parse_move(const std::string& s, Eigen::Index D, Eigen::Index P) {
+// --moving J:T:DB1,...,DBD: from the first sample with t >= T on, frame J's origin b moves by DB
+// (a step: t1 = t0).
+FrameMotion parse_move(const std::string& s, Eigen::Index D, Eigen::Index P) {
   const auto [j, rest] = split_colon(s, "--moving");
   const auto [t, db] = split_colon(rest, "--moving");
   const double jf = parse_number(j, "--moving frame");
   if (jf != std::floor(jf) || jf < 1 || jf > static_cast<double>(P)) {
     throw InvalidInput("--moving: frame '" + j + "' must be 1.." + std::to_string(P));
   }
-  return {static_cast<std::size_t>(jf) - 1, parse_number(t, "--moving time"),
-          offsets(db, D, "--moving")};
+  const double t0 = parse_number(t, "--moving time");
+  return {static_cast<std::size_t>(jf) - 1, t0, t0, offsets(db, D, "--moving")};
 }
 
 int run_simulate(const SimArgs& a) {
@@ -77,7 +68,7 @@ int run_simulate(const SimArgs& a) {
   const Eigen::VectorXd x0 = start_state(a.lqt.x0, D, o.order);
   std::vector<Push> pushes;
   for (const auto& p : a.pushes) pushes.push_back(parse_push(p, D));
-  std::vector<Move> moves;
+  std::vector<FrameMotion> moves;
   for (const auto& m : a.moves) moves.push_back(parse_move(m, D, model.frames()));
 
   const auto situations = read_situations(a.demos);
@@ -94,7 +85,7 @@ int run_simulate(const SimArgs& a) {
         }
       }
       for (std::size_t m = 0; m < moves.size(); ++m) {
-        if (d.t.size() < 2 || !(moves[m].t <= d.t[d.t.size() - 2])) {
+        if (d.t.size() < 2 || !(moves[m].t0 <= d.t[d.t.size() - 2])) {
           throw InvalidInput("--moving " + a.moves[m] +
                              ": time after the last control sample (t = " +
                              fmt(d.t[std::max<Eigen::Index>(d.t.size() - 2, 0)]) + ")");
@@ -103,29 +94,10 @@ int run_simulate(const SimArgs& a) {
       Trajectory rep;
       const LqtSolution plan = lqt(model, d.frames, d.t, o, x0, &rep);
       Controller ctl(model, d.t, o);
-      const IntegratorChain& chain = ctl.chain();
-      const Eigen::Index T = d.t.size();
-      Eigen::VectorXd x = x0.size() ? x0 : plan.x.row(0).transpose();
-      Eigen::MatrixXd executed(T, chain.state_dim());
-      std::vector<bool> pushed(pushes.size(), false);
-      std::vector<Frame> frames(d.frames.size());
-      for (Eigen::Index k = 0; k < T; ++k) {
-        for (std::size_t p = 0; p < pushes.size(); ++p) {
-          if (!pushed[p] && d.t[k] >= pushes[p].t) {
-            x.head(D) += pushes[p].dy;
-            pushed[p] = true;
-          }
-        }
-        executed.row(k) = x.transpose();
-        if (k + 1 == T) break;
-        for (std::size_t j = 0; j < frames.size(); ++j) frames[j] = d.frames[j].at(k);
-        for (const auto& m : moves) {
-          if (d.t[k] >= m.t) frames[m.frame].b += m.db;
-        }
-        const Eigen::VectorXd& u = ctl.step(d.t[k], x, frames);
-        x = chain.A * x + chain.B * u;
-      }
-      nlohmann::json e = lqt_json(plan, o, chain.dt);
+      const Eigen::MatrixXd executed =
+          simulate(ctl, d.frames, x0.size() ? x0 : Eigen::VectorXd(plan.x.row(0).transpose()),
+                   pushes, moves);
+      nlohmann::json e = lqt_json(plan, o, ctl.chain().dt);
       entries.push_back({{"lqt", std::move(e)}, {"executed", rows_json(executed)}});
       names.push_back(d.name);
       trajs.push_back(std::move(rep));

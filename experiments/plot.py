@@ -14,6 +14,13 @@ Reads every DIR/*.json with "format": "tpgmm.experiment" and writes PNG and SVG 
   NAME_orientation    with a quaternion part (sleeve, distant): the orientation error over time
                       of the run that adds all candidates together, Euclidean (dashed) against
                       Riemannian (solid) geometry, and the reproduced quaternions' norm
+  chained             from DIR/chained.json (`tpgmm experiment chained`): error / batch and drift
+                      against the number of chained additions
+  control             from DIR/control.json (`tpgmm experiment control`): per task, the executed
+                      paths over the reproduction and its covariance ellipses, pushed at the
+                      smallest and largest trace of Sigmahat (left), and with the object moving
+                      during execution, online controller against the plan for the initial frames
+                      (right)
 
 Plain matplotlib (Agg backend) and numpy, as Debian's /usr/bin/python3 has them.
 """
@@ -27,7 +34,7 @@ import sys
 # The drawing pieces shared with plot_skill.py (frames, their axis colours, a clear message when
 # numpy or matplotlib is missing); installed beside this script in <prefix>/share/tpgmm/experiments.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from figure_common import draw_frame, frame_legend_handles, frame_scale, np, plt  # noqa: E402
+from figure_common import draw_frame, ellipse, frame_legend_handles, frame_scale, np, plt  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
@@ -271,38 +278,6 @@ def plot_orientation(exp, outdir):
     save(fig, outdir, f"{exp['experiment']}_orientation")
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("dir", help="directory with the experiment JSON files")
-    ap.add_argument("--out", help="figure directory (default DIR/figures)")
-    a = ap.parse_args()
-    exps = []
-    order = ["sweeping", "grid", "sleeve", "distant", "pbdlib"]
-    for path in sorted(glob.glob(os.path.join(a.dir, "*.json"))):
-        with open(path) as f:
-            try:
-                d = json.load(f)
-            except json.JSONDecodeError:
-                continue
-        if isinstance(d, dict) and d.get("format") == "tpgmm.experiment":
-            exps.append(d)
-    if not exps:
-        print(f"plot: no tpgmm.experiment JSON in {a.dir}", file=sys.stderr)
-        return 2
-    exps.sort(key=lambda e: order.index(e["experiment"]) if e["experiment"] in order else 99)
-    register_methods(exps)
-    outdir = a.out or os.path.join(a.dir, "figures")
-    os.makedirs(outdir, exist_ok=True)
-    for exp in exps:
-        plot_reproduction(exp, outdir)
-        plot_added(exp, outdir)
-        plot_learned(exp, outdir)
-        plot_orientation(exp, outdir)
-    plot_summary(exps, outdir)
-    plot_normalised(exps, outdir)
-    return 0
-
-
 # ---- chained additions (`tpgmm experiment chained`, DIR/chained.json) --------------------------
 def plot_chained(doc, outdir):
     """Per task: error / batch error against the number of additions for every technique, and
@@ -336,23 +311,135 @@ def plot_chained(doc, outdir):
     save(fig, outdir, "chained")
 
 
-def main_with_chained():
-    """main(), and the chained figure when DIR holds chained.json (then main() only if DIR also
-    holds tpgmm.experiment files)."""
-    args = [a for a in sys.argv[1:]]
-    directory = next((a for a in args if not a.startswith("-")), None)
-    out = args[args.index("--out") + 1] if "--out" in args else None
-    path = os.path.join(directory, "chained.json") if directory else None
-    if not path or not os.path.exists(path):
-        return main()
-    with open(path) as f:
-        doc = json.load(f)
-    outdir = out or os.path.join(directory, "figures")
+# ---- GMR against linear quadratic tracking (`tpgmm experiment control`, DIR/control.json) ------
+PUSH_COLORS = {"mid-time": "#7f7f7f", "smallest Sigmahat": "#2ca02c", "largest Sigmahat": "#d62728"}
+MOVING_STYLE = {"online controller": ("#1f3fbf", "-", 2.0),
+                "plan for the initial frames": ("#ff7f0e", "--", 1.6),
+                "gmr of the moving frames": ("0.35", ":", 1.2)}
+
+
+def reproduction_backdrop(ax, task, every=8):
+    """The demonstrations (grey), the reproduction of the situation (black) and its 1-sigma
+    covariance ellipses every `every` samples."""
+    for d in task["demos"]:
+        y = np.asarray(d["y"], dtype=float)
+        ax.plot(y[:, 0], y[:, 1], color="0.85", lw=0.8, zorder=1)
+    sit = task["situation"]
+    mean = np.asarray(sit["mean"], dtype=float)
+    for k in range(0, len(mean), every):
+        ax.add_patch(ellipse(mean[k], np.asarray(sit["sigma"][k])[:2, :2], n_std=1.0,
+                             facecolor="#9ecae1", edgecolor="#6baed6", alpha=0.35, lw=0.5,
+                             zorder=2))
+    ax.plot(mean[:, 0], mean[:, 1], color="k", lw=1.2, zorder=3, label="reproduction (GMR mean)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+
+
+def control_push_panel(ax, task):
+    reproduction_backdrop(ax, task)
+    push = task["push"]
+    plan = np.asarray(task["situation"]["plan"], dtype=float)
+    ax.plot(plan[:, 0], plan[:, 1], color="#1f3fbf", ls="--", lw=1.0, zorder=4,
+            label="LQT plan (no push)")
+    unit = "s" if push["seconds"] else "time units"
+    for run in push["runs"]:
+        path = np.asarray(run["path"], dtype=float)
+        k, m = run["sample"], min(run["sample"] + push["later"], len(path) - 1)
+        c = PUSH_COLORS.get(run["where"], "0.3")
+        # The return: from the push to 20 % of the horizon later.
+        seg = path[k:k + push["later_horizon"] + 1]
+        ax.plot(seg[:, 0], seg[:, 1], color=c, lw=1.8, zorder=5,
+                label=f"pushed at {run['where']} (t = {run['t']:.2f}, variance along the push "
+                      f"{run['variance']:.2g}): {run['deviation']:.2g} off "
+                      f"{push['later_t']:.2g} {unit} later")
+        ax.annotate("", xy=path[k], xytext=plan[k], zorder=6,
+                    arrowprops=dict(arrowstyle="-|>", color=c, lw=1.2, shrinkA=0, shrinkB=0))
+        ax.plot(*path[m], "o", color=c, ms=4, zorder=6)
+        ax.plot(*plan[m], "x", color=c, ms=5, zorder=6)
+    ax.set_title(f"{task['task']}: a push of {np.linalg.norm(push['dy']):.3g} "
+                 f"(frames of {task['situation']['demo']}); o = {push['later_t']:.2g} later, "
+                 "x = the plan then", fontsize=9)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1,
+              frameon=False)
+
+
+def control_moving_panel(ax, task):
+    reproduction_backdrop(ax, task)
+    mv = task["moving"]
+    a, b = np.asarray(mv["from"], dtype=float), np.asarray(mv["to"], dtype=float)
+    ax.annotate("", xy=b, xytext=a, zorder=6,
+                arrowprops=dict(arrowstyle="-|>", color="#9467bd", lw=1.5, ls=":"))
+    ax.plot(*a, "s", color="#9467bd", mfc="none", ms=7, zorder=6, label="object, initial")
+    ax.plot(*b, "s", color="#9467bd", ms=7, zorder=6,
+            label=f"object, final (moves over t = {mv['t0']:.2g}..{mv['t1']:.2g})")
+    for run in mv["runs"]:
+        path = np.asarray(run["path"], dtype=float)
+        c, ls, lw = MOVING_STYLE.get(run["method"], ("0.3", "-", 1.0))
+        ax.plot(path[:, 0], path[:, 1], color=c, ls=ls, lw=lw, zorder=5,
+                label=f"{run['method']}: {run['distance']:.3g} from the final position")
+        ax.plot(*path[run["sample"]], "o", color=c, ms=4, zorder=6)
+    ax.set_title(f"{task['task']}: the object (frame {mv['frame'] + 1}) moves during execution; "
+                 f"the controller replanned {mv['replans']} times", fontsize=9)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1,
+              frameon=False)
+
+
+def plot_control(doc, outdir):
+    tasks = doc["tasks"]
+    fig, axes = plt.subplots(len(tasks), 2, figsize=(13, 6.2 * len(tasks)), squeeze=False)
+    for row, task in enumerate(tasks):
+        control_push_panel(axes[row][0], task)
+        control_moving_panel(axes[row][1], task)
+    fig.suptitle(f"GMR against linear quadratic tracking (order {doc['order']}, r = {doc['r']:g}):"
+                 " ellipses 1 sigma of the reproduction", fontsize=10)
+    fig.tight_layout()
+    save(fig, outdir, "control")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dir", help="directory with the experiment JSON files")
+    ap.add_argument("--out", help="figure directory (default DIR/figures)")
+    a = ap.parse_args()
+    exps, chained, control = [], None, None
+    order = ["sweeping", "grid", "sleeve", "distant", "pbdlib"]
+    for path in sorted(glob.glob(os.path.join(a.dir, "*.json"))):
+        with open(path) as f:
+            try:
+                d = json.load(f)
+            except json.JSONDecodeError:
+                continue
+        if not isinstance(d, dict):
+            continue
+        if d.get("format") == "tpgmm.experiment":
+            exps.append(d)
+        elif d.get("format") == "tpgmm.control":
+            control = d
+        elif d.get("format") == "tpgmm.chained":
+            chained = d
+    if not exps and chained is None and control is None:
+        print(f"plot: no tpgmm.experiment, chained or tpgmm.control JSON in {a.dir}",
+              file=sys.stderr)
+        return 2
+    outdir = a.out or os.path.join(a.dir, "figures")
     os.makedirs(outdir, exist_ok=True)
-    plot_chained(doc, outdir)
-    others = [p for p in glob.glob(os.path.join(directory, "*.json")) if p != path]
-    return main() if others else 0
+    if chained is not None:
+        plot_chained(chained, outdir)
+    if control is not None:
+        plot_control(control, outdir)
+    if exps:
+        exps.sort(key=lambda e: order.index(e["experiment"]) if e["experiment"] in order else 99)
+        register_methods(exps)
+        for exp in exps:
+            plot_reproduction(exp, outdir)
+            plot_added(exp, outdir)
+            plot_learned(exp, outdir)
+            plot_orientation(exp, outdir)
+        plot_summary(exps, outdir)
+        plot_normalised(exps, outdir)
+    return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main_with_chained())
+    sys.exit(main())

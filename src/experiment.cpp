@@ -372,8 +372,7 @@ std::string experiment_csv(const ExperimentResult& r) {
   return out.str();
 }
 
-namespace {
-json matrix_json(const Eigen::MatrixXd& m) {
+json detail::matrix_json(const Eigen::MatrixXd& m) {
   json rows = json::array();
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     json row = json::array();
@@ -382,6 +381,9 @@ json matrix_json(const Eigen::MatrixXd& m) {
   }
   return rows;
 }
+
+namespace {
+using detail::matrix_json;
 json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 }  // namespace
 
@@ -442,14 +444,20 @@ std::string experiment_json(const ExperimentResult& r) {
   return root.dump(1) + "\n";
 }
 
-void write_experiment(const std::string& dir, const ExperimentResult& r) {
+void detail::write_tables(const std::string& dir, const std::string& name, const std::string& md,
+                          const std::string& csv, const std::string& json) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InvalidInput("cannot create directory " + dir + ": " + ec.message());
-  const std::string base = (std::filesystem::path(dir) / r.experiment).string();
-  write_file_atomic(base + ".md", experiment_markdown(r, true));
-  write_file_atomic(base + ".csv", experiment_csv(r));
-  write_file_atomic(base + ".json", experiment_json(r));
+  const std::string base = (std::filesystem::path(dir) / name).string();
+  write_file_atomic(base + ".md", md);
+  write_file_atomic(base + ".csv", csv);
+  write_file_atomic(base + ".json", json);
+}
+
+void write_experiment(const std::string& dir, const ExperimentResult& r) {
+  detail::write_tables(dir, r.experiment, experiment_markdown(r, true), experiment_csv(r),
+                       experiment_json(r));
 }
 
 }  // namespace tpgmm

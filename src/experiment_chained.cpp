@@ -288,13 +288,8 @@ std::string chained_json(const std::vector<ChainedResult>& results) {
 }
 
 void write_chained(const std::string& dir, const std::vector<ChainedResult>& results) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw InvalidInput("cannot create directory " + dir + ": " + ec.message());
-  const std::string base = (std::filesystem::path(dir) / "chained").string();
-  write_file_atomic(base + ".md", chained_markdown(results));
-  write_file_atomic(base + ".csv", chained_csv(results));
-  write_file_atomic(base + ".json", chained_json(results));
+  detail::write_tables(dir, "chained", chained_markdown(results), chained_csv(results),
+                       chained_json(results));
 }
 
 }  // namespace tpgmm

@@ -20,6 +20,13 @@ double seconds_since(Clock::time_point t0);
 /// `v` with `digits` significant digits, "n/a" if not finite (the tables' numbers).
 std::string fmt(double v, int digits = 4);
 
+/// A matrix as a JSON array of rows.
+nlohmann::ordered_json matrix_json(const Eigen::MatrixXd& m);
+
+/// Writes DIR/NAME.md, DIR/NAME.csv and DIR/NAME.json (creating DIR).
+void write_tables(const std::string& dir, const std::string& name, const std::string& md,
+                  const std::string& csv, const std::string& json);
+
 // ---- orientation (src/experiment_orientation.cpp) ----------------------------------------------
 
 /// A Euclidean model's pose errors on every demonstration (the paper's treatment).

@@ -41,6 +41,7 @@ tpgmm_test(test_plot)  # tpgmm plot --json: the numbers drawn are the library's
 tpgmm_test(test_import)
 target_link_libraries(test_import PRIVATE ZLIB::ZLIB)  # writes deflate members of .npz files
 tpgmm_test(test_control)  # linear quadratic tracking, the controller, pbdlib demo_TPMPC01, the tool
+tpgmm_test(test_experiment_control)  # the control experiment: push, moving object, its files
 
 # The installed CMake package, as a user sees it: `cmake --install` of this build into a fresh
 # prefix, then a separate project (tests/consumer) that does find_package(tpgmm CONFIG REQUIRED)

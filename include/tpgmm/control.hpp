@@ -131,6 +131,7 @@ class Controller {
   const LqtSolution& plan() const { return plan_; }
   const LqtTargets& targets() const { return targets_; }
   const IntegratorChain& chain() const { return chain_; }
+  const Eigen::VectorXd& times() const { return t_; }
   /// How many times the frames changed (replans, the first included).
   std::size_t replans() const { return replans_; }
 
@@ -146,5 +147,39 @@ class Controller {
   Eigen::VectorXd u_;
   std::size_t replans_ = 0;
 };
+
+/// A disturbance of a closed-loop run: dy (D) is added to the position at the first sample with
+/// t_k >= t.
+struct Push {
+  double t = 0.0;
+  Eigen::VectorXd dy;
+};
+
+/// A task parameter that moves during a run: frame `frame` (0-based) has its origin b displaced
+/// by s(t_k) db, s rising linearly from 0 at t_k = t0 to 1 at t_k = t1 and held at 1 after;
+/// t1 <= t0 is a step at t0 (s = 1 from the first sample with t_k >= t0).
+struct FrameMotion {
+  std::size_t frame = 0;
+  double t0 = 0.0, t1 = 0.0;
+  Eigen::VectorXd db;
+  /// s(t) as above.
+  double fraction(double t) const;
+};
+
+/// The frames seen at sample k of a closed-loop run: `frames` (P tracks, constant or T samples)
+/// at k with every motion's displacement at t_k added to its frame's origin. `out` is resized.
+void frames_at(const TaskParameters& frames, const std::vector<FrameMotion>& motions,
+               const Eigen::VectorXd& t, Eigen::Index k, std::vector<Frame>& out);
+
+/// Runs `controller` in closed loop on its integrator chain over its time grid, from x1 (nD):
+/// at each sample k the pushes due are added to the position, the state is recorded, and
+/// x_{k+1} = A x_k + B controller.step(t_k, x_k, frames_at(k)). Returns the visited states
+/// (T × nD). Without pushes or motions the run is the plan of lqt() from x1 (the same law).
+/// InvalidInput for x1, a push or a motion of the wrong size or not finite, a motion's frame out
+/// of range, and for frames the controller rejects.
+Eigen::MatrixXd simulate(Controller& controller, const TaskParameters& frames,
+                         const Eigen::Ref<const Eigen::VectorXd>& x1,
+                         const std::vector<Push>& pushes = {},
+                         const std::vector<FrameMotion>& motions = {});
 
 }  // namespace tpgmm

@@ -18,6 +18,7 @@
 #include "tpgmm/demonstration.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/incremental.hpp"
+#include "tpgmm/reproduce.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/techniques.hpp"
 
@@ -30,6 +31,9 @@ struct ExperimentOptions {
   double reg = 1e-4;         ///< EM regularisation of every fit
   int smooth = 2;            ///< moving average of every reproduction that is measured (paper §5)
   std::string pbdlib_demos;  ///< the pbdlib demonstrations file (experiment "pbdlib")
+  /// The real demonstrations of experiment "control" (data/pbdlib-tpgmm01/demos.json: time in
+  /// seconds); empty: that task is not run.
+  std::string control_demos;
   /// Options of the techniques (every registered technique runs; each reads its own, e.g.
   /// set("optimizer", "bobyqa") for model addition). reg is the experiment's.
   AddSettings techniques;
@@ -180,5 +184,112 @@ std::string chained_csv(const std::vector<ChainedResult>& results);
 std::string chained_json(const std::vector<ChainedResult>& results);
 /// Writes DIR/chained.md, DIR/chained.csv, DIR/chained.json.
 void write_chained(const std::string& dir, const std::vector<ChainedResult>& results);
+
+// ---- control (issue 20 item 6): GMR against linear quadratic tracking ---------------------------
+//
+// On the sweeping task (learn demo01-06, demo07-10 unseen) and the real pbdlib demonstrations of
+// data/pbdlib-tpgmm01 (learn demo01-03, demo04 unseen), each with the skill fitted on the learned
+// ones, order 2 and r = 1e-3, the targets from the smoothed reproduction (window `smooth`):
+//   tracking  eq. 17 of the GMR mean and of the LQT states' position part (gmr and components
+//             targets) on every demonstration, with its own frames and times;
+//   push      with the first demonstration's frames, the position pushed by a fixed displacement
+//             at mid-time and where Sigmahat is smallest and largest over the interior (25-75 %
+//             of the horizon): the variance along the push, u^T Sigmahat u, averaged over the
+//             return window [t, t + 0.2]; the distance to the unpushed run (the plan) 0.2 time
+//             units later (0.2 s on pbdlib, whose time is in seconds; the sweeping task has the
+//             same grid 0.01..2 without a unit) and 20 % of the horizon later;
+//   moving    the object frame moves linearly over the first half of the motion; the distance of
+//             the executed path to the object's final position (the smallest over the samples
+//             within 10 % of the horizon of the object's phase, the sample where the reproduction
+//             passes closest to the object's initial position), for the online Controller
+//             (replanning on every frame change) against the plan for the initial frames.
+
+struct ControlTracking {
+  std::string method;                  ///< "gmr", "lqt gmr", "lqt components"
+  std::vector<DemoError> errors;       ///< eq. 17 on every demonstration of the task, in order
+  double learned = 0.0, unseen = 0.0;  ///< means over the learned / unseen demonstrations
+  double to_gmr = 0.0;  ///< mean over demonstrations and samples of |position - GMR mean|
+};
+
+struct ControlPush {
+  std::string where;        ///< "mid-time", "smallest trace", "largest trace"
+  Eigen::Index sample = 0;  ///< the pushed sample (0-based)
+  double t = 0.0;
+  double trace = 0.0;              ///< trace of Sigmahat at the pushed sample
+  double variance = 0.0;           ///< mean of u^T Sigmahat u over samples sample .. sample + later
+  double deviation = 0.0;          ///< |position - plan's position| at sample + later
+  double deviation_horizon = 0.0;  ///< the same at sample + later_horizon
+  double to_mean = 0.0;            ///< |position - GMR mean| at sample + later
+  double end = 0.0;                ///< |position - plan's position| at the last sample
+  Eigen::MatrixXd path;            ///< T × D executed positions
+};
+
+struct ControlMoving {
+  std::string
+      method;  ///< "online controller", "plan for the initial frames", "gmr of the moving frames"
+  double distance = 0.0;    ///< smallest |y_k - object's final position| over the phase window
+  Eigen::Index sample = 0;  ///< where it is reached
+  Eigen::MatrixXd path;     ///< T × D
+};
+
+struct ControlTask {
+  std::string task, description;
+  Eigen::Index K = 0;
+  std::vector<Demonstration> demos;  ///< learned, then unseen
+  std::vector<std::string> learn, unseen;
+  std::vector<ControlTracking> tracking;
+
+  std::string situation;           ///< the demonstration whose frames the push and moving runs use
+  bool seconds = false;            ///< whether the task's time is in seconds
+  Eigen::Index later = 0;          ///< samples from the push to the measure: 0.2 time units
+  double later_t = 0.0;            ///< the same in time
+  Eigen::Index later_horizon = 0;  ///< 20 % of the horizon, in samples
+  Eigen::Index interior_first = 0, interior_last = 0;  ///< the samples searched for Sigmahat
+  /// Spearman's rank correlation, over every interior push sample, between the variance along
+  /// the push (as ControlPush::variance) and the deviation left `later` samples on.
+  double rank_correlation = 0.0;
+  Eigen::VectorXd push;           ///< D, the displacement
+  Trajectory reproduction;        ///< of the situation, with Sigmahat
+  Eigen::VectorXd traces;         ///< trace of Sigmahat per sample
+  Eigen::MatrixXd plan;           ///< T × D: the LQT plan's positions (gmr targets)
+  double plan_closed_loop = 0.0;  ///< max |closed loop without push - plan| / max |plan|
+  std::vector<ControlPush> pushes;
+  /// Over every demonstration's frames: how often the deviation after the push where Sigmahat is
+  /// smallest is below the one where it is largest, and the mean of each (relative to |push|).
+  int push_holds = 0, push_situations = 0;
+  /// The same count with the pushes picked by the trace of Sigmahat at the push sample.
+  int push_holds_trace = 0;
+  double push_small_mean = 0.0, push_large_mean = 0.0;
+
+  std::size_t object_frame = 0;  ///< 0-based
+  Eigen::VectorXd object_from, object_to;
+  double move_t0 = 0.0, move_t1 = 0.0;
+  Eigen::Index phase = 0, window_first = 0, window_last = 0;
+  std::size_t replans = 0;  ///< of the online controller
+  std::vector<ControlMoving> moving;
+  double seconds_taken = 0.0;
+};
+
+struct ControlResult {
+  int order = 2;
+  double r = 1e-3;
+  int smooth = 2;
+  double reg = 0.0;
+  std::uint64_t seed = 0;
+  std::vector<ControlTask> tasks;
+  double seconds = 0.0;
+};
+
+/// The experiment `tpgmm experiment control`: the sweeping task, and the real demonstrations of
+/// options.control_demos when given (InvalidInput when that file is missing).
+ControlResult run_control(const ExperimentOptions& options);
+/// The three tables per task (Markdown).
+std::string control_markdown(const ControlResult& result);
+/// Long format: task,part,row,quantity,value.
+std::string control_csv(const ControlResult& result);
+/// {"format": "tpgmm.control", "version": 1, "tasks": [...]}: what experiments/plot.py reads.
+std::string control_json(const ControlResult& result);
+/// Writes DIR/control.md, DIR/control.csv, DIR/control.json.
+void write_control(const std::string& dir, const ControlResult& result);
 
 }  // namespace tpgmm
