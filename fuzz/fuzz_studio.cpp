@@ -1,8 +1,9 @@
 // libFuzzer target: the studio's request handlers, tpgmm::studio::Api::handle(route, body), as
 // apps/cmd_studio.cpp calls them for POST /api/ROUTE (and GET /api/info), without a socket.
 //
-// Input: byte 0 picks the route, byte 0 % 9 over "info", "demonstration", "fit", "reproduce",
-// "evaluate", "add", "batch", "cancel" and "nothing" (not a route: 404); the rest is the body.
+// Input: byte 0 picks the route, byte 0 % 10 over "info", "demonstration", "fit", "reproduce",
+// "evaluate", "add", "batch", "cancel", "nothing" (not a route: 404) and "control"; the rest is
+// the body.
 // Contract checked: handle() never throws, crashes, leaks or trips a sanitizer; its status is one
 // of 200, 201, 400, 404, 409, 413 (500 is the handlers' "internal error": a finding) and its body
 // is a JSON object, with an "error" string when the status is not 200/201; "nothing" is 404; a
@@ -35,7 +36,8 @@ namespace {
 using json = nlohmann::json;
 
 constexpr const char* kRoutes[] = {"info", "demonstration", "fit",    "reproduce", "evaluate",
-                                   "add",  "batch",         "cancel", "nothing"};
+                                   "add",  "batch",         "cancel", "nothing",   "control"};
+constexpr std::size_t kRouteCount = sizeof(kRoutes) / sizeof(kRoutes[0]);
 constexpr int kKMax = 6;
 constexpr int kSamplesMax = 300;
 constexpr int kMaxEvaluations = 300;
@@ -86,7 +88,7 @@ bool bounded(const std::string& route, std::string& body) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
-  const std::string route = kRoutes[data[0] % 9];
+  const std::string route = kRoutes[data[0] % kRouteCount];
   std::string body(reinterpret_cast<const char*>(data) + 1, size - 1);
   if (!bounded(route, body)) return 0;
   const tpgmm::studio::Answer a = api().handle(route, body);

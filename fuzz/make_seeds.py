@@ -190,7 +190,7 @@ def frames_seeds() -> dict[str, bytes]:
 # ---- studio: bodies of tests/studio/test_studio_api.py, small ----------------------------------
 
 ROUTES = ["info", "demonstration", "fit", "reproduce", "evaluate", "add", "batch", "cancel",
-          "nothing"]
+          "nothing", "control"]
 
 
 def studio_seeds(tool: str) -> dict[str, bytes]:
@@ -255,6 +255,13 @@ def studio_seeds(tool: str) -> dict[str, bytes]:
     body("reproduce", "frames", {"skill": skill, "frames": small["demos"][3]["frames"],
                                  "samples": 10, "smooth": 3})
     body("reproduce", "bad_skill", b'{"skill": {"format": "tpgmm.skill"}, "markers": {}}')
+    body("control", "markers", {"skill": skill, "markers": markers, "samples": 20})
+    body("control", "order3_components", {"skill": skill, "frames": small["demos"][3]["frames"],
+                                          "samples": 10, "order": 3, "target": "components",
+                                          "r": 0.01})
+    body("control", "from_k0", {"skill": skill, "markers": markers, "samples": 20, "k0": 7,
+                                "x0": [0.1, -0.2, 0.0, 0.5]})
+    body("control", "bad_r", {"skill": skill, "markers": markers, "samples": 20, "r": 0})
     body("evaluate", "new", {"skill": skill, "demonstrations": new})
     body("evaluate", "smooth", {"skill": skill, "demonstrations": learn, "smooth": 2})
     for method in ["generative", "addition", "direct", "stats"]:
