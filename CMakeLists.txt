@@ -125,11 +125,30 @@ set(TPGMM_CLI_SOURCES
   apps/studio_access.cpp
   apps/studio_api.cpp)
 list(TRANSFORM TPGMM_CLI_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+# The studio's page, compiled into the tool (apps/studio_page.hpp): every file under studio/
+# becomes a byte array in the build tree, regenerated whenever one of them changes (the glob is
+# redone at every build, so a new file is picked up too).
+file(GLOB_RECURSE TPGMM_STUDIO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/studio/*)
+set(TPGMM_STUDIO_PAGE ${CMAKE_CURRENT_BINARY_DIR}/generated/studio_page.cpp)
+add_custom_command(OUTPUT ${TPGMM_STUDIO_PAGE}
+  COMMAND ${CMAKE_COMMAND} -DBASE=${CMAKE_CURRENT_SOURCE_DIR}/studio
+          -DOUTPUT=${TPGMM_STUDIO_PAGE} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${TPGMM_STUDIO_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Compiling studio/ into the tool" VERBATIM)
+add_library(tpgmm_studio_page STATIC ${TPGMM_STUDIO_PAGE})
+target_include_directories(tpgmm_studio_page PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/apps)
+target_compile_features(tpgmm_studio_page PUBLIC cxx_std_20)
+tpgmm_warnings(tpgmm_studio_page)
 add_executable(tpgmm_cli ${TPGMM_CLI_SOURCES})
 set_target_properties(tpgmm_cli PROPERTIES OUTPUT_NAME tpgmm)
-target_link_libraries(tpgmm_cli PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json
-                      PkgConfig::HTTPLIB Threads::Threads)
+target_link_libraries(tpgmm_cli PRIVATE tpgmm tpgmm_studio_page CLI11::CLI11
+                      nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads)
 target_compile_definitions(tpgmm_cli PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
+# The source tree, the last place the tool looks for experiments/ and data/ (find_resource in
+# apps/cli.cpp), so that a build directory anywhere finds the figure scripts. On apps/cli.cpp
+# alone: changing it recompiles one file.
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli.cpp APPEND PROPERTY
+             COMPILE_DEFINITIONS TPGMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 tpgmm_warnings(tpgmm_cli)
 
 install(TARGETS tpgmm EXPORT tpgmmTargets
@@ -167,4 +186,5 @@ if(TPGMM_BUILD_PYTHON)
 endif()
 if(TPGMM_FUZZ)
   add_subdirectory(fuzz)
+  target_link_libraries(fuzz_cli PRIVATE tpgmm_studio_page)  # the tool's sources, in process
 endif()

@@ -45,16 +45,47 @@ std::filesystem::path executable_dir() {
   return ec ? std::filesystem::path() : p.parent_path();
 }
 
-std::filesystem::path find_resource(const std::filesystem::path& rel) {
+// The source tree this tool was configured from (root CMakeLists.txt); empty when the compile
+// definition is absent (the fuzz targets compile this file without it).
+#ifndef TPGMM_SOURCE_DIR
+#define TPGMM_SOURCE_DIR ""
+#endif
+namespace {
+// Read through a volatile pointer so that the path stays one string in the binary (a short
+// literal is otherwise folded into instructions): tests/studio/test_studio_static.py overwrites
+// it in a copy of the tool to see the message when no place has the file.
+const char* volatile source_dir = TPGMM_SOURCE_DIR;
+}  // namespace
+
+std::vector<std::filesystem::path> resource_places(const std::filesystem::path& rel) {
+  std::vector<std::filesystem::path> places;
+  const auto add = [&places](const std::filesystem::path& p) {
+    if (std::find(places.begin(), places.end(), p) == places.end()) places.push_back(p);
+  };
   auto dir = executable_dir();
   for (int k = 0; k < 4 && !dir.empty(); ++k) {
-    for (const auto& candidate : {dir / rel, dir / "share" / "tpgmm" / rel}) {
-      if (std::filesystem::exists(candidate)) return candidate;
-    }
+    add(dir / rel);
+    add(dir / "share" / "tpgmm" / rel);
     if (dir == dir.parent_path()) break;
     dir = dir.parent_path();
   }
+  const std::string source = source_dir;
+  if (!source.empty()) add(std::filesystem::path(source) / rel);
+  return places;
+}
+
+std::filesystem::path find_resource(const std::filesystem::path& rel) {
+  for (const auto& p : resource_places(rel)) {
+    std::error_code ec;
+    if (std::filesystem::exists(p, ec)) return p;
+  }
   return {};
+}
+
+std::string resource_places_text(const std::filesystem::path& rel) {
+  std::string text;
+  for (const auto& p : resource_places(rel)) text += (text.empty() ? "" : ", ") + p.string();
+  return text;
 }
 
 std::string shell_quote(const std::string& s) {

@@ -43,10 +43,15 @@ void check_compatible(const Skill& skill, const std::vector<Demonstration>& demo
 
 // The directory of this executable (Linux /proc/self/exe), or empty.
 std::filesystem::path executable_dir();
-// A file or folder that ships with tpgmm (data/, experiments/plot.py, ...): `rel` in the source
-// tree that holds this executable's build tree, or `<prefix>/share/tpgmm/rel` beside an installed
-// `<prefix>/bin/tpgmm`; empty when neither exists.
+// A file or folder that ships with tpgmm (data/, experiments/plot.py, ...), looked for in order
+// (resource_places): `rel` beside this executable and up to three folders above it (the source
+// tree that holds a build tree inside it), `<dir>/share/tpgmm/rel` at each of them (an installed
+// `<prefix>/bin/tpgmm`), then in the source tree recorded when the build was configured (a build
+// directory anywhere, or a copied binary on the machine that built it). Empty when none exists.
 std::filesystem::path find_resource(const std::filesystem::path& rel);
+std::vector<std::filesystem::path> resource_places(const std::filesystem::path& rel);
+// Every place looked in, comma-separated, for the message when none has it.
+std::string resource_places_text(const std::filesystem::path& rel);
 std::string shell_quote(const std::string& s);
 
 // Option checks whose messages say in words what is accepted: `-k/--components must be a positive

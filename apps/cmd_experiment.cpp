@@ -55,8 +55,9 @@ int run_experiment_cmd(const ExperimentArgs& a) {
     if (needed && (data.empty() || !std::filesystem::is_regular_file(data))) {
       throw InvalidInput(std::string("experiment ") + (needs_pbdlib ? "pbdlib" : "control") +
                          ": the pbdlib demonstrations were not found" +
-                         (data.empty() ? std::string(" (no data/ beside this tpgmm)")
-                                       : std::string(" at ") + data.string()) +
+                         (data.empty()
+                              ? " (no data/ in any of " + resource_places_text("data") + ")"
+                              : std::string(" at ") + data.string()) +
                          "; give them with --data DIR|FILE");
     }
     return data.string();
@@ -99,9 +100,12 @@ int run_experiment_cmd(const ExperimentArgs& a) {
                                                        : std::filesystem::path(a.plot_script);
   const std::string python = "/usr/bin/python3";
   if (script.empty() || !std::filesystem::exists(script)) {
-    std::cerr << "experiment: plot script not found; draw the figures with "
-                 "/usr/bin/python3 experiments/plot.py "
-              << a.out << " (or give --plot-script)\n";
+    std::cerr << "experiment: the plot script "
+              << (a.plot_script.empty() ? "experiments/plot.py was not found in any of " +
+                                              resource_places_text("experiments/plot.py")
+                                        : a.plot_script + " does not exist")
+              << "; draw the figures with /usr/bin/python3 experiments/plot.py " << a.out
+              << " (or give --plot-script)\n";
     return 0;
   }
   const std::string cmd =

@@ -321,8 +321,10 @@ int draw(const PlotArgs& a, const std::string& data_path) {
   const std::filesystem::path script = a.script.empty() ? find_resource("experiments/plot_skill.py")
                                                         : std::filesystem::path(a.script);
   if (script.empty() || !std::filesystem::is_regular_file(script)) {
-    std::cerr << "plot: the figure script experiments/plot_skill.py was not found"
-              << (a.script.empty() ? " beside this tpgmm" : " at " + a.script)
+    std::cerr << "plot: the figure script experiments/plot_skill.py was not found "
+              << (a.script.empty()
+                      ? "in any of " + resource_places_text("experiments/plot_skill.py")
+                      : "at " + a.script)
               << "; give it with --plot-script\n";
     return 1;
   }

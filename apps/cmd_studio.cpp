@@ -1,6 +1,7 @@
-// `tpgmm studio`: the teaching studio's HTTP server (docs/STUDIO.md). The page (studio/, found in
-// the source tree or the install prefix) and the JSON API of apps/studio_api.cpp, served by
-// cpp-httplib; plus, with --dir, files in one directory. Stops cleanly on SIGINT and SIGTERM.
+// `tpgmm studio`: the teaching studio's HTTP server (docs/STUDIO.md). The page (studio/, compiled
+// into the tool at build time, apps/studio_page.hpp; or, with --static DIR, the files of DIR) and
+// the JSON API of apps/studio_api.cpp, served by cpp-httplib; plus, with --dir, files in one
+// directory. Stops cleanly on SIGINT and SIGTERM.
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -19,6 +20,7 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 #include <thread>
 #include <vector>
@@ -26,6 +28,7 @@
 #include "cli.hpp"
 #include "studio_access.hpp"
 #include "studio_api.hpp"
+#include "studio_page.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
 
@@ -41,7 +44,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 struct StudioArgs {
-  std::string host = "127.0.0.1", dir, token;
+  std::string host = "127.0.0.1", dir, static_dir, token;
   std::vector<std::string> allow_hosts;
   int port = 8080;
 };
@@ -117,14 +120,43 @@ const char* content_type(const std::string& name) {
   return "application/octet-stream";
 }
 
-void serve_static(const fs::path& root, const std::string& name, httplib::Response& res) {
-  const fs::path p = root / name;
-  if (!plain_name(name) || !regular_file_here(p)) {
+// The page's file `name`: from --static DIR when given (a plain file directly in DIR, not a
+// symbolic link), else the copy compiled into the tool. Nothing for a name that is not plain.
+std::optional<std::string> page_file(const fs::path& static_dir, const std::string& name) {
+  if (!plain_name(name)) return std::nullopt;
+  if (!static_dir.empty()) {
+    const fs::path p = static_dir / name;
+    if (!regular_file_here(p)) return std::nullopt;
+    return read_text_file(p.string());
+  }
+  for (const auto& f : studio::page_files()) {
+    if (name == f.name) return std::string(reinterpret_cast<const char*>(f.data), f.size);
+  }
+  return std::nullopt;
+}
+
+void serve_static(const fs::path& static_dir, const std::string& name, httplib::Response& res) {
+  const auto body = page_file(static_dir, name);
+  if (!body) {
     send(res, studio::error_answer(404, "no file /" + name + " in the studio"));
     return;
   }
-  res.set_content(read_text_file(p.string()), content_type(name));
+  res.set_content(*body, content_type(name));
   res.set_header("Cache-Control", "no-cache");
+}
+
+// --static DIR: a folder that holds the page (index.html at least), checked before the port is
+// bound; its canonical path.
+fs::path static_folder(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InvalidInput("--static " + dir + " is not a directory");
+  const fs::path root = fs::canonical(dir);
+  if (!regular_file_here(root / "index.html")) {
+    throw InvalidInput("--static " + dir +
+                       " holds no index.html (a plain file, not a symbolic link): give the folder "
+                       "of the page, e.g. studio/ of the source tree");
+  }
+  return root;
 }
 
 // The --dir routes: plain *.json names inside DIR, written atomically, never replaced unless
@@ -207,12 +239,7 @@ studio::Answer put_file(const fs::path& dir, const std::string& name, const std:
 }
 
 int run_studio(const StudioArgs& a) {
-  const fs::path root = find_resource("studio");
-  if (root.empty() || !regular_file_here(root / "index.html")) {
-    throw std::runtime_error(
-        "the studio's page (studio/index.html) was found neither beside "
-        "this build nor in <prefix>/share/tpgmm/studio");
-  }
+  const fs::path root = a.static_dir.empty() ? fs::path() : static_folder(a.static_dir);
   fs::path dir;
   if (!a.dir.empty()) {
     std::error_code ec;
@@ -367,7 +394,8 @@ int run_studio(const StudioArgs& a) {
     std::cerr << "tpgmm studio: listening on " << a.host
               << ", not loopback: every request needs the token in the URL above" << std::endl;
   }
-  std::cerr << "tpgmm studio: serving " << root.string()
+  std::cerr << "tpgmm studio: serving "
+            << (root.empty() ? "the page compiled into this tpgmm" : "the page in " + root.string())
             << (dir.empty() ? "" : "; files in " + dir.string()) << "; Ctrl-C stops" << std::endl;
 
   // httplib's stop() does nothing before listen has started, so a signal that arrives early
@@ -398,7 +426,8 @@ Command add_studio_command(CLI::App& app) {
   auto* studio = app.add_subcommand(
       "studio",
       "Serve the teaching studio: draw demonstrations with the mouse, learn, move the task "
-      "parameters, add demonstrations by each technique (docs/STUDIO.md)");
+      "parameters, add demonstrations by each technique (docs/STUDIO.md). The page is compiled "
+      "into the tool, so any tpgmm serves it; --static DIR serves a folder instead");
   studio
       ->add_option("--host", a->host,
                    "address to listen on; off loopback every request needs a token (printed "
@@ -415,6 +444,12 @@ Command add_studio_command(CLI::App& app) {
       ->check(integer_in(0, 65535));
   studio->add_option("--dir", a->dir,
                      "also save skills and demonstrations to, and open them from, this directory");
+  studio
+      ->add_option("--static", a->static_dir,
+                   "serve the page from this folder (its index.html, studio.js, ...) instead of "
+                   "the copy of studio/ compiled into the tool, e.g. to edit the page and reload "
+                   "it without rebuilding")
+      ->type_name("DIR");
   return {studio, [a] { return run_studio(*a); }};
 }
 

@@ -83,6 +83,13 @@ if(_studio_pytest)
                    ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_access.py)
   set_tests_properties(studio_access PROPERTIES TIMEOUT 600
                        ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
+  # The page compiled into the tool (a copied binary serves studio/ byte for byte), --static DIR
+  # and its confinement to DIR, the figure scripts found by a copied tool (docs/STUDIO.md).
+  add_test(NAME studio_static
+           COMMAND ${TPGMM_PYTHON3} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_static.py)
+  set_tests_properties(studio_static PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
   # The studio under load (docs/RELIABILITY.md): a Release server only, since a sanitizer build
   # would measure the sanitizer; its checks are answers and bounds, not speed.
   if(NOT TPGMM_SANITIZE)

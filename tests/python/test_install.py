@@ -43,9 +43,9 @@ def test_install_into_a_prefix_and_import_through_a_pth_file(tmp_path, tpgmm01):
     assert int(out[1]) > 0
 
 
-def test_installed_studio_serves_its_page_from_the_prefix(tmp_path):
-    """`<prefix>/bin/tpgmm studio` finds its page in `<prefix>/share/tpgmm/studio`, not in the
-    source tree (the stderr line names the folder it serves)."""
+def test_installed_studio_serves_its_page(tmp_path):
+    """`<prefix>/bin/tpgmm studio` serves the page compiled into it (the stderr line says so), the
+    bytes of the source tree's studio/."""
     import signal
     import urllib.request
 
@@ -61,10 +61,11 @@ def test_installed_studio_serves_its_page_from_the_prefix(tmp_path):
     try:
         url = proc.stdout.readline().split(": ", 1)[1].strip()
         serving = proc.stderr.readline()
-        assert str(prefix / "share" / "tpgmm" / "studio") in serving, serving
-        for path, words in [("", "<html"), ("studio.js", "/api/")]:
+        assert "compiled into this tpgmm" in serving, serving
+        studio = Path(__file__).resolve().parents[2] / "studio"
+        for path, file in [("", "index.html"), ("studio.js", "studio.js")]:
             with urllib.request.urlopen(url + path, timeout=10) as r:
-                assert r.status == 200 and words in r.read().decode().lower()
+                assert r.status == 200 and r.read() == (studio / file).read_bytes()
     finally:
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=20) == 0
