@@ -448,6 +448,40 @@ TEST(Controller, PushReturnsStifferWhereSigmaIsSmall) {
 // executed path ends at the object's new position. Tolerance 0.01 (1 % of the motion): the end
 // target sits within ~1e-4 of the object (the start frame's variance 1 there against 1e-4) and the
 // tracking lag with r = 1e-3 is a few 1e-3.
+// A re-plan at sample k covers k..T-1 only: the law there equals the whole-grid plan for the new
+// frames (the recursion from T down to k reads only the targets from k on) — with the moving
+// average of smooth = 3, which reads two samples before k — and before k stays the first plan's.
+// 1e-12 relative: the same recursion over the same targets, the reproduction computed over a
+// shorter grid (measured: equal bit for bit). A re-plan
+// that forgot the smoothing's earlier samples or wrote the gains one sample off fails it.
+TEST(Controller, ReplanFromTheSampleReachedIsTheWholeGridLaw) {
+  const Model model = hand_model();
+  const auto frames = hand_frames();
+  const auto moved = hand_frames(Eigen::Vector2d(1.2, 0.3));
+  for (const int smooth : {1, 3}) {
+    LqtOptions o;
+    o.smooth = smooth;
+    Controller ctl(model, grid(), o);
+    const LqtSolution first = lqt(model, tracks(frames), grid(), o);
+    const LqtSolution whole = lqt(model, tracks(moved), grid(), o);
+    const Eigen::MatrixXd X =
+        closed_loop(ctl, grid(), first.x.row(0).transpose(), frames, -1, {}, 100, moved);
+    ASSERT_EQ(ctl.replans(), 2u);
+    const Eigen::Index k = 100, N = ctl.chain().state_dim(), T = grid().size();
+    const LqtSolution& p = ctl.plan();
+    const double dK = max_abs(p.K.rightCols((T - 1 - k) * N) - whole.K.rightCols((T - 1 - k) * N));
+    const double df = max_abs(p.f.bottomRows(T - 1 - k) - whole.f.bottomRows(T - 1 - k));
+    std::printf("smooth %d: re-planned law vs whole-grid plan: K %.2g, f %.2g (absolute)\n", smooth,
+                dK, df);
+    EXPECT_LE(dK, 1e-12 * max_abs(whole.K));
+    EXPECT_LE(df, 1e-12 * max_abs(whole.f));
+    EXPECT_EQ(p.K.leftCols(k * N), first.K.leftCols(k * N));
+    EXPECT_EQ(p.f.topRows(k), first.f.topRows(k));
+    // The plan's path from sample k starts at the state the controller was given there.
+    EXPECT_LE((p.x.row(k) - X.row(k)).cwiseAbs().maxCoeff(), 1e-12 * max_abs(X));
+  }
+}
+
 TEST(Controller, MovingObjectIsReached) {
   const Model model = hand_model();
   const auto frames = hand_frames();

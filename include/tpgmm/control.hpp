@@ -115,10 +115,12 @@ LqtSolution lqt(const Model& model, const TaskParameters& frames,
 
 /// Online execution on the time grid t: u = step(t, x, frames) at each control tick.
 /// The gains are the finite-horizon ones of lqt() for the frames last seen (the feedback law is
-/// optimal from any state, so a push is answered without replanning). When the frames differ
-/// from the last call's, the targets and the backward recursion are recomputed for the new
-/// (constant) frames over the whole grid; with unchanged frames a tick is one D × nD product and
-/// allocates nothing.
+/// optimal from any state, so a push is answered without replanning). The first call plans the
+/// whole grid. When the frames differ from the last call's at sample k, the targets and the
+/// backward recursion are recomputed for the new (constant) frames over the samples k..T-1 only:
+/// the law there is the whole-grid plan's for those frames (it depends only on the targets from
+/// k on), at a cost in proportion to the samples left. With unchanged frames a tick is one
+/// D × nD product and allocates nothing.
 class Controller {
  public:
   Controller(Model model, Eigen::VectorXd t, LqtOptions options = {});
@@ -127,7 +129,9 @@ class Controller {
   /// InvalidInput for x of the wrong size or not finite, t not finite, bad frames.
   const Eigen::VectorXd& step(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
                               const std::vector<Frame>& frames);
-  /// The plan of the current frames (x, u from its default start).
+  /// The law in use at every sample: from the sample of the last re-plan on, lqt()'s for the
+  /// current frames, with x, u the path it predicts from the state given at that re-plan; before
+  /// it, the law that was run (the first plan's x, u start at the default start).
   const LqtSolution& plan() const { return plan_; }
   const LqtTargets& targets() const { return targets_; }
   const IntegratorChain& chain() const { return chain_; }
@@ -136,7 +140,8 @@ class Controller {
   std::size_t replans() const { return replans_; }
 
  private:
-  void replan(const std::vector<Frame>& frames);
+  void replan(const std::vector<Frame>& frames, Eigen::Index k,
+              const Eigen::Ref<const Eigen::VectorXd>& x);
   Model model_;
   Eigen::VectorXd t_;
   LqtOptions options_;

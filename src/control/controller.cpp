@@ -1,6 +1,7 @@
 // Online execution of the linear quadratic tracking: the feedback law u_k = -K_k x_k + f_k of the
 // current frames, replanned when the frames change.
 
+#include <algorithm>
 #include <cmath>
 
 #include "tpgmm/control.hpp"
@@ -16,13 +17,37 @@ Controller::Controller(Model model, Eigen::VectorXd t, LqtOptions options)
   u_ = Eigen::VectorXd::Zero(model_.dim());
 }
 
-void Controller::replan(const std::vector<Frame>& frames) {
+void Controller::replan(const std::vector<Frame>& frames, Eigen::Index k,
+                        const Eigen::Ref<const Eigen::VectorXd>& x) {
   TaskParameters tracks;
   tracks.reserve(frames.size());
   for (const auto& f : frames) tracks.emplace_back(f);
   validate_task_parameters(tracks, model_.dim(), model_.frames(), t_.size(), "controller: frames");
-  targets_ = lqt_targets(model_, tracks, t_, options_);
-  plan_ = lqt(chain_, targets_, options_.r, targets_.start);
+  const Eigen::Index T = t_.size(), N = chain_.state_dim();
+  if (replans_ == 0) {  // the whole grid from the default start
+    targets_ = lqt_targets(model_, tracks, t_, options_);
+    plan_ = lqt(chain_, targets_, options_.r, targets_.start);
+  } else {
+    // The law at sample k depends only on the targets from k on (the backward recursion runs from
+    // T down to k), so re-planning the samples k..T-1 gives the law of the whole-grid plan there,
+    // at a cost in proportion to what is left. The reproduction starts smooth - 1 samples earlier:
+    // the moving average at k reads them (ReproduceOptions::smooth).
+    const Eigen::Index first = std::max<Eigen::Index>(0, k - (options_.smooth - 1));
+    const LqtTargets tail = lqt_targets(model_, tracks, t_.segment(first, T - first), options_);
+    LqtTargets from_k;
+    from_k.m = tail.m.bottomRows(T - k);
+    from_k.Q.resize(static_cast<std::size_t>(T - k), N);
+    for (Eigen::Index j = k; j < T; ++j) {
+      targets_.m.row(j) = tail.m.row(j - first);
+      targets_.Q[static_cast<std::size_t>(j)] = tail.Q[static_cast<std::size_t>(j - first)];
+      from_k.Q[static_cast<std::size_t>(j - k)] = tail.Q[static_cast<std::size_t>(j - first)];
+    }
+    const LqtSolution s = lqt(chain_, from_k, options_.r, x);
+    plan_.K.middleCols(k * N, (T - 1 - k) * N) = s.K;
+    plan_.f.bottomRows(T - 1 - k) = s.f;
+    plan_.x.bottomRows(T - k) = s.x;
+    plan_.u.bottomRows(T - 1 - k) = s.u;
+  }
   frames_ = frames;
   ++replans_;
 }
@@ -36,11 +61,12 @@ const Eigen::VectorXd& Controller::step(double t, const Eigen::Ref<const Eigen::
                        std::to_string(chain_.order) + " x dim " + std::to_string(chain_.dim) + ")");
   }
   if (!x.allFinite()) throw InvalidInput("controller: state is not finite");
-  if (replans_ == 0 || frames != frames_) replan(frames);
   const Eigen::Index T = t_.size();
   // The grid sample with t_k <= t (1e-6 of a step of slack: t passed as t_k itself).
   const double pos = (t - t_[0]) / chain_.dt + 1e-6;
-  const Eigen::Index k = pos < 0.0 ? 0 : static_cast<Eigen::Index>(std::floor(pos));
+  const Eigen::Index k =
+      pos < 0.0 ? 0 : std::min<Eigen::Index>(T - 1, static_cast<Eigen::Index>(std::floor(pos)));
+  if (replans_ == 0 || (k < T - 1 && frames != frames_)) replan(frames, k, x);
   if (k >= T - 1) {
     u_.setZero();
     return u_;

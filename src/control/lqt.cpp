@@ -125,7 +125,7 @@ void riccati(const IntegratorChain& chain, const LqtTargets& targets, double r,
   MatDD S;
   MatDN Kk;
   MatNN Acl, Pn, Qk;
-  VecN pn, x, xn;
+  VecN pn, x, xn, mk;
   VecD fk, u;
   PB.resize(n, d);
   S.resize(d, d);
@@ -134,6 +134,7 @@ void riccati(const IntegratorChain& chain, const LqtTargets& targets, double r,
   Pn.resize(n, n);
   Qk.resize(n, n);
   pn.resize(n);
+  mk.resize(n);
   xn.resize(n);
   fk.resize(d);
   u.resize(d);
@@ -160,8 +161,11 @@ void riccati(const IntegratorChain& chain, const LqtTargets& targets, double r,
     s.f.row(k) = fk.transpose();
     Acl = A;
     Acl.noalias() -= B * Kk;
+    // Copied to fixed-size objects first: a product with the (strided, dynamic-size) row of m
+    // or a Map of Q would take Eigen's general kernels again.
     Qk = targets.Q[static_cast<std::size_t>(k)];
-    pn.noalias() = Qk * targets.m.row(k).transpose();
+    mk = targets.m.row(k).transpose();
+    pn.noalias() = Qk * mk;
     pn.noalias() += Acl.transpose() * p;
     p = pn;
     Pn = Qk;

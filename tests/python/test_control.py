@@ -145,8 +145,8 @@ def test_closed_loop_follows_the_plan(skill, situations, order):
 
 
 def test_controller_replans_when_a_frame_moves_and_recovers_from_a_push(skill, situations):
-    """A moved frame makes the controller re-plan once (then not again); its plan is lqt()'s
-    for the moved frames. A push at mid-time is answered by the feedback alone: against the
+    """A moved frame makes the controller re-plan once (then not again), from the sample it moved
+    at on; its law there is lqt()'s for the moved frames. A push at mid-time is answered by the feedback alone: against the
     same run without the push, the executed path returns (less than 1% of the push left at the
     end; measured 3e-7)."""
     d = situations[0]
@@ -167,8 +167,16 @@ def test_controller_replans_when_a_frame_moves_and_recovers_from_a_push(skill, s
     ctl, end_pushed = run(True)
     _, end = run(False)
     assert ctl.replans == 2
-    ref = tpgmm.lqt(skill, moved, d.t)
-    assert np.array_equal(ctl.plan.K, ref.K) and np.array_equal(ctl.plan.f, ref.f)
+    # The re-plan at sample T // 4 covers the samples from there on: its law is lqt()'s for the
+    # moved frames there (the same recursion over the same targets: measured equal bit for bit;
+    # 1e-12 relative allows the reproduction's vectorisation over a shorter grid to round
+    # otherwise), and before it the law that was run, the first plan's.
+    k = T // 4
+    ref, first = tpgmm.lqt(skill, moved, d.t), tpgmm.lqt(skill, d.frames, d.t)
+    assert max_rel(ctl.plan.K[k:], ref.K[k:]) <= 1e-12 and max_rel(ctl.plan.f[k:], ref.f[k:]) <= 1e-12
+    assert np.array_equal(ctl.plan.K[:k], first.K[:k]) and np.array_equal(ctl.plan.f[:k], first.f[:k])
+    print(f"re-planned law vs lqt: K {max_rel(ctl.plan.K[k:], ref.K[k:]):.3g}, "
+          f"f {max_rel(ctl.plan.f[k:], ref.f[k:]):.3g}")
     left = np.linalg.norm(end_pushed[:2] - end[:2]) / np.linalg.norm(push)
     print(f"fraction of the push left at the end: {left:.3g}")
     assert left <= 0.01
