@@ -305,8 +305,9 @@ void init_control(py::module_& m) {
       "u = controller.step(t, x, frames) at each control tick.\n\n"
       "The law is the finite-horizon u_k = -K_k x + f_k of lqt() for the frames last seen: a\n"
       "push is answered by the feedback without replanning. When the frames differ from the\n"
-      "last call's (a moving object), the targets and the backward recursion are recomputed for\n"
-      "the new frames, held constant, over the whole grid (counted in `replans`).")
+      "last call's (a moving object) at sample k, the targets and the backward recursion are\n"
+      "recomputed for the new frames, held constant, over the samples k..T-1 (the whole-grid\n"
+      "plan's law there, at a cost in proportion to what is left; counted in `replans`).")
       .def(py::init([](const py::object& model, const py::object& t, int order, double r,
                        const std::string& target, int smooth) {
              const Model& mo = euclidean_model(model, "Controller");
@@ -347,8 +348,10 @@ void init_control(py::module_& m) {
             s.target = py::str(to_string(c.options.target));
             return py::cast(std::move(s));
           },
-          "The LqtSolution of the current frames from its default start [yhat_1; 0] (x, u, K,\n"
-          "f, dt; mean and sigma None); None before the first step.")
+          "The law in use (x, u, K, f, dt; mean and sigma None): from the sample of the last\n"
+          "re-plan on, lqt()'s for the current frames, x and u predicted from the state given\n"
+          "there; before it, the law that was run (the first plan from [yhat_1; 0]). None before\n"
+          "the first step.")
       .def_property_readonly(
           "replans",
           [](PyController& c) {
