@@ -393,6 +393,8 @@
     for (const [k, v] of Object.entries(attrs || {})) {
       if (k === 'testid') b.dataset.testid = v; else if (k === 'class') b.className = v; else b.setAttribute(k, v);
     }
+    // a symbol (×) is no name for a screen reader: its title is
+    if (!/[A-Za-z]/.test(text) && attrs && attrs.title && !attrs['aria-label']) b.setAttribute('aria-label', attrs.title);
     b.addEventListener('click', onclick);
     return b;
   }
@@ -1028,7 +1030,7 @@
     keep.appendChild(td(''));
     for (const e of cols) {
       if (e.key === 'existing' || !e.skill) { keep.appendChild(td('')); continue; }
-      keep.appendChild(td(button('use', { testid: `cmp-use-${e.key}`, title: `keep the skill ${e.key === 'batch' ? 're-estimated in batch' : 'added by ' + e.key}` }, () => {
+      keep.appendChild(td(button('use', { testid: `cmp-use-${e.key}`, 'aria-label': `use the ${e.key} skill`, title: `keep the skill ${e.key === 'batch' ? 're-estimated in batch' : 'added by ' + e.key}` }, () => {
         setSkill(e.skill, { op: 'add', method: e.key === 'batch' ? 'batch re-estimate' : `add by ${e.key}`,
           demos: e.key === 'batch' ? c.learnedNames.concat(c.newNames) : c.newNames, ms: e.ms }, null);
       })));
@@ -1200,7 +1202,7 @@
         tr.appendChild(td(f.name));
         tr.appendChild(td(f.format || '', 'small'));
         tr.appendChild(td(`${f.bytes} B`, 'num'));
-        tr.appendChild(td(button('open', { testid: `server-open-${f.name}` }, async () => {
+        tr.appendChild(td(button('open', { testid: `server-open-${f.name}`, 'aria-label': `open ${f.name}` }, async () => {
           clearMessage();
           try { openObject(await api('GET', `/api/files/${encodeURIComponent(f.name)}`), f.name); } catch (e) { showError(e.message); }
         })));

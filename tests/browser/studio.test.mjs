@@ -120,6 +120,95 @@ function startServer(extra = [], main = true) {
   });
 }
 
+// The page fits (issue 22 item 4). At 1280 x 800 every column header of the compare table is in
+// the viewport and inside the table's box, or the box scrolls horizontally (overflow-x auto or
+// scroll, scrollWidth > clientWidth) and the header lies within its scroll width; the workspace
+// keeps the world's aspect 2.6 : 1.8 there and on a narrow window (700 x 800), where it takes the
+// window's width instead of shrinking beside the panel. The viewport and the panel's scroll are
+// given back afterwards.
+async function checkTheFit(p, columns) {
+  const before = p.viewportSize();
+  const panelTop = await p.evaluate(() => document.querySelector('#panel').scrollTop);
+  const world = () => p.evaluate(() => {
+    const r = document.querySelector('#background').getBoundingClientRect();
+    return { x: r.x, y: r.y, width: r.width, height: r.height, innerWidth: window.innerWidth };
+  });
+  const aspect = (w, size) => {
+    assert.ok(Math.abs(w.width / w.height - 2.6 / 1.8) < 1e-3 * (2.6 / 1.8),
+              `${size}: the workspace keeps its aspect (${w.width} x ${w.height})`);
+    assert.ok(w.x >= 0 && w.x + w.width <= w.innerWidth + 0.5, `${size}: the workspace is inside the window (${w.x} + ${w.width} of ${w.innerWidth})`);
+  };
+  await p.setViewportSize({ width: 1280, height: 800 });
+  await p.locator('#compare-table').scrollIntoViewIfNeeded();
+  const fit = await p.evaluate(() => {
+    const box = document.querySelector('#compare-result .table-scroll');
+    const b = box.getBoundingClientRect();
+    return {
+      scrollWidth: box.scrollWidth, clientWidth: box.clientWidth, overflowX: getComputedStyle(box).overflowX,
+      box: { left: b.left, right: b.right }, innerWidth: window.innerWidth,
+      headers: [...document.querySelectorAll('#compare-table thead th')].map((th) => {
+        const r = th.getBoundingClientRect();
+        return { text: th.textContent, left: r.left, right: r.right };
+      }),
+    };
+  });
+  assert.equal(fit.headers.length, columns, 'one header per column');
+  assert.ok(fit.box.left >= 0 && fit.box.right <= fit.innerWidth + 0.5, `the compare table's box is in the window (${fit.box.left} ... ${fit.box.right})`);
+  const scrolls = ['auto', 'scroll'].includes(fit.overflowX) && fit.scrollWidth > fit.clientWidth;
+  for (const h of fit.headers) {
+    const inView = h.left >= fit.box.left - 0.5 && h.right <= fit.box.right + 0.5;
+    const reachable = scrolls && h.left >= fit.box.left - 0.5 && h.right - fit.box.left <= fit.scrollWidth + 0.5;
+    assert.ok(inView || reachable, `1280 x 800: the compare column "${h.text}" (${h.left.toFixed(1)} ... ${h.right.toFixed(1)}) is neither in view (${fit.box.left.toFixed(1)} ... ${fit.box.right.toFixed(1)}) nor in a scroll container (overflow-x ${fit.overflowX}, ${fit.scrollWidth} / ${fit.clientWidth} px)`);
+  }
+  log(`1280 x 800: the compare table's ${fit.headers.length} columns ${scrolls ? 'scroll' : 'fit'}: ${fit.scrollWidth} px of ${fit.clientWidth} (last header ${fit.headers.at(-1).right.toFixed(1)}, box right ${fit.box.right.toFixed(1)})`);
+  const wide = await world();
+  aspect(wide, '1280 x 800');
+  await p.screenshot({ path: path.join(SHOTS, '06b-compare-1280x800.png') });
+  log('screenshot 06b-compare-1280x800.png');
+  await p.setViewportSize({ width: 700, height: 800 });
+  await p.evaluate(() => window.scrollTo(0, 0));
+  const narrow = await world();
+  aspect(narrow, '700 x 800');
+  assert.ok(narrow.width >= 0.9 * narrow.innerWidth, `700 x 800: the workspace takes the window's width (${narrow.width} of ${narrow.innerWidth})`);
+  log(`workspace ${wide.width.toFixed(0)} x ${wide.height.toFixed(0)} at 1280 x 800, ${narrow.width.toFixed(0)} x ${narrow.height.toFixed(0)} at 700 x 800 (2.6 : 1.8 both)`);
+  await p.screenshot({ path: path.join(SHOTS, '06c-narrow-700x800.png') });
+  log('screenshot 06c-narrow-700x800.png');
+  await p.setViewportSize(before);
+  await p.evaluate((top) => { window.scrollTo(0, 0); document.querySelector('#panel').scrollTop = top; }, panelTop);
+}
+
+// Every input, select and button has a name a screen reader reads: for those in the accessibility
+// tree, Chromium's computed name (CDP Accessibility.getPartialAXTree) holds a letter (a bare "×"
+// or "↻" does not count); those out of it (display: none for now) carry one in the DOM
+// (aria-label, a <label>, or their text).
+async function checkAccessibleNames(p, session, when) {
+  const { root } = await session.send('DOM.getDocument', { depth: 0 });
+  const { nodeIds } = await session.send('DOM.querySelectorAll', { nodeId: root.nodeId, selector: 'input, select, button, textarea' });
+  const bad = [];
+  let read = 0, hidden = 0;
+  for (const nodeId of nodeIds) {
+    const { node } = await session.send('DOM.describeNode', { nodeId });
+    const attrs = Object.fromEntries((node.attributes || []).flatMap((v, i, a) => (i % 2 ? [] : [[v, a[i + 1]]])));
+    const what = `<${node.localName}${attrs.id ? ` id=${attrs.id}` : ''}${attrs['data-testid'] ? ` data-testid=${attrs['data-testid']}` : ''}>`;
+    const { nodes } = await session.send('Accessibility.getPartialAXTree', { nodeId, fetchRelatives: false });
+    const ax = nodes[0];
+    if (ax && !ax.ignored) {
+      const name = ax.name ? String(ax.name.value).trim() : '';
+      if (/[A-Za-z]/.test(name)) read++; else bad.push(`${what} is read as "${name}"`);
+      continue;
+    }
+    hidden++;
+    const { object } = await session.send('DOM.resolveNode', { nodeId });
+    const { result } = await session.send('Runtime.callFunctionOn', {
+      objectId: object.objectId, returnByValue: true,
+      functionDeclaration: 'function () { return [this.getAttribute("aria-label"), ...[...(this.labels || [])].map((l) => l.textContent), this.tagName === "BUTTON" ? this.textContent : ""].join(" "); }',
+    });
+    if (!/[A-Za-z]/.test(result.value || '')) bad.push(`${what} (hidden) has no label`);
+  }
+  assert.deepEqual(bad, [], `${when}: controls without a name a screen reader reads`);
+  log(`${when}: ${read + hidden} controls, each with an accessible name (${read} read from the accessibility tree, ${hidden} hidden now)`);
+}
+
 async function shot2(p, name) { await p.screenshot({ path: path.join(SHOTS, name) }); log(`screenshot ${name}`); }
 
 // ---------------------------------------------------------------- geometry
@@ -649,6 +738,8 @@ async function main() {
   }
   for (const d of s.compare.learnedNames) assert.ok(Number.isFinite(await cell(d, 'batch')), `learned row ${d}`);
   await shot('06-compare.png');
+  await checkTheFit(page, keys.length + 1);
+  await checkAccessibleNames(page, cdp, 'with the comparison shown');
   await page.click('#compare-close');
 
   // ------------------------------------------------------------ 6. add by each technique, undo
@@ -810,6 +901,7 @@ async function main() {
   s2 = await S2();
   assert.deepEqual(s2.skill, savedSkill, 'opened from the server');
   await shot2(page2, '09-files.png');
+  await checkAccessibleNames(page2, await page2.context().newCDPSession(page2), 'with --dir');
   await page2.close();
   // (stopped after the browser: an idle keep-alive connection holds the server's stop for 5 s)
   dirsToRemove.push(dir);
