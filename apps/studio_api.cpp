@@ -574,21 +574,9 @@ Answer Api::control(const std::string& text) const {
   const LqtTargets targets = lqt_targets(s.skill.model, s.tracks, s.t, o, &reproduction);
   const IntegratorChain chain = integrator_chain(D, o.order, uniform_time_step(s.t, "request"));
   const Eigen::VectorXd& x1 = x0.size() != 0 ? x0 : targets.start;
-  LqtSolution plan;
-  if (k0 == 0) {
-    plan = lqt(chain, targets, o.r, x1);
-  } else {
-    // The problem from sample k0 on: its backward recursion is the whole grid's from T down to
-    // k0, so its gains are the whole plan's K_k, f_k for k >= k0.
-    const Eigen::Index rest = T - k0;
-    LqtTargets tail;
-    tail.m = targets.m.bottomRows(rest);
-    tail.Q.resize(static_cast<std::size_t>(rest), N);
-    for (Eigen::Index k = 0; k < rest; ++k) {
-      tail.Q[static_cast<std::size_t>(k)] = targets.Q[static_cast<std::size_t>(k0 + k)];
-    }
-    plan = lqt(chain, tail, o.r, x1);
-  }
+  // From sample k0 on: the whole plan's gains K_k, f_k for k >= k0 (targets_from).
+  const LqtSolution plan =
+      k0 == 0 ? lqt(chain, targets, o.r, x1) : lqt(chain, targets_from(targets, k0), o.r, x1);
   json j = reproduction_json(s.skill.model, s.frames, s.t, reproduction);
   j["lqt"] = cli::lqt_json(plan, o, chain.dt);
   j["A"] = matrix_json(chain.A);

@@ -43,6 +43,11 @@ struct LqtTargets {
   Eigen::VectorXd start;
 };
 
+/// The targets of samples k..T-1 (0-based k < T), start left empty: the problem from sample k on,
+/// whose backward recursion is the whole grid's from T down to k (so its gains are the whole
+/// plan's K_j, f_j for j >= k). InvalidInput for k outside 0..T-1.
+LqtTargets targets_from(const LqtTargets& targets, Eigen::Index k);
+
 /// A solution: states, controls, and the time-varying feedback law u_k = -K_k x_k + f_k.
 struct LqtSolution {
   Eigen::MatrixXd x;  ///< T × nD

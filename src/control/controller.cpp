@@ -34,13 +34,10 @@ void Controller::replan(const std::vector<Frame>& frames, Eigen::Index k,
     // the moving average at k reads them (ReproduceOptions::smooth).
     const Eigen::Index first = std::max<Eigen::Index>(0, k - (options_.smooth - 1));
     const LqtTargets tail = lqt_targets(model_, tracks, t_.segment(first, T - first), options_);
-    LqtTargets from_k;
-    from_k.m = tail.m.bottomRows(T - k);
-    from_k.Q.resize(static_cast<std::size_t>(T - k), N);
+    const LqtTargets from_k = targets_from(tail, k - first);
+    targets_.m.bottomRows(T - k) = from_k.m;
     for (Eigen::Index j = k; j < T; ++j) {
-      targets_.m.row(j) = tail.m.row(j - first);
-      targets_.Q[static_cast<std::size_t>(j)] = tail.Q[static_cast<std::size_t>(j - first)];
-      from_k.Q[static_cast<std::size_t>(j - k)] = tail.Q[static_cast<std::size_t>(j - first)];
+      targets_.Q[static_cast<std::size_t>(j)] = from_k.Q[static_cast<std::size_t>(j - k)];
     }
     const LqtSolution s = lqt(chain_, from_k, options_.r, x);
     plan_.K.middleCols(k * N, (T - 1 - k) * N) = s.K;

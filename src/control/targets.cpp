@@ -122,6 +122,21 @@ Eigen::Index most_likely(const Eigen::VectorXd& priors, const std::vector<Gaussi
 
 }  // namespace
 
+LqtTargets targets_from(const LqtTargets& targets, Eigen::Index k) {
+  const Eigen::Index T = targets.m.rows();
+  if (k < 0 || k >= T || static_cast<Eigen::Index>(targets.Q.size()) != T) {
+    throw InvalidInput("lqt: targets from sample " + std::to_string(k + 1) + " of " +
+                       std::to_string(T));
+  }
+  LqtTargets out;
+  out.m = targets.m.bottomRows(T - k);
+  out.Q.resize(static_cast<std::size_t>(T - k), targets.Q.dim());
+  for (Eigen::Index j = k; j < T; ++j) {
+    out.Q[static_cast<std::size_t>(j - k)] = targets.Q[static_cast<std::size_t>(j)];
+  }
+  return out;
+}
+
 LqtTargets lqt_targets(const Model& model, const TaskParameters& frames,
                        const Eigen::Ref<const Eigen::VectorXd>& t, const LqtOptions& options,
                        Trajectory* reproduction) {
