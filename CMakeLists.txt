@@ -83,11 +83,6 @@ add_library(tpgmm
   src/incremental/direct_update.cpp
   src/incremental/stats.cpp
   src/incremental/batch.cpp
-  src/tasks.cpp
-  src/experiment.cpp
-  src/experiment_chained.cpp
-  src/experiment_orientation.cpp
-  src/experiment_control.cpp
   src/import.cpp
   src/spline.cpp
   src/space.cpp
@@ -106,6 +101,22 @@ target_link_libraries(tpgmm PUBLIC Eigen3::Eigen
 target_compile_features(tpgmm PUBLIC cxx_std_20)
 set_target_properties(tpgmm PROPERTIES EXPORT_NAME tpgmm VERSION ${PROJECT_VERSION})
 tpgmm_warnings(tpgmm)
+
+# The paper's task generators and experiments (include/tpgmm/tasks.hpp, experiment.hpp): a library
+# of their own on top of the core, used by the tool (generate, experiment), the Python module and
+# the tests; installed and exported as tpgmm::experiments.
+add_library(tpgmm_experiments
+  src/experiments/tasks.cpp
+  src/experiments/experiment.cpp
+  src/experiments/experiment_chained.cpp
+  src/experiments/experiment_orientation.cpp
+  src/experiments/experiment_control.cpp
+)
+add_library(tpgmm::experiments ALIAS tpgmm_experiments)
+target_link_libraries(tpgmm_experiments PUBLIC tpgmm PRIVATE nlohmann_json::nlohmann_json)
+set_target_properties(tpgmm_experiments PROPERTIES EXPORT_NAME experiments
+                      VERSION ${PROJECT_VERSION})
+tpgmm_warnings(tpgmm_experiments)
 
 # The tool: one source per subcommand (apps/cmd_*.cpp); fuzz/ compiles the same list in process.
 set(TPGMM_CLI_SOURCES
@@ -141,7 +152,7 @@ target_compile_features(tpgmm_studio_page PUBLIC cxx_std_20)
 tpgmm_warnings(tpgmm_studio_page)
 add_executable(tpgmm_cli ${TPGMM_CLI_SOURCES})
 set_target_properties(tpgmm_cli PROPERTIES OUTPUT_NAME tpgmm)
-target_link_libraries(tpgmm_cli PRIVATE tpgmm tpgmm_studio_page CLI11::CLI11
+target_link_libraries(tpgmm_cli PRIVATE tpgmm_experiments tpgmm tpgmm_studio_page CLI11::CLI11
                       nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads)
 target_compile_definitions(tpgmm_cli PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
 # The source tree, the last place the tool looks for experiments/ and data/ (find_resource in
@@ -151,7 +162,7 @@ set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli.cpp APPEND PROPERTY
              COMPILE_DEFINITIONS TPGMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 tpgmm_warnings(tpgmm_cli)
 
-install(TARGETS tpgmm EXPORT tpgmmTargets
+install(TARGETS tpgmm tpgmm_experiments EXPORT tpgmmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -35,4 +35,5 @@ target_link_libraries(tpgmm_cli_fuzz PRIVATE tpgmm CLI11::CLI11 nlohmann_json::n
                       PkgConfig::HTTPLIB Threads::Threads)
 tpgmm_warnings(tpgmm_cli_fuzz)
 tpgmm_fuzzer(fuzz_cli fuzz_cli.cpp $<TARGET_OBJECTS:tpgmm_cli_fuzz>)
-target_link_libraries(fuzz_cli PRIVATE CLI11::CLI11 PkgConfig::HTTPLIB Threads::Threads)
+target_link_libraries(fuzz_cli PRIVATE tpgmm_experiments CLI11::CLI11 PkgConfig::HTTPLIB
+                      Threads::Threads)

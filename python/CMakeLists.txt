@@ -55,7 +55,7 @@ pybind11_add_module(_tpgmm
   bindings_model_selection.cpp
   bindings_riemannian.cpp
   bindings_control.cpp)
-target_link_libraries(_tpgmm PRIVATE tpgmm)
+target_link_libraries(_tpgmm PRIVATE tpgmm_experiments tpgmm)  # bindings_tasks.cpp: the tasks
 target_compile_definitions(_tpgmm PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
 tpgmm_warnings(_tpgmm)
 

@@ -42,6 +42,11 @@ tpgmm_test(test_import)
 target_link_libraries(test_import PRIVATE ZLIB::ZLIB)  # writes deflate members of .npz files
 tpgmm_test(test_control)  # linear quadratic tracking, the controller, pbdlib demo_TPMPC01, the tool
 tpgmm_test(test_experiment_control)  # the control experiment: push, moving object, its files
+# The tests that generate the paper's tasks or run its experiments (tpgmm_experiments).
+foreach(name test_incremental test_tasks test_progress test_riemannian test_import
+        test_experiment_control)
+  target_link_libraries(${name} PRIVATE tpgmm_experiments)
+endforeach()
 
 # The installed CMake package, as a user sees it: `cmake --install` of this build into a fresh
 # prefix, then a separate project (tests/consumer) that does find_package(tpgmm CONFIG REQUIRED)
