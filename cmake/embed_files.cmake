@@ -1,15 +1,20 @@
 # Compiles a folder into C++: every file under BASE becomes a byte array in OUTPUT, listed by
 # tpgmm::studio::page_files() (apps/studio_page.hpp) under its path relative to BASE. Run at build
 # time by the root CMakeLists.txt (add_custom_command, which depends on every file under BASE), so
-# that editing studio/studio.js rebuilds the tool with the new bytes:
+# that editing a file of studio/ (or adding one: a new ES module) rebuilds the tool with the new
+# bytes:
 #   cmake -DBASE=studio -DOUTPUT=build/generated/studio_page.cpp -P cmake/embed_files.cmake
 # Hidden files, editor backups and names that are not plain (a path part starting with '.', a
 # name ending in '~', characters other than A-Z a-z 0-9 _ . / -) are left out: the server never
-# serves such names.
+# serves such names. A file in a subfolder is an error: the server serves plain names directly
+# under studio/ only (apps/cmd_studio.cpp), so a module there could never be loaded.
 
 if(NOT BASE OR NOT OUTPUT)
   message(FATAL_ERROR "embed_files.cmake: give -DBASE=FOLDER -DOUTPUT=FILE.cpp")
 endif()
+# A relative BASE (as in the command above) from the current folder: GLOB_RECURSE's RELATIVE
+# needs the absolute path to strip.
+get_filename_component(BASE "${BASE}" ABSOLUTE)
 file(GLOB_RECURSE files LIST_DIRECTORIES false RELATIVE "${BASE}" "${BASE}/*")
 list(SORT files)
 
@@ -19,6 +24,10 @@ set(index 0)
 foreach(rel IN LISTS files)
   if(rel MATCHES "(^|/)\\." OR rel MATCHES "~$" OR NOT rel MATCHES "^[A-Za-z0-9_./-]+$")
     continue()
+  endif()
+  if(rel MATCHES "/")
+    message(FATAL_ERROR "embed_files.cmake: ${BASE}/${rel} is in a subfolder; the studio serves "
+                        "the files directly in ${BASE} only: move it there")
   endif()
   file(READ "${BASE}/${rel}" hex HEX)
   string(LENGTH "${hex}" hex_length)

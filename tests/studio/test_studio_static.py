@@ -9,6 +9,11 @@
 - Under --static nothing outside DIR is reachable: `..` plain and percent-encoded (once and
   twice), absolute paths, a symbolic link to a file outside, subfolders, hidden files: 400/403/404
   and never the outside file's bytes.
+- The page is ES modules: index.html loads its entry with <script type="module">, and every
+  module the page imports (followed from the entry, import by import) is served, from the
+  compiled-in copy and from --static, with a JavaScript content type (browsers refuse a module
+  script of another type), byte for byte the file of studio/; every .js file of studio/ is one
+  of them.
 - The figure scripts are found by a copied tool too (the source tree recorded at configure time),
   and a copy whose recorded source tree is gone names every place it looked in.
 
@@ -20,6 +25,8 @@ from __future__ import annotations
 
 import http.client
 import os
+import posixpath
+import re
 import shutil
 import signal
 import socket
@@ -198,6 +205,69 @@ def test_static_keeps_to_its_folder(site, target):
         assert b"SECRET" not in body and b"root:" not in body, (target, body[:200])
         # the server still answers afterwards
         assert get(server, "/")[0] == 200
+    finally:
+        stop(proc)
+
+
+# --- the page's ES modules -----------------------------------------------------------------------
+
+MODULE_SCRIPT = re.compile(r"""<script\b([^>]*)>""", re.I)
+# A line that begins `import ... from 'x'`, `export ... from 'x'` or `import 'x'`; `import('x')`.
+IMPORT = re.compile(r"""^\s*(?:import|export)\b[^'";]*?\bfrom\s*(['"])(.+?)\1"""
+                    r"""|^\s*import\s*(['"])(.+?)\3"""
+                    r"""|\bimport\s*\(\s*(['"])(.+?)\5\s*\)""", re.M)
+
+
+def served_modules(server):
+    """Every module the page served by `server` loads: the src of index.html's module scripts
+    and, from each module as served, the modules it imports. {path: (status, headers, body)}."""
+    status, _, index = get(server, "/")
+    assert status == 200
+    scripts = [dict(re.findall(r"""(\w+)\s*=\s*["']([^"']*)["']""", attrs))
+               for attrs in MODULE_SCRIPT.findall(index.decode())]
+    assert scripts, "index.html loads no script"
+    assert all(a.get("type") == "module" and a.get("src") for a in scripts), scripts
+    todo = [posixpath.normpath("/" + a["src"]) for a in scripts]
+    seen = {}
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen[path] = answer = get(server, path)
+        assert answer[0] == 200, (path, answer[0], answer[2][:200])
+        for m in IMPORT.finditer(answer[2].decode()):
+            spec = m.group(2) or m.group(4) or m.group(6)
+            # relative and plain (the server serves no subfolder): './name.js'
+            assert re.fullmatch(r"\./[A-Za-z0-9_][A-Za-z0-9._-]*\.m?js", spec), (path, spec)
+            todo.append(posixpath.normpath(posixpath.join(posixpath.dirname(path), spec)))
+    return seen
+
+
+def check_modules(modules, folder: Path):
+    for path, (status, headers, body) in modules.items():
+        assert headers["Content-Type"] == "text/javascript; charset=utf-8", (path, headers)
+        assert headers["Cache-Control"] == "no-cache"
+        assert body == (folder / path.lstrip("/")).read_bytes(), f"{path} is not {folder}{path}"
+    # the page uses every module it carries
+    assert sorted(modules) == sorted("/" + p.name for p in page_files() if p.suffix == ".js")
+
+
+def test_the_modules_the_page_imports_are_served_as_javascript(tmp_path):
+    tool = copied_tool(tmp_path / "alone")
+    proc, server, serving = start(tool, cwd=tool.parent)
+    try:
+        assert "compiled into this tpgmm" in serving, serving
+        modules = served_modules(server)
+        assert len(modules) > 1 and "/studio.js" in modules, sorted(modules)
+        check_modules(modules, STUDIO)
+    finally:
+        stop(proc)
+    root = tmp_path / "site"
+    shutil.copytree(STUDIO, root)
+    proc, server, serving = start(TOOL, "--static", root)
+    try:
+        assert f"the page in {root}" in serving, serving
+        check_modules(served_modules(server), root)
     finally:
         stop(proc)
 

@@ -1,0 +1,246 @@
+// The workspace: an SVG in world coordinates (y up, WORLD below). Draws the grid, the
+// demonstrations and pending strokes, the reproduction with its GMR ellipses and product
+// Gaussians (or the comparison's reproductions), the task-parameter markers, the executed path of
+// play and the legend, all from the state; converts between the pointer's client pixels and the
+// world.
+import { $ } from './dom.js';
+import { state, demoStatus, markerFromFrame, skillId, techniques } from './state.js';
+
+const SVGNS = 'http://www.w3.org/2000/svg';
+export const WORLD = { x0: -1.3, x1: 1.3, y0: -0.9, y1: 0.9 };
+const AXIS = 0.13;          // length of a marker's axes v1, v2 (world units)
+const ELLIPSE_EVERY = 10;   // a GMR covariance ellipse at every 10th sample
+// The paper's colours (Fig. 2-7, 17): existing black/cyan, generative green, model addition red,
+// direct update magenta, batch re-estimate blue; further techniques take the rest.
+export const COLOURS = { existing: '#1d2329', generative: '#2a9d3a', addition: '#d62728', direct: '#c2189b',
+                         batch: '#1f6fc5', stats: '#ee8a12' };
+const SPARE = ['#8c564b', '#17a2b8', '#9c9c1f', '#6c757d', '#6f42c1'];
+export function colourOf(key) {
+  if (COLOURS[key]) return COLOURS[key];
+  const names = techniques().map((t) => t.name).filter((n) => !COLOURS[n]);
+  const i = names.indexOf(key);
+  return SPARE[(i < 0 ? 0 : i) % SPARE.length];
+}
+export const statusColour = { learned: 'var(--learned)', added: 'var(--added)', new: 'var(--new)' };
+
+export const svg = $('workspace');  // pointer.js listens to it
+const world = $('world');
+function el(name, attrs, parent) {
+  const e = document.createElementNS(SVGNS, name);
+  for (const [k, v] of Object.entries(attrs || {})) e.setAttribute(k, v);
+  if (parent) parent.appendChild(e);
+  return e;
+}
+const clear = (g) => { while (g.firstChild) g.removeChild(g.firstChild); };
+const P = (v) => (Math.round(v * 1e5) / 1e5).toString();
+function pathD(points) {
+  let d = '';
+  for (let i = 0; i < points.length; i++) d += (i ? 'L' : 'M') + P(points[i][0]) + ',' + P(points[i][1]);
+  return d;
+}
+
+export function clientToWorld(cx, cy) {
+  const m = world.getScreenCTM().inverse();
+  const p = new DOMPoint(cx, cy).matrixTransform(m);
+  return [p.x, p.y];
+}
+export function worldToClient(x, y) {
+  const p = new DOMPoint(x, y).matrixTransform(world.getScreenCTM());
+  return [p.x, p.y];
+}
+// The point (x, y) moved into the workspace.
+export function clampToWorld(x, y) {
+  return [Math.min(WORLD.x1, Math.max(WORLD.x0, x)), Math.min(WORLD.y1, Math.max(WORLD.y0, y))];
+}
+
+// 1-sigma ellipse of a 2x2 covariance
+function ellipse(parent, mu, S, cls, extra) {
+  const a = S[0][0], b = S[0][1], c = S[1][1];
+  const m = (a + c) / 2, d = Math.sqrt(((a - c) / 2) ** 2 + b * b);
+  const l1 = Math.max(m + d, 0), l2 = Math.max(m - d, 0);
+  const deg = (0.5 * Math.atan2(2 * b, a - c)) * 180 / Math.PI;
+  return el('ellipse', Object.assign({ cx: P(mu[0]), cy: P(mu[1]), rx: P(Math.sqrt(l1)), ry: P(Math.sqrt(l2)),
+    transform: `rotate(${deg.toFixed(3)} ${P(mu[0])} ${P(mu[1])})`, class: cls }, extra || {}), parent);
+}
+
+export function renderGrid() {
+  const g = $('grid'); clear(g);
+  const labels = $('labels'); clear(labels);
+  for (let i = -13; i <= 13; i++) {
+    const x = i / 10;
+    el('line', { x1: x, y1: WORLD.y0, x2: x, y2: WORLD.y1, class: i === 0 ? 'axis' : (i % 5 === 0 ? 'major' : '') }, g);
+    if (i % 5 === 0) el('text', { x: x + 0.008, y: WORLD.y1 - 0.012 }, labels).textContent = x.toFixed(1);
+  }
+  for (let j = -9; j <= 9; j++) {
+    const y = j / 10;
+    el('line', { x1: WORLD.x0, y1: y, x2: WORLD.x1, y2: y, class: j === 0 ? 'axis' : (j % 5 === 0 ? 'major' : '') }, g);
+    if (j % 5 === 0 && j !== -9) el('text', { x: WORLD.x0 + 0.01, y: -y - 0.01 }, labels).textContent = y.toFixed(1);
+  }
+  const mlabels = el('g', { id: 'marker-labels' }, labels);
+  mlabels.dataset.role = 'marker-labels';
+}
+
+export function renderDemos() {
+  const g = $('layer-demos'); clear(g);
+  if (!$('show-demos').checked) return;
+  for (const d of state.demos) {
+    const st = demoStatus(d.name);
+    const cls = `demo-path ${st}${state.highlight === d.name ? ' highlight' : ''}`;
+    const p = el('path', { d: pathD(d.y), class: cls }, g);
+    p.dataset.testid = `demo-path-${d.name}`;
+    const o = markerFromFrame(d.frames[1], false).at, s = 0.022;
+    el('path', { d: `M${P(o[0])},${P(o[1] + s)}L${P(o[0] - s * 0.87)},${P(o[1] - s / 2)}L${P(o[0] + s * 0.87)},${P(o[1] - s / 2)}Z`,
+      class: 'demo-object', stroke: statusColour[st] }, g);
+  }
+}
+
+// The pending and failed strokes, and `live` (the stroke being drawn: [t, x, y] points).
+export function renderStrokes(live) {
+  const g = $('layer-stroke'); clear(g);
+  for (const s of state.strokes) {
+    el('path', { d: pathD(s.stroke.map((p) => [p[1], p[2]])), class: s.status === 'failed' ? 'stroke-failed' : 'stroke-pending' }, g);
+  }
+  if (live && live.length > 1) el('path', { d: pathD(live.map((p) => [p[1], p[2]])), class: 'stroke-live' }, g);
+}
+
+function renderReproduction() {
+  const gr = $('layer-repro'), ge = $('layer-ellipses'), gp = $('layer-products'), gc = $('layer-compare');
+  clear(gr); clear(ge); clear(gp); clear(gc);
+  const r = state.reproduction;
+  const comparing = !!state.compare;
+  if (r && r.skillId === skillId(state.skill)) {
+    if (!comparing && $('show-products').checked && Array.isArray(r.products)) {
+      r.products.forEach((q, i) => {
+        const e = ellipse(gp, q.mu, q.sigma, 'product-ellipse', { 'fill-opacity': (0.05 + 0.35 * q.prior).toFixed(3) });
+        e.dataset.testid = `product-${i + 1}`;
+        el('circle', { cx: P(q.mu[0]), cy: P(q.mu[1]), r: 0.006, class: 'product-centre' }, gp);
+      });
+    }
+    if (!comparing && $('show-ellipses').checked) {
+      for (let k = 0; k < r.mean.length; k += ELLIPSE_EVERY) ellipse(ge, r.mean[k], r.sigma[k], 'repro-ellipse');
+    }
+    const p = el('path', { d: pathD(r.mean), class: comparing ? 'compare-path existing' : 'repro-path' }, gr);
+    if (comparing) p.setAttribute('stroke', COLOURS.existing);
+    p.dataset.testid = 'repro-path';
+  }
+  if (comparing) {
+    for (const e of state.compare.entries) {
+      if (e.key === 'existing' || !e.repro) continue;
+      const p = el('path', { d: pathD(e.repro.mean), class: 'compare-path', stroke: e.colour }, gc);
+      p.dataset.testid = `compare-path-${e.key}`;
+    }
+  }
+}
+
+export function renderMarkers() {
+  const g = $('layer-markers'); clear(g);
+  const labels = document.querySelector('[data-role=marker-labels]');
+  if (labels) clear(labels);
+  const names = { start: 'start', object: 'object', dustpan: 'dustpan' };
+  for (const key of ['object', 'start', 'dustpan']) {
+    const m = state.markers[key];
+    const angle = key === 'object' ? 0 : m.angle;
+    const grp = el('g', { class: `marker marker-${key}`,
+      transform: `translate(${P(m.at[0])} ${P(m.at[1])}) rotate(${(angle * 180 / Math.PI).toFixed(3)})` }, g);
+    grp.dataset.testid = `marker-${key}`;
+    grp.dataset.marker = key;
+    // axes v1 (red), v2 (green), each with a small head
+    const h = 0.022;
+    el('line', { x1: 0, y1: 0, x2: AXIS, y2: 0, class: 'axis-v1' }, grp);
+    el('path', { d: `M${AXIS + h},0L${AXIS - 0.002},${h * 0.45}L${AXIS - 0.002},${-h * 0.45}Z`, class: 'axis-v1-head' }, grp);
+    el('line', { x1: 0, y1: 0, x2: 0, y2: AXIS * 0.8, class: 'axis-v2' }, grp);
+    el('path', { d: `M0,${AXIS * 0.8 + h}L${h * 0.45},${AXIS * 0.8 - 0.002}L${-h * 0.45},${AXIS * 0.8 - 0.002}Z`, class: 'axis-v2-head' }, grp);
+    let body;
+    if (key === 'start') body = el('circle', { cx: 0, cy: 0, r: 0.032 }, grp);
+    else if (key === 'object') body = el('path', { d: 'M0,0.042L-0.037,-0.022L0.037,-0.022Z' }, grp);
+    else body = el('rect', { x: -0.03, y: -0.03, width: 0.06, height: 0.06 }, grp);
+    body.setAttribute('class', 'marker-body');
+    body.dataset.testid = `marker-${key}-body`;
+    body.dataset.drag = 'move';
+    if (key !== 'object') {
+      const handle = el('circle', { cx: AXIS + h + 0.012, cy: 0, r: 0.017, class: 'handle' }, grp);
+      handle.dataset.testid = `marker-${key}-handle`;
+      handle.dataset.drag = 'rotate';
+      el('title', {}, handle).textContent = `turn the ${key} frame (v1)`;
+    }
+    el('title', {}, body).textContent = key === 'object' ? 'object: drag to move' : `${key}: drag to move`;
+    if (labels) {
+      // the label sits opposite the axes (away from v1 + v2), so it never covers them
+      const bx = -(Math.cos(angle) - Math.sin(angle)), by = -(Math.sin(angle) + Math.cos(angle));
+      const n = Math.hypot(bx, by) || 1;
+      const ux = bx / n, uy = by / n;
+      const lx = m.at[0] + 0.06 * ux, ly = m.at[1] + 0.06 * uy;
+      const anchor = ux > 0.38 ? 'start' : ux < -0.38 ? 'end' : 'middle';
+      const t = el('text', { x: P(lx), y: P(-ly + 0.014), class: 'marker-label', 'text-anchor': anchor }, labels);
+      t.textContent = names[key];
+    }
+  }
+}
+
+// Play: the executed path (dashed beside it where the hand held the point) and, while it plays,
+// the point with its grab circle.
+export function renderPlayLayer() {
+  const g = $('layer-play'); clear(g);
+  const p = state.play;
+  if (!p || !p.executed.length) return;
+  const pos = (x) => [x[0], x[1]];
+  const stale = p.status !== 'playing' && JSON.stringify(state.markers) !== JSON.stringify(p.plan ? p.plan.markers : p.markers);
+  const path = el('path', { d: pathD(p.executed.map(pos)), class: `exec-path${stale ? ' stale' : ''}` }, g);
+  path.dataset.testid = 'exec-path';
+  // the samples where the hand held the point, dashed beside the path
+  let run = [];
+  const flush = () => { if (run.length > 1) el('path', { d: pathD(run), class: 'exec-push' }, g); run = []; };
+  p.executed.forEach((x, k) => { if (p.pushed[k]) run.push(pos(x)); else flush(); });
+  flush();
+  if (p.status !== 'playing') return;
+  const at = pos(p.x);
+  el('circle', { cx: P(at[0]), cy: P(at[1]), r: 0.024, class: `play-point${p.held ? ' held' : ''}` }, g);
+  const grab = el('circle', { cx: P(at[0]), cy: P(at[1]), r: 0.05, class: `play-grab${p.held ? ' held' : ''}` }, g);
+  grab.dataset.drag = 'point';
+  grab.dataset.testid = 'play-point';
+  el('title', {}, grab).textContent = 'grab the point to push it';
+}
+
+function legendLine(colour, dash, width) {
+  return `<svg viewBox="0 0 28 12"><line x1="1" y1="6" x2="27" y2="6" stroke="${colour}" stroke-width="${width || 2}"${dash ? ` stroke-dasharray="${dash}"` : ''}/></svg>`;
+}
+function legendEllipse(colour, dash) {
+  return `<svg viewBox="0 0 28 12"><ellipse cx="14" cy="6" rx="11" ry="4.5" fill="${colour}" fill-opacity="0.12" stroke="${colour}" stroke-width="1"${dash ? ` stroke-dasharray="${dash}"` : ''}/></svg>`;
+}
+function renderLegend() {
+  const items = [];
+  const item = (icon, text, id) => items.push(`<div class="item"${id ? ` data-testid="legend-${id}"` : ''}>${icon}<span>${text}</span></div>`);
+  if (state.compare) {
+    items.push('<div class="title">comparison</div>');
+    for (const e of state.compare.entries) {
+      const label = e.key === 'existing' ? 'existing skill' : e.label;
+      item(legendLine(e.colour, e.key === 'existing' ? '6 4' : null, 2.4), label + (e.error ? ' (failed)' : ''), e.key);
+    }
+  } else {
+    items.push('<div class="title">legend</div>');
+    item(legendLine('var(--learned)'), 'learned demonstration', 'learned');
+    item(legendLine('var(--added)'), 'added demonstration', 'added');
+    item(legendLine('var(--new)', '5 3'), 'new demonstration', 'new');
+    if (state.skill) {
+      item(legendLine('#1d2329', null, 2.6), 'reproduction (GMR mean)', 'repro');
+      item(legendEllipse('#1f5fa8'), `GMR covariance, 1σ, every ${ELLIPSE_EVERY}th sample`, 'ellipses');
+      item(legendEllipse('#7b3fb5', '4 2'), 'product Gaussians (eq. 2), 1σ', 'products');
+    }
+    if (state.play) {
+      item(legendLine('var(--exec)', null, 2.4), 'executed under the LQT controller', 'executed');
+      item('<svg viewBox="0 0 28 12"><circle cx="14" cy="6" r="4.5" fill="var(--exec)" stroke="#fff" stroke-width="1.5"/></svg>', 'the point: grab it to push it', 'point');
+    }
+  }
+  item('<svg viewBox="0 0 28 12"><line x1="3" y1="9" x2="25" y2="9" stroke="#c0392b" stroke-width="2"/><line x1="3" y1="9" x2="3" y2="1" stroke="#2e8b57" stroke-width="2"/></svg>',
+    'frame axes v1 (red), v2 (green)', 'axes');
+  $('legend').innerHTML = items.join('');
+}
+
+export function renderWorkspace(live) {
+  renderDemos();
+  renderStrokes(live);
+  renderReproduction();
+  renderMarkers();
+  renderPlayLayer();
+  renderLegend();
+}

@@ -1,0 +1,99 @@
+// Open and save: the demonstrations and the skill as the files the tpgmm tool and the Python
+// package read (tpgmm.demonstrations, tpgmm.skill), downloaded or opened from this computer, or,
+// with `tpgmm studio --dir DIR`, saved to and opened from DIR on the server.
+import { api } from './api.js';
+import { $, button, td } from './dom.js';
+import { requestReproduction } from './live.js';
+import { clearMessage, showError, showInfo } from './messages.js';
+import { renderAll } from './panel.js';
+import { demonstrationsFile, markersOfDemo, state } from './state.js';
+import { evaluateAll, setSkill } from './teach.js';
+
+function download(filename, object) {
+  const blob = new Blob([JSON.stringify(object, null, 1) + '\n'], { type: 'application/json' });
+  const url = URL.createObjectURL(blob);
+  const a = document.createElement('a');
+  a.href = url; a.download = filename; a.style.display = 'none';
+  document.body.appendChild(a); a.click(); a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
+}
+export function downloadDemos() {
+  if (!state.demos.length) { showError('no demonstrations to save'); return; }
+  download('demonstrations.json', demonstrationsFile(state.demos));
+}
+export function downloadSkill() {
+  if (!state.skill) { showError('no skill to save: learn one first'); return; }
+  download('skill.json', state.skill);
+}
+
+// A file's content: demonstrations replace the page's (the markers go to the last one's task
+// parameters), a skill becomes the skill (undo goes back).
+function openObject(obj, source) {
+  if (!obj || typeof obj !== 'object') { showError(`${source}: not a JSON object`); return; }
+  if (obj.format === 'tpgmm.demonstrations') {
+    if (!Array.isArray(obj.demos)) { showError(`${source}: no 'demos' list`); return; }
+    if (state.demos.length && !confirm(`Replace the ${state.demos.length} demonstrations on the page by the ${obj.demos.length} of ${source}?`)) return;
+    state.demos = obj.demos.slice();
+    state.strokes = [];
+    state.compare = null;
+    const last = state.demos[state.demos.length - 1];
+    if (last && Array.isArray(last.frames) && last.frames.length === 3) {
+      try { state.markers = markersOfDemo(last); } catch (_) { /* markers stay */ }
+    }
+    renderAll(); requestReproduction(); evaluateAll();
+    showInfo(`opened ${obj.demos.length} demonstrations from ${source}`);
+  } else if (obj.format === 'tpgmm.skill') {
+    const mem = obj.memory && Array.isArray(obj.memory.demos) ? obj.memory.demos.map((d) => d.name) : [];
+    setSkill(obj, { op: 'open', method: `open ${source}`, demos: mem, ms: null }, null);
+    showInfo(`opened the skill ${source}`);
+  } else {
+    showError(`${source}: not a tpgmm.demonstrations or tpgmm.skill file (format ${JSON.stringify(obj.format)})`);
+  }
+}
+export async function openLocalFile(file) {
+  let obj;
+  try { obj = JSON.parse(await file.text()); } catch (e) { showError(`${file.name}: not JSON (${e.message})`); return; }
+  openObject(obj, file.name);
+}
+
+export async function refreshServerFiles() {
+  if (!(state.info && state.info.dir)) return;
+  try {
+    const r = await api('GET', '/api/files');
+    const body = $('server-list'); body.textContent = '';
+    for (const f of r.files || []) {
+      const tr = document.createElement('tr');
+      tr.dataset.testid = `server-file-${f.name}`;
+      tr.appendChild(td(f.name));
+      tr.appendChild(td(f.format || '', 'small'));
+      tr.appendChild(td(`${f.bytes} B`, 'num'));
+      tr.appendChild(td(button('open', { testid: `server-open-${f.name}`, 'aria-label': `open ${f.name}` }, async () => {
+        clearMessage();
+        try { openObject(await api('GET', `/api/files/${encodeURIComponent(f.name)}`), f.name); } catch (e) { showError(e.message); }
+      })));
+      body.appendChild(tr);
+    }
+    if (!(r.files || []).length) { const tr = document.createElement('tr'); tr.appendChild(td('no .json files yet', 'small')); body.appendChild(tr); }
+  } catch (e) { showError(e.message); }
+}
+
+// kind 'skill' or 'demos', under the name in the field; an existing file is replaced only when
+// the person says so.
+export async function saveToServer(kind) {
+  clearMessage();
+  const object = kind === 'skill' ? state.skill : demonstrationsFile(state.demos);
+  if (!object || (kind !== 'skill' && !state.demos.length)) { showError(`nothing to save: no ${kind === 'skill' ? 'skill' : 'demonstrations'}`); return; }
+  const name = $('server-name').value.trim() || (kind === 'skill' ? 'skill.json' : 'demonstrations.json');
+  const path = `/api/files/${encodeURIComponent(name)}`;
+  try {
+    try {
+      await api('PUT', path, object);
+    } catch (e) {
+      if (e.status !== 409) throw e;
+      if (!confirm(`${name} exists on the server. Overwrite it?`)) { showInfo(`not saved: ${e.message}`); return; }
+      await api('PUT', path + '?overwrite=1', object);
+    }
+    showInfo(`saved ${name} on the server`);
+    refreshServerFiles();
+  } catch (e) { showError(e.message); }
+}
