@@ -7,6 +7,20 @@
 
 namespace tpgmm {
 
+void validate_time_axis(const Eigen::Ref<const Eigen::VectorXd>& t, const std::string& where) {
+  const Eigen::Index T = t.size();
+  if (T == 0) throw InvalidInput(where + ": has no samples");
+  for (Eigen::Index k = 0; k < T; ++k) {
+    if (!std::isfinite(t[k])) {
+      throw InvalidInput(where + ": t[" + std::to_string(k + 1) + "] is not finite");
+    }
+    if (k > 0 && !(t[k] > t[k - 1])) {
+      throw InvalidInput(where + ": time not increasing at sample " + std::to_string(k + 1) + " (" +
+                         number_text(t[k - 1]) + " then " + number_text(t[k]) + ")");
+    }
+  }
+}
+
 void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::Index P) {
   const std::string where = "demo '" + demo.name + "'";
   const Eigen::Index T = demo.t.size();
@@ -15,15 +29,7 @@ void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::
     throw InvalidInput(where + ": y is " + shape_text(demo.y.rows(), demo.y.cols()) +
                        ", expected " + shape_text(T, dim) + " (T x dim)");
   }
-  for (Eigen::Index k = 0; k < T; ++k) {
-    if (!std::isfinite(demo.t[k])) {
-      throw InvalidInput(where + ": t[" + std::to_string(k + 1) + "] is not finite");
-    }
-    if (k > 0 && !(demo.t[k] > demo.t[k - 1])) {
-      throw InvalidInput(where + ": time not increasing at sample " + std::to_string(k + 1) + " (" +
-                         number_text(demo.t[k - 1]) + " then " + number_text(demo.t[k]) + ")");
-    }
-  }
+  validate_time_axis(demo.t, where);
   for (Eigen::Index k = 0; k < T; ++k) {
     if (!demo.y.row(k).allFinite()) {
       throw InvalidInput(where + ": y[" + std::to_string(k + 1) + "] has a non-finite value");

@@ -90,14 +90,7 @@ void validate_skill(const Skill& skill, const std::string& where) {
   for (std::size_t m = 0; m < skill.memory.demos.size(); ++m) {
     const auto& d = skill.memory.demos[m];
     const std::string dw = where + ": memory demo '" + d.name + "'";
-    if (d.t.size() == 0) throw InvalidInput(dw + ": has no time samples");
-    for (Eigen::Index k = 0; k < d.t.size(); ++k) {
-      if (!std::isfinite(d.t[k]))
-        throw InvalidInput(dw + ": t[" + std::to_string(k + 1) + "] is not finite");
-      if (k > 0 && !(d.t[k] > d.t[k - 1])) {
-        throw InvalidInput(dw + ": time not increasing at sample " + std::to_string(k + 1));
-      }
-    }
+    validate_time_axis(d.t, dw);
     validate_task_parameters(d.frames, skill.model.dim(), skill.model.frames(), d.t.size(), dw);
   }
 }

@@ -18,6 +18,7 @@
 
 #include "test_util.hpp"
 #include "tpgmm/demonstration.hpp"
+#include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/fit.hpp"
 #include "tpgmm/io.hpp"
@@ -618,6 +619,46 @@ TEST(TimeBasedInit, BinCountsMatchTheReference) {
   EXPECT_EQ(open.sum(), N - at_tmax);
   EXPECT_MATRIX_NEAR(Eigen::MatrixXd(mo.priors() * open.sum()), Eigen::MatrixXd(open), 1e-9);
   EXPECT_NEAR(mo.priors().sum(), 1.0, 1e-12);
+}
+
+// ---- the time axis -----------------------------------------------------------------------------
+
+// One check of a time axis (validate_time_axis) behind demonstrations and a skill's remembered
+// demonstrations: the same three messages, each naming the place and the 1-based sample.
+TEST(TimeAxis, OneCheckWithTheSameMessagesEverywhere) {
+  const auto message = [](const auto& f) {
+    try {
+      f();
+    } catch (const InvalidInput& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  Eigen::VectorXd t(3);
+  t << 0.1, 0.2, 0.3;
+  EXPECT_EQ(message([&] { validate_time_axis(t, "here"); }), "no error");
+  EXPECT_EQ(message([&] { validate_time_axis(Eigen::VectorXd(0), "here"); }),
+            "here: has no samples");
+  t[1] = NAN;
+  EXPECT_EQ(message([&] { validate_time_axis(t, "here"); }), "here: t[2] is not finite");
+  t << 0.1, 0.3, 0.3;
+  EXPECT_EQ(message([&] { validate_time_axis(t, "here"); }),
+            "here: time not increasing at sample 3 (0.3 then 0.3)");
+
+  // A demonstration and a skill's memory of it give the check's message for their place.
+  Demonstration d{"d1",
+                  t,
+                  Eigen::MatrixXd::Zero(3, 2),
+                  {FrameTrack(Frame{Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero()})},
+                  {}};
+  EXPECT_EQ(message([&] { validate_demonstration(d, 2, 1); }),
+            "demo 'd1': time not increasing at sample 3 (0.3 then 0.3)");
+  Skill skill;
+  skill.model = Model(1, 1, 2);
+  skill.memory.sample_count = 3;
+  skill.memory.demos.push_back({"d1", t, d.frames});
+  EXPECT_EQ(message([&] { validate_skill(skill, "s.json"); }),
+            "s.json: memory demo 'd1': time not increasing at sample 3 (0.3 then 0.3)");
 }
 
 }  // namespace

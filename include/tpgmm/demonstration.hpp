@@ -24,6 +24,12 @@ struct Demonstration {
   Eigen::Index frame_count() const { return static_cast<Eigen::Index>(frames.size()); }
 };
 
+/// The one check of a time axis t (T) (demonstrations, situations, a skill's remembered
+/// demonstrations): at least one sample, every t finite, strictly increasing. Throws InvalidInput
+/// "WHERE: has no samples", "WHERE: t[k] is not finite" or "WHERE: time not increasing at sample
+/// k (t_{k-1} then t_k)", k 1-based.
+void validate_time_axis(const Eigen::Ref<const Eigen::VectorXd>& t, const std::string& where);
+
 /// Checks one demonstration against the expected spatial dimension D and frame count P:
 /// at least one sample, t finite and strictly increasing, y (T × D) finite, frames valid; with a
 /// declared space, its size is D and its quaternions have unit norm.
