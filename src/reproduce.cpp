@@ -76,8 +76,10 @@ void Reproducer::set_components(const Eigen::VectorXd& priors,
     const Gaussian& g = components[static_cast<std::size_t>(i)];
     if (!(g.sigma(0, 0) > 0.0))
       throw NumericalError("GMR: component " + std::to_string(i + 1) + " has no variance in time");
-    detail::condition_on_time(g.mu, g.sigma, priors[i], i, log_norm_, mu_t_, inv_var_t_, mu_y_,
-                              gain_, cond_cov_[static_cast<std::size_t>(i)]);
+    mu_t_[i] = g.mu[0];
+    mu_y_.col(i) = g.mu.tail(D_);
+    detail::gmr::condition_on_time(g.sigma, priors[i], i, log_norm_, inv_var_t_, gain_,
+                                   cond_cov_[static_cast<std::size_t>(i)]);
   }
 }
 
@@ -85,23 +87,15 @@ void Reproducer::at(double t, Eigen::Ref<Eigen::VectorXd> mean, Eigen::MatrixXd*
   if (K_ == 0) throw InvalidInput("Reproducer: no frames set");
   // Responsibilities of the components for t, normalised in the log domain.
   dt_.array() = t - mu_t_.array();
-  h_.array() = log_norm_.array() - 0.5 * dt_.array().square() * inv_var_t_.array();
-  const double mx = h_.maxCoeff();
-  h_.array() = (h_.array() - mx).exp();
-  h_ /= h_.sum();
-  // Conditional means m_i = mu_y + Sigma_yt / Sigma_tt (t - mu_t).
-  m_.noalias() = mu_y_ + gain_ * dt_.asDiagonal();
-  mean.noalias() = m_ * h_;
-  if (sigma != nullptr) {
-    // Mixture covariance: sum_i h_i (cond_i + (m_i - mean)(m_i - mean)^T), the spread term
-    // written about the mean for accuracy.
-    sigma->setZero(D_, D_);
-    for (Eigen::Index i = 0; i < K_; ++i) {
-      dm_.noalias() = m_.col(i) - mean;
-      sigma->noalias() += h_[i] * cond_cov_[static_cast<std::size_t>(i)];
-      sigma->noalias() += h_[i] * dm_ * dm_.transpose();
-    }
-  }
+  h_.array() = detail::gmr::log_weight(log_norm_.array(), inv_var_t_.array(), dt_.array());
+  detail::gmr::normalise_log_weights(h_);
+  m_.noalias() = detail::gmr::conditional_mean(mu_y_, gain_, dt_.asDiagonal());
+  detail::gmr::mixture_moments(
+      h_, m_,
+      [&](Eigen::Index i) -> const Eigen::MatrixXd& {
+        return cond_cov_[static_cast<std::size_t>(i)];
+      },
+      mean, sigma, dm_);
 }
 
 void gmr(const Eigen::VectorXd& priors, const std::vector<Gaussian>& components, double t,
@@ -233,11 +227,13 @@ const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
     Eigen::MatrixXd& sigma = keep_parts_ ? sigma_k_[idx(i)] : sigma_p_;
     product_.compute(model, i, Ab_, bb_, mu, sigma, keep_parts_ ? &parts_[idx(i)] : nullptr);
     // GMR on time: the component's weight as a function of t and its conditional mean.
-    condition_on_time(mu, sigma, model.priors()[i], i, log_norm_, mu_t_, inv_var_t_, mu_y_, gain_,
-                      cond_cov_[idx(i)]);
+    mu_t_[i] = mu[0];
+    mu_y_.col(i) = mu.tail(D_);
+    gmr::condition_on_time(sigma, model.priors()[i], i, log_norm_, inv_var_t_, gain_,
+                           cond_cov_[idx(i)]);
   }
   for (Eigen::Index i = 0; i < K_; ++i) {
-    w_.col(i).array() = log_norm_[i] - 0.5 * inv_var_t_[i] * (t_.array() - mu_t_[i]).square();
+    w_.col(i).array() = gmr::log_weight(log_norm_[i], inv_var_t_[i], t_.array() - mu_t_[i]);
   }
   mx_ = w_.col(0);
   for (Eigen::Index i = 1; i < K_; ++i) mx_ = mx_.cwiseMax(w_.col(i));
@@ -251,8 +247,9 @@ const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
     w_.col(i).array() /= total_.array();
     dt_.array() = t_.array() - mu_t_[i];
     for (Eigen::Index d = 0; d < D_; ++d) {
-      // h_i(t) (mu_y + Sigma_yt / Sigma_tt (t - mu_t)), per output dimension.
-      mean_.col(d).array() += w_.col(i).array() * (mu_y_(d, i) + gain_(d, i) * dt_.array());
+      // h_i(t) m_i(t), per output dimension.
+      mean_.col(d).array() +=
+          w_.col(i).array() * gmr::conditional_mean(mu_y_(d, i), gain_(d, i), dt_.array());
     }
   }
   return mean_;
@@ -263,14 +260,16 @@ void ConstantFramesMean::covariance(Covariances& sigma) {
   for (Eigen::Index i = 0; i < K_; ++i) {
     dt_.array() = t_.array() - mu_t_[i];
     for (Eigen::Index d = 0; d < D_; ++d) {
-      dm_.col(d).array() = mu_y_(d, i) + gain_(d, i) * dt_.array() - mean_.col(d).array();
+      dm_.col(d).array() =
+          gmr::conditional_mean(mu_y_(d, i), gain_(d, i), dt_.array()) - mean_.col(d).array();
     }
     const auto h = w_.col(i).array();  // responsibilities, normalised by operator()
     const auto& C = cond_cov_[static_cast<std::size_t>(i)];
     Eigen::Index q = 0;
     for (Eigen::Index a = 0; a < D_; ++a) {
       for (Eigen::Index b = a; b < D_; ++b, ++q) {
-        upper_.col(q).array() += h * (C(a, b) + dm_.col(a).array() * dm_.col(b).array());
+        upper_.col(q).array() +=
+            gmr::spread_share(h, C(a, b), dm_.col(a).array(), dm_.col(b).array());
       }
     }
   }
@@ -482,11 +481,11 @@ const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
     solve(l, s0_);
     mup_.col(l) = eta_.col(l);
     solve(l, mup_);
-    // GMR's conditioning on time (as condition_on_time): the log-weight of component l.
+    // GMR's conditioning on time (gmr_kernel.hpp): the log-weight of component l.
     const auto var_t = seg(s0_, l, 0, T_);
     ivt_.col(l).array() = var_t.inverse();
-    w_.col(l).array() = std::log(model.priors()[l]) - 0.5 * (2.0 * std::numbers::pi * var_t).log() -
-                        0.5 * (t_.array() - seg(mup_, l, 0, T_)).square() * ivt_.col(l).array();
+    w_.col(l).array() = gmr::log_weight(gmr::log_normaliser(model.priors()[l], var_t),
+                                        ivt_.col(l).array(), t_.array() - seg(mup_, l, 0, T_));
   }
   mx_ = w_.rowwise().maxCoeff().array();
   total_.setZero();
@@ -500,9 +499,10 @@ const Eigen::MatrixXd& VaryingFramesMean::operator()(const Model& model) {
     dt_ = t_.array() - seg(mup_, l, 0, T_);
     const auto iv = ivt_.col(l).array();
     for (Eigen::Index d = 0; d < D_; ++d) {
-      // h_l (mu_y + Sigma_yt / Sigma_tt (t - mu_t)).
+      // h_l m_l(t), the gain Sigma_yt / Sigma_tt.
       mean_.col(d).array() +=
-          w_.col(l).array() * (seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) * iv * dt_);
+          w_.col(l).array() *
+          gmr::conditional_mean(seg(mup_, l, 1 + d, T_), seg(s0_, l, 1 + d, T_) * iv, dt_);
     }
   }
   return mean_;
@@ -517,7 +517,8 @@ void VaryingFramesMean::covariance(Covariances& sigma) {
     dt_ = t_.array() - seg(mup_, l, 0, T_);
     for (Eigen::Index d = 0; d < D_; ++d)
       dm.col(d).array() =
-          seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) * iv * dt_ - mean_.col(d).array();
+          gmr::conditional_mean(seg(mup_, l, 1 + d, T_), seg(s0_, l, 1 + d, T_) * iv, dt_) -
+          mean_.col(d).array();
     for (Eigen::Index a = 0; a < D_; ++a) {
       // Column 1 + a of Sigma_p: Lambda^{-1} e_{1+a}.
       r1_.col(l).setZero();
@@ -525,9 +526,11 @@ void VaryingFramesMean::covariance(Covariances& sigma) {
       solve(l, r1_);
       for (Eigen::Index b = 0; b <= a; ++b) {
         // h (Sigma_yy - Sigma_yt Sigma_ty / Sigma_tt + (m_l - m)(m_l - m)^T).
-        acc_ = w_.col(l).array() *
-               (seg(r1_, l, 1 + b, T_) - seg(s0_, l, 1 + a, T_) * seg(s0_, l, 1 + b, T_) * iv +
-                dm.col(a).array() * dm.col(b).array());
+        acc_ = gmr::spread_share(
+            w_.col(l).array(),
+            gmr::conditional_covariance(seg(r1_, l, 1 + b, T_), seg(s0_, l, 1 + a, T_),
+                                        seg(s0_, l, 1 + b, T_) * iv),
+            dm.col(a).array(), dm.col(b).array());
         for (Eigen::Index k = 0; k < T_; ++k) sigma[static_cast<std::size_t>(k)](a, b) += acc_[k];
       }
     }
@@ -545,8 +548,9 @@ void VaryingFramesMean::backward(const Model& model, const Eigen::MatrixXd& dmea
     dh_.col(l).setZero();
     for (Eigen::Index d = 0; d < D_; ++d)
       dh_.col(l).array() +=
-          dmean.col(d).array() *
-          (seg(mup_, l, 1 + d, T_) + seg(s0_, l, 1 + d, T_) * ivt_.col(l).array() * dt_);
+          dmean.col(d).array() * gmr::conditional_mean(seg(mup_, l, 1 + d, T_),
+                                                       seg(s0_, l, 1 + d, T_) * ivt_.col(l).array(),
+                                                       dt_);
   }
   mx_ = (w_.array() * dh_.array()).rowwise().sum();  // sum_l h_l dh_l
   for (Eigen::Index l = 0; l < K_; ++l) {

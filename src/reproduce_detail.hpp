@@ -3,11 +3,10 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <cmath>
-#include <numbers>
 #include <optional>
 #include <vector>
 
+#include "gmr_kernel.hpp"
 #include "tpgmm/frame.hpp"
 #include "tpgmm/model.hpp"
 #include "tpgmm/reproduce.hpp"
@@ -17,25 +16,6 @@ namespace tpgmm::detail {
 /// Each frame lifted to the (1+D) space: blockdiag(1, A_j) and [0; b_j] (time is not transformed).
 void lift_frames(const std::vector<Frame>& frames, std::vector<Eigen::MatrixXd>& Ab,
                  std::vector<Eigen::VectorXd>& bb);
-
-/// GMR's conditioning of component i on time, the library's one implementation (Reproducer and
-/// ConstantFramesMean): from its global Gaussian (mu, sigma) and prior, the log of its weight's
-/// normaliser log pi_i - 1/2 log(2 pi sigma_tt), mu_t, 1/sigma_tt, mu_y, the gain
-/// sigma_yt / sigma_tt (columns i of mu_y and gain) and the conditional covariance
-/// sigma_yy - sigma_yt gain^T.
-inline void condition_on_time(const Eigen::VectorXd& mu, const Eigen::MatrixXd& sigma, double prior,
-                              Eigen::Index i, Eigen::VectorXd& log_norm, Eigen::VectorXd& mu_t,
-                              Eigen::VectorXd& inv_var_t, Eigen::MatrixXd& mu_y,
-                              Eigen::MatrixXd& gain, Eigen::MatrixXd& cond_cov) {
-  const Eigen::Index D = mu.size() - 1;
-  const double var_t = sigma(0, 0);
-  mu_t[i] = mu[0];
-  inv_var_t[i] = 1.0 / var_t;
-  log_norm[i] = std::log(prior) - 0.5 * std::log(2.0 * std::numbers::pi * var_t);
-  mu_y.col(i) = mu.tail(D);
-  gain.col(i) = sigma.col(0).tail(D) / var_t;
-  cond_cov = sigma.bottomRightCorner(D, D) - sigma.col(0).tail(D) * gain.col(i).transpose();
-}
 
 /// What the product of one component is made of, kept for reverse-mode differentiation (the
 /// model-addition gradient): per frame j the precision Sigma_j^{-1} of the component seen in the
@@ -130,7 +110,7 @@ std::optional<TaskParameters> collapse_constant(const TaskParameters& frames);
 /// (A Sigma A^T)^{-1} (A mu + b) = B^T Sigma^{-1} (mu + u). Both are linear in
 /// (Sigma_jl^{-1}, Sigma_jl^{-1} mu_jl), so the T × K products are two matrix products with
 /// coefficients fixed by the frames (computed once); the (1+D) × (1+D) Cholesky factors of
-/// Lambda_kl, the solves and the conditioning on time (GMR, as condition_on_time) run over all T
+/// Lambda_kl, the solves and the conditioning on time (GMR, gmr_kernel.hpp) run over all T
 /// samples at once, one array per matrix entry.
 class VaryingFramesMean {
  public:

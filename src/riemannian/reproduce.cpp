@@ -6,6 +6,7 @@
 #include <numbers>
 #include <optional>
 
+#include "../gmr_kernel.hpp"
 #include "detail.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
@@ -83,30 +84,24 @@ class ManifoldGmr {
       : S_(S), priors_(priors), comps_(comps) {
     const Eigen::Index K = priors.size(), d = S.tangent() - 1;
     log_norm_.resize(K);
+    inv_var_t_.resize(K);
     gain_.resize(d, K);
     cond_.resize(static_cast<std::size_t>(K));
-    for (Eigen::Index i = 0; i < K; ++i) {
-      const auto& g = comps[static_cast<std::size_t>(i)];
-      const double vt = g.sigma(0, 0);
-      log_norm_[i] = std::log(priors[i]) - 0.5 * std::log(2.0 * std::numbers::pi * vt);
-      gain_.col(i) = g.sigma.col(0).tail(d) / vt;
-      cond_[static_cast<std::size_t>(i)] =
-          g.sigma.bottomRightCorner(d, d) - g.sigma.col(0).tail(d) * gain_.col(i).transpose();
-    }
+    // The conditioning of each component on time, in the tangent coordinates of its mean.
+    for (Eigen::Index i = 0; i < K; ++i)
+      detail::gmr::condition_on_time(comps[static_cast<std::size_t>(i)].sigma, priors[i], i,
+                                     log_norm_, inv_var_t_, gain_,
+                                     cond_[static_cast<std::size_t>(i)]);
   }
 
   // Mean (ambient y, D) and covariance (tangent, d × d) at time t.
   void at(double t, Eigen::Ref<Eigen::VectorXd> mean, Eigen::MatrixXd* sigma) const {
     const Eigen::Index K = priors_.size(), d = S_.tangent() - 1, A = S_.ambient();
-    Eigen::VectorXd lw(K);
-    for (Eigen::Index i = 0; i < K; ++i) {
-      const auto& g = comps_[static_cast<std::size_t>(i)];
-      const double dt = t - g.mu[0];
-      lw[i] = log_norm_[i] - 0.5 * dt * dt / g.sigma(0, 0);
-    }
-    Eigen::Index best = 0;
-    const double mx = lw.maxCoeff(&best);
-    const Eigen::VectorXd h = (lw.array() - mx).exp().matrix() / (lw.array() - mx).exp().sum();
+    Eigen::VectorXd h(K);
+    for (Eigen::Index i = 0; i < K; ++i)
+      h[i] = detail::gmr::log_weight(log_norm_[i], inv_var_t_[i],
+                                     t - comps_[static_cast<std::size_t>(i)].mu[0]);
+    const Eigen::Index best = detail::gmr::normalise_log_weights(h);
     Eigen::VectorXd x = comps_[static_cast<std::size_t>(best)].mu, next(A), u(d + 1);
     x[0] = t;
     Eigen::MatrixXd delta(d, K);
@@ -119,7 +114,8 @@ class ManifoldGmr {
         const auto& g = comps_[static_cast<std::size_t>(i)];
         S_.log(x, g.mu, u);
         T[static_cast<std::size_t>(i)] = S_.transport(g.mu, x).bottomRightCorner(d, d);
-        delta.col(i) = u.tail(d) + T[static_cast<std::size_t>(i)] * gain_.col(i) * (t - g.mu[0]);
+        delta.col(i) = detail::gmr::conditional_mean(
+            u.tail(d), T[static_cast<std::size_t>(i)] * gain_.col(i), t - g.mu[0]);
       }
       step.setZero();
       step.tail(d) = delta * h;
@@ -129,15 +125,16 @@ class ManifoldGmr {
     }
     mean = x.tail(A - 1);
     if (sigma != nullptr) {
-      const Eigen::VectorXd m = delta * h;
-      sigma->setZero(d, d);
-      for (Eigen::Index i = 0; i < K; ++i) {
-        const auto& Ti = T[static_cast<std::size_t>(i)];
-        *sigma += h[i] * (Ti * cond_[static_cast<std::size_t>(i)] * Ti.transpose() +
-                          delta.col(i) * delta.col(i).transpose());
-      }
-      *sigma -= m * m.transpose();
-      *sigma = 0.5 * (*sigma + sigma->transpose());
+      // The mixture of the conditionals in the tangent space at the mean, each component's
+      // conditional covariance transported there.
+      Eigen::VectorXd m(d), dm(d);
+      detail::gmr::mixture_moments(
+          h, delta,
+          [&](Eigen::Index i) -> Eigen::MatrixXd {
+            const auto& Ti = T[static_cast<std::size_t>(i)];
+            return Ti * cond_[static_cast<std::size_t>(i)] * Ti.transpose();
+          },
+          m, sigma, dm);
     }
   }
 
@@ -145,7 +142,7 @@ class ManifoldGmr {
   const manifold::StateSpace& S_;
   const Eigen::VectorXd& priors_;
   const std::vector<ManifoldGaussian>& comps_;
-  Eigen::VectorXd log_norm_;
+  Eigen::VectorXd log_norm_, inv_var_t_;
   Eigen::MatrixXd gain_;
   std::vector<Eigen::MatrixXd> cond_;
 };
