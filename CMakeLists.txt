@@ -38,7 +38,7 @@ find_package(PkgConfig REQUIRED)
 # The studio's HTTP server (apps/cmd_studio.cpp): Debian's libcpp-httplib-dev, compiled library.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
-find_package(ZLIB REQUIRED)  # .npz archives written by np.savez_compressed (src/import.cpp)
+find_package(ZLIB REQUIRED)  # .npz archives written by np.savez_compressed (src/import/npz.cpp)
 
 function(tpgmm_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
@@ -75,7 +75,11 @@ add_library(tpgmm
   src/evaluate.cpp
   src/skill.cpp
   src/model_selection.cpp
-  src/io.cpp
+  src/io/json.cpp
+  src/io/atomic_file.cpp
+  src/io/demonstrations.cpp
+  src/io/skill_file.cpp
+  src/io/trajectory_file.cpp
   src/incremental/driver.cpp
   src/incremental/generative.cpp
   src/incremental/eq13.cpp
@@ -83,7 +87,14 @@ add_library(tpgmm
   src/incremental/direct_update.cpp
   src/incremental/stats.cpp
   src/incremental/batch.cpp
-  src/import.cpp
+  src/import/detail.cpp
+  src/import/csv.cpp
+  src/import/npy.cpp
+  src/import/npz.cpp
+  src/import/frame_spec.cpp
+  src/import/frames.cpp
+  src/import/import_demonstrations.cpp
+  src/import/situations.cpp
   src/spline.cpp
   src/space.cpp
   src/riemannian/manifold.cpp
