@@ -185,6 +185,9 @@ install(DIRECTORY data DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm)
 install(DIRECTORY studio DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm)
 install(FILES experiments/plot.py experiments/plot_skill.py experiments/figure_common.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm/experiments)
+# The package's drawing module, which those scripts load by path (experiments/figure_common.py).
+install(FILES python/tpgmm/plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/tpgmm/experiments
+        RENAME tpgmm_plot.py)
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/tpgmm)
 install(EXPORT tpgmmTargets NAMESPACE tpgmm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tpgmm)
 configure_package_config_file(cmake/tpgmmConfig.cmake.in

@@ -31,10 +31,12 @@ import json
 import os
 import sys
 
-# The drawing pieces shared with plot_skill.py (frames, their axis colours, a clear message when
-# numpy or matplotlib is missing); installed beside this script in <prefix>/share/tpgmm/experiments.
+# The package's drawing module tpgmm.plot (frames, their axis colours, ellipses) through
+# figure_common.py, shared with plot_skill.py (and a clear message when numpy or matplotlib is
+# missing); installed beside this script in <prefix>/share/tpgmm/experiments.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from figure_common import draw_frame, ellipse, frame_legend_handles, frame_scale, np, plt  # noqa: E402
+from figure_common import (covariance_ellipse, draw_frame, frame_legend_handles, frame_scale,  # noqa: E402
+                           np, plt)
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
@@ -327,9 +329,9 @@ def reproduction_backdrop(ax, task, every=8):
     sit = task["situation"]
     mean = np.asarray(sit["mean"], dtype=float)
     for k in range(0, len(mean), every):
-        ax.add_patch(ellipse(mean[k], np.asarray(sit["sigma"][k])[:2, :2], n_std=1.0,
-                             facecolor="#9ecae1", edgecolor="#6baed6", alpha=0.35, lw=0.5,
-                             zorder=2))
+        ax.add_patch(covariance_ellipse(mean[k], np.asarray(sit["sigma"][k])[:2, :2], n_std=1.0,
+                                        facecolor="#9ecae1", edgecolor="#6baed6", alpha=0.35,
+                                        lw=0.5, zorder=2))
     ax.plot(mean[:, 0], mean[:, 1], color="k", lw=1.2, zorder=3, label="reproduction (GMR mean)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x")

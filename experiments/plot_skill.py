@@ -24,8 +24,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from figure_common import (data_extent, draw_frame, ellipse, frame_legend_handles,  # noqa: E402
-                           frame_scale, np, plt, save)
+from figure_common import (covariance_ellipse, data_extent, draw_frame,  # noqa: E402
+                           frame_legend_handles, frame_scale, np, plt, save)
 from matplotlib import patheffects  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
@@ -52,8 +52,10 @@ def draw_gaussians(ax, mus, sigmas, dims, *, lw=1.2):
         mu = np.asarray(mu, dtype=float)[v]
         S = np.asarray(S, dtype=float)[np.ix_(v, v)]
         c = component_color(i)
-        ax.add_patch(ellipse(mu, S, 1.0, facecolor=c, edgecolor=c, alpha=0.3, lw=lw))
-        ax.add_patch(ellipse(mu, S, 2.0, facecolor="none", edgecolor=c, ls="--", lw=lw))
+        ax.add_patch(covariance_ellipse(mu, S, n_std=1.0, facecolor=c, edgecolor=c, alpha=0.3,
+                                        lw=lw))
+        ax.add_patch(covariance_ellipse(mu, S, n_std=2.0, facecolor="none", edgecolor=c, ls="--",
+                                        lw=lw))
         ax.plot([mu[0]], [mu[1]], "+", color=c, ms=6)
         ax.annotate(str(i + 1), mu, xytext=(3, 3), textcoords="offset points", fontsize=9,
                     fontweight="bold", color=c, zorder=7,
@@ -138,8 +140,8 @@ def global_panel(ax, data, dims, projected):
 
     T = mean.shape[0]
     for k in sorted(set(range(0, T, max(1, T // 25))) | {T - 1}):
-        ax.add_patch(ellipse(mean[k], sigma[k], 1.0, facecolor=REPRO_COLOR,
-                             edgecolor="none", alpha=0.12, zorder=2))
+        ax.add_patch(covariance_ellipse(mean[k], sigma[k], n_std=1.0, facecolor=REPRO_COLOR,
+                                        edgecolor="none", alpha=0.12, zorder=2))
     ax.plot(mean[:, 0], mean[:, 1], color=REPRO_COLOR, lw=2, zorder=3)
     run = data.get("controller")
     if run:

@@ -6,6 +6,12 @@ figure on the Agg canvas (:func:`subplots`), and returns the axes. Nothing here 
 global state or the user's backend, so it runs headless; save with ``ax.figure.savefig(path)``.
 
 Spatial plots show two coordinates ``dims`` (default the first two) of D >= 2 dimensional data.
+
+The figure scripts of ``tpgmm experiment`` and ``tpgmm plot`` (experiments/plot.py,
+experiments/plot_skill.py) draw with this module too: frames as arrows coloured per axis
+(:func:`draw_frame`, :func:`frame_legend_handles`), covariance ellipses, extents and frame
+scales. They load this file by its path (experiments/figure_common.py), without the compiled
+module, so it imports nothing of tpgmm: only numpy and matplotlib.
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Ellipse
 
 __all__ = [
@@ -26,7 +33,18 @@ __all__ = [
     "plot_reproduction",
     "plot_errors",
     "covariance_ellipse",
+    "draw_frame",
+    "frame_legend_handles",
+    "frame_scale",
+    "data_extent",
+    "axis_color",
 ]
+
+# Colour of frame axis k (column k of A) in draw_frame: x red, y green, z blue, as in most robotics
+# viewers.
+FRAME_AXIS_COLORS = ("#d62728", "#2ca02c", "#1f77b4")
+# Fraction of the data's extent the longest axis of a frame takes in the figure scripts.
+FRAME_FRACTION = 0.12
 
 
 def subplots(nrows: int = 1, ncols: int = 1, *, figsize=None, **kwargs):
@@ -57,11 +75,74 @@ def _check_dims(D: int, dims) -> tuple[int, int]:
 
 
 def _frame_arrays(frame):
-    """(A (D x D), b (D)) of a Frame or an (A, b) pair."""
+    """(A, b) of a Frame, an (A, b) pair or a frame as the JSON files hold it ({"A", "b"}):
+    A D x D and b D, or T x D x D and T x D for a frame given per sample."""
+    if isinstance(frame, Mapping):
+        return np.asarray(frame["A"], dtype=float), np.asarray(frame["b"], dtype=float)
     if hasattr(frame, "A") and hasattr(frame, "b"):
         return np.asarray(frame.A, dtype=float), np.asarray(frame.b, dtype=float)
     A, b = frame
     return np.asarray(A, dtype=float), np.asarray(b, dtype=float)
+
+
+def _frame_samples(frame):
+    """(A, b, origins) of one frame (as :func:`_frame_arrays` takes it): A and b of its first
+    sample, and the path of its origin (T x D) when it is given per sample, else None."""
+    A, b = _frame_arrays(frame)
+    if A.ndim == 3:
+        return A[0], b[0], b
+    return A, b, None
+
+
+def axis_color(k: int):
+    """Colour of frame axis k (0-based) in :func:`draw_frame`: red, green, blue, then grey."""
+    return FRAME_AXIS_COLORS[k] if k < len(FRAME_AXIS_COLORS) else "0.45"
+
+
+def draw_frame(ax, frame, scale: float, *, three_d: bool = False, lw: float = 1.6,
+               alpha: float = 1.0, label=None, origin_color="0.2", zorder: int = 5,
+               dims=(0, 1)):
+    """One frame as the figure scripts draw it: its origin b (a dot) and the columns of A times
+    `scale` as arrows, axis k in :func:`axis_color`; on 2-D axes coordinates `dims` (0-based;
+    columns `dims` of A, projected on rows `dims`), on 3-D axes the first three. ``frame`` is a
+    Frame, an (A, b) pair or a JSON frame {"A", "b"}; a per-sample frame is drawn at its first
+    sample with its origin's path dotted. `label` is written below the origin."""
+    A, b, origins = _frame_samples(frame)
+    if three_d:
+        if origins is not None:
+            ax.plot(origins[:, 0], origins[:, 1], origins[:, 2], ":", color=origin_color, lw=0.8)
+        ax.scatter([b[0]], [b[1]], [b[2]], color=origin_color, s=10, alpha=alpha)
+        for k in range(min(3, A.shape[1])):
+            v = scale * A[:3, k]
+            ax.plot([b[0], b[0] + v[0]], [b[1], b[1] + v[1]], [b[2], b[2] + v[2]],
+                    color=FRAME_AXIS_COLORS[k], lw=lw, alpha=alpha)
+        if label:
+            ax.text(b[0], b[1], b[2], " " + label, fontsize=7, color=origin_color)
+        return ax
+    dims = list(dims)
+    if origins is not None:
+        ax.plot(origins[:, dims[0]], origins[:, dims[1]], ":", color=origin_color, lw=0.8)
+    o = b[dims]
+    ax.plot([o[0]], [o[1]], "o", color=origin_color, ms=3.5, alpha=alpha, zorder=zorder)
+    for k in dims:
+        tip = o + scale * A[dims, k]
+        ax.annotate("", xy=tip, xytext=o, zorder=zorder,
+                    arrowprops=dict(arrowstyle="-|>", color=axis_color(k), lw=lw,
+                                    alpha=alpha, shrinkA=0, shrinkB=0, mutation_scale=9))
+    if label:
+        # Centred below the origin: an origin near the left or right edge keeps its label
+        # inside the axes, off the tick labels.
+        ax.annotate(label, o, xytext=(0, -5), textcoords="offset points", ha="center",
+                    va="top", fontsize=7, color=origin_color, zorder=zorder)
+    return ax
+
+
+def frame_legend_handles(naxes: int = 2, dims=None):
+    """Legend entries for :func:`draw_frame`'s axis colours: 'frame axis 1 (column 1 of A)', ...
+    for the first `naxes` axes or the axes `dims` (0-based)."""
+    dims = range(naxes) if dims is None else dims
+    return [Line2D([], [], color=axis_color(k), lw=1.6,
+                   label=f"frame axis {k + 1} (column {k + 1} of A)") for k in dims]
 
 
 def plot_frame(frame, ax=None, *, dims=(0, 1), scale: float = 0.1, color="k", label=None,
@@ -119,21 +200,42 @@ def plot_frames(frames, ax=None, *, dims=(0, 1), scale: float = 0.1, colors=None
     return ax
 
 
-def _extent(arrays) -> float:
-    stacked = np.vstack([np.asarray(a, dtype=float) for a in arrays])
-    extent = float(np.max(np.ptp(stacked, axis=0))) if stacked.size else 0.0
+def data_extent(arrays, ncoords=None) -> float:
+    """The largest range over the first `ncoords` coordinates (None: all) of the stacked arrays
+    (each N x D); 1 when there is no data or no range."""
+    arrays = [np.asarray(a, dtype=float)[:, :ncoords] for a in arrays if len(a)]
+    if not arrays:
+        return 1.0
+    extent = float(np.max(np.ptp(np.vstack(arrays), axis=0)))
     return extent if extent > 0.0 else 1.0
+
+
+def _scale_for(matrices, extent: float, fraction: float, dims=None) -> float:
+    """The factor that draws the longest column of the matrices A (rows and columns `dims`,
+    None: all) as `fraction` of `extent`: frames stay visible whatever A's scale."""
+    longest = 0.0
+    for A in matrices:
+        if dims is not None:
+            A = A[np.ix_(list(dims), [d for d in dims if d < A.shape[1]])]
+        longest = max(longest, float(np.max(np.linalg.norm(A, axis=0))))
+    extent = extent if extent > 0 else 1.0
+    return fraction * extent / longest if longest > 0.0 else fraction * extent
+
+
+def frame_scale(frames, extent: float, naxes: int = 2, dims=None) -> float:
+    """The scale for :func:`draw_frame` that draws the longest drawn column of A over `frames`
+    (a list of frames, each at its first sample) as FRAME_FRACTION of `extent` (the pbdlib frames
+    have columns of length 0.32). The columns and rows drawn are `dims` (0-based), by default
+    the first `naxes`."""
+    dims = list(range(naxes)) if dims is None else list(dims)
+    return _scale_for([_frame_samples(f)[0] for f in frames], extent, FRAME_FRACTION, dims)
 
 
 def _frame_scale(extent: float, frame_lists) -> float:
     """The scale that draws the longest axis (column of A) of these frames as 15 % of the
     data's extent."""
-    longest = 0.0
-    for frames in frame_lists:
-        for entry in frames:
-            for A, _ in _track(entry)[0]:
-                longest = max(longest, float(np.max(np.linalg.norm(A, axis=0))))
-    return 0.15 * extent / longest if longest > 0.0 else 0.15 * extent
+    return _scale_for([A for frames in frame_lists for entry in frames
+                       for A, _ in _track(entry)[0]], extent, 0.15)
 
 
 def plot_demonstrations(demos, ax=None, *, dims=(0, 1), show_frames: bool = True,
@@ -155,7 +257,7 @@ def plot_demonstrations(demos, ax=None, *, dims=(0, 1), show_frames: bool = True
     colors = colors or _colors()
     scale = frame_scale
     if scale is None:
-        scale = _frame_scale(_extent([d.y for d in demos]), [d.frames for d in demos])
+        scale = _frame_scale(data_extent([d.y for d in demos]), [d.frames for d in demos])
     for n, d in enumerate(demos):
         color = colors[n % len(colors)]
         y = np.asarray(d.y)
@@ -213,7 +315,9 @@ def plot_reproduction(mean, sigma=None, ax=None, *, dims=(0, 1), every: int = 10
                                             facecolor=color, edgecolor="none", alpha=alpha))
     ax.plot(mean[:, i], mean[:, j], color=color, label=label, **line_kwargs)
     if frames is not None:
-        scale = frame_scale if frame_scale is not None else _frame_scale(_extent([mean]), [frames])
+        scale = frame_scale
+        if scale is None:
+            scale = _frame_scale(data_extent([mean]), [frames])
         plot_frames(frames, ax, dims=(i, j), scale=scale, colors=[color])
     ax.set_xlabel(f"y[{i}]")
     ax.set_ylabel(f"y[{j}]")

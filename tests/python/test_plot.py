@@ -140,3 +140,38 @@ def test_spatial_plots_need_two_coordinates():
         tplot.plot_reproduction(np.zeros((5, 1)))
     with pytest.raises(ValueError, match="dims must be two different coordinates"):
         tplot.plot_reproduction(np.zeros((5, 3)), dims=(1, 1))
+
+
+def test_draw_frame_is_the_figure_scripts_frame_and_theirs_is_this_one():
+    """draw_frame (what the tool's figures use): the origin, then one arrow per drawn axis from b
+    to b + scale * A[:, k] in that axis's colour; frame_scale draws the longest column as 12 % of
+    the extent. experiments/figure_common.py hands the scripts this very module's functions."""
+    from pathlib import Path
+    import importlib.util
+
+    A = np.array([[0.0, -0.32], [0.32, 0.0]])
+    b = np.array([1.0, 2.0])
+    # 0.12 * 2.0 / 0.32 by hand; a JSON frame, a Frame and an (A, b) pair are the same frame.
+    for frame in ({"A": A.tolist(), "b": b.tolist()}, tpgmm.Frame(A, b), (A, b)):
+        assert tplot.frame_scale([frame], 2.0) == pytest.approx(0.75, rel=1e-15)
+        fig, ax = tplot.subplots()
+        tplot.draw_frame(ax, frame, 0.75, label="frame 1")
+        assert [x.tolist() for x in lines(ax)] == [[[1.0, 2.0]]]
+        arrows = [a for a in ax.texts if a.arrow_patch is not None]
+        assert [tuple(a.xy) for a in arrows] == [pytest.approx((1.0, 2.24)),
+                                                 pytest.approx((0.76, 2.0))]
+        assert [a.arrow_patch.get_edgecolor()[:3] for a in arrows] == \
+            [pytest.approx((0.839, 0.153, 0.157), abs=1e-3),
+             pytest.approx((0.173, 0.627, 0.173), abs=1e-3)]  # #d62728, #2ca02c
+    assert tplot.data_extent([np.array([[0.0, 0.0], [3.0, -1.0]])]) == 3.0
+    assert tplot.data_extent([]) == 1.0
+    assert [h.get_label() for h in tplot.frame_legend_handles(2)] == \
+        ["frame axis 1 (column 1 of A)", "frame axis 2 (column 2 of A)"]
+
+    repo = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("figure_common",
+                                                  repo / "experiments" / "figure_common.py")
+    fc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fc)
+    assert Path(fc.tplot.__file__).resolve() == repo / "python" / "tpgmm" / "plot.py"
+    assert fc.draw_frame.__code__.co_code == tplot.draw_frame.__code__.co_code

@@ -50,6 +50,9 @@ def test_the_figure_scripts_are_installed(prefix):
     installed = prefix / "share" / "tpgmm" / "experiments"
     for name in SCRIPTS:
         assert (installed / name).read_bytes() == (REPO / "experiments" / name).read_bytes()
+    # The package's drawing module, which the scripts load by path (figure_common.py).
+    assert (installed / "tpgmm_plot.py").read_bytes() == \
+        (REPO / "python" / "tpgmm" / "plot.py").read_bytes()
 
 
 def test_installed_experiment_draws_its_figures(prefix, tmp_path):
