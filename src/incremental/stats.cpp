@@ -32,6 +32,7 @@
 #include "../em_loop.hpp"
 #include "driver.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/fit.hpp"
 
 namespace tpgmm {
 
@@ -100,27 +101,20 @@ FitReport expected_em(const LocalData& data, const std::vector<double>& weight,
 
 namespace {
 
-// The time-based initialisation (as the batch re-estimate's) over weighted units: K equal-width
-// bins over the units' times, per bin the weighted mean and covariance (scatter of the units'
-// means plus their covariances) in every frame + reg I, priors by weight.
+// The time-based initialisation (as the batch re-estimate's) over weighted units: the units in
+// the batch's K time bins (time_bins, init.cpp: the same edges, the same error when a bin holds
+// fewer than 2 units), per bin the weighted mean and covariance (scatter of the units' means
+// plus their covariances) in every frame + reg I, priors by weight.
 Model weighted_time_init(const LocalData& data, const std::vector<double>& w,
-                         const std::vector<Eigen::MatrixXd>& Sflat, Eigen::Index K, double reg) {
+                         const std::vector<Eigen::MatrixXd>& Sflat, Eigen::Index K,
+                         const InitOptions& init) {
   const Eigen::Index var = data.D + 1;
-  const double t0 = data.t.minCoeff(), t1 = data.t.maxCoeff();
+  const double reg = init.reg;
   Model m(K, data.P, data.D);
-  std::vector<std::vector<Eigen::Index>> bins(static_cast<std::size_t>(K));
-  for (Eigen::Index n = 0; n < data.N; ++n) {
-    auto b = static_cast<Eigen::Index>(
-        std::floor((data.t[n] - t0) / (t1 - t0) * static_cast<double>(K)));
-    b = std::clamp<Eigen::Index>(b, 0, K - 1);
-    bins[static_cast<std::size_t>(b)].push_back(n);
-  }
+  const auto bins = time_bins(data.t, K, init.close_last_bin);
   double total = 0.0;
   for (Eigen::Index i = 0; i < K; ++i) {
     const auto& idx = bins[static_cast<std::size_t>(i)];
-    if (idx.size() < 2)
-      throw NumericalError("stats: time bin " + std::to_string(i + 1) +
-                           " of the initialisation is empty");
     double W = 0.0;
     for (auto n : idx) W += w[static_cast<std::size_t>(n)];
     m.priors()[i] = W;
@@ -202,8 +196,7 @@ AddResult add_by_stats(const Skill& skill, const std::vector<Demonstration>& new
         FitReport rep;
         if (options.start != "time") rep = detail::expected_em(data, weight, Sflat, fo, true, cur);
         if (options.start != "model") {
-          Model alt =
-              weighted_time_init(data, weight, Sflat, skill.model.components(), fo.init.reg);
+          Model alt = weighted_time_init(data, weight, Sflat, skill.model.components(), fo.init);
           FitReport r2 = detail::expected_em(data, weight, Sflat, fo, true, alt);
           if (options.start == "time" || r2.loglik_trace.back() > rep.loglik_trace.back()) {
             cur = std::move(alt);
