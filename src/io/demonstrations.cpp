@@ -53,22 +53,12 @@ std::pair<Eigen::Index, Eigen::Index> demonstrations_header(const json& root,
   return {D, P};
 }
 
-// t non-empty, finite and strictly increasing, frames valid: what a situation must be (the
-// messages of validate_demonstration).
+// t non-empty, finite and strictly increasing (validate_time_axis, the check of a
+// demonstration's time), frames valid: what a situation must be.
 void check_situation(const Situation& s, Eigen::Index D, Eigen::Index P) {
   const std::string where = "demo '" + s.name + "'";
-  const Eigen::Index T = s.t.size();
-  if (T == 0) throw InvalidInput(where + ": has no samples");
-  for (Eigen::Index k = 0; k < T; ++k) {
-    if (!std::isfinite(s.t[k])) {
-      throw InvalidInput(where + ": t[" + std::to_string(k + 1) + "] is not finite");
-    }
-    if (k > 0 && !(s.t[k] > s.t[k - 1])) {
-      throw InvalidInput(where + ": time not increasing at sample " + std::to_string(k + 1) + " (" +
-                         number_text(s.t[k - 1]) + " then " + number_text(s.t[k]) + ")");
-    }
-  }
-  validate_task_parameters(s.frames, D, P, T, where);
+  validate_time_axis(s.t, where);
+  validate_task_parameters(s.frames, D, P, s.t.size(), where);
 }
 
 }  // namespace
