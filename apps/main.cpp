@@ -7,6 +7,10 @@
 #include "cli.hpp"
 #include "tpgmm/error.hpp"
 
+#ifndef TPGMM_VERSION
+#error "TPGMM_VERSION must be defined by the build (project(tpgmm VERSION ...) in CMakeLists.txt)"
+#endif
+
 int main(int argc, char** argv) {
   CLI::App app{
       "tpgmm: task-parameterized Gaussian mixture models (TP-GMM) that learn a skill from\n"
@@ -25,7 +29,7 @@ int main(int argc, char** argv) {
       "  tpgmm studio                                  teach with the mouse in a web page\n\n"
       "File formats: docs/FORMATS.md. Exit codes: 0 ok, 2 bad usage or input, 1 other errors."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "tpgmm 0.1.0");
+  app.set_version_flag("--version", "tpgmm " TPGMM_VERSION);
 
   using namespace tpgmm::cli;
   const std::vector<Command> commands = {

@@ -12,10 +12,10 @@
 #include "tpgmm/control.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
+#include "tpgmm/frame.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
 #include "tpgmm/spline.hpp"
-#include "tpgmm/tasks.hpp"
 #include "tpgmm/techniques.hpp"
 
 #ifndef TPGMM_VERSION

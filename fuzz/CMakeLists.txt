@@ -30,7 +30,8 @@ target_link_libraries(fuzz_studio PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_j
 
 # The tool's own source, with its main renamed so the fuzz target can call it in process.
 add_library(tpgmm_cli_fuzz OBJECT ${TPGMM_CLI_SOURCES})
-target_compile_definitions(tpgmm_cli_fuzz PRIVATE main=tpgmm_cli_main)
+target_compile_definitions(tpgmm_cli_fuzz PRIVATE main=tpgmm_cli_main
+                           TPGMM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tpgmm_cli_fuzz PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json
                       PkgConfig::HTTPLIB Threads::Threads)
 tpgmm_warnings(tpgmm_cli_fuzz)

@@ -1,6 +1,6 @@
 #pragma once
 // What the two experiment runners (experiment.cpp, experiment_chained.cpp) share: their clock and
-// the number format of their tables. Private to the library.
+// the number format of their tables. Private to tpgmm_experiments.
 
 #include <chrono>
 #include <functional>
@@ -27,7 +27,7 @@ nlohmann::ordered_json matrix_json(const Eigen::MatrixXd& m);
 void write_tables(const std::string& dir, const std::string& name, const std::string& md,
                   const std::string& csv, const std::string& json);
 
-// ---- orientation (src/experiment_orientation.cpp) ----------------------------------------------
+// ---- orientation (src/experiments/experiment_orientation.cpp) ----------------------------------
 
 /// A Euclidean model's pose errors on every demonstration (the paper's treatment).
 PoseResult euclidean_pose(const std::string& method, const Model& model, double seconds,

@@ -1,6 +1,8 @@
 // A consumer of the installed tpgmm package: learns a skill from demonstrations, adds one by
 // model addition (which links NLopt through the package's dependencies), reproduces, and checks
-// that the skill survives a JSON round trip. Exit 0 when everything holds.
+// that the skill survives a JSON round trip; generates the paper's sweeping task
+// (tpgmm::experiments) and checks its groups and its Appendix A frames. Exit 0 when everything
+// holds.
 // Usage: tpgmm_consumer DEMOS.json   (a tpgmm.demonstrations file with at least 2 demos)
 
 #include <cmath>
@@ -8,10 +10,12 @@
 #include <exception>
 #include <tpgmm/error.hpp>
 #include <tpgmm/evaluate.hpp>
+#include <tpgmm/frame.hpp>
 #include <tpgmm/incremental.hpp>
 #include <tpgmm/io.hpp>
 #include <tpgmm/reproduce.hpp>
 #include <tpgmm/skill.hpp>
+#include <tpgmm/tasks.hpp>
 #include <vector>
 
 namespace {
@@ -68,6 +72,21 @@ int main(int argc, char** argv) {
     } catch (const std::invalid_argument& e) {
       std::printf("bad input rejected: %s\n", e.what());
     }
+    // tpgmm::experiments: the sweeping task (§5.1) is 10 demonstrations of 200 samples, 6
+    // learned and 4 added; its start and dustpan frames are the Appendix A builders' (frame.hpp)
+    // on the trajectory's first and last samples, exactly.
+    const tpgmm::TaskSet sweeping = tpgmm::make_sweeping({});
+    if (sweeping.demos.size() != 10 || sweeping.learn.size() != 6 || sweeping.add.size() != 4)
+      return fail("make_sweeping: not 10 demonstrations, 6 learned and 4 added");
+    for (const auto& d : sweeping.demos) {
+      const Eigen::Index T = d.y.rows();
+      if (T != 200 || d.frames.size() != 3) return fail("make_sweeping: a demo is not 200 x 3");
+      if (!(d.frames[0].at(0) == tpgmm::frame_from_trajectory(d.y, 0, 3)) ||
+          !(d.frames[2].at(0) == tpgmm::frame_from_trajectory(d.y, T - 1, -3)))
+        return fail("make_sweeping: start/dustpan frames differ from frame_from_trajectory");
+    }
+    std::printf("sweeping task: %zu demos (%zu learned, %zu added), frames from frame.hpp\n",
+                sweeping.demos.size(), sweeping.learn.size(), sweeping.add.size());
     std::printf("tpgmm_consumer: OK\n");
     return 0;
   } catch (const std::exception& e) {
