@@ -32,6 +32,11 @@ tpgmm_test(test_threads NO_CLI)
 tpgmm_test(test_em NO_CLI)  # the one-pass EM against the textbook EM, threads, workspace
 target_include_directories(test_em PRIVATE ${PROJECT_SOURCE_DIR}/src)  # detail::exp_shifted (src/vector_exp.hpp)
 tpgmm_test(test_crash)
+# The crash points of the atomic write exist only in this test: it compiles src/io/atomic_file.cpp
+# again with TPGMM_CRASH_POINTS, and its write_file_atomic takes the place of the library's (the
+# archive's member is then never linked in). The library and the tool have none.
+target_sources(test_crash PRIVATE ${PROJECT_SOURCE_DIR}/src/io/atomic_file.cpp)
+target_compile_definitions(test_crash PRIVATE TPGMM_CRASH_POINTS)
 tpgmm_test(test_numerics NO_CLI)
 tpgmm_test(test_regressions)
 tpgmm_test(test_progress)

@@ -1,10 +1,12 @@
 // Crash safety of skill updates: `tpgmm add SKILL NEW --method addition -o SKILL` (output = input)
-// is killed with SIGKILL at each step of the atomic write (a crash point in src/io.cpp) and at
-// seeded random moments of the whole run; after every kill SKILL must be
-// either byte-identical to the old skill or a complete new one (read_skill succeeds, one more
-// remembered demonstration, N + 200 samples). Temporary files SKILL.tmp.PID.N that a killed
-// process leaves behind are allowed (docs/RELIABILITY.md) but must never be what SKILL holds and
-// must never stop a later write.
+// is killed with SIGKILL at seeded random moments of the whole run, and the write of the skill it
+// produces is killed at each step of the atomic write (the crash points of
+// src/io/atomic_file.cpp, which this binary alone compiles in: tests/CMakeLists.txt builds that
+// file again here with TPGMM_CRASH_POINTS, so the library and the tool have none). After every
+// kill SKILL must be either byte-identical to the old skill or a complete new one (read_skill
+// succeeds, one more remembered demonstration, N + 200 samples). Temporary files SKILL.tmp.PID.N
+// that a killed process leaves behind are allowed (docs/RELIABILITY.md) but must never be what
+// SKILL holds and must never stop a later write.
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -14,12 +16,16 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -64,7 +70,7 @@ fs::path test_dir() {
 }
 
 // Starts `tpgmm args...` with stdout and stderr to /dev/null; returns the pid. crash_point > 0
-// sets TPGMM_CRASH_POINT for it (src/io.cpp: the write kills itself at that step).
+// sets TPGMM_CRASH_POINT for it, which the shipped tool must ignore.
 pid_t spawn_cli(const std::vector<std::string>& args, int crash_point = 0) {
   std::vector<std::string> all{TPGMM_CLI};
   all.insert(all.end(), args.begin(), args.end());
@@ -231,23 +237,63 @@ TEST(CrashSafety, SigkillDuringAddLeavesTheOldOrTheNewSkillWhole) {
   fs::remove_all(s.dir);
 }
 
-// Every step of the atomic write, deterministically: killed after creating the temporary file,
-// after writing half of it, after writing all of it, after flushing it, the skill is the old one
-// byte for byte; killed after the rename it is the complete new one. The torn temporary files
-// stay beside it and never become SKILL.
+// A child process that writes `content` over `path` with write_file_atomic, killed at crash point
+// `point` (this binary's write_file_atomic has them; TPGMM_CRASH_POINT in the child's environment).
+pid_t spawn_write(const std::string& path, const std::string& content, int point) {
+  std::string env = "TPGMM_CRASH_POINT=" + std::to_string(point);  // built before the fork
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
+  if (pid == 0) {
+    ::putenv(env.data());
+    try {
+      write_file_atomic(path, content);
+    } catch (...) {
+      ::_exit(3);
+    }
+    ::_exit(0);
+  }
+  return pid;
+}
+
+// Every step of the atomic write, deterministically: the new skill that `tpgmm add` writes is
+// written over the old one and the writing process is killed after creating the temporary file,
+// after writing half of it, after writing all of it, after flushing it: the skill is the old one
+// byte for byte and the temporary file left is empty, half (size / 2 + 1 bytes) or whole; killed
+// after the rename it is the complete new one and no temporary file is left. The torn temporary
+// files stay beside it and never become SKILL.
 TEST(CrashSafety, CrashPointsOfTheWrite) {
   const Scenario s = make_scenario();
+  // The bytes an uninterrupted add writes: the new skill.
+  {
+    write_bytes(s.skill, s.old_bytes);
+    const pid_t pid = spawn_cli(add_args(s));
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "add failed, status " << status;
+    ASSERT_EQ(classify(s), "new");
+  }
+  const std::string new_bytes = read_bytes(s.skill);
+  const std::uintmax_t left_at[] = {0, 0, new_bytes.size() / 2 + 1, new_bytes.size(),
+                                    new_bytes.size()};
   for (int point = 1; point <= 5; ++point) {
     write_bytes(s.skill, s.old_bytes);
-    const pid_t pid = spawn_cli(add_args(s), point);
+    const auto before = temp_files(s.dir, "skill.json");
+    const pid_t pid = spawn_write(s.skill, new_bytes, point);
     int status = 0;
     ASSERT_EQ(::waitpid(pid, &status, 0), pid);
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
-        << "crash point " << point << ": the add was not killed (status " << status << ")";
+        << "crash point " << point << ": the write was not killed (status " << status << ")";
     EXPECT_EQ(classify(s), point <= 4 ? "old" : "new") << "crash point " << point;
+    std::vector<std::string> added;
+    for (const auto& t : temp_files(s.dir, "skill.json")) {
+      if (std::find(before.begin(), before.end(), t) == before.end()) added.push_back(t);
+    }
     if (point <= 4) {
-      // Its temporary file is there, incomplete (or complete but never renamed) before 4.
-      EXPECT_FALSE(temp_files(s.dir, "skill.json").empty()) << "crash point " << point;
+      // Its temporary file is there: empty, torn, or complete but never renamed.
+      ASSERT_EQ(added.size(), 1u) << "crash point " << point;
+      EXPECT_EQ(fs::file_size(s.dir / added[0]), left_at[point]) << "crash point " << point;
+    } else {
+      EXPECT_TRUE(added.empty()) << "crash point 5: the temporary file was renamed over SKILL";
     }
     expect_no_temp_is_the_skill(s, "crash point " + std::to_string(point));
   }
@@ -259,6 +305,23 @@ TEST(CrashSafety, CrashPointsOfTheWrite) {
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
   EXPECT_EQ(classify(s), "new");
   expect_no_temp_is_the_skill(s, "after the uninterrupted add");
+  fs::remove_all(s.dir);
+}
+
+// The crash points are the test's alone: the shipped tool, given TPGMM_CRASH_POINT, writes the
+// whole new skill and exits 0.
+TEST(CrashSafety, TheShippedToolHasNoCrashPoints) {
+  const Scenario s = make_scenario();
+  for (int point = 1; point <= 5; ++point) {
+    write_bytes(s.skill, s.old_bytes);
+    const pid_t pid = spawn_cli(add_args(s), point);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+        << "TPGMM_CRASH_POINT=" << point << ": status " << status;
+    EXPECT_EQ(classify(s), "new") << "TPGMM_CRASH_POINT=" << point;
+  }
+  EXPECT_TRUE(temp_files(s.dir, "skill.json").empty());
   fs::remove_all(s.dir);
 }
 

@@ -30,10 +30,13 @@ std::string read_text_file(const std::string& path) {
 
 namespace {
 
-// Crash points of write_file_atomic for the crash-safety test (tests/test_crash.cpp): with
-// TPGMM_CRASH_POINT=N in the environment the process kills itself with SIGKILL at step N of the
-// write (1 temporary file created, 2 half of it written, 3 all written, 4 flushed, 5 renamed),
-// so every step between "old file" and "new file" is tested deterministically. 0 = none.
+#ifdef TPGMM_CRASH_POINTS
+// Crash points of write_file_atomic, for tests/test_crash.cpp only: that test compiles this file
+// again with TPGMM_CRASH_POINTS defined (tests/CMakeLists.txt); the library and the tool never
+// are, so they contain no crash point. With TPGMM_CRASH_POINT=N in the environment the process
+// kills itself with SIGKILL at step N of the write (1 temporary file created, 2 half of it
+// written, 3 all written, 4 flushed, 5 renamed), so every step between "old file" and "new file"
+// is tested deterministically. 0 = none.
 int crash_point() {
   const char* v = std::getenv("TPGMM_CRASH_POINT");
   return v == nullptr ? 0 : std::atoi(v);
@@ -42,6 +45,11 @@ int crash_point() {
 void crash_here(int crash_at, int step) {
   if (crash_at == step) ::raise(SIGKILL);
 }
+#else
+// The shipped build: no crash point; every use below folds away.
+constexpr int crash_point() { return 0; }
+constexpr void crash_here(int, int) {}
+#endif
 
 }  // namespace
 
