@@ -1,4 +1,4 @@
-// Data in (tpgmm import, src/import.cpp) and situations: CSV with and without a demo column,
+// Data in (tpgmm import, src/import/) and situations: CSV with and without a demo column,
 // .npy / .npz files written here byte by byte (stored and deflate), frames from specs against
 // Appendix A computed by hand and against the generators' own frames, every bad-input class
 // through the CLI (exit 2, one line naming file / line / column, nothing written), the pbdlib
@@ -75,7 +75,7 @@ std::string g17(double v) {
   return buf;
 }
 
-// ---- byte writers for the NumPy formats (independent of src/import.cpp) ------------------------
+// ---- byte writers for the NumPy formats (independent of src/import/npy.cpp, npz.cpp) ------------
 
 std::string le_bytes(std::uint64_t v, int n) {
   std::string s;
