@@ -1,5 +1,6 @@
 #include <iostream>
 #include <map>
+#include <variant>
 
 #include "cli.hpp"
 #include "tpgmm/error.hpp"
@@ -18,6 +19,7 @@ struct AddArgs {
   std::string skill, demos, out, method;
   std::map<std::string, std::string> values;  // flag -> text, for the options given
   std::map<std::string, CLI::Option*> flags;
+  std::string geometry;  // --list-methods --geometry G: the techniques that support G
   bool quiet = false, list = false;
 };
 
@@ -36,73 +38,24 @@ std::string value_text(const OptionValue& v) {
   return std::get<std::string>(v);
 }
 
-// A riemannian skill: generative or direct on the manifold (add_riemannian); the other techniques
-// are refused there with the reason. The EM runs with the skill's regularisation unless --reg.
-int run_add_riemannian(const AddArgs& a, const std::string& text) {
-  const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
-  const auto demos = tpgmm::read_demonstrations(a.demos);
-  tpgmm::FitOptions o;
-  o.reg = skill.fit.reg;
-  int smooth = 2;
-  auto given = [&](const std::string& flag) -> const std::string* {
-    const auto it = a.values.find(flag);
-    return it != a.values.end() && a.flags.count(flag) && a.flags.at(flag)->count() > 0
-               ? &it->second
-               : nullptr;
-  };
-  if (const auto* v = given("reg")) o.reg = std::stod(*v);
-  if (const auto* v = given("smooth")) smooth = std::stoi(*v);
-  tpgmm::RiemannianAddResult r;
+// Either geometry's skill, after the boundary read it: the registry's technique (a riemannian
+// skill refuses one that does not support the manifold, with its reason), the new skill written
+// atomically (-o may name the input skill), one line of account.
+template <class M>
+int add_and_write(const AddArgs& a, const Technique& technique, const BasicSkill<M>& skill,
+                  const std::vector<Demonstration>& demos, const AddSettings& settings,
+                  Progress& progress) {
+  BasicAddResult<M> r;
   try {
-    r = tpgmm::add_riemannian(skill, demos, a.method, o, smooth);
-  } catch (const tpgmm::InvalidInput& e) {
-    throw tpgmm::InvalidInput(a.demos + ": " + e.what());
-  }
-  tpgmm::write_riemannian_skill(a.out, r.skill);  // atomic
-  if (!a.quiet) {
-    std::cout << "add (riemannian): method " << a.method << ", " << demos.size()
-              << " demonstration(s) added, " << fmt(r.seconds * 1e3, 4) << " ms; " << r.summary
-              << "; memory " << r.skill.memory.demos.size() << " demos, "
-              << r.skill.memory.sample_count << " samples -> " << a.out << "\n";
-  }
-  return 0;
-}
-
-int run_add(const AddArgs& a) {
-  if (a.list) {
-    for (const auto& t : techniques()) std::cout << t.name << "\n";
-    return 0;
-  }
-  const Technique& technique = find_technique(a.method);
-  const std::string text = tpgmm::read_text_file(a.skill);
-  if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian)
-    return run_add_riemannian(a, text);
-  const auto skill = tpgmm::parse_skill(text, a.skill);
-  const auto demos = tpgmm::read_demonstrations(a.demos);
-  AddSettings settings;
-  for (const auto& o : technique.options) {
-    const auto it = a.values.find(o.flag);
-    if (it != a.values.end() && a.flags.at(o.flag)->count() > 0)
-      settings.set(o.name, parse_value(o, it->second));
-  }
-  // The library calls this after its first second (long optimisations); Progress adds the
-  // elapsed time.
-  Progress progress("add: " + technique.name, 0.0);
-  if (!a.quiet) {
-    settings.progress = [&progress](int evals, double best, double) {
-      progress.update(std::to_string(evals) + " evaluations, best objective " + fmt(best));
-    };
-  }
-  tpgmm::AddResult r;
-  try {
-    r = technique.run(skill, demos, settings);
+    r = tpgmm::add(skill, demos, technique.name, settings);
     progress.finish();
   } catch (const tpgmm::InvalidInput& e) {
     throw tpgmm::InvalidInput(a.demos + ": " + e.what());
   }
-  tpgmm::write_skill(a.out, r.skill);  // atomic: -o may name the input skill
+  tpgmm::write_skill(a.out, r.skill);
   if (!a.quiet) {
-    std::cout << "add: method " << r.report.method << ", " << r.report.demos_added
+    std::cout << "add" << (geometry_of<M> == Geometry::Riemannian ? " (riemannian)" : "")
+              << ": method " << r.report.method << ", " << r.report.demos_added
               << " demonstration(s) added (";
     for (std::size_t k = 0; k < demos.size(); ++k) std::cout << (k ? ", " : "") << demos[k].name;
     std::cout << "), " << fmt(r.report.seconds * 1e3, 4) << " ms; " << r.report.summary;
@@ -131,6 +84,35 @@ int run_add(const AddArgs& a) {
   return 0;
 }
 
+int run_add(const AddArgs& a) {
+  if (a.list) {
+    const auto names =
+        a.geometry.empty() ? technique_names() : technique_names(tpgmm::parse_geometry(a.geometry));
+    for (const auto& n : names) std::cout << n << "\n";
+    return 0;
+  }
+  const Technique& technique = find_technique(a.method);
+  const tpgmm::AnySkill skill = tpgmm::read_any_skill(a.skill);
+  const auto demos = tpgmm::read_demonstrations(a.demos);
+  AddSettings settings;
+  for (const auto& o : technique.options) {
+    const auto it = a.values.find(o.flag);
+    if (it != a.values.end() && a.flags.at(o.flag)->count() > 0)
+      settings.set(o.name, parse_value(o, it->second));
+  }
+  // The library calls this after its first second (long optimisations); Progress adds the
+  // elapsed time.
+  Progress progress("add: " + technique.name, 0.0);
+  if (!a.quiet) {
+    settings.progress = [&progress](int evals, double best, double) {
+      progress.update(std::to_string(evals) + " evaluations, best objective " + fmt(best));
+    };
+  }
+  return std::visit(
+      [&](const auto& s) { return add_and_write(a, technique, s, demos, settings, progress); },
+      skill);
+}
+
 }  // namespace
 
 Command add_add_command(CLI::App& app) {
@@ -144,8 +126,11 @@ Command add_add_command(CLI::App& app) {
   std::string method_help, names;
   std::vector<std::string> choices;
   for (const auto& t : techniques()) {
+    std::string geometries;
+    for (const Geometry g : t.geometries())
+      geometries += (geometries.empty() ? "" : ", ") + std::string(to_string(g));
     method_help += (method_help.empty() ? "" : "; ") + t.name + ": " + t.summary + " (" +
-                   t.section + "; needs memory." + to_string(t.needs) + ")";
+                   t.section + "; needs memory." + to_string(t.needs) + "; " + geometries + ")";
     choices.push_back(t.name);
   }
   auto* method = add->add_option("--method", a->method, method_help)->check(one_of(choices));
@@ -183,6 +168,10 @@ Command add_add_command(CLI::App& app) {
   add->add_flag("-q,--quiet", a->quiet, "print nothing on success");
   add->add_flag("--list-methods", a->list,
                 "print the name of every technique, one a line, and exit");
+  add->add_option("--geometry", a->geometry,
+                  "with --list-methods: only the techniques that support this geometry (a "
+                  "skill's geometry is its file's; the techniques' are in --method's help)")
+      ->check(one_of({"euclidean", "riemannian"}));
   // SKILL, NEW, --method and -o are required unless --list-methods is given.
   add->callback([a, add, method, out] {
     if (a->list) return;

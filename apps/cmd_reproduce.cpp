@@ -1,6 +1,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <type_traits>
+#include <variant>
 
 #include "cli.hpp"
 #include "control_args.hpp"
@@ -91,30 +92,32 @@ int run_reproduce(const ReproArgs& a) {
   if (!lqt && a.lqt_options_given) {
     throw tpgmm::InvalidInput("--order, --r, --target and --x0 need --controller lqt");
   }
-  if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian) {
-    if (lqt) {
+  const tpgmm::AnySkill any = tpgmm::parse_any_skill(text, a.skill);
+  if (lqt) {
+    const auto* skill = std::get_if<tpgmm::Skill>(&any);
+    if (skill == nullptr) {
       throw tpgmm::InvalidInput(a.skill +
                                 ": --controller lqt needs a euclidean skill (this one is "
                                 "riemannian)");
     }
-    // The mean on the manifold (unit quaternions), sigma in its tangent space.
-    const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
-    return reproduce_all(
-        a, skill.model, "reproduce (riemannian)",
-        [&](const tpgmm::Situation& d, const tpgmm::ReproduceOptions& o) {
-          try {
-            return tpgmm::reproduce_riemannian(skill.model, d.frames, d.t, o);
-          } catch (const tpgmm::InvalidInput& e) {
-            throw tpgmm::InvalidInput(a.demos + ": demo '" + d.name + "': " + e.what());
-          }
-        });
+    return run_reproduce_lqt(a, *skill);
   }
-  const auto skill = tpgmm::parse_skill(text, a.skill);
-  if (lqt) return run_reproduce_lqt(a, skill);
-  return reproduce_all(a, skill.model, "reproduce",
-                       [&](const tpgmm::Situation& d, const tpgmm::ReproduceOptions& o) {
-                         return tpgmm::reproduce(skill.model, d.frames, d.t, o);
-                       });
+  // Either geometry: on the manifold the mean has unit quaternions and sigma lives in the
+  // tangent space at the mean.
+  const bool riemannian = tpgmm::geometry_of_skill(any) == tpgmm::Geometry::Riemannian;
+  return std::visit(
+      [&](const auto& skill) {
+        return reproduce_all(
+            a, skill.model, riemannian ? "reproduce (riemannian)" : "reproduce",
+            [&](const tpgmm::Situation& d, const tpgmm::ReproduceOptions& o) {
+              try {
+                return tpgmm::reproduce(skill.model, d.frames, d.t, o);
+              } catch (const tpgmm::InvalidInput& e) {
+                throw tpgmm::InvalidInput(a.demos + ": demo '" + d.name + "': " + e.what());
+              }
+            });
+      },
+      any);
 }
 
 }  // namespace

@@ -66,8 +66,8 @@ void BM_ModelAddition(benchmark::State& state) {
   double f = 0.0;
   for (auto _ : state) {
     const auto r = tpgmm::add_by_model_addition(p.skill, p.added, o);
-    evals = r.report.evaluations;
-    f = r.report.objective_after;
+    evals = r.report.eq13->evaluations;
+    f = r.report.eq13->after;
   }
   state.counters["evaluations"] = evals;
   state.counters["eq13"] = f;
@@ -155,7 +155,7 @@ void BM_PbdlibAddition(benchmark::State& state) {
   for (auto _ : state) {
     const auto r =
         tpgmm::add_by_model_addition(ps ? p.skill_ps : p.skill, ps ? p.added_ps : p.added);
-    evals = r.report.evaluations;
+    evals = r.report.eq13->evaluations;
   }
   state.counters["evaluations"] = evals;
   state.SetLabel(ps ? "per-sample frames" : "constant frames");
@@ -204,8 +204,8 @@ void BM_MovingFramesAddition(benchmark::State& state) {
   double f = 0.0;
   for (auto _ : state) {
     const auto r = tpgmm::add_by_model_addition(p.skill, p.added);
-    evals = r.report.evaluations;
-    f = r.report.objective_after;
+    evals = r.report.eq13->evaluations;
+    f = r.report.eq13->after;
   }
   state.counters["evaluations"] = evals;
   state.counters["eq13"] = f;

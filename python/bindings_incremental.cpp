@@ -5,6 +5,7 @@
 #include "bindings.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/incremental.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/techniques.hpp"
 
 namespace tpgmm::python {
@@ -67,6 +68,50 @@ constexpr const char* kEmKeywordsDoc =
     "min_iter, max_iter, tol, init, init_reg, close_last_bin, seed, kmeans_max_iter: the EM's\n"
     "options, as fit()'s. K is always the skill's.";
 
+template <class M>
+BasicAddResult<M> add_by_registry(const BasicSkill<M>& skill,
+                                  const std::vector<Demonstration>& new_demos,
+                                  const std::string& method, std::optional<double> reg,
+                                  py::object progress, py::kwargs options) {
+  const Technique& t = find_technique(method);
+  AddSettings settings;
+  settings.reg = reg;
+  for (const auto& [key, value] : options) {
+    const std::string name = py::str(key);
+    const TechniqueOption* known = nullptr;
+    for (const auto& o : t.options)
+      if (o.name == name) known = &o;
+    if (known == nullptr) {
+      std::string list;
+      for (const auto& o : t.options) list += (list.empty() ? "" : ", ") + o.name;
+      throw InvalidInput(method + ": unknown option '" + name +
+                         "' (its options: " + (list.empty() ? std::string("none") : list) + ")");
+    }
+    if (std::holds_alternative<bool>(known->default_value))
+      settings.set(name, value.template cast<bool>());
+    else if (std::holds_alternative<std::int64_t>(known->default_value))
+      settings.set(name, value.template cast<std::int64_t>());
+    else if (std::holds_alternative<double>(known->default_value))
+      settings.set(name, value.template cast<double>());
+    else
+      settings.set(name, value.template cast<std::string>());
+  }
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr())) {
+    throw InvalidInput(method + ": option progress must be callable or None");
+  }
+  ProgressBridge bridge(std::move(progress));
+  settings.progress = bridge.function();
+  BasicAddResult<M> result;
+  try {
+    py::gil_scoped_release nogil;
+    result = add(skill, new_demos, method, settings);
+  } catch (const ProgressBridge::Stop&) {
+    // Stopped from Python: the kept error says why.
+  }
+  bridge.rethrow();
+  return result;
+}
+
 }  // namespace
 
 void init_incremental(py::module_& m) {
@@ -76,13 +121,6 @@ void init_incremental(py::module_& m) {
       .def_readonly("seconds", &AddReport::seconds, "wall time of the whole addition")
       .def_readonly("em", &AddReport::em,
                     "FitReport of the final EM (model addition: of the new demonstrations' model)")
-      .def_readonly("objective_before", &AddReport::objective_before,
-                    "model addition: eq. 13 at w0")
-      .def_readonly("objective_after", &AddReport::objective_after,
-                    "model addition: eq. 13 at the optimum")
-      .def_readonly("evaluations", &AddReport::evaluations, "model addition: evaluations of eq. 13")
-      .def_readonly("converged", &AddReport::converged,
-                    "model addition: False if the evaluation budget ran out")
       .def_readonly("summary", &AddReport::summary, "the technique's one-line account")
       .def_property_readonly(
           "eq13",
@@ -296,61 +334,33 @@ void init_incremental(py::module_& m) {
           d["summary"] = t.summary;
           d["needs"] = std::string(to_string(t.needs));
           d["options"] = options;
+          py::list geometries;
+          for (const Geometry g : t.geometries()) geometries.append(std::string(to_string(g)));
+          d["geometries"] = geometries;
+          if (!t.supports(Geometry::Riemannian)) d["no_riemannian"] = t.no_manifold;
           out.append(d);
         }
         return out;
       },
       "Every registered incremental technique (the tool's `tpgmm add --method` choices), in\n"
-      "order: a list of dicts with name, section, summary, needs ('demos' or 'sample_count':\n"
-      "what it needs from the skill's memory) and options (name, help, default, choices).");
+      "order: a list of dicts with name, section, summary, needs ('demos', 'sample_count' or\n"
+      "'stats': what it needs from the skill's memory), options (name, help, default,\n"
+      "choices), geometries (those it supports: 'euclidean', 'riemannian') and, when it has no\n"
+      "manifold version, no_riemannian (why, in the technique's words).");
 
-  m.def(
-      "add",
-      [](const Skill& skill, const std::vector<Demonstration>& new_demos, const std::string& method,
-         std::optional<double> reg, py::object progress, py::kwargs options) {
-        const Technique& t = find_technique(method);
-        AddSettings settings;
-        settings.reg = reg;
-        for (const auto& [key, value] : options) {
-          const std::string name = py::str(key);
-          const TechniqueOption* known = nullptr;
-          for (const auto& o : t.options)
-            if (o.name == name) known = &o;
-          if (known == nullptr) {
-            std::string list;
-            for (const auto& o : t.options) list += (list.empty() ? "" : ", ") + o.name;
-            throw InvalidInput(method + ": unknown option '" + name + "' (its options: " +
-                               (list.empty() ? std::string("none") : list) + ")");
-          }
-          if (std::holds_alternative<bool>(known->default_value))
-            settings.set(name, value.cast<bool>());
-          else if (std::holds_alternative<std::int64_t>(known->default_value))
-            settings.set(name, value.cast<std::int64_t>());
-          else if (std::holds_alternative<double>(known->default_value))
-            settings.set(name, value.cast<double>());
-          else
-            settings.set(name, value.cast<std::string>());
-        }
-        if (!progress.is_none() && !PyCallable_Check(progress.ptr())) {
-          throw InvalidInput(method + ": option progress must be callable or None");
-        }
-        ProgressBridge bridge(std::move(progress));
-        settings.progress = bridge.function();
-        AddResult result;
-        try {
-          py::gil_scoped_release nogil;
-          result = t.run(skill, new_demos, settings);
-        } catch (const ProgressBridge::Stop&) {
-          // Stopped from Python: the kept error says why.
-        }
-        bridge.rethrow();
-        return result;
-      },
-      py::arg("skill"), py::arg("new_demos"), py::arg("method"), py::kw_only(),
-      py::arg("reg") = py::none(), py::arg("progress") = py::none(),
-      "Adds new_demos to the skill by the registered technique `method` (see techniques()),\n"
-      "with its options as keywords (e.g. add(skill, new, 'addition', optimizer='bobyqa')).\n"
-      "reg: regularisation, default the skill's. progress: as add_by_model_addition's.");
+  // One binding over both geometries: a Skill or a RiemannianSkill, the technique from the
+  // registry (a riemannian skill refuses one without a manifold version, with its reason).
+  const char* add_doc =
+      "Adds new_demos to the skill (a Skill or a RiemannianSkill) by the registered technique\n"
+      "`method` (see techniques(); on a riemannian skill those whose geometries include\n"
+      "'riemannian', the others refused with their reason), with its options as keywords\n"
+      "(e.g. add(skill, new, 'addition', optimizer='bobyqa')). reg: regularisation, default\n"
+      "the skill's. progress: as add_by_model_addition's.";
+  m.def("add", &add_by_registry<Model>, py::arg("skill"), py::arg("new_demos"), py::arg("method"),
+        py::kw_only(), py::arg("reg") = py::none(), py::arg("progress") = py::none(), add_doc);
+  m.def("add", &add_by_registry<ManifoldModel>, py::arg("skill"), py::arg("new_demos"),
+        py::arg("method"), py::kw_only(), py::arg("reg") = py::none(),
+        py::arg("progress") = py::none());
 
   const char* eq13_doc =
       "Eq. 13: sum over the targets m (a list of Demonstration, y T x D each) of\n"

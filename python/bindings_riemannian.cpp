@@ -17,6 +17,7 @@
 #include "tpgmm/io.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/skill.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace tpgmm::python {
 
@@ -122,16 +123,6 @@ FitOptions riemannian_em(const RiemannianSkill& skill, const std::optional<doubl
                      max_iter, tol, init_reg, close_last_bin, seed, kmeans_max_iter);
 }
 
-RiemannianAddResult add_manifold(const RiemannianSkill& skill,
-                                 const std::vector<Demonstration>& new_demos,
-                                 const std::string& method, const FitOptions& o, int smooth) {
-  py::gil_scoped_release nogil;
-  return add_riemannian(skill, new_demos, method, o, smooth);
-}
-
-// The replay smoothing of the generative technique (the paper's 2), the library's default.
-int default_smooth() { return GenerativeOptions{}.smooth; }
-
 std::string skill_repr(const RiemannianSkill& s) {
   std::string space;
   for (const auto& n : s.model.space().names()) space += (space.empty() ? "'" : ", '") + n + "'";
@@ -210,12 +201,15 @@ void init_riemannian(py::module_& m) {
 
   py::class_<RiemannianAddResult>(
       m, "RiemannianAddResult",
-      "The new RiemannianSkill of an addition on the manifold and what it did.")
+      "The new RiemannianSkill of an addition on the manifold and its AddReport; unpacks as\n"
+      "(skill, report).")
       .def_readonly("skill", &RiemannianAddResult::skill,
                     "the new RiemannianSkill (the input skill is unchanged)")
-      .def_readonly("em", &RiemannianAddResult::em, "FitReport of the addition's EM")
-      .def_readonly("summary", &RiemannianAddResult::summary, "the technique's one-line account")
-      .def_readonly("seconds", &RiemannianAddResult::seconds, "wall time of the addition")
+      .def_readonly("report", &RiemannianAddResult::report, "the AddReport")
+      .def("__iter__",
+           [](py::object self) {
+             return py::iter(py::make_tuple(self.attr("skill"), self.attr("report")));
+           })
       .def("__repr__", [](const RiemannianAddResult& r) {
         return "RiemannianAddResult(K=" + std::to_string(r.skill.model.components()) +
                ", sample_count=" + std::to_string(r.skill.memory.sample_count) + ")";
@@ -315,9 +309,13 @@ void init_riemannian(py::module_& m) {
       [](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos, int smooth,
          std::optional<double> reg, int min_iter, int max_iter, double tol, const std::string& init,
          double init_reg, bool close_last_bin, std::uint64_t seed, int kmeans_max_iter) {
-        const FitOptions o = riemannian_em(skill, reg, min_iter, max_iter, tol, init, init_reg,
-                                           close_last_bin, seed, kmeans_max_iter);
-        return add_manifold(skill, new_demos, "generative", o, smooth);
+        GenerativeOptions o;
+        o.smooth = smooth;
+        o.reg = reg;
+        o.em = riemannian_em(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
+                             seed, kmeans_max_iter);
+        py::gil_scoped_release nogil;
+        return add_generative(skill, new_demos, o);
       },
       py::arg("skill"), py::arg("new_demos"), py::kw_only(), py::arg("smooth") = gen.smooth,
       py::arg("reg") = py::none(), TPGMM_EM_KEYWORDS(d),
@@ -330,9 +328,12 @@ void init_riemannian(py::module_& m) {
       [](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos,
          std::optional<double> reg, int min_iter, int max_iter, double tol, const std::string& init,
          double init_reg, bool close_last_bin, std::uint64_t seed, int kmeans_max_iter) {
-        const FitOptions o = riemannian_em(skill, reg, min_iter, max_iter, tol, init, init_reg,
-                                           close_last_bin, seed, kmeans_max_iter);
-        return add_manifold(skill, new_demos, "direct", o, default_smooth());
+        DirectUpdateOptions o;
+        o.reg = reg;
+        o.em = riemannian_em(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
+                             seed, kmeans_max_iter);
+        py::gil_scoped_release nogil;
+        return add_by_direct_update(skill, new_demos, o);
       },
       py::arg("skill"), py::arg("new_demos"), py::kw_only(), py::arg("reg") = py::none(),
       TPGMM_EM_KEYWORDS(d),
@@ -344,38 +345,11 @@ void init_riemannian(py::module_& m) {
       "add_by_model_addition",
       [](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos,
          const py::kwargs&) {
-        return add_manifold(skill, new_demos, "addition", FitOptions{}, default_smooth());
+        return add(skill, new_demos, "addition");  // the registry refuses it, saying why
       },
       py::arg("skill"), py::arg("new_demos"),
-      "A RiemannianSkill: refused (InvalidInput): model addition is Euclidean only.");
-  m.def(
-      "add",
-      [](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos,
-         const std::string& method, std::optional<double> reg, const py::object& progress,
-         const py::kwargs& options) {
-        if (!progress.is_none()) {
-          throw InvalidInput(method + ": option progress is for model addition (Euclidean only)");
-        }
-        int smooth = default_smooth();
-        for (const auto& [key, value] : options) {
-          const std::string name = py::str(key);
-          if (name == "smooth" && method == "generative") {
-            smooth = value.cast<int>();
-          } else {
-            throw InvalidInput(
-                method + " (geometry riemannian): unknown option '" + name +
-                "' (its options: " + (method == "generative" ? "smooth, reg" : "reg") + ")");
-          }
-        }
-        FitOptions o;
-        o.reg = reg.value_or(skill.fit.reg);
-        return add_manifold(skill, new_demos, method, o, smooth);
-      },
-      py::arg("skill"), py::arg("new_demos"), py::arg("method"), py::kw_only(),
-      py::arg("reg") = py::none(), py::arg("progress") = py::none(),
-      "A RiemannianSkill: 'generative' (option smooth) or 'direct' on the manifold, as\n"
-      "`tpgmm add` on a riemannian skill; other techniques are refused with the reason.");
-
+      "A RiemannianSkill: refused (InvalidInput) with the registry's reason: model addition\n"
+      "has no manifold version.");
   // ---- files -----------------------------------------------------------------------------------
   m.def(
       "save_skill",

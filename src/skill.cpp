@@ -4,6 +4,7 @@
 
 #include "tpgmm/error.hpp"
 #include "tpgmm/local_data.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
 
@@ -81,7 +82,11 @@ Skill fit_skill(const std::vector<Demonstration>& demos, const FitOptions& optio
   return s;
 }
 
-void validate_skill(const Skill& skill, const std::string& where) {
+namespace {
+
+// One check of a skill for both geometries: the model's own, then the memory against it.
+template <class M>
+void check_skill(const BasicSkill<M>& skill, const std::string& where) {
   skill.model.validate(where + ": model");
   if (skill.memory.sample_count < 1) {
     throw InvalidInput(where + ": memory.sample_count must be positive (got " +
@@ -93,6 +98,13 @@ void validate_skill(const Skill& skill, const std::string& where) {
     validate_time_axis(d.t, dw);
     validate_task_parameters(d.frames, skill.model.dim(), skill.model.frames(), d.t.size(), dw);
   }
+}
+
+}  // namespace
+
+void validate_skill(const Skill& skill, const std::string& where) { check_skill(skill, where); }
+void validate_skill(const RiemannianSkill& skill, const std::string& where) {
+  check_skill(skill, where);
 }
 
 }  // namespace tpgmm

@@ -210,9 +210,9 @@ TEST(ModelAddition, ObjectiveDecreasesAndAddedErrorNoWorse) {
   const auto added = synthetic_set("new", 1, {1.0, -0.6}, 0.15, 13);
   const Skill skill = fit_skill(old, k_options(4));
   const AddResult r = add_by_model_addition(skill, added);
-  EXPECT_LT(r.report.objective_after, r.report.objective_before);
+  EXPECT_LT(r.report.eq13->after, r.report.eq13->before);
   EXPECT_LE(error_on(r.skill.model, added), error_on(skill.model, added));
-  EXPECT_TRUE(r.report.converged) << r.report.message;
+  EXPECT_TRUE(r.report.eq13->converged) << r.report.message;
   // The reported objective is eq. 13 of the returned model, recomputed independently.
   std::vector<Demonstration> targets;
   ReproduceOptions ro;
@@ -223,7 +223,7 @@ TEST(ModelAddition, ObjectiveDecreasesAndAddedErrorNoWorse) {
     targets.push_back(std::move(replayed));
   }
   targets.insert(targets.end(), added.begin(), added.end());
-  EXPECT_NEAR(eq13_objective(r.skill.model, targets), r.report.objective_after, 1e-12);
+  EXPECT_NEAR(eq13_objective(r.skill.model, targets), r.report.eq13->after, 1e-12);
 }
 
 // The exact eq. 13 gradient of the lbfgs optimizer agrees with central differences (step 1e-6)
@@ -257,9 +257,9 @@ TEST(ModelAddition, EveryOptimizerLowersTheObjective) {
     o.max_evaluations = 3000;
     const AddResult r = add_by_model_addition(skill, added, o);
     std::printf("%-10s eq. 13 %.6f -> %.6f, %d evaluations, %.1f ms\n", to_string(opt),
-                r.report.objective_before, r.report.objective_after, r.report.evaluations,
+                r.report.eq13->before, r.report.eq13->after, r.report.eq13->evaluations,
                 r.report.seconds * 1e3);
-    EXPECT_LT(r.report.objective_after, r.report.objective_before) << to_string(opt);
+    EXPECT_LT(r.report.eq13->after, r.report.eq13->before) << to_string(opt);
     expect_valid_model(r.skill.model);
   }
 }
@@ -289,7 +289,7 @@ TEST(ModelAddition, ProgressAndCancellationWithEveryOptimizer) {
     };
     const AddResult r = add_by_model_addition(skill, added, o);
     EXPECT_GT(calls, 0) << to_string(opt);
-    EXPECT_EQ(last, r.report.evaluations) << to_string(opt);
+    EXPECT_EQ(last, r.report.eq13->evaluations) << to_string(opt);
     int before_stop = 0;
     o.progress = [&](int, double, double) {
       if (++before_stop == 3) throw Cancelled{};
@@ -308,9 +308,9 @@ TEST(ModelAddition, BudgetExhaustedReturnsBestPoint) {
   ModelAdditionOptions o;
   o.max_evaluations = 10;
   const AddResult r = add_by_model_addition(skill, added, o);
-  EXPECT_FALSE(r.report.converged);
+  EXPECT_FALSE(r.report.eq13->converged);
   EXPECT_NE(r.report.message.find("budget"), std::string::npos) << r.report.message;
-  EXPECT_LE(r.report.objective_after, r.report.objective_before);
+  EXPECT_LE(r.report.eq13->after, r.report.eq13->before);
   expect_valid_model(r.skill.model);
 }
 
@@ -472,10 +472,11 @@ void expect_pinned(const nlohmann::json& pin, const AddResult& r, const std::str
   EXPECT_NEAR(r.report.em.loglik, pin.at("em_loglik").get<double>(),
               1e-12 * std::abs(pin.at("em_loglik").get<double>()))
       << what;
-  EXPECT_EQ(r.report.evaluations, pin.at("evaluations").get<int>()) << what;
-  EXPECT_NEAR(r.report.objective_after, pin.at("objective_after").get<double>(),
-              1e-12 * std::abs(pin.at("objective_after").get<double>()))
-      << what;
+  // Only model addition gives an account of eq. 13 (the pins of the others record 0 evaluations,
+  // from the report fields that existed before AddReport::eq13).
+  EXPECT_FALSE(r.report.eq13.has_value()) << what;
+  EXPECT_EQ(pin.at("evaluations").get<int>(), 0) << what;
+  EXPECT_EQ(pin.at("objective_after").get<double>(), 0.0) << what;
   EXPECT_EQ(r.skill.memory.sample_count, pin.at("sample_count").get<Eigen::Index>()) << what;
 }
 
@@ -525,23 +526,22 @@ void expect_pinned_optimum(const nlohmann::json& pin, const Skill& s,
   std::printf(
       "pinned %-22s eq. 13 %.17g (recorded %.17g), error %.17g (recorded %.17g), %d evaluations, "
       "projected gradient %.3g at the end, %.3g at w0 (ratio %.3g)\n",
-      what.c_str(), r.report.objective_after, pin.at("objective_after").get<double>(),
-      error_on(r.skill.model, all), pin.at("error").get<double>(), r.report.evaluations, pg, pg0,
-      pg / pg0);
+      what.c_str(), r.report.eq13->after, pin.at("objective_after").get<double>(),
+      error_on(r.skill.model, all), pin.at("error").get<double>(), r.report.eq13->evaluations, pg,
+      pg0, pg / pg0);
   EXPECT_EQ(r.report.em.iterations, pin.at("em_iterations").get<int>()) << what;
   EXPECT_NEAR(r.report.em.loglik, pin.at("em_loglik").get<double>(),
               1e-12 * std::abs(pin.at("em_loglik").get<double>()))
       << what;
-  EXPECT_NEAR(r.report.objective_before, pin.at("objective_before").get<double>(),
+  EXPECT_NEAR(r.report.eq13->before, pin.at("objective_before").get<double>(),
               1e-12 * std::abs(pin.at("objective_before").get<double>()))
       << what;
-  EXPECT_TRUE(r.report.converged) << what << ": " << r.report.message;
+  EXPECT_TRUE(r.report.eq13->converged) << what << ": " << r.report.message;
   EXPECT_EQ(r.skill.memory.sample_count, pin.at("sample_count").get<Eigen::Index>()) << what;
   // The end point is the reported one: eq. 13 there is the reported objective (the same code,
   // so to rounding) and w0's is objective_before.
-  EXPECT_NEAR(end.objective, r.report.objective_after, 1e-12 * r.report.objective_after) << what;
-  EXPECT_NEAR(start.objective, r.report.objective_before, 1e-12 * r.report.objective_before)
-      << what;
+  EXPECT_NEAR(end.objective, r.report.eq13->after, 1e-12 * r.report.eq13->after) << what;
+  EXPECT_NEAR(start.objective, r.report.eq13->before, 1e-12 * r.report.eq13->before) << what;
   EXPECT_GT(pg0, 0.0) << what;
   EXPECT_LE(pg, kStationarity * pg0)
       << what << ": eq. 13's projected gradient at the end point is " << pg / pg0
@@ -549,7 +549,7 @@ void expect_pinned_optimum(const nlohmann::json& pin, const Skill& s,
   // The same run as add_by_model_addition, bit for bit.
   const AddResult called = add_by_model_addition(s, added);
   EXPECT_EQ(called.skill.model.priors(), r.skill.model.priors()) << what;
-  EXPECT_EQ(called.report.objective_after, r.report.objective_after) << what;
+  EXPECT_EQ(called.report.eq13->after, r.report.eq13->after) << what;
 }
 
 // One case of tests/pinned/incremental.json: K = 3 on pbdlib-tpgmm01 (learn demo01-03, add
@@ -586,8 +586,8 @@ void expect_pinned_case(const std::string& name) {
   const AddResult addition = add_by_model_addition(s, added);
   const AddResult via_registry = tpgmm::add(s, added, "addition");
   EXPECT_EQ(via_registry.skill.model.priors(), addition.skill.model.priors()) << name;
-  EXPECT_EQ(via_registry.report.evaluations, addition.report.evaluations) << name;
-  EXPECT_EQ(via_registry.report.objective_after, addition.report.objective_after) << name;
+  EXPECT_EQ(via_registry.report.eq13->evaluations, addition.report.eq13->evaluations) << name;
+  EXPECT_EQ(via_registry.report.eq13->after, addition.report.eq13->after) << name;
 }
 
 TEST(PinnedResults, PbdlibAsRecordedBeforeTheRestructuring) { expect_pinned_case("pbdlib"); }
@@ -596,7 +596,7 @@ TEST(PinnedResults, PbdlibAsRecordedBeforeTheRestructuring) { expect_pinned_case
 // its draws used to share expressions (Eigen::Vector2d(rng.uniform(..), rng.uniform(..))),
 // whose order C++ leaves unspecified, and clang, drawing left to right where GCC drew right to
 // left, generated another task, so this case was skipped under clang (the sanitizer stages).
-// src/tasks.cpp now draws in statements of their own, in GCC 12's order: `tpgmm generate` gives
+// src/experiments/tasks.cpp now draws in statements of their own, in GCC 12's order: `tpgmm generate` gives
 // the same bytes as before with GCC 12 and, since, with clang 14 (all three tasks, seeds 1, 2,
 // 3, 7, 42, 12345, T = 200 and 60, measured for issue 19), and the case runs everywhere.
 TEST(PinnedResults, SweepingAsRecordedBeforeTheRestructuring) { expect_pinned_case("sweeping"); }
@@ -825,8 +825,8 @@ TEST(ModelAdditionGrow, BicChoosesAmongKToTwoKAndTheHistoryRecordsIt) {
   EXPECT_EQ(g.K_after, lowest_K);
   EXPECT_EQ(r.skill.model.components(), g.K_after);
   expect_valid_model(r.skill.model);
-  EXPECT_NEAR(eq13_objective(r.skill.model, data), r.report.objective_after,
-              1e-12 * r.report.objective_after);
+  EXPECT_NEAR(eq13_objective(r.skill.model, data), r.report.eq13->after,
+              1e-12 * r.report.eq13->after);
   const double chosen_loglik = g.candidates[static_cast<std::size_t>(g.K_after - K)].loglik;
   EXPECT_NEAR(mean_log_likelihood(local, r.skill.model), chosen_loglik, 1e-12);
   const HistoryEntry& h = r.skill.history.back();
@@ -1005,7 +1005,10 @@ TEST(TimeVaryingFrames, PerSampleEqualFramesGiveTheConstantResult) {
     const AddResult a = tpgmm::add(skill, added, m);
     const AddResult b = tpgmm::add(skill_ps, added_ps, m);
     expect_same_model(b.skill.model, a.skill.model, 1e-12, m);
-    EXPECT_EQ(b.report.evaluations, a.report.evaluations) << m;
+    ASSERT_EQ(b.report.eq13.has_value(), a.report.eq13.has_value()) << m;
+    if (a.report.eq13) {
+      EXPECT_EQ(b.report.eq13->evaluations, a.report.eq13->evaluations) << m;
+    }
     EXPECT_FALSE(b.skill.memory.demos.back().frames[0].is_constant()) << m;
     // The new demonstration's statistics, from its frames as given (one factorisation per run
     // of equal frames), are those of the constant frames.
@@ -1117,12 +1120,12 @@ TEST(TimeVaryingFrames, ModelAdditionUsesLbfgsWithTheExactGradient) {
   const Skill still = fit_skill({raw.begin(), raw.begin() + 3}, k_options(3));
   const AddResult c = add_by_model_addition(still, {raw.begin() + 3, raw.end()});
   std::printf("moving frame: %d evaluations (constant frames %d), eq. 13 %.6g -> %.6g\n",
-              r.report.evaluations, c.report.evaluations, r.report.objective_before,
-              r.report.objective_after);
+              r.report.eq13->evaluations, c.report.eq13->evaluations, r.report.eq13->before,
+              r.report.eq13->after);
   EXPECT_EQ(r.report.eq13->optimizer, "lbfgs");
-  EXPECT_TRUE(r.report.converged) << r.report.message;
-  EXPECT_LT(r.report.objective_after, r.report.objective_before);
-  EXPECT_LE(r.report.evaluations, 2 * c.report.evaluations);
+  EXPECT_TRUE(r.report.eq13->converged) << r.report.message;
+  EXPECT_LT(r.report.eq13->after, r.report.eq13->before);
+  EXPECT_LE(r.report.eq13->evaluations, 2 * c.report.eq13->evaluations);
 }
 
 }  // namespace

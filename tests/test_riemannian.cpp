@@ -13,6 +13,7 @@
 #include "tpgmm/io.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/tasks.hpp"
+#include "tpgmm/techniques.hpp"
 
 using namespace tpgmm;
 using namespace tpgmm::test;
@@ -373,8 +374,17 @@ TEST(Incremental, GenerativeAndDirectKeepUnitQuaternionsAndModelAdditionIsRefuse
   const auto learn = sleeve().select(sleeve().learn);
   const auto add = sleeve().select(sleeve().add);
   const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
-  for (const std::string method : {"generative", "direct"}) {
-    const RiemannianAddResult r = add_riemannian(s, add, method, options(4));
+  AddSettings settings;
+  settings.em = options(4);
+  // The registry's techniques that declare the manifold: generative and direct.
+  EXPECT_EQ(technique_names(Geometry::Riemannian),
+            (std::vector<std::string>{"generative", "direct"}));
+  for (const std::string& method : technique_names(Geometry::Riemannian)) {
+    const RiemannianAddResult r = tpgmm::add(s, add, method, settings);
+    EXPECT_EQ(r.report.method, method);
+    // The history entry leads with the geometry, as the fit's.
+    ASSERT_FALSE(r.skill.history.back().options.empty());
+    EXPECT_EQ(r.skill.history.back().options.front().first, "geometry");
     EXPECT_EQ(r.skill.memory.demos.size(), 8u);
     const auto errs = evaluate_riemannian(r.skill.model, sleeve().demos, 1);
     for (const auto& e : errs) EXPECT_LT(e.norm_deviation, 1e-12) << method << " " << e.name;
@@ -388,7 +398,22 @@ TEST(Incremental, GenerativeAndDirectKeepUnitQuaternionsAndModelAdditionIsRefuse
     }
     EXPECT_LT(a, b) << method;
   }
-  EXPECT_THROW(add_riemannian(s, add, "addition", options(4)), InvalidInput);
+  for (const std::string method : {"addition", "stats"}) {
+    try {
+      tpgmm::add(s, add, method, settings);
+      ADD_FAILURE() << method << " ran on a riemannian skill";
+    } catch (const InvalidInput& e) {
+      // The refusal names the technique and gives the registry's reason.
+      EXPECT_NE(std::string(e.what()).find("technique '" + method + "' has no riemannian"),
+                std::string::npos)
+          << e.what();
+      EXPECT_NE(std::string(e.what()).find(find_technique(method).no_manifold), std::string::npos);
+    }
+  }
+  // The space of the new demonstrations must be the skill's.
+  auto flat = add;
+  for (auto& d : flat) d.space = Space{}.or_euclidean(d.dim());
+  EXPECT_THROW(tpgmm::add(s, flat, "direct", settings), InvalidInput);
 }
 
 TEST(Incremental, DirectUpdateOnEuclideanSpaceIsEq14To16) {
@@ -402,7 +427,9 @@ TEST(Incremental, DirectUpdateOnEuclideanSpaceIsEq14To16) {
   FitOptions one = options(3);
   one.max_iter = 1;
   one.min_iter = 0;
-  const RiemannianAddResult r = add_riemannian(s, add, "direct", one);
+  DirectUpdateOptions direct;
+  direct.em = one;
+  const RiemannianAddResult r = add_by_direct_update(s, add, direct);
   // Closed form: the E-step of the time-based initialisation on the new data (where the direct
   // update's EM starts, as the Euclidean one), with the Euclidean library's init and E-step.
   const ManifoldModel& old = s.model;

@@ -51,18 +51,16 @@ struct AddReport {
   std::optional<GrowReport> grow;  ///< model addition with grow only
   std::string summary;
   std::string message;
-  // Model addition's eq. 13 fields as before eq13 existed (kept for existing callers; the same
-  // values as *eq13; zero / true for the other techniques).
-  double objective_before = 0.0;
-  double objective_after = 0.0;
-  int evaluations = 0;
-  bool converged = true;
 };
 
-struct AddResult {
-  Skill skill;
+/// The new skill (the input is never changed) and the technique's report, in either geometry.
+template <class M>
+struct BasicAddResult {
+  BasicSkill<M> skill;
   AddReport report;
 };
+using AddResult = BasicAddResult<Model>;
+using RiemannianAddResult = BasicAddResult<ManifoldModel>;
 
 /// §4.1: replay every remembered demonstration from the current model with its own frames and
 /// time samples (GMR, then the moving average), append the new ones (eq. 3), time-based init on
@@ -75,6 +73,11 @@ struct GenerativeOptions {
 };
 AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& new_demos,
                          const GenerativeOptions& options = {});
+/// The same on the manifold: replays are GMR means on the manifold (quaternions on S^3), the refit
+/// is the Riemannian EM.
+RiemannianAddResult add_generative(const RiemannianSkill& skill,
+                                   const std::vector<Demonstration>& new_demos,
+                                   const GenerativeOptions& options = {});
 
 enum class Optimizer {
   NelderMead,  ///< NLopt LN_NELDERMEAD, the paper's choice (fminsearchcon)
@@ -131,6 +134,12 @@ struct DirectUpdateOptions {
 };
 AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstration>& new_demos,
                                const DirectUpdateOptions& options = {});
+/// The same on the manifold: the statistics in the tangent space at each component's mean (the
+/// old component enters each M-step as E_i virtual samples at its mean with its covariance,
+/// transported to the updated mean; means by weighted Karcher means).
+RiemannianAddResult add_by_direct_update(const RiemannianSkill& skill,
+                                         const std::vector<Demonstration>& new_demos,
+                                         const DirectUpdateOptions& options = {});
 
 /// Batch re-estimate for comparison: fit on the old and new trajectories together (it needs the
 /// old trajectories, so it is an evaluation reference, not a product path).

@@ -5,6 +5,7 @@
 
 #include <string>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "tpgmm/demonstration.hpp"
@@ -86,6 +87,17 @@ RiemannianSkill read_riemannian_skill(const std::string& path);
 std::string riemannian_skill_to_json(const RiemannianSkill& skill);
 /// Atomic, as write_skill.
 void write_riemannian_skill(const std::string& path, const RiemannianSkill& skill);
+/// The same by overload, for code written once over both geometries.
+std::string skill_to_json(const RiemannianSkill& skill);
+void write_skill(const std::string& path, const RiemannianSkill& skill);
+
+/// A skill of either geometry, as a front end (the tool, Python, the studio) reads a file whose
+/// geometry it does not know: read once at the boundary, then std::visit into code written over
+/// BasicSkill<M>.
+using AnySkill = std::variant<Skill, RiemannianSkill>;
+AnySkill parse_any_skill(const std::string& text, const std::string& source);
+AnySkill read_any_skill(const std::string& path);
+Geometry geometry_of_skill(const AnySkill& skill);
 
 /// {"format": "tpgmm.trajectories", "version": 1, "trajectories": [{"name", "t", "mean", "sigma"}]}
 std::string trajectories_to_json(const std::vector<std::string>& names,

@@ -18,11 +18,6 @@
 
 namespace tpgmm {
 
-enum class Geometry { Euclidean, Riemannian };
-const char* to_string(Geometry g);
-/// "euclidean" or "riemannian"; anything else is InvalidInput.
-Geometry parse_geometry(const std::string& name);
-
 /// A frame acting on the parts of a state. From a Frame (A, b) of the file: on a Euclidean part
 /// x -> A_part x + b_part; on a quaternion part the 4 × 4 block of A must be a left
 /// multiplication L(a) by a unit quaternion a (eq. 21 writes the identity, L(1)) and b's four
@@ -120,6 +115,14 @@ Trajectory reproduce_riemannian(const ManifoldModel& model, const TaskParameters
                                 const Eigen::Ref<const Eigen::VectorXd>& t,
                                 const ReproduceOptions& options = {});
 
+/// The reproduction by overload, for code written once over both geometries (reproduce.hpp's
+/// for a Model).
+inline Trajectory reproduce(const ManifoldModel& model, const TaskParameters& frames,
+                            const Eigen::Ref<const Eigen::VectorXd>& t,
+                            const ReproduceOptions& options = {}) {
+  return reproduce_riemannian(model, frames, t, options);
+}
+
 /// Errors of a reproduction of a pose trajectory against a demonstration (both T × D) in `space`:
 /// eq. 17 over the Euclidean parts (positions); on quaternion parts the geodesic angle between
 /// the rotations in degrees (after normalising the reproduction: a Euclidean reproduction is not
@@ -142,32 +145,14 @@ std::vector<PoseError> evaluate_riemannian(const ManifoldModel& model,
 std::vector<PoseError> evaluate_pose(const Model& model, const std::vector<Demonstration>& demos,
                                      int smooth = 1);
 
-/// A Riemannian skill (skill format version 3, "geometry": "riemannian"): the model, the memory of
-/// the demonstrations (names, times, frames, sample count) and the history.
-struct RiemannianSkill {
-  ManifoldModel model;
-  FitReport fit;
-  Memory memory;
-  std::vector<HistoryEntry> history;
-};
+/// Fits a Riemannian skill (skill format version 3, "geometry": "riemannian"): the model, the
+/// memory of the demonstrations (names, times, frames, sample count; no statistics pieces, which
+/// are Euclidean moments) and a "fit" history entry recording the geometry.
 RiemannianSkill fit_riemannian_skill(const std::vector<Demonstration>& demos,
                                      const FitOptions& options);
-void validate_riemannian_skill(const RiemannianSkill& skill, const std::string& where);
+void validate_skill(const RiemannianSkill& skill, const std::string& where);
 
-/// The incremental techniques on the manifold: "generative" (replay every remembered
-/// demonstration's mean on the manifold, smoothing `smooth`, and refit with the new ones) and
-/// "direct" (eq. 14-16 with the statistics in the tangent space at each component's mean: EM on
-/// the new data, the old component weighted by E_i = N pi_i). "addition" (model addition) is
-/// Euclidean only: its simplification (eq. 13) has no manifold counterpart here, and asking for it
-/// is InvalidInput saying so. The EM options are the skill's fit options unless given.
-struct RiemannianAddResult {
-  RiemannianSkill skill;
-  FitReport em;
-  std::string summary;
-  double seconds = 0.0;
-};
-RiemannianAddResult add_riemannian(const RiemannianSkill& skill,
-                                   const std::vector<Demonstration>& new_demos,
-                                   const std::string& method, const FitOptions& em, int smooth = 2);
+// The incremental techniques on the manifold are the registry's (techniques.hpp): each declares
+// the geometries it supports, and add(RiemannianSkill, ...) runs the ones that do.
 
 }  // namespace tpgmm

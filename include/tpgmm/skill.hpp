@@ -58,12 +58,37 @@ struct HistoryEntry {
   bool operator==(const HistoryEntry& other) const;
 };
 
-struct Skill {
-  Model model;
+/// The geometry of a model's states: the paper's Euclidean TP-GMM (Model) or the Riemannian one
+/// with unit-quaternion parts (ManifoldModel, riemannian.hpp).
+enum class Geometry { Euclidean, Riemannian };
+const char* to_string(Geometry g);
+/// "euclidean" or "riemannian"; anything else is InvalidInput.
+Geometry parse_geometry(const std::string& name);
+
+class ManifoldModel;  // riemannian.hpp
+
+/// The geometry of a model type, for code written once over both.
+template <class M>
+inline constexpr Geometry geometry_of = Geometry::Euclidean;
+template <>
+inline constexpr Geometry geometry_of<ManifoldModel> = Geometry::Riemannian;
+
+/// A skill over either geometry: the model, the report of the estimation that produced it, what
+/// was remembered instead of the trajectories, and its history. One template rather than one type
+/// holding either model (docs/ALGORITHMS.md, "One skill over both geometries"): the fields and the
+/// code around them (driver, memory, history) are the same, the model's type decides at compile
+/// time which estimation and reproduction run, and a front end that reads a file of unknown
+/// geometry holds an AnySkill (io.hpp) and dispatches once at its boundary.
+template <class M>
+struct BasicSkill {
+  M model;
   FitReport fit;  ///< the report of the last estimation that produced the model
   Memory memory;
   std::vector<HistoryEntry> history;
 };
+using Skill = BasicSkill<Model>;
+/// Skill format version 3, "geometry": "riemannian" (riemannian.hpp).
+using RiemannianSkill = BasicSkill<ManifoldModel>;
 
 /// The memory of a set of demonstrations: names, times, frames, and the sample count.
 Memory remember(const std::vector<Demonstration>& demos);

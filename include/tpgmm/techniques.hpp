@@ -1,9 +1,11 @@
 #pragma once
 // The incremental techniques as a family: a registry that the tool (`tpgmm add --method`,
-// `--list-methods`), the experiments and the Python package iterate instead of naming techniques.
-// Each technique is one file in src/incremental/ behind one shared driver (checks of the skill
-// against the new demonstrations, replay of remembered task parameters, timing, memory and history
-// update); adding one is that file and one line in the registry (src/incremental/driver.cpp).
+// `--list-methods`), the experiments, the studio and the Python package iterate instead of naming
+// techniques. Each technique is one file in src/incremental/ behind one shared driver written
+// once over both geometries (checks of the skill against the new demonstrations, replay of
+// remembered task parameters, timing, memory and history update); each declares the geometries it
+// supports by the runs it provides. Adding one is that file, its declaration in driver.hpp and one
+// line in the registry (src/incremental/driver.cpp).
 
 #include <functional>
 #include <optional>
@@ -57,7 +59,20 @@ struct Technique {
   std::string summary;  ///< one line for help texts
   MemoryNeed needs = MemoryNeed::Demos;
   std::vector<TechniqueOption> options;
+  /// The Euclidean technique (every technique has one).
   std::function<AddResult(const Skill&, const std::vector<Demonstration>&, const AddSettings&)> run;
+  /// The technique on the manifold; empty when it has none, and then `no_manifold` says why in
+  /// the technique's own words (the tool, Python and the studio show it).
+  std::function<RiemannianAddResult(const RiemannianSkill&, const std::vector<Demonstration>&,
+                                    const AddSettings&)>
+      run_manifold;
+  std::string no_manifold;
+
+  bool supports(Geometry g) const {
+    return g == Geometry::Euclidean ? static_cast<bool>(run) : static_cast<bool>(run_manifold);
+  }
+  /// The geometries it supports, in the order euclidean, riemannian.
+  std::vector<Geometry> geometries() const;
 };
 
 /// Every registered technique, in the order the tool and the tables list them.
@@ -66,8 +81,14 @@ std::vector<std::string> technique_names();
 /// The technique called `name` (InvalidInput listing the names otherwise).
 const Technique& find_technique(const std::string& name);
 
-/// Adds by the technique called `method` with `settings`.
+/// The techniques that support geometry `g`, in registry order.
+std::vector<std::string> technique_names(Geometry g);
+
+/// Adds by the technique called `method` with `settings`. On a riemannian skill a technique that
+/// does not support the manifold is InvalidInput with its reason.
 AddResult add(const Skill& skill, const std::vector<Demonstration>& new_demos,
               const std::string& method, const AddSettings& settings = {});
+RiemannianAddResult add(const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos,
+                        const std::string& method, const AddSettings& settings = {});
 
 }  // namespace tpgmm

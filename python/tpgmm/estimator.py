@@ -57,8 +57,10 @@ class NotFittedError(ValueError, AttributeError):
 #: the function of the package that runs each. The one list of them on the Python side.
 #: geometry: the paper's model, or the Riemannian TP-GMM (unit quaternions on S^3).
 GEOMETRIES: Tuple[str, ...] = ("euclidean", "riemannian")
-#: The techniques with a manifold version (the library's add_riemannian).
-RIEMANNIAN_ADD_METHODS: Tuple[str, ...] = ("generative", "direct")
+#: The techniques with a manifold version: those whose registry entry lists "riemannian" among
+#: its geometries (read from the library, not kept here).
+RIEMANNIAN_ADD_METHODS: Tuple[str, ...] = tuple(
+    t["name"] for t in _core.techniques() if "riemannian" in t["geometries"])
 
 ADD_METHODS: Dict[str, Callable[..., Any]] = {
     "generative": _core.add_generative,
@@ -570,17 +572,8 @@ class TaskParameterizedGMM:
             raise InvalidInput(f"add: method {method!r} is not one of "
                                f"{', '.join(repr(m) for m in TECHNIQUES)}")
         demos = self._demos(new, "add", new=True)
-        if self._riemannian():
-            if method not in RIEMANNIAN_ADD_METHODS:
-                # The library's reason (model addition: Euclidean only; others: no manifold
-                # version), raised before any work.
-                _core.add(self.skill_, demos, method, reg=self.reg_covar)
-            kw = self._em_options("add")
-            kw.update(options)
-            result = ADD_METHODS[method](self.skill_, demos, **kw)
-            self._set_skill(result.skill)
-            self.last_add_report_ = result
-            return self
+        # Either geometry: the library's functions take a Skill or a RiemannianSkill, and refuse
+        # a technique without a manifold version with its reason before any work.
         if method in ADD_METHODS:
             kw = self._em_options("add")
             kw.update(options)

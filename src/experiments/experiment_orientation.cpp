@@ -8,6 +8,7 @@
 
 #include "experiment_detail.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace tpgmm {
 
@@ -53,10 +54,15 @@ void riemannian_pose_runs(ExperimentRun& run, const RiemannianSkill& existing,
     run.pose.push_back(std::move(p));
   };
   record("existing", existing.model, existing_seconds, "riemannian fit on the learned");
-  for (const std::string method : {"generative", "direct"}) {
+  // Every technique the registry runs on the manifold.
+  AddSettings settings;
+  settings.em = fo;
+  settings.reg = fo.reg;
+  settings.set("smooth", static_cast<std::int64_t>(smooth));
+  for (const std::string& method : technique_names(Geometry::Riemannian)) {
     try {
-      const RiemannianAddResult r = add_riemannian(existing, added, method, fo, smooth);
-      record(method, r.skill.model, r.seconds, r.summary);
+      const RiemannianAddResult r = add(existing, added, method, settings);
+      record(method, r.skill.model, r.report.seconds, r.report.summary);
     } catch (const NumericalError& e) {
       PoseResult p;
       p.method = method;

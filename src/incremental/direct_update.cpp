@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "../em_loop.hpp"
+#include "../riemannian/detail.hpp"
 #include "driver.hpp"
 #include "tpgmm/error.hpp"
 
@@ -16,7 +17,7 @@ void DirectUpdateOptions::validate() const {
 
 AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstration>& new_demos,
                                const DirectUpdateOptions& options) {
-  return detail::drive(
+  return detail::drive<Model>(
       skill, new_demos, "direct", "direct update", MemoryNeed::SampleCount,
       [&] { options.validate(); },
       [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
@@ -64,7 +65,7 @@ AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstrati
                       "; loglik is that of the added demonstrations";
         cur.validate("direct update result");
 
-        detail::Outcome o;
+        detail::Outcome<Model> o;
         o.report.em = rep;
         o.report.message = rep.message;
         o.report.summary =
@@ -80,6 +81,89 @@ AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstrati
       });
 }
 
+RiemannianAddResult add_by_direct_update(const RiemannianSkill& skill,
+                                         const std::vector<Demonstration>& new_demos,
+                                         const DirectUpdateOptions& options) {
+  using namespace riemannian_detail;
+  return detail::drive<ManifoldModel>(
+      skill, new_demos, "direct", "direct update", MemoryNeed::SampleCount,
+      [&] { options.validate(); },
+      [&](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos) {
+        const FitOptions fo = detail::em_options(skill, options.em, options.reg);
+        fo.validate();
+        // eq. 14-16 in the tangent spaces: the old component enters each M-step as E_i = N pi_i
+        // virtual samples at its mean with its covariance, transported to the updated mean; the
+        // new data's responsibilities come from the current estimate.
+        const ManifoldModel& old = skill.model;
+        const manifold::StateSpace S(old.space());
+        const Eigen::Index K = old.components(), P = old.frames();
+        const double N_old = static_cast<double>(skill.memory.sample_count);
+        const Eigen::VectorXd E = N_old * old.priors();  // eq. 14
+        const ManifoldLocalData data = riemannian_detail::to_local(S, new_demos);
+        const double N_new = static_cast<double>(data.N);
+        // As in the Euclidean update: the EM starts from the time-based initialisation on the new
+        // data (its components follow the old ones' time order).
+        ManifoldModel cur = init_time_based(S, data, K, fo.init);
+        const Eigen::MatrixXd reg = fo.reg * Eigen::MatrixXd::Identity(S.tangent(), S.tangent());
+        Eigen::MatrixXd h;
+        FitReport rep = detail::iterate(fo, [&] {
+          const double ll = responsibilities(S, data, cur, h);  // eq. 15
+          for (Eigen::Index i = 0; i < K; ++i) {
+            const double En = h.col(i).sum(), Et = E[i] + En;  // eq. 16
+            cur.priors()[i] = Et / (N_old + N_new);
+            Eigen::VectorXd w(data.N + 1);
+            w.head(data.N) = h.col(i);
+            w[data.N] = E[i];
+            for (Eigen::Index j = 0; j < P; ++j) {
+              Eigen::MatrixXd X(S.ambient(), data.N + 1);
+              X.leftCols(data.N) = data.X[static_cast<std::size_t>(j)];
+              X.col(data.N) = old.mu(j, i);
+              Eigen::VectorXd m = cur.mu(j, i);
+              manifold::karcher_mean(S, X, w, m);
+              const Eigen::MatrixXd T = S.transport(old.mu(j, i), m);
+              cur.mu(j, i) = m;
+              cur.sigma(j, i) =
+                  (tangent_scatter(S, X, w, m) + E[i] * T * old.sigma(j, i) * T.transpose()) / Et +
+                  reg;
+            }
+          }
+          cur.priors() /= cur.priors().sum();
+          return ll;
+        });
+        rep.loglik = responsibilities(S, data, cur, h);
+        rep.message = "direct update on " + std::to_string(data.N) +
+                      " new samples (riemannian): " + rep.message +
+                      "; loglik is that of the added demonstrations";
+        cur.validate("direct update result");
+
+        detail::Outcome<ManifoldModel> o;
+        o.report.em = rep;
+        o.report.message = rep.message;
+        o.report.summary = "EM on the new data merging stored statistics in the tangent spaces: " +
+                           std::to_string(rep.iterations) + " iterations (" + to_string(rep.stop) +
+                           "), mean loglik of the new data " + std::to_string(rep.loglik);
+        o.options = describe(fo);
+        o.options.insert(o.options.begin(), {"method", std::string("direct")});
+        o.sample_count = skill.memory.sample_count + data.N;
+        o.fit = rep;
+        o.model = std::move(cur);
+        return o;
+      });
+}
+
+namespace {
+
+template <class M>
+BasicAddResult<M> run_direct(const BasicSkill<M>& skill, const std::vector<Demonstration>& demos,
+                             const AddSettings& s) {
+  DirectUpdateOptions o;
+  o.reg = s.reg;
+  o.em = s.em;
+  return add_by_direct_update(skill, demos, o);
+}
+
+}  // namespace
+
 namespace detail {
 
 Technique direct_update_technique() {
@@ -88,12 +172,8 @@ Technique direct_update_technique() {
   t.section = "§4.3";
   t.summary = "EM on the new data merging the stored statistics E_i = N pi_i (eq. 14-16)";
   t.needs = MemoryNeed::SampleCount;
-  t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
-    DirectUpdateOptions o;
-    o.reg = s.reg;
-    o.em = s.em;
-    return add_by_direct_update(skill, demos, o);
-  };
+  t.run = run_direct<Model>;
+  t.run_manifold = run_direct<ManifoldModel>;
   return t;
 }
 

@@ -5,8 +5,10 @@
 #include <set>
 
 #include "../reproduce_detail.hpp"
+#include "../riemannian/detail.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
 
@@ -18,9 +20,27 @@ double seconds_since(Clock::time_point t0) {
 
 namespace {
 
+// The model's space, which the new demonstrations must have on the manifold; the Euclidean model
+// reads every space as R^D (its demonstrations' declared spaces are checked by
+// validate_demonstration).
+std::string space_names(const Space& space) {
+  std::string s;
+  for (const auto& n : space.names()) s += (s.empty() ? "" : " x ") + n;
+  return s;
+}
+void check_space(const Model&, const std::vector<Demonstration>&) {}
+void check_space(const ManifoldModel& model, const std::vector<Demonstration>& new_demos) {
+  const Space space = riemannian_detail::space_of(new_demos);
+  if (space != model.space()) {
+    throw InvalidInput("the new demonstrations' space (" + space_names(space) +
+                       ") is not the skill's (" + space_names(model.space()) + ")");
+  }
+}
+
 // The new demonstrations must fit the skill, and the technique must find in the memory what it
 // needs.
-void check_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
+template <class M>
+void check_addition(const BasicSkill<M>& skill, const std::vector<Demonstration>& new_demos,
                     const std::string& label, MemoryNeed needs) {
   if (new_demos.empty()) {
     throw InvalidInput(label + ": nothing to add (the list of new demonstrations is empty)");
@@ -44,6 +64,7 @@ void check_addition(const Skill& skill, const std::vector<Demonstration>& new_de
                          "': name already in the skill's memory or given twice; rename it");
     }
   }
+  check_space(skill.model, new_demos);
   if (needs == MemoryNeed::Stats && (skill.memory.stats.empty() && !skill.memory.demos.empty())) {
     throw InvalidInput(label +
                        " needs the statistics of the earlier demonstrations (memory.stats, "
@@ -64,25 +85,24 @@ void check_addition(const Skill& skill, const std::vector<Demonstration>& new_de
   }
 }
 
-Skill extended(const Skill& skill, Model model, FitReport report,
-               const std::vector<Demonstration>& new_demos, Eigen::Index sample_count,
-               std::vector<std::pair<std::string, OptionValue>> options) {
-  Skill out;
+template <class M>
+BasicSkill<M> extended(const BasicSkill<M>& skill, M model, FitReport report,
+                       const std::vector<Demonstration>& new_demos, Eigen::Index sample_count,
+                       std::vector<std::pair<std::string, OptionValue>> options) {
+  BasicSkill<M> out;
   out.model = std::move(model);
   out.fit = std::move(report);
   out.memory = skill.memory;
   const Memory added = remember(new_demos);
   out.memory.demos.insert(out.memory.demos.end(), added.demos.begin(), added.demos.end());
-  // Statistics are kept only by skills that have them for every earlier demonstration.
-  if (!out.memory.stats.empty() || out.memory.demos.empty())
+  // Statistics are Euclidean moments, kept by Euclidean skills that have them for every earlier
+  // demonstration.
+  if (geometry_of<M> == Geometry::Euclidean &&
+      (!out.memory.stats.empty() || out.memory.demos.empty()))
     out.memory.stats.insert(out.memory.stats.end(), added.stats.begin(), added.stats.end());
   out.memory.sample_count = sample_count;
   out.history = skill.history;
-  HistoryEntry h;
-  h.op = "add";
-  for (const auto& d : new_demos) h.demos.push_back(d.name);
-  h.options = std::move(options);
-  out.history.push_back(std::move(h));
+  out.history.push_back(history_entry(geometry_of<M>, "add", new_demos, std::move(options)));
   return out;
 }
 
@@ -92,9 +112,31 @@ const OptionValue& typed(const AddSettings& s, const std::string& name) { return
   throw InvalidInput("option " + name + " must be " + type);
 }
 
+Eigen::MatrixXd replayed_mean(const Model& model, const RememberedDemo& r,
+                              const ReproduceOptions& ro) {
+  return reproduce(model, r.frames, r.t, ro).mean;
+}
+Eigen::MatrixXd replayed_mean(const ManifoldModel& model, const RememberedDemo& r,
+                              const ReproduceOptions& ro) {
+  return reproduce_riemannian(model, r.frames, r.t, ro).mean;
+}
+
 }  // namespace
 
-FitOptions em_options(const Skill& skill, const FitOptions& base,
+HistoryEntry history_entry(Geometry g, const std::string& op,
+                           const std::vector<Demonstration>& demos,
+                           std::vector<std::pair<std::string, OptionValue>> options) {
+  HistoryEntry h;
+  h.op = op;
+  for (const auto& d : demos) h.demos.push_back(d.name);
+  h.options = std::move(options);
+  if (g == Geometry::Riemannian)
+    h.options.insert(h.options.begin(), {"geometry", std::string(to_string(g))});
+  return h;
+}
+
+template <class M>
+FitOptions em_options(const BasicSkill<M>& skill, const FitOptions& base,
                       const std::optional<double>& reg) {
   FitOptions o = base;
   o.K = skill.model.components();
@@ -108,7 +150,8 @@ Eigen::Index total_samples(const std::vector<Demonstration>& demos) {
   return n;
 }
 
-std::vector<Demonstration> replay(const Skill& skill, int smooth) {
+template <class M>
+std::vector<Demonstration> replay(const BasicSkill<M>& skill, int smooth) {
   std::vector<Demonstration> out;
   ReproduceOptions ro;
   ro.smooth = smooth;
@@ -117,33 +160,37 @@ std::vector<Demonstration> replay(const Skill& skill, int smooth) {
     Demonstration d;
     d.name = r.name;
     d.t = r.t;
-    d.y = reproduce(skill.model, r.frames, r.t, ro).mean;
+    d.y = replayed_mean(skill.model, r, ro);
     d.frames = r.frames;
+    if constexpr (geometry_of<M> == Geometry::Riemannian) d.space = skill.model.space();
     out.push_back(std::move(d));
   }
   return out;
 }
 
-AddResult drive(
-    const Skill& skill, const std::vector<Demonstration>& new_demos, const std::string& method,
-    const std::string& label, MemoryNeed needs, const std::function<void()>& validate_options,
-    const std::function<Outcome(const Skill&, const std::vector<Demonstration>&)>& estimate) {
+template <class M>
+BasicAddResult<M> drive(
+    const BasicSkill<M>& skill, const std::vector<Demonstration>& new_demos,
+    const std::string& method, const std::string& label, MemoryNeed needs,
+    const std::function<void()>& validate_options,
+    const std::function<Outcome<M>(const BasicSkill<M>&, const std::vector<Demonstration>&)>&
+        estimate) {
   const auto t0 = Clock::now();
   validate_options();
   check_addition(skill, new_demos, label, needs);
   // Frames written per sample with equal values, detected once: the technique sees them as
   // constant frames. Copies are made only when some track changes; the new skill's memory keeps
   // the frames as they were given.
-  std::optional<Skill> skill_c;
+  std::optional<BasicSkill<M>> skill_c;
   for (std::size_t m = 0; m < skill.memory.demos.size(); ++m) {
     if (auto c = collapse_constant(skill.memory.demos[m].frames)) {
       if (!skill_c) {
         // The copy, without the remembered frames (each demo's are copied or collapsed below).
-        // Aggregate initialisers: a member added to Skill or Memory and not listed here is a
+        // Aggregate initialisers: a member added to BasicSkill or Memory and not listed here is a
         // -Wmissing-field-initializers error, not a field silently dropped from the copy.
-        skill_c.emplace(Skill{skill.model, skill.fit,
-                              Memory{skill.memory.sample_count, {}, skill.memory.stats},
-                              skill.history});
+        skill_c.emplace(BasicSkill<M>{skill.model, skill.fit,
+                                      Memory{skill.memory.sample_count, {}, skill.memory.stats},
+                                      skill.history});
         for (const auto& r : skill.memory.demos) skill_c->memory.demos.push_back({r.name, r.t, {}});
         for (std::size_t e = 0; e < m; ++e)
           skill_c->memory.demos[e].frames = skill.memory.demos[e].frames;
@@ -160,16 +207,33 @@ AddResult drive(
       (*demos_c)[m].frames = std::move(*c);
     }
   }
-  Outcome o = estimate(skill_c ? *skill_c : skill, demos_c ? *demos_c : new_demos);
-  AddResult out;
+  Outcome<M> o = estimate(skill_c ? *skill_c : skill, demos_c ? *demos_c : new_demos);
+  BasicAddResult<M> out;
   out.report = std::move(o.report);
   out.report.method = method;
   out.report.demos_added = static_cast<int>(new_demos.size());
   out.skill = extended(skill, std::move(o.model), std::move(o.fit), new_demos, o.sample_count,
                        std::move(o.options));
   out.report.seconds = seconds_since(t0);
+  if constexpr (geometry_of<M> == Geometry::Riemannian) validate_skill(out.skill, "added skill");
   return out;
 }
+
+// The two geometries the driver is written for.
+template FitOptions em_options(const Skill&, const FitOptions&, const std::optional<double>&);
+template FitOptions em_options(const RiemannianSkill&, const FitOptions&,
+                               const std::optional<double>&);
+template std::vector<Demonstration> replay(const Skill&, int);
+template std::vector<Demonstration> replay(const RiemannianSkill&, int);
+template AddResult drive(
+    const Skill&, const std::vector<Demonstration>&, const std::string&, const std::string&,
+    MemoryNeed, const std::function<void()>&,
+    const std::function<Outcome<Model>(const Skill&, const std::vector<Demonstration>&)>&);
+template RiemannianAddResult drive(
+    const RiemannianSkill&, const std::vector<Demonstration>&, const std::string&,
+    const std::string&, MemoryNeed, const std::function<void()>&,
+    const std::function<Outcome<ManifoldModel>(const RiemannianSkill&,
+                                               const std::vector<Demonstration>&)>&);
 
 bool option_bool(const AddSettings& s, const std::string& name, bool fallback) {
   if (s.find(name) == nullptr) return fallback;
@@ -244,6 +308,20 @@ const std::vector<Technique>& techniques() {
   return all;
 }
 
+std::vector<Geometry> Technique::geometries() const {
+  std::vector<Geometry> out;
+  for (Geometry g : {Geometry::Euclidean, Geometry::Riemannian})
+    if (supports(g)) out.push_back(g);
+  return out;
+}
+
+std::vector<std::string> technique_names(Geometry g) {
+  std::vector<std::string> out;
+  for (const auto& t : techniques())
+    if (t.supports(g)) out.push_back(t.name);
+  return out;
+}
+
 std::vector<std::string> technique_names() {
   std::vector<std::string> out;
   for (const auto& t : techniques()) out.push_back(t.name);
@@ -262,6 +340,19 @@ const Technique& find_technique(const std::string& name) {
 AddResult add(const Skill& skill, const std::vector<Demonstration>& new_demos,
               const std::string& method, const AddSettings& settings) {
   return find_technique(method).run(skill, new_demos, settings);
+}
+
+RiemannianAddResult add(const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos,
+                        const std::string& method, const AddSettings& settings) {
+  const Technique& t = find_technique(method);
+  if (!t.supports(Geometry::Riemannian)) {
+    std::string list;
+    for (const auto& n : technique_names(Geometry::Riemannian))
+      list += (list.empty() ? "" : ", ") + n;
+    throw InvalidInput("technique '" + t.name + "' has no riemannian version (" + t.no_manifold +
+                       "); geometry riemannian: " + list);
+  }
+  return t.run_manifold(skill, new_demos, settings);
 }
 
 }  // namespace tpgmm

@@ -19,34 +19,49 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0);
 
 /// The options of the technique's EM: `base` with the skill's K and `reg` (default the skill's).
-FitOptions em_options(const Skill& skill, const FitOptions& base, const std::optional<double>& reg);
+template <class M>
+FitOptions em_options(const BasicSkill<M>& skill, const FitOptions& base,
+                      const std::optional<double>& reg);
 
 Eigen::Index total_samples(const std::vector<Demonstration>& demos);
 
 /// The existing model's reproduction of each remembered demonstration, with its own frames and
-/// times, as a demonstration (§4.1 step 1; the targets of eq. 13), smoothed by `smooth`.
-std::vector<Demonstration> replay(const Skill& skill, int smooth);
+/// times, as a demonstration (§4.1 step 1; the targets of eq. 13), smoothed by `smooth`. On the
+/// manifold the replays are GMR means on it and declare the model's space.
+template <class M>
+std::vector<Demonstration> replay(const BasicSkill<M>& skill, int smooth);
 
 /// What a technique's own estimation produced; the driver does the rest.
+template <class M>
 struct Outcome {
-  Model model;
+  M model;
   FitReport fit;                                             ///< becomes the new skill's fit report
   Eigen::Index sample_count = 0;                             ///< the new memory.sample_count
   std::vector<std::pair<std::string, OptionValue>> options;  ///< the history entry's
   AddReport report;  ///< the technique's own fields (em, eq13, summary, message)
 };
 
-/// The driver: checks the skill and the new demonstrations (names, dim, frames, and what the
-/// technique needs from memory), runs `estimate` on them with every frame track that is written
-/// per sample but constant in value made one constant frame (so the technique takes the constant
-/// path: the same numbers, without per-sample products), times the whole addition, and extends the
-/// skill's memory (the new demonstrations' names, times and frames) and history ("add" with the
-/// technique's options). `method` is the registry name ("generative"), `label` the words used
-/// in messages ("model addition").
-AddResult drive(
-    const Skill& skill, const std::vector<Demonstration>& new_demos, const std::string& method,
-    const std::string& label, MemoryNeed needs, const std::function<void()>& validate_options,
-    const std::function<Outcome(const Skill&, const std::vector<Demonstration>&)>& estimate);
+/// The driver, one for both geometries: checks the skill and the new demonstrations (names, dim,
+/// frames, on the manifold the space, and what the technique needs from memory), runs `estimate`
+/// on them with every frame track that is written per sample but constant in value made one
+/// constant frame (so the technique takes the constant path: the same numbers, without
+/// per-sample products), times the whole addition, and extends the skill's memory (the new
+/// demonstrations' names, times and frames; statistics pieces in the Euclidean geometry) and
+/// history ("add" with the technique's options; on the manifold led by "geometry"). `method` is
+/// the registry name ("generative"), `label` the words used in messages ("model addition").
+template <class M>
+BasicAddResult<M> drive(
+    const BasicSkill<M>& skill, const std::vector<Demonstration>& new_demos,
+    const std::string& method, const std::string& label, MemoryNeed needs,
+    const std::function<void()>& validate_options,
+    const std::function<Outcome<M>(const BasicSkill<M>&, const std::vector<Demonstration>&)>&
+        estimate);
+
+/// The history entry of an operation of a skill of geometry `g` (riemannian ones lead with
+/// "geometry": "riemannian").
+HistoryEntry history_entry(Geometry g, const std::string& op,
+                           const std::vector<Demonstration>& demos,
+                           std::vector<std::pair<std::string, OptionValue>> options);
 
 /// Options of the registry (AddSettings) read into a technique's typed options.
 bool option_bool(const AddSettings& s, const std::string& name, bool fallback);

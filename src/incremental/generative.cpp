@@ -5,6 +5,7 @@
 
 #include "driver.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
 
@@ -14,17 +15,32 @@ void GenerativeOptions::validate() const {
     throw InvalidInput("generative: option reg must be finite and >= 0");
 }
 
-AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& new_demos,
-                         const GenerativeOptions& options) {
-  return detail::drive(
+namespace {
+
+FitResult refit(const Skill&, const std::vector<Demonstration>& all, const FitOptions& fo) {
+  return fit(all, fo);
+}
+ManifoldFitResult refit(const RiemannianSkill&, const std::vector<Demonstration>& all,
+                        const FitOptions& fo) {
+  return fit_riemannian(all, fo);
+}
+
+// One estimation for both geometries: the replays are the model's GMR means (on the manifold,
+// quaternions on S^3), the refit the geometry's EM.
+template <class M>
+BasicAddResult<M> generative(const BasicSkill<M>& skill,
+                             const std::vector<Demonstration>& new_demos,
+                             const GenerativeOptions& options) {
+  using Skill_ = BasicSkill<M>;
+  return detail::drive<M>(
       skill, new_demos, "generative", "generative", MemoryNeed::Demos, [&] { options.validate(); },
-      [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
+      [&](const Skill_& skill, const std::vector<Demonstration>& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
         // eq. 3: the replayed trajectories with their frames, then the new ones.
         std::vector<Demonstration> all = detail::replay(skill, options.smooth);
         all.insert(all.end(), new_demos.begin(), new_demos.end());
-        FitResult r = fit(all, fo);
-        detail::Outcome o;
+        auto r = refit(skill, all, fo);
+        detail::Outcome<M> o;
         o.report.em = r.report;
         o.report.message = "refit on " + std::to_string(all.size() - new_demos.size()) +
                            " replayed + " + std::to_string(new_demos.size()) +
@@ -42,6 +58,29 @@ AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& n
       });
 }
 
+template <class M>
+BasicAddResult<M> run_generative(const BasicSkill<M>& skill,
+                                 const std::vector<Demonstration>& demos, const AddSettings& s) {
+  GenerativeOptions o;
+  o.smooth = static_cast<int>(detail::option_int(s, "smooth", o.smooth));
+  o.reg = s.reg;
+  o.em = s.em;
+  return add_generative(skill, demos, o);
+}
+
+}  // namespace
+
+AddResult add_generative(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                         const GenerativeOptions& options) {
+  return generative(skill, new_demos, options);
+}
+
+RiemannianAddResult add_generative(const RiemannianSkill& skill,
+                                   const std::vector<Demonstration>& new_demos,
+                                   const GenerativeOptions& options) {
+  return generative(skill, new_demos, options);
+}
+
 namespace detail {
 
 Technique generative_technique() {
@@ -57,13 +96,8 @@ Technique generative_technique() {
                 1,
                 1e9,
                 {}}};
-  t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
-    GenerativeOptions o;
-    o.smooth = static_cast<int>(option_int(s, "smooth", o.smooth));
-    o.reg = s.reg;
-    o.em = s.em;
-    return add_generative(skill, demos, o);
-  };
+  t.run = run_generative<Model>;
+  t.run_manifold = run_generative<ManifoldModel>;
   return t;
 }
 

@@ -335,10 +335,10 @@ std::vector<double> start_point(Eigen::Index K, Eigen::Index Kn,
 // The technique's estimation (the driver does the rest). With `end`, also the end point of the
 // K-component simplification: w, eq. 13 and its exact gradient there (the tests' stationarity
 // check, detail::model_addition_end_point).
-detail::Outcome model_addition_outcome(const Skill& skill,
-                                       const std::vector<Demonstration>& new_demos,
-                                       const ModelAdditionOptions& options, Clock::time_point t0,
-                                       detail::Eq13EndPoint* end) {
+detail::Outcome<Model> model_addition_outcome(const Skill& skill,
+                                              const std::vector<Demonstration>& new_demos,
+                                              const ModelAdditionOptions& options,
+                                              Clock::time_point t0, detail::Eq13EndPoint* end) {
   const Eigen::Index K = skill.model.components();
 
   // Step 1: the model of the new demonstrations (time-based init + EM), K components.
@@ -411,13 +411,9 @@ detail::Outcome model_addition_outcome(const Skill& skill,
   const Eq13Report& eq = best.eq;
   const bool converged = eq.converged;
 
-  detail::Outcome o;
+  detail::Outcome<Model> o;
   AddReport& rep = o.report;
   rep.eq13 = eq;
-  rep.objective_before = eq.before;
-  rep.objective_after = eq.after;
-  rep.evaluations = eq.evaluations;
-  rep.converged = converged;
   rep.em = added.report;
   rep.message = std::string(to_string(options.optimizer)) + ": eq. 13 " +
                 std::to_string(eq.before) + " -> " + std::to_string(eq.after) + " in " +
@@ -469,7 +465,7 @@ detail::Outcome model_addition_outcome(const Skill& skill,
 AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
                                 const ModelAdditionOptions& options) {
   const auto t0 = Clock::now();
-  return detail::drive(
+  return detail::drive<Model>(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
       [&] { options.validate(); },
       [&](const Skill& s, const std::vector<Demonstration>& d) {
@@ -483,7 +479,7 @@ detail::Eq13EndPoint detail::model_addition_end_point(const Skill& skill,
   if (options.grow) throw InvalidInput("model_addition_end_point: grow is not supported");
   const auto t0 = Clock::now();
   Eq13EndPoint end;
-  end.result = detail::drive(
+  end.result = detail::drive<Model>(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
       [&] { options.validate(); },
       [&](const Skill& s, const std::vector<Demonstration>& d) {
@@ -500,6 +496,10 @@ Technique model_addition_technique() {
   t.section = "§4.2";
   t.summary = "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13)";
   t.needs = MemoryNeed::Demos;
+  t.no_manifold =
+      "model addition is Euclidean only: its simplification fits eq. 13 by moment matching "
+      "(eq. 7-9) with the Euclidean GMR's exact gradient; on S^3 merging needs weighted Karcher "
+      "means and the manifold GMR's gradient, which this library does not have";
   const ModelAdditionOptions d;
   t.options = {
       {"f1", "f1", "weight of the existing model in the concatenation (eq. 6)", d.f1, 0.0, 1.0, {}},

@@ -157,7 +157,7 @@ struct StatsOptions {
 
 AddResult add_by_stats(const Skill& skill, const std::vector<Demonstration>& new_demos,
                        const StatsOptions& options) {
-  return detail::drive(
+  return detail::drive<Model>(
       skill, new_demos, "stats", "stats", MemoryNeed::Stats, [&] { options.validate(); },
       [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
@@ -209,7 +209,7 @@ AddResult add_by_stats(const Skill& skill, const std::vector<Demonstration>& new
                       "; loglik is that of the added demonstrations";
         cur.validate("stats result");
 
-        detail::Outcome o;
+        detail::Outcome<Model> o;
         o.report.em = rep;
         o.report.message = rep.message;
         o.report.summary = "EM on stored statistics + new data: " + std::to_string(rep.iterations) +
@@ -234,6 +234,9 @@ Technique stats_technique() {
   t.section = "this library (EM on stored statistics, §7's open problem)";
   t.summary = "EM on the new demos + stored per-demo statistics, re-weighted under the model";
   t.needs = MemoryNeed::Stats;
+  t.no_manifold =
+      "its pieces are Euclidean moments (means and covariances of runs of samples); on S^3 they "
+      "would be Karcher means and tangent covariances, which the riemannian skill does not store";
   t.options = {{"start",
                 "start",
                 "EM start: best (both below, the higher EM objective kept), time (time-based init "

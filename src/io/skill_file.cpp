@@ -425,7 +425,7 @@ RiemannianSkill parse_riemannian_skill(const std::string& text, const std::strin
   s.fit = parse_fit(field(root, "fit", source), source + ": fit");
   s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source);
   s.history = parse_history(root, source);
-  validate_riemannian_skill(s, source);
+  validate_skill(s, source);
   return s;
 }
 
@@ -434,7 +434,7 @@ RiemannianSkill read_riemannian_skill(const std::string& path) {
 }
 
 std::string riemannian_skill_to_json(const RiemannianSkill& s) {
-  validate_riemannian_skill(s, "skill to write");
+  validate_skill(s, "skill to write");
   json root = {{"format", "tpgmm.skill"},
                {"version", kRiemannianSkillVersion},
                {"geometry", "riemannian"},
@@ -448,6 +448,26 @@ std::string riemannian_skill_to_json(const RiemannianSkill& s) {
 
 void write_riemannian_skill(const std::string& path, const RiemannianSkill& skill) {
   write_file_atomic(path, riemannian_skill_to_json(skill));
+}
+
+std::string skill_to_json(const RiemannianSkill& skill) { return riemannian_skill_to_json(skill); }
+
+void write_skill(const std::string& path, const RiemannianSkill& skill) {
+  write_riemannian_skill(path, skill);
+}
+
+AnySkill parse_any_skill(const std::string& text, const std::string& source) {
+  if (skill_geometry(text, source) == Geometry::Riemannian)
+    return parse_riemannian_skill(text, source);
+  return parse_skill(text, source);
+}
+
+AnySkill read_any_skill(const std::string& path) {
+  return parse_any_skill(read_text_file(path), path);
+}
+
+Geometry geometry_of_skill(const AnySkill& skill) {
+  return std::holds_alternative<Skill>(skill) ? Geometry::Euclidean : Geometry::Riemannian;
 }
 
 }  // namespace tpgmm

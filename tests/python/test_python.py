@@ -576,10 +576,10 @@ def test_model_addition_reports_the_eq13_objective(tpgmr01_split):
     old, new = tpgmr01_split
     skill = tpgmm.fit(old, K=3)
     report = tpgmm.add_by_model_addition(skill, new).report
-    assert report.objective_after < report.objective_before
-    assert report.converged and report.evaluations > 0
+    assert report.eq13["after"] < report.eq13["before"]
+    assert report.eq13["converged"] and report.eq13["evaluations"] > 0
     budget = tpgmm.add_by_model_addition(skill, new, max_evaluations=50).report
-    assert not budget.converged and budget.evaluations >= 50
+    assert not budget.eq13["converged"] and budget.eq13["evaluations"] >= 50
 
 
 @pytest.mark.parametrize("technique", TECHNIQUES)

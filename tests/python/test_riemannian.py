@@ -277,7 +277,8 @@ def test_estimator_riemannian(skill, learn, added, sleeve):
     with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
         est.add(added, "addition")
     est.add(added, "direct")
-    assert isinstance(est.last_add_report_, tpgmm.RiemannianAddResult)
+    assert isinstance(est.last_add_report_, tpgmm.AddReport)
+    assert est.last_add_report_.method == "direct"
     assert np.array_equal(est.means_, tpgmm.add_by_direct_update(skill, added).skill.model.mu)
     # from a skill: the geometry is the skill's
     assert tpgmm.TaskParameterizedGMM.from_skill(skill).geometry == "riemannian"
