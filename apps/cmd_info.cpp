@@ -2,9 +2,11 @@
 #include <Eigen/LU>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <variant>
 
 #include "cli.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm::cli {
 namespace {
@@ -41,8 +43,10 @@ Spread spread(const Eigen::MatrixXd& sigma) {
   return s;
 }
 
-// Per component (model order), its prior and per frame (model order) its mean and spread.
-json components_json(const Model& m) {
+// Per component (model order), its prior and per frame (model order) its mean and spread (on the
+// manifold: the mean's ambient entries, the spread of the covariance in the tangent space at it).
+template <class M>
+json components_json(const M& m) {
   json out = json::array();
   for (Eigen::Index i = 0; i < m.components(); ++i) {
     json frames = json::array();
@@ -66,9 +70,12 @@ std::string list_text(const Eigen::VectorXd& v, int digits) {
 }
 
 // One row per component and frame, both numbered from 1.
-void components_table(const Model& m) {
+template <class M>
+void components_table(const M& m) {
+  const char* whole = geometry_of<M> == Geometry::Riemannian ? "(1+d, tangent)" : "(1+D)";
   std::cout << "\n| component | prior | frame | mean (t, y1..y" << m.dim()
-            << ") | det spatial | det (1+D) | eigenvalues spatial | eigenvalues (1+D) |\n"
+            << ") | det spatial | det " << whole << " | eigenvalues spatial | eigenvalues " << whole
+            << " |\n"
             << "|---:|---:|---:|---|---:|---:|---|---|\n";
   for (Eigen::Index i = 0; i < m.components(); ++i) {
     for (Eigen::Index j = 0; j < m.frames(); ++j) {
@@ -81,14 +88,20 @@ void components_table(const Model& m) {
   }
 }
 
-int run_info(const std::string& path, const std::string& format) {
-  const auto s = tpgmm::read_skill(path);
+// The space's names ("R3", "S3"), on the manifold; the Euclidean model has none.
+json space_json(const Model&) { return nullptr; }
+json space_json(const ManifoldModel& m) { return m.space().names(); }
+
+template <class M>
+int print_info(const BasicSkill<M>& s, const std::string& format) {
+  const char* geometry = to_string(geometry_of<M>);
   if (format == "json") {
     json names = json::array();
     for (const auto& d : s.memory.demos) names.push_back(d.name);
     json ops = json::array();
     for (const auto& h : s.history) ops.push_back(h.op);
-    json root = {{"K", s.model.components()},
+    json root = {{"geometry", geometry},
+                 {"K", s.model.components()},
                  {"frames", s.model.frames()},
                  {"dim", s.model.dim()},
                  {"iterations", s.fit.iterations},
@@ -102,10 +115,18 @@ int run_info(const std::string& path, const std::string& format) {
                  {"history", std::move(ops)},
                  {"priors", to_json(s.model.priors())},
                  {"components", components_json(s.model)}};
+    if (geometry_of<M> == Geometry::Riemannian) root["space"] = space_json(s.model);
     std::cout << root.dump(1) << "\n";
   } else {
     std::cout << "| field | value |\n|---|---|\n"
-              << "| K | " << s.model.components() << " |\n"
+              << "| geometry | " << geometry << " |\n";
+    if (geometry_of<M> == Geometry::Riemannian) {
+      std::string space;
+      for (const auto& n : space_json(s.model))
+        space += (space.empty() ? "" : " x ") + n.template get<std::string>();
+      std::cout << "| space | " << space << " |\n";
+    }
+    std::cout << "| K | " << s.model.components() << " |\n"
               << "| frames | " << s.model.frames() << " |\n"
               << "| dim | " << s.model.dim() << " |\n"
               << "| iterations | " << s.fit.iterations << " |\n"
@@ -127,6 +148,12 @@ int run_info(const std::string& path, const std::string& format) {
   return 0;
 }
 
+// Either geometry, read once here.
+int run_info(const std::string& path, const std::string& format) {
+  return std::visit([&](const auto& s) { return print_info(s, format); },
+                    tpgmm::read_any_skill(path));
+}
+
 }  // namespace
 
 Command add_info_command(CLI::App& app) {
@@ -134,7 +161,8 @@ Command add_info_command(CLI::App& app) {
   auto* info = app.add_subcommand(
       "info",
       "Show what a skill holds: K, frames, dim, fit report, memory, history, and per component "
-      "its prior and per frame its mean, covariance determinants and eigenvalues");
+      "its prior and per frame its mean, covariance determinants and eigenvalues; either geometry "
+      "(a riemannian skill adds its space; its covariances are in the tangent space at the mean)");
   info->add_option("SKILL", a->path, "skill file")->required();
   info->add_option("--format", a->format, "output: table (Markdown) or json")
       ->capture_default_str()

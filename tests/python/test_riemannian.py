@@ -222,6 +222,30 @@ def test_generative_and_direct_give_unit_quaternions(add, skill, added, sleeve):
     assert np.array_equal(same.model.sigma, new.model.sigma)
 
 
+def test_info_reads_a_riemannian_skill(cli, skill, tmp_path):
+    """tpgmm info on a riemannian skill: its geometry and space, and per component and frame the
+    mean (ambient, 1 + D) and the spread of the covariance in the tangent space (1 + d), equal to
+    the file's numbers (numpy's det and eigvalsh, rel 1e-10)."""
+    path = tmp_path / "r.json"
+    tpgmm.save_skill(path, skill)
+    info = json.loads(cli("info", path, "--format", "json").stdout)
+    stored = json.loads(path.read_text())
+    assert info["geometry"] == "riemannian" and info["space"] == stored["space"] == ["R3", "S3"]
+    assert (info["K"], info["frames"], info["dim"]) == (K, 3, 7)
+    assert info["sample_count"] == skill.memory.sample_count
+    for i, c in enumerate(info["components"]):
+        assert c["prior"] == stored["model"]["priors"][i]
+        for j, f in enumerate(c["per_frame"]):
+            S = np.array(stored["model"]["sigma"][j][i])
+            assert S.shape == (7, 7) and f["mu"] == stored["model"]["mu"][j][i]
+            assert f["det"] == pytest.approx(np.linalg.det(S), rel=1e-10)
+            np.testing.assert_allclose(f["eig"], np.linalg.eigvalsh(S), rtol=1e-10)
+            np.testing.assert_allclose(f["eig_spatial"], np.linalg.eigvalsh(S[1:, 1:]), rtol=1e-10)
+    table = cli("info", path).stdout
+    assert "| geometry | riemannian |" in table and "| space | R3 x S3 |" in table
+    assert "eigenvalues (1+d, tangent)" in table
+
+
 def test_generative_equals_the_tool(cli, skill, added, tmp_path):
     skill_path, new_path = tmp_path / "s.json", tmp_path / "new.json"
     tpgmm.save_skill(skill_path, skill)
