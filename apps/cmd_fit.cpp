@@ -39,10 +39,11 @@ std::pair<long, long> parse_k_range(const std::string& text) {
 }
 
 // -k auto: fit every K of the range, print the BIC table, keep the lowest BIC.
-tpgmm::Skill select_k(const std::vector<Demonstration>& demos, const FitArgs& a,
-                      const tpgmm::FitOptions& o, std::pair<long, long> range) {
+template <class M>
+tpgmm::BasicSkill<M> select_k(const std::vector<Demonstration>& demos, const FitArgs& a,
+                              const tpgmm::FitOptions& o, std::pair<long, long> range) {
   const auto [lo, hi] = range;
-  const auto sel = tpgmm::select_components(demos, lo, hi, o);
+  const auto sel = tpgmm::select_components<M>(demos, lo, hi, o);
   if (!a.quiet) {
     Eigen::Index N = 0;
     for (const auto& d : demos) N += d.samples();
@@ -63,27 +64,40 @@ tpgmm::Skill select_k(const std::vector<Demonstration>& demos, const FitArgs& a,
   return sel.skill;
 }
 
-// --geometry riemannian: the manifold EM on the file's declared space (R^D when it declares none).
-int run_fit_riemannian(const FitArgs& a, const std::vector<Demonstration>& demos,
-                       const tpgmm::FitOptions& o, bool auto_k, Clock::time_point t0,
-                       Progress& progress) {
-  if (auto_k) throw InvalidInput("-k auto is for --geometry euclidean; give K");
-  tpgmm::RiemannianSkill skill;
+// Either geometry: -k auto (the BIC table) or one K, the skill written atomically, one line of
+// account. --geometry riemannian: the manifold EM on the file's declared space (R^D when it
+// declares none).
+template <class M>
+int fit_and_write(const FitArgs& a, const std::vector<Demonstration>& demos,
+                  const tpgmm::FitOptions& o, bool auto_k, std::pair<long, long> range,
+                  Clock::time_point t0, Progress& progress) {
+  tpgmm::BasicSkill<M> skill;
   try {
-    skill = tpgmm::fit_riemannian_skill(demos, o);
+    if (auto_k) {
+      skill = select_k<M>(demos, a, o, range);
+    } else if constexpr (tpgmm::geometry_of<M> == tpgmm::Geometry::Riemannian) {
+      skill = tpgmm::fit_riemannian_skill(demos, o);
+    } else {
+      skill = tpgmm::fit_skill(demos, o);
+    }
   } catch (const tpgmm::InvalidInput& e) {
     throw tpgmm::InvalidInput(a.demos + ": " + e.what());
   }
   progress.finish();
-  tpgmm::write_riemannian_skill(a.out, skill);
+  tpgmm::write_skill(a.out, skill);
   if (!a.quiet) {
-    std::string space;
-    for (const auto& n : skill.model.space().names()) space += (space.empty() ? "" : " x ") + n;
-    std::cout << "fit (riemannian, " << space << "): " << demos.size() << " demos, "
-              << skill.memory.sample_count << " samples, K=" << skill.model.components() << ", "
-              << skill.model.frames() << " frames: " << skill.fit.iterations << " iterations ("
-              << tpgmm::to_string(skill.fit.stop) << "), mean loglik " << fmt(skill.fit.loglik)
-              << ", " << fmt(ms_since(t0), 3) << " ms -> " << a.out << "\n";
+    std::cout << "fit";
+    if constexpr (tpgmm::geometry_of<M> == tpgmm::Geometry::Riemannian) {
+      std::string space;
+      for (const auto& n : skill.model.space().names()) space += (space.empty() ? "" : " x ") + n;
+      std::cout << " (riemannian, " << space << ")";
+    }
+    std::cout << ": " << demos.size() << " demos, " << skill.memory.sample_count
+              << " samples, K=" << skill.model.components() << ", " << skill.model.frames()
+              << " frames, dim " << skill.model.dim() << ": " << skill.fit.iterations
+              << " iterations (" << tpgmm::to_string(skill.fit.stop) << "), mean loglik "
+              << fmt(skill.fit.loglik) << ", " << fmt(ms_since(t0), 3) << " ms -> " << a.out
+              << "\n";
   }
   return 0;
 }
@@ -114,24 +128,9 @@ int run_fit(const FitArgs& a) {
                       ", mean loglik " + fmt(loglik));
     };
   }
-  if (a.geometry == "riemannian") return run_fit_riemannian(a, demos, o, auto_k, t0, progress);
-  tpgmm::Skill skill;
-  try {
-    skill = auto_k ? select_k(demos, a, o, range) : tpgmm::fit_skill(demos, o);
-  } catch (const tpgmm::InvalidInput& e) {
-    throw tpgmm::InvalidInput(a.demos + ": " + e.what());
-  }
-  progress.finish();
-  tpgmm::write_skill(a.out, skill);
-  if (!a.quiet) {
-    std::cout << "fit: " << demos.size() << " demos, " << skill.memory.sample_count
-              << " samples, K=" << skill.model.components() << ", " << skill.model.frames()
-              << " frames, dim " << skill.model.dim() << ": " << skill.fit.iterations
-              << " iterations (" << tpgmm::to_string(skill.fit.stop) << "), mean loglik "
-              << fmt(skill.fit.loglik) << ", " << fmt(ms_since(t0), 3) << " ms -> " << a.out
-              << "\n";
-  }
-  return 0;
+  if (a.geometry == "riemannian")
+    return fit_and_write<tpgmm::ManifoldModel>(a, demos, o, auto_k, range, t0, progress);
+  return fit_and_write<tpgmm::Model>(a, demos, o, auto_k, range, t0, progress);
 }
 
 }  // namespace

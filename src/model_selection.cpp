@@ -3,7 +3,9 @@
 #include <cmath>
 #include <limits>
 
+#include "riemannian/detail.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
 
@@ -17,8 +19,29 @@ double bic(double mean_loglik, Eigen::Index samples, Eigen::Index parameters) {
   return -2.0 * N * mean_loglik + static_cast<double>(parameters) * std::log(N);
 }
 
-KSelection select_components(const std::vector<Demonstration>& demos, Eigen::Index k_min,
-                             Eigen::Index k_max, const FitOptions& options) {
+namespace {
+
+// The skill of one candidate K and the dimension its Gaussians have (1 + that is their size).
+Skill fit_candidate(const Model*, const std::vector<Demonstration>& demos, const FitOptions& o) {
+  return fit_skill(demos, o);
+}
+RiemannianSkill fit_candidate(const ManifoldModel*, const std::vector<Demonstration>& demos,
+                              const FitOptions& o) {
+  return fit_riemannian_skill(demos, o);
+}
+Eigen::Index gaussian_dim(const Model*, const std::vector<Demonstration>& demos) {
+  return demos.front().dim();
+}
+Eigen::Index gaussian_dim(const ManifoldModel*, const std::vector<Demonstration>& demos) {
+  return riemannian_detail::space_of(demos).tangent_dim();
+}
+
+}  // namespace
+
+template <class M>
+BasicKSelection<M> select_components(const std::vector<Demonstration>& demos, Eigen::Index k_min,
+                                     Eigen::Index k_max, const FitOptions& options) {
+  constexpr const M* tag = nullptr;
   if (k_min < 1 || k_max < k_min) {
     throw InvalidInput("K range " + std::to_string(k_min) + ".." + std::to_string(k_max) +
                        " must be A..B with 1 <= A <= B");
@@ -27,9 +50,9 @@ KSelection select_components(const std::vector<Demonstration>& demos, Eigen::Ind
   validate_demonstrations(demos);
   Eigen::Index N = 0;
   for (const auto& d : demos) N += d.samples();
-  const Eigen::Index P = demos.front().frame_count(), D = demos.front().dim();
+  const Eigen::Index P = demos.front().frame_count(), D = gaussian_dim(tag, demos);
 
-  KSelection out;
+  BasicKSelection<M> out;
   double best = std::numeric_limits<double>::infinity();
   std::string reasons;
   for (Eigen::Index K = k_min; K <= k_max; ++K) {
@@ -39,7 +62,7 @@ KSelection select_components(const std::vector<Demonstration>& demos, Eigen::Ind
     FitOptions o = options;
     o.K = K;
     try {
-      Skill s = fit_skill(demos, o);
+      BasicSkill<M> s = fit_candidate(tag, demos, o);
       c.loglik = s.fit.loglik;
       c.iterations = s.fit.iterations;
       c.bic = bic(c.loglik, N, c.parameters);
@@ -62,5 +85,11 @@ KSelection select_components(const std::vector<Demonstration>& demos, Eigen::Ind
   }
   return out;
 }
+
+template KSelection select_components<Model>(const std::vector<Demonstration>&, Eigen::Index,
+                                             Eigen::Index, const FitOptions&);
+template RiemannianKSelection select_components<ManifoldModel>(const std::vector<Demonstration>&,
+                                                               Eigen::Index, Eigen::Index,
+                                                               const FitOptions&);
 
 }  // namespace tpgmm

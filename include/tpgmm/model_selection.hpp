@@ -31,15 +31,22 @@ struct KCandidate {
   std::string failed;  ///< empty when fitted
 };
 
-struct KSelection {
+template <class M>
+struct BasicKSelection {
   std::vector<KCandidate> candidates;  ///< in K order, K_min..K_max
   Eigen::Index best_K = 0;             ///< the lowest BIC among the fitted ones
-  Skill skill;                         ///< fitted with best_K
+  BasicSkill<M> skill;                 ///< fitted with best_K
 };
+using KSelection = BasicKSelection<Model>;
+using RiemannianKSelection = BasicKSelection<ManifoldModel>;
 
-/// Fits K = k_min..k_max with `options` (its K is ignored) and keeps the lowest BIC. Throws
-/// InvalidInput for a bad range, or when no K in it can be fitted (naming each reason).
-KSelection select_components(const std::vector<Demonstration>& demos, Eigen::Index k_min,
-                             Eigen::Index k_max, const FitOptions& options);
+/// Fits K = k_min..k_max with `options` (its K is ignored) in the geometry of M (Model: the
+/// paper's EM, the default; ManifoldModel: the Riemannian EM on the demonstrations' space, whose
+/// Gaussians have 1 + d tangent dimensions, so parameter_count(K, P, d)) and keeps the lowest BIC.
+/// Throws InvalidInput for a bad range, or when no K in it can be fitted (naming each reason).
+/// Instantiated for Model and ManifoldModel.
+template <class M = Model>
+BasicKSelection<M> select_components(const std::vector<Demonstration>& demos, Eigen::Index k_min,
+                                     Eigen::Index k_max, const FitOptions& options);
 
 }  // namespace tpgmm

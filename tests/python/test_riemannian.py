@@ -246,6 +246,30 @@ def test_info_reads_a_riemannian_skill(cli, skill, tmp_path):
     assert "eigenvalues (1+d, tangent)" in table
 
 
+def test_fit_k_auto_on_the_manifold_is_the_lowest_bic(cli, learn, tmp_path):
+    """tpgmm fit -k auto --geometry riemannian: per K the riemannian EM's mean log-likelihood and
+    BIC = -2 N loglik + p ln N with p = parameter_count(K, P, d) (the Gaussians live in the 1 + d
+    tangent space: d = 6 for R3 x S3), the lowest kept; checked against Python's fits (rel 1e-12)."""
+    demos_path, out = tmp_path / "learn.json", tmp_path / "auto.json"
+    tpgmm.save_demonstrations(demos_path, learn)
+    table = cli("fit", demos_path, "-k", "auto", "--k-range", "2..4", "--geometry", "riemannian",
+                "-o", out).stdout
+    N = sum(d.T for d in learn)
+    bics = {}
+    for k in (2, 3, 4):
+        s = tpgmm.fit(learn, k, geometry="riemannian")
+        p = tpgmm.parameter_count(k, 3, 6)
+        bics[k] = -2 * N * s.fit.loglik + p * np.log(N)
+        row = next(line for line in table.splitlines() if line.startswith(f"| {k}"))
+        assert f"| {p} |" in row
+    best = min(bics, key=bics.get)
+    chosen = tpgmm.load_skill(str(out))
+    assert isinstance(chosen, tpgmm.RiemannianSkill) and chosen.model.K == best
+    assert f"| {best} (chosen) |" in table
+    ref = tpgmm.fit(learn, best, geometry="riemannian")
+    np.testing.assert_allclose(chosen.model.mu, ref.model.mu, rtol=1e-12, atol=0)
+
+
 def test_generative_equals_the_tool(cli, skill, added, tmp_path):
     skill_path, new_path = tmp_path / "s.json", tmp_path / "new.json"
     tpgmm.save_skill(skill_path, skill)
