@@ -596,9 +596,10 @@ TEST(PinnedResults, PbdlibAsRecordedBeforeTheRestructuring) { expect_pinned_case
 // its draws used to share expressions (Eigen::Vector2d(rng.uniform(..), rng.uniform(..))),
 // whose order C++ leaves unspecified, and clang, drawing left to right where GCC drew right to
 // left, generated another task, so this case was skipped under clang (the sanitizer stages).
-// src/experiments/tasks.cpp now draws in statements of their own, in GCC 12's order: `tpgmm generate` gives
-// the same bytes as before with GCC 12 and, since, with clang 14 (all three tasks, seeds 1, 2,
-// 3, 7, 42, 12345, T = 200 and 60, measured for issue 19), and the case runs everywhere.
+// src/experiments/tasks.cpp now draws in statements of their own, in GCC 12's order: `tpgmm
+// generate` gives the same bytes as before with GCC 12 and, since, with clang 14 (all three tasks,
+// seeds 1, 2, 3, 7, 42, 12345, T = 200 and 60, measured for issue 19), and the case runs
+// everywhere.
 TEST(PinnedResults, SweepingAsRecordedBeforeTheRestructuring) { expect_pinned_case("sweeping"); }
 
 // ---- eq. 14-16 against an independent computation ----------------------------------------------

@@ -227,10 +227,10 @@ def served_modules(server):
                for attrs in MODULE_SCRIPT.findall(index.decode())]
     assert scripts, "index.html loads no script"
     assert all(a.get("type") == "module" and a.get("src") for a in scripts), scripts
-    todo = [posixpath.normpath("/" + a["src"]) for a in scripts]
+    pending = [posixpath.normpath("/" + a["src"]) for a in scripts]
     seen = {}
-    while todo:
-        path = todo.pop()
+    while pending:
+        path = pending.pop()
         if path in seen:
             continue
         seen[path] = answer = get(server, path)
@@ -239,7 +239,7 @@ def served_modules(server):
             spec = m.group(2) or m.group(4) or m.group(6)
             # relative and plain (the server serves no subfolder): './name.js'
             assert re.fullmatch(r"\./[A-Za-z0-9_][A-Za-z0-9._-]*\.m?js", spec), (path, spec)
-            todo.append(posixpath.normpath(posixpath.join(posixpath.dirname(path), spec)))
+            pending.append(posixpath.normpath(posixpath.join(posixpath.dirname(path), spec)))
     return seen
 
 
