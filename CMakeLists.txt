@@ -78,6 +78,7 @@ add_library(tpgmm
   src/io/json.cpp
   src/io/atomic_file.cpp
   src/io/demonstrations.cpp
+  src/io/task_file.cpp
   src/io/skill_file.cpp
   src/io/trajectory_file.cpp
   src/incremental/driver.cpp
@@ -95,6 +96,7 @@ add_library(tpgmm
   src/import/frames.cpp
   src/import/import_demonstrations.cpp
   src/import/situations.cpp
+  src/import/task.cpp
   src/spline.cpp
   src/space.cpp
   src/riemannian/manifold.cpp

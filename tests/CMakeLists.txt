@@ -28,6 +28,7 @@ tpgmm_test(test_incremental)
 target_include_directories(test_incremental PRIVATE ${PROJECT_SOURCE_DIR}/src)  # internal checks
 target_compile_definitions(test_incremental PRIVATE TPGMM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/pinned
 tpgmm_test(test_tasks)
+tpgmm_test(test_task NO_CLI)  # tasks a person defines (include/tpgmm/task.hpp)
 tpgmm_test(test_threads NO_CLI)
 tpgmm_test(test_em NO_CLI)  # the one-pass EM against the textbook EM, threads, workspace
 target_include_directories(test_em PRIVATE ${PROJECT_SOURCE_DIR}/src)  # detail::exp_shifted (src/vector_exp.hpp)
