@@ -492,23 +492,110 @@ Answer Api::fit(const std::string& text) const {
 // the time grid t = 0 ... 1 of `samples` points with the moving-average window `smooth`.
 namespace {
 
+// The skills these routes read, by a key of their content (docs/STUDIO.md, "Live dragging"): a
+// body's "skill" is read and checked by the library's reader once, and the answer gives its
+// "skill_key"; later bodies may send "skill_key" instead of the skill (about 140 kB with its
+// memory, 7 ms to parse and check, against 0.03 ms for the reproduction itself). The server holds
+// the last kSkillsHeld skills in memory only: a key it does not hold (a restart, or evicted) is
+// answered 410 and the page sends the skill again. The key is the FNV-1a 64-bit hash of the
+// skill's JSON text (as nlohmann dumps the parsed field) and the text's length; a "skill" body
+// whose key is held is compared in full with the held text before its skill is reused, so only a
+// key-only body relies on the hash, and whatever it names was checked when it was first read.
+constexpr std::size_t kSkillsHeld = 32;
+
+struct HeldSkill {
+  std::string key, text;
+  std::shared_ptr<const Skill> skill;
+};
+
+class HeldSkills {
+ public:
+  std::shared_ptr<const Skill> find(const std::string& key, const std::string* text) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    for (auto it = held_.begin(); it != held_.end(); ++it) {
+      if (it->key != key || (text != nullptr && it->text != *text)) continue;
+      std::rotate(held_.begin(), it, it + 1);  // the most recently used first
+      return held_.front().skill;
+    }
+    return nullptr;
+  }
+  void hold(HeldSkill entry) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    held_.insert(held_.begin(), std::move(entry));
+    if (held_.size() > kSkillsHeld) held_.pop_back();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<HeldSkill> held_;
+};
+
+HeldSkills& held_skills() {
+  static HeldSkills held;
+  return held;
+}
+
+std::string skill_key_of(const std::string& text) {
+  unsigned long long h = 14695981039346656037ull;  // FNV-1a 64
+  for (const unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  std::string key(16, '0');
+  for (int i = 15; i >= 0; --i, h >>= 4)
+    key[static_cast<std::size_t>(i)] = "0123456789abcdef"[h & 15];
+  return key + "-" + std::to_string(text.size());
+}
+
 struct SituationRequest {
-  Skill skill;
+  std::shared_ptr<const Skill> skill;  // null: "skill_key" names a skill not held (410)
+  std::string skill_key;
   std::vector<Frame> frames;
   TaskParameters tracks;
   Eigen::VectorXd t;
   int smooth = 1;
 };
 
+// The skill of a body: "skill" (the skill file's object) or "skill_key" (an earlier answer's).
+void read_situation_skill(const json& body, SituationRequest& s) {
+  const auto key = body.find("skill_key");
+  if (key == body.end() || key->is_null()) {
+    std::string text = field(body, "skill").dump();
+    s.skill_key = skill_key_of(text);
+    s.skill = held_skills().find(s.skill_key, &text);
+    if (!s.skill) {
+      s.skill = std::make_shared<const Skill>(parse_skill(text, "skill"));
+      held_skills().hold({s.skill_key, std::move(text), s.skill});
+    }
+    return;
+  }
+  if (body.contains("skill")) {
+    throw InvalidInput("request: give \"skill\" or \"skill_key\", not both");
+  }
+  if (!key->is_string() || key->get<std::string>().empty() || key->get<std::string>().size() > 64) {
+    throw InvalidInput(
+        "request: \"skill_key\" must be the string an answer's \"skill_key\" gave, got " +
+        key->dump().substr(0, 80));
+  }
+  s.skill_key = key->get<std::string>();
+  s.skill = held_skills().find(s.skill_key, nullptr);
+}
+
 SituationRequest situation_fields(const json& body, int samples_max) {
   SituationRequest s;
-  s.skill = skill_field(body);
+  read_situation_skill(body, s);
+  if (!s.skill) return s;
   const int T = integer_field(body, "samples", 200, 2, samples_max);
   s.smooth = integer_field(body, "smooth", 1, 1, T);
-  s.frames = frames_field(body, s.skill.model);
+  s.frames = frames_field(body, s.skill->model);
   for (const auto& f : s.frames) s.tracks.emplace_back(f);
   s.t = Eigen::VectorXd::LinSpaced(T, 0.0, 1.0);
   return s;
+}
+
+// 410: the skill the key named is not held (the server restarted, or it was evicted).
+Answer skill_not_held(const SituationRequest& s) {
+  return error_answer(410, "request: \"skill_key\" " + s.skill_key +
+                               " names no skill this server holds (it restarted, or read " +
+                               std::to_string(kSkillsHeld) +
+                               " others since): send \"skill\" again");
 }
 
 }  // namespace
@@ -516,10 +603,12 @@ SituationRequest situation_fields(const json& body, int samples_max) {
 Answer Api::reproduce(const std::string& text) const {
   const auto t0 = std::chrono::steady_clock::now();
   const SituationRequest s = situation_fields(parse_body(text), limits_.samples_max);
+  if (!s.skill) return skill_not_held(s);
   ReproduceOptions o;
   o.smooth = s.smooth;
-  json j = reproduction_json(s.skill.model, s.frames, s.t,
-                             tpgmm::reproduce(s.skill.model, s.tracks, s.t, o));
+  json j = reproduction_json(s.skill->model, s.frames, s.t,
+                             tpgmm::reproduce(s.skill->model, s.tracks, s.t, o));
+  j["skill_key"] = s.skill_key;
   j["ms"] = ms_since(t0);
   return {200, j.dump()};
 }
@@ -528,6 +617,7 @@ Answer Api::control(const std::string& text) const {
   const auto t0 = std::chrono::steady_clock::now();
   const json body = parse_body(text);
   const SituationRequest s = situation_fields(body, limits_.samples_max);
+  if (!s.skill) return skill_not_held(s);
   const auto T = static_cast<int>(s.t.size());
   LqtOptions o;
   o.smooth = s.smooth;
@@ -547,7 +637,7 @@ Answer Api::control(const std::string& text) const {
   }
   // The plan runs from sample k0 (0-based; the default start is sample 0) in state x0.
   const int k0 = integer_field(body, "k0", 0, 0, T - 2);
-  const Eigen::Index D = s.skill.model.dim(), N = o.order * D;
+  const Eigen::Index D = s.skill->model.dim(), N = o.order * D;
   Eigen::VectorXd x0;
   if (const auto it = body.find("x0"); it != body.end() && !it->is_null()) {
     const std::string expected = std::to_string(D) + " (positions) or " + std::to_string(N) +
@@ -571,17 +661,18 @@ Answer Api::control(const std::string& text) const {
     throw InvalidInput("request: \"k0\" needs \"x0\", the state at sample k0");
   }
   Trajectory reproduction;
-  const LqtTargets targets = lqt_targets(s.skill.model, s.tracks, s.t, o, &reproduction);
+  const LqtTargets targets = lqt_targets(s.skill->model, s.tracks, s.t, o, &reproduction);
   const IntegratorChain chain = integrator_chain(D, o.order, uniform_time_step(s.t, "request"));
   const Eigen::VectorXd& x1 = x0.size() != 0 ? x0 : targets.start;
   // From sample k0 on: the whole plan's gains K_k, f_k for k >= k0 (targets_from).
   const LqtSolution plan =
       k0 == 0 ? lqt(chain, targets, o.r, x1) : lqt(chain, targets_from(targets, k0), o.r, x1);
-  json j = reproduction_json(s.skill.model, s.frames, s.t, reproduction);
+  json j = reproduction_json(s.skill->model, s.frames, s.t, reproduction);
   j["lqt"] = cli::lqt_json(plan, o, chain.dt);
   j["A"] = matrix_json(chain.A);
   j["B"] = matrix_json(chain.B);
   j["k0"] = k0;
+  j["skill_key"] = s.skill_key;
   j["ms"] = ms_since(t0);
   return {200, j.dump()};
 }

@@ -734,3 +734,160 @@ def test_busy_port_and_non_loopback_host():
         assert stop(proc) == 0
     r = subprocess.run([TOOL, "studio", "--port", "70000"], capture_output=True, text=True)
     assert r.returncode == 2 and "--port" in r.stderr
+
+
+# --- the skill by its key (docs/STUDIO.md, "Live dragging") --------------------------------------
+
+
+@pytest.fixture(scope="module")
+def two_skills(server, learned, drawn):
+    """The learned skill (5 demonstrations, K 4) and another (4 demonstrations, K 3), each with
+    its key from a full-skill reproduction."""
+    demos = demos_file([a["demonstration"] for a in drawn[:4]])
+    status, b = post(server, "fit", {"demonstrations": demos, "k": 3, "reg": 1e-4})
+    assert status == 200, b
+    out = []
+    for skill in (learned["skill"], b["skill"]):
+        status, a = post(server, "reproduce", {"skill": skill, "markers": drawn[0]["markers"],
+                                               "samples": 100})
+        assert status == 200, a
+        assert re.fullmatch(r"[0-9a-f]{16}-\d+", a["skill_key"]), a["skill_key"]
+        out.append({"skill": skill, "key": a["skill_key"], "answer": a})
+    return out
+
+
+def tool_reproduction(learned, skill, demo, name):
+    d = learned["dir"]
+    (d / f"{name}.skill.json").write_text(json.dumps(skill))
+    (d / f"{name}.demo.json").write_text(json.dumps(demos_file([demo])))
+    run_tool("reproduce", str(d / f"{name}.skill.json"), str(d / f"{name}.demo.json"), "-o",
+             str(d / f"{name}.r.json"))
+    return json.loads((d / f"{name}.r.json").read_text())["trajectories"][0]
+
+
+def test_a_skill_key_reproduces_the_skill_it_names(server, learned, drawn, two_skills):
+    # Two different skills: each key gives its own skill's reproduction, the tool's for that
+    # skill file (explicit frames: the same numbers, 1e-12), and the same answer as the skill.
+    assert two_skills[0]["key"] != two_skills[1]["key"]
+    demo = drawn[1]["demonstration"]
+    means = []
+    for k, s in enumerate(two_skills):
+        tool = tool_reproduction(learned, s["skill"], demo, f"keyed{k}")
+        status, a = post(server, "reproduce", {"skill_key": s["key"], "frames": demo["frames"],
+                                               "samples": 100})
+        assert status == 200, a
+        assert a["skill_key"] == s["key"]
+        assert all_close(a["mean"], tool["mean"]) and all_close(a["sigma"], tool["sigma"])
+        assert len(a["products"]) == (4, 3)[k]
+        status, b = post(server, "reproduce", {"skill": s["skill"], "frames": demo["frames"],
+                                               "samples": 100})
+        assert status == 200 and b["skill_key"] == s["key"]
+        assert {**a, "ms": 0} == {**b, "ms": 0}  # bit for bit: the same skill, the same code
+        means.append(a["mean"])
+    assert not all_close(means[0], means[1], 1e-3)  # the two skills are told apart
+
+
+def test_the_key_is_the_skills_content(server, two_skills):
+    # The same skill with its fields in another order has the same key; a skill that differs in
+    # one character of its fit report has another.
+    skill = two_skills[0]["skill"]
+    reordered = {k: skill[k] for k in reversed(list(skill))}
+    changed = json.loads(json.dumps(skill))
+    changed["fit"]["message"] += "."
+    keys = []
+    for s in (reordered, changed):
+        status, a = post(server, "reproduce", {"skill": s, "markers": {
+            "start": {"at": [-0.9, -0.3], "angle": 0.3}, "object": {"at": [0.0, 0.3]},
+            "dustpan": {"at": [0.9, -0.2], "angle": 2.9}}, "samples": 50})
+        assert status == 200, a
+        keys.append(a["skill_key"])
+    assert keys[0] == two_skills[0]["key"] and keys[1] != two_skills[0]["key"]
+
+
+def test_control_by_the_skill_key(server, drawn, two_skills):
+    body = {"markers": drawn[2]["markers"], "samples": 100, "order": 2, "r": 1e-3}
+    answers = []
+    for s in two_skills:
+        status, a = post(server, "control", {**body, "skill_key": s["key"]})
+        assert status == 200, a
+        status, b = post(server, "control", {**body, "skill": s["skill"]})
+        assert status == 200, b
+        assert {**a, "ms": 0} == {**b, "ms": 0} and a["skill_key"] == s["key"]
+        answers.append(a)
+    assert not all_close(answers[0]["lqt"]["x"], answers[1]["lqt"]["x"], 1e-3)
+
+
+def no_memory(skill):
+    return {k: v for k, v in skill.items() if k != "memory"}
+
+
+def bad_sigma(skill):
+    s = json.loads(json.dumps(skill))
+    s["model"]["sigma"][0][0][0][0] = -1.0  # not positive definite
+    return s
+
+
+@pytest.mark.parametrize("change, status, words", [
+    (lambda b, s: {**b, "skill_key": s["key"], "skill": s["skill"]}, 400,
+     'give "skill" or "skill_key", not both'),
+    (lambda b, s: {**b, "skill_key": 5}, 400, '"skill_key" must be the string'),
+    (lambda b, s: {**b, "skill_key": ""}, 400, '"skill_key" must be the string'),
+    (lambda b, s: {**b, "skill_key": "a" * 65}, 400, '"skill_key" must be the string'),
+    (lambda b, s: {**b, "skill_key": "0123456789abcdef-10"}, 410,
+     'names no skill this server holds'),
+    (lambda b, s: {**b, "skill_key": s["key"], "samples": 1}, 400, '"samples"'),
+    (lambda b, s: {**b, "skill_key": s["key"], "smooth": 0}, 400, '"smooth"'),
+    (lambda b, s: {**b, "skill": no_memory(s["skill"])}, 400, "memory"),
+    (lambda b, s: {**b, "skill": bad_sigma(s["skill"])}, 400, "sigma"),
+    (lambda b, s: {"markers": b["markers"]}, 400, 'missing field "skill"'),
+])
+@pytest.mark.parametrize("route", ["reproduce", "control"])
+def test_skill_key_bad_input(server, drawn, two_skills, route, change, status, words):
+    body = {"markers": drawn[0]["markers"], "samples": 100}
+    got, a = post(server, route, change(body, two_skills[0]))
+    assert got == status, a
+    assert words in a["error"] and "\n" not in a["error"], a
+
+
+def test_a_restarted_server_holds_no_key(two_skills, drawn):
+    # Keys live in the server's memory only: a new server answers 410 to an old key, and the page
+    # sends the skill again, which gives the same key (the content's).
+    s = two_skills[0]
+    body = {"markers": drawn[0]["markers"], "samples": 100}
+    proc, url = start_studio()
+    try:
+        u = urlparse(url)
+        there = (u.hostname, u.port)
+        got, a = post(there, "reproduce", {**body, "skill_key": s["key"]})
+        assert got == 410 and 'send "skill" again' in a["error"], a
+        got, a = post(there, "reproduce", {**body, "skill": s["skill"]})
+        assert got == 200 and a["skill_key"] == s["key"], a
+        got, b = post(there, "reproduce", {**body, "skill_key": s["key"]})
+        assert got == 200 and b["mean"] == a["mean"], b
+    finally:
+        assert stop(proc) == 0
+
+
+def test_the_held_skills_are_bounded(two_skills, drawn):
+    # 32 skills are held, the most recently used first: after 32 others the first is gone (410),
+    # the last 32 are there.
+    body = {"markers": drawn[0]["markers"], "samples": 20}
+    proc, url = start_studio()
+    try:
+        u = urlparse(url)
+        there = (u.hostname, u.port)
+        keys = []
+        for i in range(33):
+            s = json.loads(json.dumps(two_skills[1]["skill"]))
+            s["fit"]["message"] += f" ({i})"
+            got, a = post(there, "reproduce", {**body, "skill": s})
+            assert got == 200, a
+            keys.append(a["skill_key"])
+        assert len(set(keys)) == 33
+        got, a = post(there, "reproduce", {**body, "skill_key": keys[0]})
+        assert got == 410, a
+        for key in reversed(keys[1:]):
+            got, a = post(there, "reproduce", {**body, "skill_key": key})
+            assert got == 200, a
+    finally:
+        assert stop(proc) == 0
