@@ -4,7 +4,7 @@
 // play and the legend, all from the state; converts between the pointer's client pixels and the
 // world.
 import { $ } from './dom.js';
-import { state, demoStatus, markerFromFrame, skillId, techniques } from './state.js';
+import { state, demoStatus, hasMarker, KIND_TEXT, markerFromFrame, oriented, relativeFrame, skillId, techniques } from './state.js';
 
 const SVGNS = 'http://www.w3.org/2000/svg';
 export const WORLD = { x0: -1.3, x1: 1.3, y0: -0.9, y1: 0.9 };
@@ -88,9 +88,13 @@ export function renderDemos() {
     const cls = `demo-path ${st}${state.highlight === d.name ? ' highlight' : ''}`;
     const p = el('path', { d: pathD(d.y), class: cls }, g);
     p.dataset.testid = `demo-path-${d.name}`;
-    const o = markerFromFrame(d.frames[1], false).at, s = 0.022;
-    el('path', { d: `M${P(o[0])},${P(o[1] + s)}L${P(o[0] - s * 0.87)},${P(o[1] - s / 2)}L${P(o[0] + s * 0.87)},${P(o[1] - s / 2)}Z`,
-      class: 'demo-object', stroke: statusColour[st] }, g);
+    // its point frames (the task's: the page's demonstrations are of its task), small triangles
+    state.task.frames.forEach((f, i) => {
+      if (f.kind !== 'point' || !d.frames[i]) return;
+      const o = markerFromFrame(d.frames[i], false).at, s = 0.022;
+      el('path', { d: `M${P(o[0])},${P(o[1] + s)}L${P(o[0] - s * 0.87)},${P(o[1] - s / 2)}L${P(o[0] + s * 0.87)},${P(o[1] - s / 2)}Z`,
+        class: 'demo-object', stroke: statusColour[st] }, g);
+    });
   }
 }
 
@@ -132,47 +136,86 @@ function renderReproduction() {
   }
 }
 
+// A marker's fill: by the frame's place in the task (the sweeping task's start yellow, object
+// red, dustpan blue, as before tasks).
+export const MARKER_FILLS = ['#ffd54f', '#ef6c57', '#64b5f6', '#81c784', '#ba68c8', '#ffb74d', '#4dd0e1', '#a1887f'];
+const BODY = {
+  'stroke-start': (g) => el('circle', { cx: 0, cy: 0, r: 0.032 }, g),
+  point: (g) => el('path', { d: 'M0,0.042L-0.037,-0.022L0.037,-0.022Z' }, g),
+  'stroke-end': (g) => el('rect', { x: -0.03, y: -0.03, width: 0.06, height: 0.06 }, g),
+  oriented: (g) => el('path', { d: 'M0.036,0L0,0.036L-0.036,0L0,-0.036Z' }, g),
+  relative: (g) => el('circle', { cx: 0, cy: 0, r: 0.016 }, g),
+};
+const GRIP = [0, -0.085];  // a stroke-start marker's move grip, in its own frame (beside -v2)
+
+// Every frame of the task at its marker: a point's body only; an oriented or stroke-* frame with
+// its axes v1 (red), v2 (green) and the round handle that turns it; a stroke-start frame also
+// with its move grip (its body starts strokes); a relative frame with dashed axes from the frames
+// it is made of, not draggable. Each labelled with its name.
 export function renderMarkers() {
   const g = $('layer-markers'); clear(g);
   const labels = document.querySelector('[data-role=marker-labels]');
   if (labels) clear(labels);
-  const names = { start: 'start', object: 'object', dustpan: 'dustpan' };
-  for (const key of ['object', 'start', 'dustpan']) {
-    const m = state.markers[key];
-    const angle = key === 'object' ? 0 : m.angle;
-    const grp = el('g', { class: `marker marker-${key}`,
+  // points under the oriented ones (as the object under start and dustpan before)
+  const order = state.task.frames.map((f, i) => [f, i]).sort((a, b) => (a[0].kind === 'point' ? 0 : 1) - (b[0].kind === 'point' ? 0 : 1));
+  for (const [f, i] of order) {
+    const key = f.name;
+    const m = hasMarker(f) ? state.markers[key] : relativeFrame(f, state.markers);
+    if (!m) continue;
+    const hasAxes = oriented(f.kind) || f.kind === 'relative';
+    const angle = hasAxes ? m.angle || 0 : 0;
+    const grp = el('g', { class: `marker kind-${f.kind}`,
       transform: `translate(${P(m.at[0])} ${P(m.at[1])}) rotate(${(angle * 180 / Math.PI).toFixed(3)})` }, g);
     grp.dataset.testid = `marker-${key}`;
-    grp.dataset.marker = key;
-    // axes v1 (red), v2 (green), each with a small head
+    grp.dataset.kind = f.kind;
+    if (f.kind !== 'relative') grp.dataset.marker = key;
     const h = 0.022;
-    el('line', { x1: 0, y1: 0, x2: AXIS, y2: 0, class: 'axis-v1' }, grp);
-    el('path', { d: `M${AXIS + h},0L${AXIS - 0.002},${h * 0.45}L${AXIS - 0.002},${-h * 0.45}Z`, class: 'axis-v1-head' }, grp);
-    el('line', { x1: 0, y1: 0, x2: 0, y2: AXIS * 0.8, class: 'axis-v2' }, grp);
-    el('path', { d: `M0,${AXIS * 0.8 + h}L${h * 0.45},${AXIS * 0.8 - 0.002}L${-h * 0.45},${AXIS * 0.8 - 0.002}Z`, class: 'axis-v2-head' }, grp);
-    let body;
-    if (key === 'start') body = el('circle', { cx: 0, cy: 0, r: 0.032 }, grp);
-    else if (key === 'object') body = el('path', { d: 'M0,0.042L-0.037,-0.022L0.037,-0.022Z' }, grp);
-    else body = el('rect', { x: -0.03, y: -0.03, width: 0.06, height: 0.06 }, grp);
+    if (hasAxes) {
+      // axes v1 (red), v2 (green), each with a small head
+      const dash = f.kind === 'relative' ? { 'stroke-dasharray': '4 3' } : {};
+      el('line', Object.assign({ x1: 0, y1: 0, x2: AXIS, y2: 0, class: 'axis-v1' }, dash), grp);
+      el('path', { d: `M${AXIS + h},0L${AXIS - 0.002},${h * 0.45}L${AXIS - 0.002},${-h * 0.45}Z`, class: 'axis-v1-head' }, grp);
+      el('line', Object.assign({ x1: 0, y1: 0, x2: 0, y2: AXIS * 0.8, class: 'axis-v2' }, dash), grp);
+      el('path', { d: `M0,${AXIS * 0.8 + h}L${h * 0.45},${AXIS * 0.8 - 0.002}L${-h * 0.45},${AXIS * 0.8 - 0.002}Z`, class: 'axis-v2-head' }, grp);
+    }
+    const body = BODY[f.kind](grp);
     body.setAttribute('class', 'marker-body');
+    body.setAttribute('fill', f.kind === 'relative' ? '#ffffff' : MARKER_FILLS[i % MARKER_FILLS.length]);
     body.dataset.testid = `marker-${key}-body`;
-    body.dataset.drag = 'move';
-    if (key !== 'object') {
+    if (f.kind === 'relative') {
+      el('title', {}, body).textContent = `${key}: relative frame at ${f.of}, its v1 towards ${f.towards} (moves with them)`;
+    } else if (f.kind === 'stroke-start') {
+      body.dataset.drag = 'body-draws';
+      el('title', {}, body).textContent = `${key}: press here and drag to draw a demonstration from it; move the marker by its grip`;
+      const grip = el('g', { class: 'grip', transform: `translate(${GRIP[0]} ${GRIP[1]}) rotate(${(-angle * 180 / Math.PI).toFixed(3)})` }, grp);
+      const sq = el('rect', { x: -0.018, y: -0.018, width: 0.036, height: 0.036, rx: 0.005, class: 'grip-box' }, grip);
+      sq.dataset.drag = 'move';
+      sq.dataset.testid = `marker-${key}-grip`;
+      el('path', { d: 'M-0.012,0H0.012M0,-0.012V0.012M-0.012,0l0.004,0.003M-0.012,0l0.004,-0.003M0.012,0l-0.004,0.003M0.012,0l-0.004,-0.003'
+        + 'M0,0.012l0.003,-0.004M0,0.012l-0.003,-0.004M0,-0.012l0.003,0.004M0,-0.012l-0.003,0.004', class: 'grip-arrows' }, grip);
+      el('title', {}, sq).textContent = `move the ${key} marker`;
+    } else {
+      body.dataset.drag = 'move';
+      el('title', {}, body).textContent = `${key} (${KIND_TEXT[f.kind]}): drag to move`;
+    }
+    if (oriented(f.kind)) {
       const handle = el('circle', { cx: AXIS + h + 0.012, cy: 0, r: 0.017, class: 'handle' }, grp);
       handle.dataset.testid = `marker-${key}-handle`;
       handle.dataset.drag = 'rotate';
       el('title', {}, handle).textContent = `turn the ${key} frame (v1)`;
     }
-    el('title', {}, body).textContent = key === 'object' ? 'object: drag to move' : `${key}: drag to move`;
     if (labels) {
-      // the label sits opposite the axes (away from v1 + v2), so it never covers them
-      const bx = -(Math.cos(angle) - Math.sin(angle)), by = -(Math.sin(angle) + Math.cos(angle));
+      // the label sits opposite the axes (away from v1 + v2), so it never covers them; a
+      // stroke-start marker's opposite v1 (its grip is beside -v2)
+      const c = Math.cos(angle), sn = Math.sin(angle);
+      const bx = f.kind === 'stroke-start' ? -c : -(c - sn), by = f.kind === 'stroke-start' ? -sn : -(sn + c);
       const n = Math.hypot(bx, by) || 1;
       const ux = bx / n, uy = by / n;
       const lx = m.at[0] + 0.06 * ux, ly = m.at[1] + 0.06 * uy;
       const anchor = ux > 0.38 ? 'start' : ux < -0.38 ? 'end' : 'middle';
-      const t = el('text', { x: P(lx), y: P(-ly + 0.014), class: 'marker-label', 'text-anchor': anchor }, labels);
-      t.textContent = names[key];
+      const t = el('text', { x: P(lx), y: P(-ly + 0.014), class: `marker-label${f.kind === 'relative' ? ' relative' : ''}`, 'text-anchor': anchor }, labels);
+      t.textContent = key;
+      t.dataset.testid = `marker-label-${key}`;
     }
   }
 }

@@ -6,7 +6,7 @@ import { $, button, td } from './dom.js';
 import { requestReproduction } from './live.js';
 import { clearMessage, showError, showInfo } from './messages.js';
 import { renderAll } from './panel.js';
-import { demonstrationsFile, markersOfDemo, state } from './state.js';
+import { demonstrationsFile, markersFor, markersOfDemo, state, taskOfFile } from './state.js';
 import { evaluateAll, setSkill } from './teach.js';
 
 function download(filename, object) {
@@ -26,20 +26,31 @@ export function downloadSkill() {
   download('skill.json', state.skill);
 }
 
-// A file's content: demonstrations replace the page's (the markers go to the last one's task
-// parameters), a skill becomes the skill (undo goes back).
+// A file's content: demonstrations replace the page's, their task (the file's "task", else the
+// sweeping task for 3 frames, else P oriented frames) becomes the page's and the markers go to
+// the last one's task parameters; a skill becomes the skill (undo goes back).
 function openObject(obj, source) {
   if (!obj || typeof obj !== 'object') { showError(`${source}: not a JSON object`); return; }
   if (obj.format === 'tpgmm.demonstrations') {
     if (!Array.isArray(obj.demos)) { showError(`${source}: no 'demos' list`); return; }
+    const task = taskOfFile(obj);
+    const skillFrames = state.skill && state.skill.model && Array.isArray(state.skill.model.mu) ? state.skill.model.mu.length : null;
+    if (skillFrames !== null && skillFrames !== task.frames.length) {
+      showError(`${source}: its task has ${task.frames.length} frames, the skill on the page ${skillFrames}; reload the page to open it`);
+      return;
+    }
     if (state.demos.length && !confirm(`Replace the ${state.demos.length} demonstrations on the page by the ${obj.demos.length} of ${source}?`)) return;
     state.demos = obj.demos.slice();
     state.strokes = [];
     state.compare = null;
+    const keep = JSON.stringify(task) === JSON.stringify(state.task) ? state.markers : null;
+    state.task = task;
+    let markers = keep;
     const last = state.demos[state.demos.length - 1];
-    if (last && Array.isArray(last.frames) && last.frames.length === 3) {
-      try { state.markers = markersOfDemo(last); } catch (_) { /* markers stay */ }
+    if (last && Array.isArray(last.frames) && last.frames.length === task.frames.length) {
+      try { markers = markersOfDemo(last, task); } catch (_) { /* the markers the task had */ }
     }
+    state.markers = markersFor(task, markers);
     renderAll(); requestReproduction(); evaluateAll();
     showInfo(`opened ${obj.demos.length} demonstrations from ${source}`);
   } else if (obj.format === 'tpgmm.skill') {

@@ -1,11 +1,12 @@
 // The side panel, drawn from the state: the demonstrations with their errors, the fit report, the
 // Play card, the techniques of the server's registry with a form for each one's options, the
-// comparison table, the history and the file buttons. It only shows: a row's button names its
+// comparison table, the history and the file buttons (the task card: task.js). It only shows: a row's button names its
 // action (data-action, data-key) and the wiring in studio.js does it. renderAll redraws the page.
 import { $, button, td } from './dom.js';
 import { renderDemos, renderWorkspace, statusColour } from './drawing.js';
 import { renderStatus } from './messages.js';
 import { demoStatus, newDemos, skillId, state, techniques } from './state.js';
+import { renderTask } from './task.js';
 
 export function fmtError(e) { return e === undefined || e === null ? '—' : e.toFixed(4); }
 export function fmtMs(ms) {
@@ -278,6 +279,7 @@ function renderFiles() {
 }
 
 export function renderAll() {
+  renderTask();
   renderPlayControls();
   renderWorkspace();
   renderDemoList();

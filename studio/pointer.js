@@ -1,13 +1,16 @@
-// The pointer on the workspace: a press on a marker's body moves it, on its round handle turns
-// it, on the playing point pushes the point (play.js holds it); anywhere else (or with Shift) it
-// draws a stroke, which becomes a demonstration when released (teach.js). One gesture at a time,
-// the pointer captured until it ends.
+// The pointer on the workspace (mouse, pen or touch: pointer events, the primary pointer only): a
+// press on a marker's body moves it, on its round handle turns it, on the playing point pushes the
+// point (play.js holds it); anywhere else (or with Shift) it draws a stroke, which becomes a
+// demonstration when released (teach.js). A stroke-start marker's body is where strokes start: a
+// press on it draws, and the marker moves by its own move grip (the four-arrow square beside it;
+// while the skill plays, when there are no strokes, its body moves it too). One gesture at a
+// time, the pointer captured until it ends.
 import { clampToWorld, clientToWorld, renderMarkers, renderPlayLayer, renderStrokes, svg } from './drawing.js';
 import { requestReproduction } from './live.js';
 import { clearMessage, showInfo } from './messages.js';
 import { renderPlayControls } from './panel.js';
 import { hold } from './play.js';
-import { nextName, playing, state } from './state.js';
+import { clone, nextName, playing, state } from './state.js';
 import { submitStroke } from './teach.js';
 
 let gesture = null;  // {kind: 'move'|'rotate'|'push'|'stroke', ...} while the pointer is down
@@ -18,19 +21,24 @@ export function endPush() { if (gesture && gesture.kind === 'push') gesture = nu
 function pointInWorld(e) { return clientToWorld(e.clientX, e.clientY); }
 
 function onPointerDown(e) {
-  if (e.button !== 0 || gesture) return;
+  // the primary button of a mouse, a pen's tip, a finger (button 0 for each); a second finger is
+  // not a second gesture
+  if (!e.isPrimary || e.button !== 0 || gesture) return;
   const target = e.target.closest ? e.target : null;
   const drag = target && target.dataset ? target.dataset.drag : null;
   const markerEl = target && target.closest('[data-marker]');
   const p = pointInWorld(e);
+  // a stroke-start marker's body draws (the stroke starts there), except while the skill plays
+  const draws = drag === 'body-draws' && !playing();
   if (drag === 'point' && playing()) {
     const pl = state.play;
     gesture = { kind: 'push', offset: [pl.x[0] - p[0], pl.x[1] - p[1]], el: target };
     hold(p, gesture.offset);
-  } else if (drag && markerEl && !e.shiftKey) {
+  } else if (drag && drag !== 'point' && markerEl && !e.shiftKey && !draws) {
     const key = markerEl.dataset.marker;
     const m = state.markers[key];
-    gesture = { kind: drag, key, offset: [m.at[0] - p[0], m.at[1] - p[1]], el: markerEl };
+    if (!m) return;
+    gesture = { kind: drag === 'rotate' ? 'rotate' : 'move', key, offset: [m.at[0] - p[0], m.at[1] - p[1]], el: markerEl };
     markerEl.classList.add('dragging');
   } else if (playing()) {
     return;  // no strokes while the skill plays (a press off the point is not a push)
@@ -39,12 +47,13 @@ function onPointerDown(e) {
     // handler ran), in whole milliseconds from the press
     gesture = { kind: 'stroke', t0: e.timeStamp, points: [[0, p[0], p[1]]] };
   }
+  gesture.pointerId = e.pointerId;
   svg.setPointerCapture(e.pointerId);
   e.preventDefault();
 }
 
 function onPointerMove(e) {
-  if (!gesture) return;
+  if (!gesture || e.pointerId !== gesture.pointerId) return;
   const events = typeof e.getCoalescedEvents === 'function' && gesture.kind === 'stroke' ? e.getCoalescedEvents() : [];
   const list = events.length ? events : [e];
   if (gesture.kind === 'stroke') {
@@ -76,7 +85,7 @@ function onPointerMove(e) {
 }
 
 function endGesture(e, cancelled) {
-  if (!gesture) return;
+  if (!gesture || e.pointerId !== gesture.pointerId) return;
   const g = gesture; gesture = null;
   try { svg.releasePointerCapture(e.pointerId); } catch (_) { /* already released */ }
   if (g.kind === 'push') {
@@ -96,12 +105,12 @@ function endGesture(e, cancelled) {
   let length = 0;
   for (let i = 1; i < pts.length; i++) length += Math.hypot(pts[i][1] - pts[i - 1][1], pts[i][2] - pts[i - 1][2]);
   if (pts.length < 4 || length < 0.02) {
-    showInfo('too short for a demonstration: press, drag from the start through the object to the dustpan, then release');
+    showInfo('too short for a demonstration: press where the motion starts, drag along it, then release');
     return;
   }
   const stroke = pts.map((q) => [q[0], q[1], q[2]]);
   clearMessage();
-  submitStroke({ name: nextName(), stroke, object: state.markers.object.at.slice(), status: 'pending' });
+  submitStroke({ name: nextName(), stroke, task: clone(state.task), markers: clone(state.markers), status: 'pending' });
 }
 
 export function listenToThePointer() {

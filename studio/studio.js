@@ -11,12 +11,14 @@ import { clearMessage, showError } from './messages.js';
 import { renderAdd, renderAll, renderOptions } from './panel.js';
 import { playClock, playStep, startPlay, stopPlay } from './play.js';
 import { endPush, gestureActive, listenToThePointer } from './pointer.js';
-import { clone, defaults, demoStatus, playing, skillId, state } from './state.js';
+import { clone, defaults, demoStatus, playing, skillId, state, taskFixed } from './state.js';
+import { listenToTheTaskPanel } from './task.js';
 import { addNew, cancelJobs, compareAll, discardStroke, evaluateAll, learn, removeDemo, retryStroke,
          showDemo, undo, useComparedSkill } from './teach.js';
 
 // ------------------------------------------------------------------ wiring
 listenToThePointer();
+listenToTheTaskPanel();
 $('message-close').addEventListener('click', clearMessage);
 $('play').addEventListener('click', () => {
   if (playing() || (state.play && state.play.status === 'planning')) { stopPlay(); endPush(); } else startPlay();
@@ -61,6 +63,8 @@ function snapshot() {
   const r = state.reproduction && state.reproduction.skillId === skillId(state.skill) ? state.reproduction : null;
   return clone({
     info: state.info,
+    task: state.task,
+    taskFixed: taskFixed(),
     markers: state.markers,
     demos: state.demos.map((d) => Object.assign({}, d, { status: demoStatus(d.name), error: errs ? errs.byName[d.name] : null })),
     strokes: state.strokes.map((s) => ({ name: s.name, status: s.status, message: s.message, points: s.stroke.length })),

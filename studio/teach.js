@@ -8,8 +8,8 @@ import { COLOURS, colourOf, renderWorkspace } from './drawing.js';
 import { requestReproduction } from './live.js';
 import { clearMessage, renderStatus, showError, showInfo } from './messages.js';
 import { fmtMs, namesText, optionsFor, renderAll, renderDemoList } from './panel.js';
-import { clone, defaults, demonstrationsFile, markersOfDemo, newDemos, skillId, smoothValue, state,
-         techniques } from './state.js';
+import { clone, defaults, demonstrationsFile, hasMarker, isSweeping, markersOfDemo, newDemos, skillId, smoothValue,
+         state, techniques } from './state.js';
 
 function reportMs(report, elapsed) {
   if (report) {
@@ -183,21 +183,25 @@ export function useComparedSkill(key) {
 }
 
 // ------------------------------------------------------------------ demonstrations
-// A stroke ({name, stroke: [[t, x, y]...], object}) to the server; its demonstration joins the
-// page's, or the stroke stays, failed, to retry or discard.
+// A stroke ({name, stroke: [[t, x, y]...], task, markers}: the task and markers when it was drawn)
+// to the server; its demonstration joins the page's and the markers snap to the answer's (the
+// stroke-start and stroke-end frames to the stroke), or the stroke stays, failed, to retry or
+// discard. The sweeping task's body carries `object` too, the body every server takes.
+export function strokeBody(s) {
+  const body = { name: s.name, stroke: s.stroke, samples: defaults().samples, task: s.task, markers: s.markers };
+  if (isSweeping(s.task) && s.markers.object) body.object = s.markers.object.at.slice();
+  return body;
+}
 export async function submitStroke(s) {
   s.status = 'pending'; s.message = null;
   if (!state.strokes.includes(s)) state.strokes.push(s);
   renderAll();
   try {
-    const r = await api('POST', '/api/demonstration', { name: s.name, stroke: s.stroke, object: s.object, samples: defaults().samples });
+    const r = await api('POST', '/api/demonstration', strokeBody(s));
     state.strokes = state.strokes.filter((x) => x !== s);
     state.demos.push(r.demonstration);
-    if (r.markers) {
-      // snap start and dustpan to the frames the stroke was given
-      if (r.markers.start) state.markers.start = clone(r.markers.start);
-      if (r.markers.dustpan) state.markers.dustpan = clone(r.markers.dustpan);
-      if (r.markers.object) state.markers.object = clone(r.markers.object);
+    if (r.markers && JSON.stringify(s.task) === JSON.stringify(state.task)) {
+      for (const f of state.task.frames) if (hasMarker(f) && r.markers[f.name]) state.markers[f.name] = clone(r.markers[f.name]);
     }
     state.compare = null;
     renderAll();

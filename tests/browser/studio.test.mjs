@@ -326,10 +326,20 @@ async function main() {
     return JSON.stringify(s.reproduction.markers) === JSON.stringify(s.markers);
   }, null, { timeout: 20000 });
 
+  // A marker dragged to world point `to`: by its body, a stroke-start marker by its move grip (its
+  // body starts strokes), the grip taken at its centre and moved by the same offset.
   async function dragMarker(key, to, { hold = null } = {}) {
     const s = await S();
-    const from = await toClient(s.markers[key].at);
-    const target = await toClient(to);
+    const kind = s.task.frames.find((f) => f.name === key).kind;
+    let from = await toClient(s.markers[key].at);
+    let target = await toClient(to);
+    if (kind === 'stroke-start') {
+      await idle();
+      const g = await page.locator(`[data-testid="marker-${key}-grip"]`).boundingBox();
+      const grip = [g.x + g.width / 2, g.y + g.height / 2];
+      target = [target[0] + grip[0] - from[0], target[1] + grip[1] - from[1]];
+      from = grip;
+    }
     await page.mouse.move(from[0], from[1]);
     await page.mouse.down();
     await page.mouse.move(target[0], target[1], { steps: 12 });
