@@ -15,7 +15,7 @@
 #include "tpgmm/frame.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
-#include "tpgmm/spline.hpp"
+#include "tpgmm/task.hpp"
 #include "tpgmm/techniques.hpp"
 
 #ifndef TPGMM_VERSION
@@ -111,34 +111,37 @@ std::vector<Demonstration> demos_field(const json& body) {
   return parse_demonstrations(field(body, "demonstrations").dump(), "demonstrations");
 }
 
-// Markers -> the sweeping task's frames (start, object, dustpan), by the A.1 builders.
-std::vector<Frame> marker_frames(const json& markers) {
-  if (!markers.is_object()) throw InvalidInput("request: \"markers\" must be an object");
-  const auto oriented = [&](const char* name) {
-    const json& m = field(markers, name);
-    const std::string where = std::string("markers.") + name;
-    if (!m.is_object()) throw InvalidInput("request: " + where + " must be an object");
-    const Eigen::Vector2d at = point(field(m, "at"), where + ".at");
-    const double angle = finite_number(field(m, "angle"), where + ".angle");
-    return frame_from_points(at, at + Eigen::Vector2d(std::cos(angle), std::sin(angle)));
-  };
-  const json& object = field(markers, "object");
-  if (!object.is_object()) throw InvalidInput("request: markers.object must be an object");
-  return {oriented("start"), identity_frame(point(field(object, "at"), "markers.object.at")),
-          oriented("dustpan")};
+// The request's task (docs/STUDIO.md): the sweeping task when it gives none.
+Task task_field(const json& body) {
+  const auto it = body.find("task");
+  if (it == body.end() || it->is_null()) return sweeping_task();
+  return parse_task(it->dump(), "request: task");
+}
+
+// The markers of `task`, each inside the workspace.
+Markers markers_field(const json& body, const Task& task) {
+  Markers markers = parse_markers(field(body, "markers").dump(), task, "request: markers");
+  for (const auto& [name, m] : markers) {
+    if (m.at.cwiseAbs().maxCoeff() > kCoordinateLimit) {
+      throw InvalidInput(
+          "request: markers." + name +
+          ".at lies outside the workspace (|x|, |y| <= " + cli::fmt(kCoordinateLimit) + ")");
+    }
+  }
+  return markers;
 }
 
 std::vector<Frame> frames_field(const json& body, const Model& model) {
   std::vector<Frame> frames;
   if (body.contains("markers")) {
-    if (model.dim() != 2 || model.frames() != 3) {
-      throw InvalidInput(
-          "request: markers are the sweeping task's (dim 2, 3 frames); this skill "
-          "has dim " +
-          std::to_string(model.dim()) + " and " + std::to_string(model.frames()) +
-          " frames: give \"frames\" instead");
+    const Task task = task_field(body);
+    if (model.dim() != 2 || model.frames() != static_cast<Eigen::Index>(task.frames.size())) {
+      throw InvalidInput("request: markers are the task's (dim 2, " +
+                         std::to_string(task.frames.size()) + " frames); this skill has dim " +
+                         std::to_string(model.dim()) + " and " + std::to_string(model.frames()) +
+                         " frames: give the task it was taught with, or \"frames\"");
     }
-    frames = marker_frames(body["markers"]);
+    frames = task_frames(task, markers_field(body, task), "request: markers");
   } else {
     // A list of frames, read by the library's frames reader (shapes and conditioning checked).
     const auto parsed =
@@ -396,7 +399,6 @@ Answer Api::demonstration(const std::string& text) const {
     throw InvalidInput("request: \"name\" must be a non-empty string");
   }
   const int T = integer_field(body, "samples", 200, 10, limits_.samples_max);
-  const Eigen::Vector2d object = point(field(body, "object"), "object");
   const json& stroke = field(body, "stroke");
   if (!stroke.is_array())
     throw InvalidInput("request: \"stroke\" must be a list of [time_ms, x, y]");
@@ -405,73 +407,32 @@ Answer Api::demonstration(const std::string& text) const {
                        " points, more than the limit of " +
                        std::to_string(limits_.stroke_points_max));
   }
-  // Points in drawing order; a point at the time of the one before is dropped (mouse events of
-  // one frame), a time that goes back is an error.
-  std::vector<double> times;
-  std::vector<Eigen::Vector2d> xy;
+  const Task task = task_field(body);
+  Markers markers;
+  if (body.contains("markers")) {
+    markers = markers_field(body, task);
+  } else if (body.contains("object") && task.find("object") >= 0) {
+    markers["object"].at = point(body["object"], "object");  // the sweeping body of earlier pages
+  }
+  Eigen::VectorXd times(static_cast<Eigen::Index>(stroke.size()));
+  Eigen::MatrixXd xy(times.size(), 2);
   for (std::size_t k = 0; k < stroke.size(); ++k) {
     const std::string where = "stroke point " + std::to_string(k + 1);
     const json& p = stroke[k];
     if (!p.is_array() || p.size() != 3) {
       throw InvalidInput("request: " + where + " must be [time_ms, x, y], got " + p.dump());
     }
-    const double t = finite_number(p[0], where + " time");
-    const Eigen::Vector2d q = point(json{p[1], p[2]}, where);
-    if (!times.empty() && t < times.back()) {
-      throw InvalidInput("request: " + where + ": time " + cli::fmt(t) +
-                         " goes back (the point before is at " + cli::fmt(times.back()) + ")");
-    }
-    if (!times.empty() && t == times.back()) continue;
-    times.push_back(t);
-    xy.push_back(q);
+    const auto i = static_cast<Eigen::Index>(k);
+    times(i) = finite_number(p[0], where + " time");
+    xy.row(i) = point(json{p[1], p[2]}, where).transpose();
   }
-  // The person presses before moving and stops before releasing: the demonstration is the
-  // movement, from the last still point at the start to the first still point at the end.
-  std::size_t first = 0, last = xy.size();
-  while (first + 1 < xy.size() && xy[first + 1] == xy[first]) ++first;
-  while (last > first + 1 && xy[last - 1] == xy[last - 2]) --last;
-  const auto n = static_cast<Eigen::Index>(last - first);
-  if (n < 4) {
-    throw InvalidInput(
-        "request: a stroke needs at least 4 points at distinct times while moving, "
-        "got " +
-        std::to_string(n));
-  }
-  Eigen::VectorXd s(n);
-  Eigen::MatrixXd points(n, 2);
-  double length = 0.0;
-  for (Eigen::Index k = 0; k < n; ++k) {
-    s(k) = times[first + k] - times[first];
-    points.row(k) = xy[first + k].transpose();
-    if (k > 0) length += (points.row(k) - points.row(k - 1)).norm();
-  }
-  if (length < 1e-3) {
-    throw InvalidInput("request: the stroke is " + cli::fmt(length) +
-                       " long; draw a path (at least 0.001)");
-  }
-  Demonstration d;
-  d.name = name.get<std::string>();
-  d.y = resample_spline(s, points, T);
-  d.t = Eigen::VectorXd::LinSpaced(T, 0.0, 1.0);
-  // A.1 as `tpgmm generate sweeping` takes it: start and dustpan oriented by the sample 3 away.
-  if ((d.y.row(3) - d.y.row(0)).norm() == 0.0 || (d.y.row(T - 4) - d.y.row(T - 1)).norm() == 0.0) {
-    throw InvalidInput("request: the stroke does not move at its start or its end");
-  }
-  d.frames = {FrameTrack(frame_from_trajectory(d.y, 0, 3)), FrameTrack(identity_frame(object)),
-              FrameTrack(frame_from_trajectory(d.y, T - 1, -3))};
-  validate_demonstration(d, 2, 3);
+  // The movement resampled, its frames by the task's kinds (the library's stroke step).
+  const Demonstration d =
+      demonstration_from_stroke(name.get<std::string>(), times, xy, task, markers, T);
   const json file = json::parse(demonstrations_to_json({d}));
-  const auto angle = [&](Eigen::Index from, Eigen::Index to) {
-    const Eigen::RowVector2d v = d.y.row(to) - d.y.row(from);
-    return std::atan2(v.y(), v.x());
-  };
-  const json j = {
-      {"demonstration", file["demos"][0]},
-      {"markers",
-       {{"start", {{"at", vector_json(d.y.row(0).transpose())}, {"angle", angle(0, 3)}}},
-        {"object", {{"at", vector_json(object)}}},
-        {"dustpan",
-         {{"at", vector_json(d.y.row(T - 1).transpose())}, {"angle", angle(T - 1, T - 4)}}}}}};
+  const json j = {{"demonstration", file["demos"][0]},
+                  {"markers", json::parse(markers_to_json(
+                                  task, task_markers(task, d.frames, "demonstration")))}};
   return {200, j.dump()};
 }
 

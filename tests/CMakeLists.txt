@@ -88,6 +88,12 @@ if(_studio_pytest)
                    ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_api.py)
   set_tests_properties(studio_api PROPERTIES TIMEOUT 600
                        ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
+  # Tasks a person defines: strokes by the task's frame kinds, reproductions for its markers.
+  add_test(NAME studio_task
+           COMMAND ${TPGMM_PYTHON3} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_task.py)
+  set_tests_properties(studio_task PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
   # Who may talk to the studio: Host, Origin/Referer, content type, token (docs/STUDIO.md).
   add_test(NAME studio_access
            COMMAND ${TPGMM_PYTHON3} -m pytest -q -p no:cacheprovider
