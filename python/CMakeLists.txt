@@ -54,7 +54,8 @@ pybind11_add_module(_tpgmm
   bindings_tasks.cpp
   bindings_model_selection.cpp
   bindings_riemannian.cpp
-  bindings_control.cpp)
+  bindings_control.cpp
+  bindings_task_definition.cpp)
 target_link_libraries(_tpgmm PRIVATE tpgmm_experiments tpgmm)  # bindings_tasks.cpp: the tasks
 target_compile_definitions(_tpgmm PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
 tpgmm_warnings(_tpgmm)

@@ -34,6 +34,8 @@ void init_tasks(py::module_& m);        // bindings_tasks.cpp: Appendix A frames
 void init_model_selection(py::module_& m);  // bindings_model_selection.cpp: K by BIC
 void init_riemannian(py::module_& m);  // bindings_riemannian.cpp: geometry riemannian (issue 12)
 void init_control(py::module_& m);     // bindings_control.cpp: linear quadratic tracking (issue 20)
+void init_task_definition(
+    py::module_& m);  // bindings_task_definition.cpp: a person's tasks (issue 22)
 
 /// A float64 matrix from a 2-D array-like; InvalidInput naming `what` otherwise.
 Eigen::MatrixXd to_matrix(py::handle h, const std::string& what);

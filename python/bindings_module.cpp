@@ -45,6 +45,7 @@ PYBIND11_MODULE(_tpgmm, m) {
   tpgmm::python::init_incremental(m);
   tpgmm::python::init_tasks(m);
   tpgmm::python::init_model_selection(m);
-  tpgmm::python::init_riemannian(m);  // after init_core: adds to Demonstration and Skill
-  tpgmm::python::init_control(m);     // after init_core: takes Model and Skill
+  tpgmm::python::init_riemannian(m);       // after init_core: adds to Demonstration and Skill
+  tpgmm::python::init_control(m);          // after init_core: takes Model and Skill
+  tpgmm::python::init_task_definition(m);  // after init_io: overloads save_demonstrations
 }

@@ -192,6 +192,17 @@ __all__ += [
     "save_situations",
     "situation_of",
 ]
+
+# Tasks a person defines (tpgmm/task.hpp; the studio's; docs/FORMATS.md "Tasks"): dicts in and out.
+from ._tpgmm import (  # noqa: E402
+    demonstration_from_stroke,
+    read_task,
+    sweeping_task,
+    task_frames,
+    task_markers,
+)
+
+__all__ += ["demonstration_from_stroke", "read_task", "sweeping_task", "task_frames", "task_markers"]
 # ---- end of data in ------------------------------------------------------------------------------
 
 # ---- Choosing K by BIC (tpgmm/model_selection.hpp; `tpgmm fit -k auto`) ----------------------------
