@@ -72,6 +72,14 @@ const PUSH_AT = 60, PUSH = 0.15, HOLD = 10, MOVE_AT = 30;  // samples (0-based) 
 // release, 8.7e-5 at the end. The object moved at sample 31: the executed path passes 0.0423 from
 // its new position (the plan before the move 0.2050; the new reproduction itself 0.0297).
 const PUSH_BOUNDS = { later20: 0.0168, end: 1.1e-4 };
+// The reaching task (section 11): its 4 strokes start on the start marker and end on their
+// targets (drawn to them: within POS_TOL), fixed in space and time as the others, so the
+// reproduction's distances from the markers are the model's alone and the same in every run.
+// Bounds: the values measured + 25 %, rounded up, as above. Measured: the new situation (start
+// turned towards the target) ends 0.0539 from the target; with the target moved by 0.271 it ends
+// 0.0206 from it (the end moved 0.267 with it) and starts 0.0092 from the start marker. For scale:
+// the learned demonstrations' eq. 17 errors are 0.0398 ... 0.0506 (K = 4 from 4 strokes).
+const REACH_BOUNDS = { endBefore: 0.068, end: 0.026, start: 0.012 };
 const MOVED_BOUND = 0.053;
 
 if (!TOOL) {
@@ -83,7 +91,7 @@ const t0 = Date.now();
 const log = (msg) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1).padStart(5)} s] ${msg}`);
 const others = [];
 const dirsToRemove = [];
-let server = null, context = null, userDataDir = null, failed = false, activePage = null;
+let server = null, context = null, userDataDir = null, failed = false, activePage = null, touchBrowser = null;
 const numbers = {};  // the measured values behind the bounds, printed in full at the end
 const sentStrokes = new Map();  // name -> the body of the page's POST /api/demonstration
 let handleRetries = 0;  // marker handles read again (handleBox)
@@ -376,14 +384,29 @@ async function main() {
   // Press at client point c[0], move through c[1..], release: event k carries the timestamp
   // T0 + k STROKE_DT. Event k is sent once that time has passed (a timestamp never lies in the
   // future, as with a real mouse); when the machine is slow it arrives late, but its time and
-  // position are what the stroke says.
-  async function strokeThrough(c, { shift = false } = {}) {
+  // position are what the stroke says. touch: the same as a finger (CDP Input.dispatchTouchEvent
+  // touchStart, touchMove, touchEnd: Playwright's page.touchscreen only taps) on a page of a
+  // context with hasTouch.
+  async function strokeThrough(c, { shift = false, touch = false, session = cdp, pg = page } = {}) {
     const T0 = Date.now();
-    const send = async (type, p, k, buttons) => {
+    const at = async (k) => {
       const wait = T0 + k * STROKE_DT - Date.now();
       if (wait > 0) await new Promise((r) => setTimeout(r, wait));
-      await cdp.send('Input.dispatchMouseEvent', {
-        type, x: p[0], y: p[1], timestamp: (T0 + k * STROKE_DT) / 1000, modifiers: shift ? 8 : 0,
+      return (T0 + k * STROKE_DT) / 1000;
+    };
+    if (touch) {
+      for (let k = 0; k < c.length; k++) {
+        const timestamp = await at(k);
+        await session.send('Input.dispatchTouchEvent', { type: k ? 'touchMove' : 'touchStart', timestamp,
+          touchPoints: [{ x: c[k][0], y: c[k][1], id: 1, radiusX: 1, radiusY: 1, force: 1 }] });
+      }
+      await session.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: [], timestamp: await at(c.length) });
+      return;
+    }
+    const send = async (type, p, k, buttons) => {
+      const timestamp = await at(k);
+      await session.send('Input.dispatchMouseEvent', {
+        type, x: p[0], y: p[1], timestamp, modifiers: shift ? 8 : 0,
         button: type === 'mouseMoved' && !buttons ? 'none' : 'left', buttons, clickCount: type === 'mouseMoved' ? 0 : 1,
       });
     };
@@ -391,7 +414,7 @@ async function main() {
     await send('mousePressed', c[0], 0, 1);
     for (let k = 1; k < c.length; k++) await send('mouseMoved', c[k], k, 1);
     await send('mouseReleased', c[c.length - 1], c.length, 0);
-    await page.mouse.move(c[c.length - 1][0], c[c.length - 1][1]);  // playwright's mouse is there too
+    await pg.mouse.move(c[c.length - 1][0], c[c.length - 1][1]);  // playwright's mouse is there too
   }
   async function drawStroke(points, { shift = false } = {}) {
     const before = (await S()).demos.length;
@@ -917,12 +940,213 @@ async function main() {
   dirsToRemove.push(dir);
   rmSync(dl, { recursive: true, force: true });
 
+  // ------------------------------------------------------------ 11. a task of one's own, by mouse and by touch
+  // A page in a context with touch (hasTouch), 1280 x 800. First a finger: a stroke started on the
+  // start marker of the sweeping task draws a demonstration (pointer events of type touch).
+  // Then the page again, a reaching task defined through the task card (the sweeping task less
+  // its dustpan, the object renamed target), taught with 4 mouse strokes each started on the start
+  // marker (a press there draws: issue 22 item 3), learned and reproduced for a new situation;
+  // its demonstrations saved and opened again restore the task and the markers.
+  touchBrowser = await chromium.launch({ executablePath: CHROMIUM, headless: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'] });
+  const tctx = await touchBrowser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1, hasTouch: true, acceptDownloads: true });
+  const page3 = await tctx.newPage();
+  activePage = page3;
+  const cdp3 = await tctx.newCDPSession(page3);
+  const sent3 = new Map();
+  page3.on('request', (r) => { if (r.method() === 'POST' && r.url().endsWith('/api/demonstration')) { const b = r.postDataJSON(); sent3.set(b.name, b); } });
+  page3.on('pageerror', (e) => pageErrors.push(e.message));
+  page3.on('console', (m) => { if (m.type() === 'error' && !m.text().startsWith('Failed to load resource')) pageErrors.push(`console: ${m.text()}`); });
+  page3.on('dialog', (d) => d.accept());
+  const S3 = () => page3.evaluate(() => window.studioState);
+  const idle3 = () => page3.waitForFunction(() => window.studioState.idle, null, { timeout: 20000 });
+  const toClient3 = (p) => page3.evaluate(([x, y]) => window.studioView.worldToClient(x, y), p);
+  const open3 = async () => {
+    await page3.waitForFunction(() => window.studioState && window.studioState.info && window.studioState.idle);
+    // the pointer types the workspace saw pressed
+    await page3.evaluate(() => { window.pressedTypes = []; document.querySelector('#workspace').addEventListener('pointerdown', (e) => window.pressedTypes.push(e.pointerType)); });
+  };
+  await page3.goto(url);
+  await open3();
+  // a stroke's points sent as drawn: one per event, at its event's time, where it was drawn
+  const checkSent = (name, drawn) => {
+    const sent = sent3.get(name).stroke;
+    assert.equal(sent.length, drawn.length, `${name}: one stroke point per event`);
+    let offset = 0;
+    sent.forEach((q, k) => { assert.equal(q[0], k * STROKE_DT, `${name}: point ${k + 1} at its event's time`); offset = Math.max(offset, dist([q[1], q[2]], drawn[k])); });
+    assert.ok(offset < POS_TOL, `${name}: the sent points are the drawn ones (max offset ${offset})`);
+    return sent;
+  };
+  const draw3 = async (points, opts) => {
+    const before = (await S3()).demos.length;
+    const c = [];
+    for (const p of points) c.push(await toClient3(p));
+    await strokeThrough(c, Object.assign({ session: cdp3, pg: page3 }, opts));
+    await page3.waitForFunction((n) => window.studioState.demos.length === n + 1 || (window.studioState.message || {}).kind === 'error', before, { timeout: 10000 });
+    await idle3();
+    const st = await S3();
+    assert.equal(st.demos.length, before + 1, `the stroke became a demonstration (message: ${JSON.stringify(st.message)})`);
+    return st.demos[st.demos.length - 1];
+  };
+  let s3 = await S3();
+  {
+    const m = s3.markers;
+    const drawn = sweep(m.start.at, m.object.at, m.dustpan.at, 0.2, 0.2);
+    const demo = await draw3(drawn, { touch: true });
+    const sent = checkSent(demo.name, drawn);
+    s3 = await S3();
+    assert.deepEqual(await page3.evaluate(() => window.pressedTypes), ['touch'], 'the finger pressed as a touch pointer');
+    assert.ok(dist([sent[0][1], sent[0][2]], m.start.at) < POS_TOL, 'the touch stroke started on the start marker');
+    assert.ok(dist(demo.y[0], m.start.at) < 1e-6 && dist(demo.y[SAMPLES - 1], m.dustpan.at) < 1e-6, 'and drew from it (the demonstration runs from the marker) instead of moving it');
+    log(`touch: ${demo.name} drawn by a finger from the start marker: ${sent.length} points over ${sent.at(-1)[0]} ms, the demonstration from ${demo.y[0].map((v) => v.toFixed(3))} to ${demo.y[SAMPLES - 1].map((v) => v.toFixed(3))}`);
+    await shot2(page3, '10-touch-stroke.png');
+  }
+
+  // the reaching task through the card's controls
+  await page3.reload();
+  await open3();
+  s3 = await S3();
+  assert.equal(s3.taskFixed, false);
+  const objectAt = s3.markers.object.at;
+  await page3.click('[data-testid=task-remove-3]');
+  await page3.fill('[data-testid=task-name-2]', 'target');
+  await page3.press('[data-testid=task-name-2]', 'Tab');
+  await idle3();
+  s3 = await S3();
+  const REACHING = { frames: [{ name: 'start', kind: 'stroke-start' }, { name: 'target', kind: 'point' }] };
+  assert.deepEqual(s3.task, REACHING, 'the task card made the reaching task');
+  assert.deepEqual(Object.keys(s3.markers).sort(), ['start', 'target'], 'a marker per frame, keyed by name');
+  assert.deepEqual(s3.markers.target.at, objectAt, 'the renamed frame kept its marker');
+  assert.equal(await page3.inputValue('[data-testid=task-preset]'), 'reaching', 'the card names the preset the task is');
+  assert.equal(await page3.locator('[data-testid=marker-dustpan]').count(), 0, 'the removed frame\'s marker is gone');
+  assert.equal(await page3.textContent('[data-testid=marker-label-target]'), 'target', 'the marker is labelled with its name');
+  await checkAccessibleNames(page3, cdp3, 'with the task card open');
+  await shot2(page3, '11-task-reaching.png');
+  const drag3 = async (key, to) => {
+    const st = await S3();
+    let from = await toClient3(st.markers[key].at), target = await toClient3(to);
+    if (st.task.frames.find((f) => f.name === key).kind === 'stroke-start') {
+      const g = await page3.locator(`[data-testid="marker-${key}-grip"]`).boundingBox();
+      target = [target[0] + g.x + g.width / 2 - from[0], target[1] + g.y + g.height / 2 - from[1]];
+      from = [g.x + g.width / 2, g.y + g.height / 2];
+    }
+    await page3.mouse.move(from[0], from[1]);
+    await page3.mouse.down();
+    await page3.mouse.move(target[0], target[1], { steps: 10 });
+    await page3.mouse.up();
+    await idle3();
+    const after = (await S3()).markers[key].at;
+    assert.ok(dist(after, to) < 0.004, `${key} marker dragged to ${to} (is at ${after})`);
+  };
+  // start -> target, one quadratic arc bulging by b (a fraction of its length, to the left)
+  const reach = (A, B, b, n = 36) => {
+    const c = [(A[0] + B[0]) / 2 - (B[1] - A[1]) * b, (A[1] + B[1]) / 2 + (B[0] - A[0]) * b];
+    return Array.from({ length: n + 1 }, (_, i) => { const t = i / n, u = 1 - t; return [u * u * A[0] + 2 * u * t * c[0] + t * t * B[0], u * u * A[1] + 2 * u * t * c[1] + t * t * B[1]]; });
+  };
+  const reachings = [
+    { start: [-0.9, -0.4], target: [0.6, 0.3], bulge: 0.15 },
+    { start: [-0.7, 0.1], target: [0.8, -0.2], bulge: -0.2 },
+    { start: [-1.0, -0.1], target: [0.5, 0.5], bulge: 0.1 },
+    { start: [-0.8, -0.5], target: [0.9, 0.1], bulge: -0.15 },
+  ];
+  for (const r of reachings) {
+    await drag3('target', r.target);
+    await drag3('start', r.start);
+    const m = (await S3()).markers;
+    const drawn = reach(m.start.at, m.target.at, r.bulge);
+    const demo = await draw3(drawn);
+    checkSent(demo.name, drawn);
+    s3 = await S3();
+    assert.equal(demo.frames.length, 2, `${demo.name}: two frames, the task's`);
+    assert.ok(dist(demo.frames[1].b, m.target.at) < 1e-12, `${demo.name}: the target frame is the target marker`);
+    assert.ok(dist(demo.y[0], m.start.at) < 1e-6, `${demo.name}: drawn from the start marker (a press on it draws)`);
+    assert.ok(dist(s3.markers.start.at, m.start.at) < 1e-6, `${demo.name}: the start marker stays where the stroke began`);
+    assert.ok(dist(demo.y[SAMPLES - 1], m.target.at) < 1e-6, `${demo.name}: the stroke ends on the target`);
+  }
+  assert.equal((await S3()).taskFixed, true, 'the task is fixed after the first demonstration');
+  assert.ok(await page3.isDisabled('[data-testid=task-add]'), 'no frame can be added then');
+  await page3.click('#learn');
+  await page3.waitForFunction(() => window.studioState.skill !== null, null, { timeout: 20000 });
+  await idle3();
+  s3 = await S3();
+  assert.equal(s3.skill.model.mu.length, 2, 'the skill has the task\'s 2 frames');
+  const learnedErrors = s3.demos.map((d) => d.error);
+  log(`reaching: learned from ${s3.demos.length} demonstrations, eq. 17 errors ${learnedErrors.map((e) => e.toFixed(4)).join(', ')}`);
+  // a new situation inside the demonstrated ones, then the target moved
+  const current3 = () => page3.waitForFunction(() => {
+    const st = window.studioState;
+    return st.idle && st.reproduction && JSON.stringify(st.reproduction.markers) === JSON.stringify(st.markers);
+  }, null, { timeout: 20000 });
+  // (the start marker turned towards the target, as a person starting the motion towards it)
+  await drag3('start', [-0.85, -0.2]);
+  await drag3('target', [0.7, 0.25]);
+  {
+    const h = await page3.locator('[data-testid=marker-start-handle]').boundingBox();
+    const angle = Math.atan2(0.25 + 0.2, 0.7 + 0.85);
+    const to = await toClient3([-0.85 + 0.25 * Math.cos(angle), -0.2 + 0.25 * Math.sin(angle)]);
+    await page3.mouse.move(h.x + h.width / 2, h.y + h.height / 2);
+    await page3.mouse.down();
+    await page3.mouse.move(to[0], to[1], { steps: 8 });
+    await page3.mouse.up();
+    await idle3();
+    const got = (await S3()).markers.start.angle;
+    assert.ok(Math.abs(got - angle) < 0.01, `start turned to ${angle} (is ${got})`);
+  }
+  await current3();
+  const endBefore = (await S3()).reproduction.mean.at(-1);
+  const endBeforeOff = dist(endBefore, [0.7, 0.25]);
+  const movedTarget = [0.72, -0.02];
+  await drag3('target', movedTarget);
+  await current3();
+  s3 = await S3();
+  const mean3 = s3.reproduction.mean;
+  const reachNumbers = { start: dist(mean3[0], s3.markers.start.at), end: dist(mean3.at(-1), movedTarget),
+    endBefore: endBeforeOff, endMoved: dist(mean3.at(-1), endBefore), targetMoved: dist(movedTarget, [0.7, 0.25]), learned: learnedErrors };
+  numbers.reaching = reachNumbers;
+  log(`reaching, new situation: the reproduction ends ${endBeforeOff.toFixed(4)} from the target; the target moved by ${reachNumbers.targetMoved.toFixed(3)}: it ends ${reachNumbers.end.toFixed(4)} from it (its end moved ${reachNumbers.endMoved.toFixed(3)}), starts ${reachNumbers.start.toFixed(4)} from the start marker`);
+  assert.ok(endBeforeOff < REACH_BOUNDS.endBefore, `the reproduction ends within ${REACH_BOUNDS.endBefore} of the target (${endBeforeOff})`);
+  assert.ok(reachNumbers.end < REACH_BOUNDS.end, `the reproduction ends within ${REACH_BOUNDS.end} of the moved target (${reachNumbers.end})`);
+  assert.ok(reachNumbers.endMoved > 0.8 * reachNumbers.targetMoved, `the reproduction's end follows the target (${reachNumbers.endMoved} of ${reachNumbers.targetMoved})`);
+  assert.ok(reachNumbers.start < REACH_BOUNDS.start, `the reproduction starts within ${REACH_BOUNDS.start} of the start marker (${reachNumbers.start})`);
+  await shot2(page3, '12-reaching-reproduced.png');
+
+  // saved and opened again: the task and the markers come back
+  const [reachDownload] = await Promise.all([page3.waitForEvent('download'), page3.click('#save-demos')]);
+  const reachDir = mkdtempSync(path.join(tmpdir(), 'tpgmm-studio-reach-'));
+  dirsToRemove.push(reachDir);
+  const reachFile = path.join(reachDir, 'reaching.json');
+  await reachDownload.saveAs(reachFile);
+  const reachSaved = JSON.parse(readFileSync(reachFile, 'utf8'));
+  assert.deepEqual(reachSaved.task, REACHING, 'the saved file carries the task');
+  assert.equal(reachSaved.frames, 2);
+  await page3.reload();
+  await open3();
+  await page3.setInputFiles('#open-file', [reachFile]);
+  await page3.waitForFunction(() => window.studioState.demos.length === 4);
+  await idle3();
+  s3 = await S3();
+  assert.deepEqual(s3.task, REACHING, 'the re-opened file restores the task');
+  const lastFrames = reachSaved.demos.at(-1).frames;
+  const A0 = Array.isArray(lastFrames[0].A[0][0]) ? lastFrames[0].A[0] : lastFrames[0].A;
+  const b0 = Array.isArray(lastFrames[0].b[0]) ? lastFrames[0].b[0] : lastFrames[0].b;
+  // (the angle: Chromium's atan2 and Node's may differ in the last bit)
+  assert.deepEqual(Object.keys(s3.markers).sort(), ['start', 'target'], 'the re-opened markers are the task\'s');
+  assert.deepEqual(s3.markers.start.at, b0, 'the start marker at its last demonstration\'s start frame');
+  assert.ok(Math.abs(s3.markers.start.angle - Math.atan2(A0[1][0], A0[0][0])) < 1e-12, `the start marker turned as that frame (${s3.markers.start.angle})`);
+  assert.deepEqual(s3.markers.target, { at: lastFrames[1].b }, 'the target marker at its last demonstration\'s target frame');
+  assert.equal(await page3.locator('[data-testid=marker-target]').count(), 1, 'the target marker is drawn');
+  assert.equal(s3.taskFixed, true);
+  await shot2(page3, '13-reaching-reopened.png');
+  log(`reaching: saved and opened again: task ${JSON.stringify(s3.task)}, markers ${JSON.stringify(s3.markers)}`);
+  activePage = page;
+
   assert.deepEqual(pageErrors, [], 'no errors in the page\'s console');
   log('all checks passed');
 }
 
 async function cleanup() {
   try { if (context) await context.close(); } catch (e) { console.error(`closing the browser: ${e.message}`); failed = true; }
+  try { if (touchBrowser) await touchBrowser.close(); } catch (e) { console.error(`closing the touch browser: ${e.message}`); failed = true; }
   if (userDataDir) rmSync(userDataDir, { recursive: true, force: true });
   for (const c of others) {
     if (c.exitCode !== null || c.signalCode !== null) continue;
