@@ -7,13 +7,14 @@
 #include "tpgmm/error.hpp"
 #include "tpgmm/import.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/task.hpp"
 
 namespace tpgmm::cli {
 namespace {
 
 struct ImportArgs {
   std::vector<std::string> inputs, frame_specs;
-  std::string frames_file, points_file, out, t, name = "situation";
+  std::string frames_file, points_file, task_file, out, t, name = "situation";
   bool situations = false, quiet = false;
 };
 
@@ -38,7 +39,13 @@ constexpr const char* kImportFooter =
     "  tpgmm import --situations --t 0.01:2:200 --frame start=-0.8,-0.2:towards=-0.7,-0.1 \\\n"
     "      --frame object=0.1,0.3 --frame dustpan=0.9,-0.2:towards=0.8,-0.2 -o new.json\n"
     "Situations (t and frames, no y) are read by tpgmm reproduce only: one per demonstration of\n"
-    "--points (in its order) if given, else one per entry of --frames, else one named --name.";
+    "--points (in its order) if given, else one per entry of --frames, else one named --name.\n\n"
+    "--task FILE (a task {\"frames\": [...]} or a demonstrations file with one, e.g. saved by\n"
+    "the studio) builds the frames by the task's kinds instead of --frame/--frames: stroke-start\n"
+    "and stroke-end from the samples (A.1, towards the sample 3 later / earlier), point and\n"
+    "oriented frames from --points ({\"demo\": {\"object\": [x, y], \"pose\": [x, y, angle]}}),\n"
+    "relative frames from the others; the file written carries the task (docs/FORMATS.md).\n"
+    "  tpgmm import strokes.csv --task reach.json --points targets.json -o demos.json";
 
 std::string frames_text(const FrameSources& s, std::size_t P) {
   std::string out = std::to_string(P) + (P == 1 ? " frame" : " frames");
@@ -54,7 +61,65 @@ std::string frames_text(const FrameSources& s, std::size_t P) {
   return out;
 }
 
+// --task: every frame by the task's kinds (tpgmm/task.hpp), markers from --points.
+int run_import_task(const ImportArgs& a) {
+  if (!a.frame_specs.empty() || !a.frames_file.empty()) {
+    throw InvalidInput("import: --task builds every frame; it takes no --frame or --frames");
+  }
+  const Task task = read_task_file(a.task_file);
+  PointsByDemo points;
+  if (!a.points_file.empty()) points = read_points(a.points_file);
+  const auto markers_of = [&](const std::string& name) {
+    for (const auto& [demo, p] : points) {
+      if (demo == name)
+        return markers_from_points(task, p, a.points_file + ": demo '" + name + "'");
+    }
+    return Markers{};
+  };
+  if (a.situations) {
+    if (!a.inputs.empty() || a.t.empty() || points.empty()) {
+      throw InvalidInput(
+          "import --situations --task: takes no input files, needs --t T0:T1:T and --points "
+          "(every frame's marker per situation: [x, y], or [x, y, angle] for oriented and "
+          "stroke frames)");
+    }
+    const Eigen::VectorXd t = parse_time_grid(a.t);
+    std::vector<Situation> list;
+    for (const auto& [name, p] : points) {
+      const auto frames =
+          task_frames(task, markers_of(name), a.points_file + ": demo '" + name + "'");
+      list.push_back({name, t, TaskParameters(frames.begin(), frames.end())});
+    }
+    write_situations(a.out, list);
+    if (!a.quiet) {
+      std::cout << "import: " << list.size()
+                << (list.size() == 1 ? " situation, " : " situations, ") << t.size()
+                << " samples each, " << task.frames.size() << " frames of the task " << a.task_file
+                << " -> " << a.out << "\n";
+    }
+    return 0;
+  }
+  if (!a.t.empty()) throw InvalidInput("import: --t is for --situations only");
+  if (a.inputs.empty()) throw InvalidInput("import: no input files (give CSV, .npy or .npz files)");
+  std::vector<Demonstration> demos;
+  for (const auto& path : a.inputs) {
+    for (auto& d : read_trajectories(path)) {
+      d.frames = task_frames_of_trajectory(task, d.y, markers_of(d.name),
+                                           path + ": demo '" + d.name + "'");
+      demos.push_back(std::move(d));
+    }
+  }
+  write_demonstrations(a.out, demos, task);
+  if (!a.quiet) {
+    std::cout << "import: " << demos.size() << (demos.size() == 1 ? " demo, " : " demos, ")
+              << task.frames.size() << " frames of the task " << a.task_file << " -> " << a.out
+              << "\n";
+  }
+  return 0;
+}
+
 int run_import(const ImportArgs& a) {
+  if (!a.task_file.empty()) return run_import_task(a);
   FrameSources sources;
   for (const auto& text : a.frame_specs) sources.specs.push_back(parse_frame_spec(text));
   if (!a.frames_file.empty()) {
@@ -124,6 +189,9 @@ Command add_import_command(CLI::App& app) {
   imp->add_option("--points", a->points_file,
                   "points per demonstration for @KEY in --frame: {\"demo name\": {\"KEY\": [x, "
                   "y], ...}}");
+  imp->add_option("--task", a->task_file,
+                  "build the frames by a task's kinds (a task file or a demonstrations file "
+                  "with a \"task\", e.g. the studio's; see below) instead of --frame/--frames");
   imp->add_flag("--situations", a->situations,
                 "write a situations file (t and frames, no y: what tpgmm reproduce reads) from "
                 "--t and point frames instead of importing trajectories");

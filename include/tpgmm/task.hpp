@@ -22,6 +22,7 @@
 
 #include "tpgmm/demonstration.hpp"
 #include "tpgmm/frame.hpp"
+#include "tpgmm/import.hpp"
 
 namespace tpgmm {
 
@@ -82,6 +83,19 @@ std::vector<Frame> task_frames(const Task& task, const Markers& markers, const s
 /// not match the task.
 Markers task_markers(const Task& task, const TaskParameters& frames, const std::string& where);
 
+/// The frames of a trajectory (y: T × 2, T >= 4) by the task's kinds: stroke-start / stroke-end
+/// by A.1 from its first / last samples (towards the sample 3 later / earlier), point / oriented
+/// from `markers` (the others ignored), relative from those. InvalidInput naming `where` and the
+/// frame (a trajectory that does not move at an end, a missing marker).
+TaskParameters task_frames_of_trajectory(const Task& task,
+                                         const Eigen::Ref<const Eigen::MatrixXd>& y,
+                                         const Markers& markers, const std::string& where);
+
+/// Markers from a points file's entry (`tpgmm import --task --points`): a point frame's is
+/// [x, y], an oriented / stroke-start / stroke-end frame's [x, y, angle]; keys the task does not
+/// have, or a relative frame's, are refused. Frames without a point get no marker.
+Markers markers_from_points(const Task& task, const NamedPoints& points, const std::string& where);
+
 /// A demonstration from a drawn stroke: points (N × 2) at times `time` (N, non-decreasing, any
 /// unit). A point at the time of the one before is dropped (events of one frame); the person
 /// presses before moving and stops before releasing, so the demonstration is the movement, from
@@ -105,6 +119,10 @@ std::string task_to_json(const Task& task);
 /// (angle required for the kinds with one); names the task does not have are refused.
 Markers parse_markers(const std::string& text, const Task& task, const std::string& source);
 std::string markers_to_json(const Task& task, const Markers& markers);
+
+/// A task file: a task {"frames": [...]} or a demonstrations file with a "task".
+Task parse_task_file(const std::string& text, const std::string& source);
+Task read_task_file(const std::string& path);
 
 /// The "task" of a demonstrations file, if it has one: validated, and its frames matching the
 /// file's (P = the file's "frames", dim 2). InvalidInput naming the file otherwise.

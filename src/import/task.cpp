@@ -178,6 +178,67 @@ Markers task_markers(const Task& task, const TaskParameters& frames, const std::
   return out;
 }
 
+TaskParameters task_frames_of_trajectory(const Task& task,
+                                         const Eigen::Ref<const Eigen::MatrixXd>& y,
+                                         const Markers& markers, const std::string& where) {
+  validate_task(task, where + ": task");
+  const Eigen::Index T = y.rows();
+  if (y.cols() != 2 || T < kStrokeOffset + 1) {
+    throw InvalidInput(
+        where + ": a task's trajectory is T x 2 with T >= " + std::to_string(kStrokeOffset + 1) +
+        ", got " + std::to_string(T) + " x " + std::to_string(y.cols()));
+  }
+  std::vector<Frame> frames(task.frames.size());
+  for (std::size_t j = 0; j < task.frames.size(); ++j) {
+    const TaskFrame& f = task.frames[j];
+    if (f.kind == TaskFrameKind::StrokeStart || f.kind == TaskFrameKind::StrokeEnd) {
+      const bool start = f.kind == TaskFrameKind::StrokeStart;
+      const Eigen::Index k = start ? 0 : T - 1, offset = start ? kStrokeOffset : -kStrokeOffset;
+      if (!((y.row(k + offset) - y.row(k)).norm() > 0.0)) {
+        throw InvalidInput(where + ": the trajectory does not move at its " +
+                           (start ? "start" : "end") + " (frame " + quoted(f.name) + ")");
+      }
+      frames[j] = frame_from_trajectory(y, k, offset);
+    } else if (f.has_marker()) {
+      const Marker& m = marker_of(markers, f, where);
+      frames[j] = f.has_angle() ? oriented_frame(m) : identity_frame(m.at);
+    }
+  }
+  set_relative_frames(task, frames, where);
+  TaskParameters out;
+  for (auto& f : frames) out.push_back(FrameTrack(std::move(f)));
+  return out;
+}
+
+Markers markers_from_points(const Task& task, const NamedPoints& points, const std::string& where) {
+  Markers out;
+  for (const auto& [key, v] : points) {
+    const Eigen::Index j = task.find(key);
+    if (j < 0) {
+      std::string names;
+      for (const auto& f : task.frames) names += (names.empty() ? "" : ", ") + f.name;
+      throw InvalidInput(where + ": point " + quoted(key) + " names no frame of the task (its " +
+                         "frames: " + names + ")");
+    }
+    const TaskFrame& f = task.frames[static_cast<std::size_t>(j)];
+    if (!f.has_marker()) {
+      throw InvalidInput(where + ": point " + quoted(key) + " is a relative frame's, which has " +
+                         "no marker");
+    }
+    const Eigen::Index n = f.has_angle() ? 3 : 2;
+    if (v.size() != n || !v.allFinite()) {
+      throw InvalidInput(where + ": point " + quoted(key) + " (" + to_string(f.kind) +
+                         ") must be " + (n == 3 ? "[x, y, angle]" : "[x, y]") +
+                         " of finite numbers, got " + std::to_string(v.size()) + " numbers");
+    }
+    Marker m;
+    m.at = v.head<2>();
+    if (n == 3) m.angle = v(2);
+    out[key] = m;
+  }
+  return out;
+}
+
 Demonstration demonstration_from_stroke(const std::string& name,
                                         const Eigen::Ref<const Eigen::VectorXd>& time,
                                         const Eigen::Ref<const Eigen::MatrixXd>& points,
@@ -235,25 +296,7 @@ Demonstration demonstration_from_stroke(const std::string& name,
   d.name = name;
   d.y = resample_spline(s, moving, samples);
   d.t = Eigen::VectorXd::LinSpaced(samples, 0.0, 1.0);
-  const Eigen::Index T = samples;
-  std::vector<Frame> frames(task.frames.size());
-  for (std::size_t j = 0; j < task.frames.size(); ++j) {
-    const TaskFrame& f = task.frames[j];
-    if (f.kind == TaskFrameKind::StrokeStart || f.kind == TaskFrameKind::StrokeEnd) {
-      const bool start = f.kind == TaskFrameKind::StrokeStart;
-      const Eigen::Index k = start ? 0 : T - 1, offset = start ? kStrokeOffset : -kStrokeOffset;
-      if (!((d.y.row(k + offset) - d.y.row(k)).norm() > 0.0)) {
-        throw InvalidInput(where + ": the stroke does not move at its " +
-                           (start ? "start" : "end") + " (frame " + quoted(f.name) + ")");
-      }
-      frames[j] = frame_from_trajectory(d.y, k, offset);
-    } else if (f.has_marker()) {
-      const Marker& m = marker_of(markers, f, where);
-      frames[j] = f.has_angle() ? oriented_frame(m) : identity_frame(m.at);
-    }
-  }
-  set_relative_frames(task, frames, where);
-  for (auto& f : frames) d.frames.push_back(FrameTrack(std::move(f)));
+  d.frames = task_frames_of_trajectory(task, d.y, markers, where);
   validate_demonstration(d, 2, static_cast<Eigen::Index>(task.frames.size()));
   return d;
 }

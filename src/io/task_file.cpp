@@ -110,6 +110,18 @@ std::string markers_to_json(const Task& task, const Markers& markers) {
   return out.dump();
 }
 
+Task parse_task_file(const std::string& text, const std::string& source) {
+  const json root = parse_json(text, source);
+  if (root.is_object() && root.contains("format")) {
+    auto task = parse_demonstrations_task(text, source);
+    if (!task) fail(source, "this demonstrations file has no \"task\"");
+    return *task;
+  }
+  return task_of(root, source);
+}
+
+Task read_task_file(const std::string& path) { return parse_task_file(read_text_file(path), path); }
+
 std::optional<Task> parse_demonstrations_task(const std::string& text, const std::string& source) {
   const json root = parse_json(text, source);
   if (!root.is_object()) fail(source, std::string("expected an object, got ") + type_name(root));

@@ -99,3 +99,39 @@ def test_a_stroke_that_does_not_move_is_refused():
         tpgmm.demonstration_from_stroke("x", still, None, {"object": {"at": [0, 0]}})
     with pytest.raises(tpgmm.InvalidInput, match="N x 3"):
         tpgmm.demonstration_from_stroke("x", np.zeros((5, 2)))
+
+
+def test_the_tool_imports_trajectories_by_a_task(cli, tmp_path):
+    # tpgmm import --task: the studio's saved file names the task; frames of CSV trajectories by
+    # its kinds, against closed forms (A.1 at the first sample towards the 4th; the relative frame
+    # at the target towards the start's origin; 1e-12), and the file written carries the task.
+    studio_file = tmp_path / "studio.json"
+    demo = tpgmm.demonstration_from_stroke("s", line_stroke((-0.8, 0.1), (0.6, 0.4)), REACHING,
+                                           {"target": {"at": [0.7, 0.5]}}, samples=40)
+    tpgmm.save_demonstrations(studio_file, [demo], task=REACHING)
+    u = np.linspace(0, 1, 30)
+    ys = {"a": np.column_stack([-0.8 + 1.5 * u, 0.2 * np.sin(3 * u)]),
+          "b": np.column_stack([-0.6 + 1.2 * u, -0.3 + 0.5 * u ** 2])}
+    csv = tmp_path / "strokes.csv"
+    csv.write_text("demo,t,x,y\n" + "".join(f"{n},{t},{p[0]!r},{p[1]!r}\n"
+                                             for n, y in ys.items() for t, p in zip(u, y)))
+    targets = {"a": [0.7, 0.2], "b": [0.6, 0.2]}
+    points = tmp_path / "targets.json"
+    points.write_text(json.dumps({n: {"target": g} for n, g in targets.items()}))
+    out = tmp_path / "demos.json"
+    cli("import", str(csv), "--task", str(studio_file), "--points", str(points), "-o", str(out))
+    assert tpgmm.read_task(out) == REACHING
+    for d in tpgmm.load_demonstrations(out):
+        y, g = ys[d.name], np.array(targets[d.name])
+        v = (y[3] - y[0]) / np.linalg.norm(y[3] - y[0])
+        np.testing.assert_allclose(d.frames[0].A[:, 0], v, atol=1e-12)
+        np.testing.assert_allclose(d.frames[0].b, y[0], atol=1e-12)
+        np.testing.assert_allclose(d.frames[1].b, g, atol=0)
+        w = (y[0] - g) / np.linalg.norm(y[0] - g)
+        np.testing.assert_allclose(d.frames[2].A[:, 0], w, atol=1e-12)
+    # a marker of the wrong shape: one line, exit 2, nothing written
+    points.write_text(json.dumps({"a": {"target": [0.7, 0.2, 1.0]}}))
+    bad = tmp_path / "bad.json"
+    r = cli("import", str(csv), "--task", str(studio_file), "--points", str(points), "-o",
+            str(bad), check=False)
+    assert r.returncode == 2 and "must be [x, y]" in r.stderr and not bad.exists()
