@@ -143,7 +143,7 @@ const BODY = {
   'stroke-start': (g) => el('circle', { cx: 0, cy: 0, r: 0.032 }, g),
   point: (g) => el('path', { d: 'M0,0.042L-0.037,-0.022L0.037,-0.022Z' }, g),
   'stroke-end': (g) => el('rect', { x: -0.03, y: -0.03, width: 0.06, height: 0.06 }, g),
-  oriented: (g) => el('path', { d: 'M0.036,0L0,0.036L-0.036,0L0,-0.036Z' }, g),
+  oriented: (g) => el('path', { d: 'M0.042,0L0.012,0.03L-0.03,0.03L-0.03,-0.03L0.012,-0.03Z' }, g),  // points along v1
   relative: (g) => el('circle', { cx: 0, cy: 0, r: 0.016 }, g),
 };
 const GRIP = [0, -0.085];  // a stroke-start marker's move grip, in its own frame (beside -v2)
@@ -206,12 +206,14 @@ export function renderMarkers() {
     }
     if (labels) {
       // the label sits opposite the axes (away from v1 + v2), so it never covers them; a
-      // stroke-start marker's opposite v1 (its grip is beside -v2)
+      // stroke-start marker's opposite v1 (its grip is beside -v2), and so a relative frame's
+      // (opposite its axes lies the label of the frame it sits on)
       const c = Math.cos(angle), sn = Math.sin(angle);
-      const bx = f.kind === 'stroke-start' ? -c : -(c - sn), by = f.kind === 'stroke-start' ? -sn : -(sn + c);
-      const n = Math.hypot(bx, by) || 1;
-      const ux = bx / n, uy = by / n;
-      const lx = m.at[0] + 0.06 * ux, ly = m.at[1] + 0.06 * uy;
+      const dir = f.kind === 'stroke-start' || f.kind === 'relative' ? [-c, -sn] : [-(c - sn), -(sn + c)];
+      const n = Math.hypot(dir[0], dir[1]) || 1;
+      const ux = dir[0] / n, uy = dir[1] / n;
+      const off = f.kind === 'relative' ? 0.075 : 0.06;
+      const lx = m.at[0] + off * ux, ly = m.at[1] + off * uy;
       const anchor = ux > 0.38 ? 'start' : ux < -0.38 ? 'end' : 'middle';
       const t = el('text', { x: P(lx), y: P(-ly + 0.014), class: `marker-label${f.kind === 'relative' ? ' relative' : ''}`, 'text-anchor': anchor }, labels);
       t.textContent = key;

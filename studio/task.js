@@ -97,6 +97,8 @@ export function setRelative(name, which, to) {
   const task = clone(state.task);
   const f = task.frames.find((x) => x.name === name);
   if (!f || f.kind !== 'relative') return;
+  const other = which === 'of' ? 'towards' : 'of';
+  if (f[other] === to) f[other] = f[which];  // the two trade places rather than coincide
   f[which] = to;
   setTask(task, state.markers);
 }
