@@ -94,6 +94,7 @@ const dirsToRemove = [];
 let server = null, context = null, userDataDir = null, failed = false, activePage = null, touchBrowser = null;
 const numbers = {};  // the measured values behind the bounds, printed in full at the end
 const sentStrokes = new Map();  // name -> the body of the page's POST /api/demonstration
+const taskStrokes = new Map();  // the same of section 11's page, in the order sent
 let handleRetries = 0;  // marker handles read again (handleBox)
 
 const watchdog = setTimeout(() => {
@@ -953,8 +954,13 @@ async function main() {
   const page3 = await tctx.newPage();
   activePage = page3;
   const cdp3 = await tctx.newCDPSession(page3);
+  if (THROTTLE > 1) await cdp3.send('Emulation.setCPUThrottlingRate', { rate: THROTTLE });
   const sent3 = new Map();
-  page3.on('request', (r) => { if (r.method() === 'POST' && r.url().endsWith('/api/demonstration')) { const b = r.postDataJSON(); sent3.set(b.name, b); } });
+  page3.on('request', (r) => {
+    if (r.method() !== 'POST' || !r.url().endsWith('/api/demonstration')) return;
+    const b = r.postDataJSON();
+    sent3.set(b.name, b); taskStrokes.set(`${taskStrokes.size}:${b.name}`, b);
+  });
   page3.on('pageerror', (e) => pageErrors.push(e.message));
   page3.on('console', (m) => { if (m.type() === 'error' && !m.text().startsWith('Failed to load resource')) pageErrors.push(`console: ${m.text()}`); });
   page3.on('dialog', (d) => d.accept());
@@ -1179,6 +1185,8 @@ try {
   // a digest of every stroke the page sent (times and positions): equal digests, equal strokes
   numbers.handleRetries = handleRetries;
   numbers.strokes = createHash('sha256').update(JSON.stringify([...sentStrokes.values()].map((b) => b.stroke))).digest('hex').slice(0, 16);
+  // and section 11's (the touch stroke and the reaching strokes)
+  numbers.taskStrokes = createHash('sha256').update(JSON.stringify([...taskStrokes.values()].map((b) => b.stroke))).digest('hex').slice(0, 16);
   log(`numbers ${JSON.stringify(numbers)}`);
   await cleanup();
   clearTimeout(watchdog);
