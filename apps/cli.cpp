@@ -24,18 +24,19 @@ std::string fmt(double v, int digits) {
   return s.str();
 }
 
-void check_compatible(const Skill& skill, const std::vector<Demonstration>& demos,
-                      const std::string& skill_path, const std::string& demos_path) {
+void check_compatible(Eigen::Index dim, Eigen::Index frames,
+                      const std::vector<Demonstration>& demos, const std::string& skill_path,
+                      const std::string& demos_path) {
   const auto& d = demos.front();
-  if (d.dim() != skill.model.dim()) {
+  if (d.dim() != dim) {
     throw InvalidInput(demos_path + ": dim " + std::to_string(d.dim()) +
-                       " does not match the skill's dim " + std::to_string(skill.model.dim()) +
-                       " (" + skill_path + ")");
+                       " does not match the skill's dim " + std::to_string(dim) + " (" +
+                       skill_path + ")");
   }
-  if (d.frame_count() != skill.model.frames()) {
+  if (d.frame_count() != frames) {
     throw InvalidInput(demos_path + ": " + std::to_string(d.frame_count()) +
-                       " frames do not match the skill's " + std::to_string(skill.model.frames()) +
-                       " (" + skill_path + ")");
+                       " frames do not match the skill's " + std::to_string(frames) + " (" +
+                       skill_path + ")");
   }
 }
 

@@ -38,8 +38,14 @@ double ms_since(Clock::time_point t0);
 std::string fmt(double v, int digits = 6);
 
 // Demonstrations must match the skill they are reproduced or evaluated with (dim, frame count).
-void check_compatible(const Skill& skill, const std::vector<Demonstration>& demos,
-                      const std::string& skill_path, const std::string& demos_path);
+void check_compatible(Eigen::Index dim, Eigen::Index frames,
+                      const std::vector<Demonstration>& demos, const std::string& skill_path,
+                      const std::string& demos_path);
+template <class M>
+void check_compatible(const BasicSkill<M>& skill, const std::vector<Demonstration>& demos,
+                      const std::string& skill_path, const std::string& demos_path) {
+  check_compatible(skill.model.dim(), skill.model.frames(), demos, skill_path, demos_path);
+}
 
 // The directory of this executable (Linux /proc/self/exe), or empty.
 std::filesystem::path executable_dir();

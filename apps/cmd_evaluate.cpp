@@ -1,5 +1,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <type_traits>
+#include <variant>
 
 #include "cli.hpp"
 #include "tpgmm/error.hpp"
@@ -68,25 +70,9 @@ void print_pose(const EvaluateArgs& a, const char* geometry,
             << " | " << fmt(ang_max) << " (max) | " << fmt(norm, 3) << " (max) |\n";
 }
 
-int run_evaluate(const EvaluateArgs& a) {
-  const std::string text = tpgmm::read_text_file(a.skill);
-  const auto demos = tpgmm::read_demonstrations(a.demos);
-  if (tpgmm::skill_geometry(text, a.skill) == tpgmm::Geometry::Riemannian) {
-    const auto skill = tpgmm::parse_riemannian_skill(text, a.skill);
-    if (demos.front().dim() != skill.model.dim() ||
-        demos.front().frame_count() != skill.model.frames()) {
-      throw tpgmm::InvalidInput(a.demos + ": dim and frames do not match the skill's (" + a.skill +
-                                ")");
-    }
-    print_pose(a, "riemannian", tpgmm::evaluate_riemannian(skill.model, demos, a.smooth), demos);
-    return 0;
-  }
-  const auto skill = tpgmm::parse_skill(text, a.skill);
-  check_compatible(skill, demos, a.skill, a.demos);
-  if (demos.front().space.has_quaternion()) {
-    print_pose(a, "euclidean", tpgmm::evaluate_pose(skill.model, demos, a.smooth), demos);
-    return 0;
-  }
+// Eq. 17 alone: the paper's table for a Euclidean skill of Euclidean demonstrations.
+void print_plain(const EvaluateArgs& a, const tpgmm::Skill& skill,
+                 const std::vector<Demonstration>& demos) {
   const auto errors = tpgmm::evaluate(skill.model, demos, a.smooth);
   const double mean = tpgmm::mean_error(errors);
   if (a.format == "json") {
@@ -105,6 +91,27 @@ int run_evaluate(const EvaluateArgs& a) {
     }
     std::cout << "| mean | | " << fmt(mean) << " |\n";
   }
+}
+
+// Either geometry, read once: a riemannian skill, or a quaternion part declared by the
+// demonstrations, is measured as a pose.
+int run_evaluate(const EvaluateArgs& a) {
+  const auto any = tpgmm::read_any_skill(a.skill);
+  const auto demos = tpgmm::read_demonstrations(a.demos);
+  std::visit(
+      [&](const auto& skill) {
+        using M = std::decay_t<decltype(skill.model)>;
+        check_compatible(skill, demos, a.skill, a.demos);
+        if constexpr (tpgmm::geometry_of<M> == tpgmm::Geometry::Euclidean) {
+          if (!demos.front().space.has_quaternion()) {
+            print_plain(a, skill, demos);
+            return;
+          }
+        }
+        print_pose(a, tpgmm::to_string(tpgmm::geometry_of<M>),
+                   tpgmm::evaluate_pose(skill.model, demos, a.smooth), demos);
+      },
+      any);
   return 0;
 }
 

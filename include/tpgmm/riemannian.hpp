@@ -144,6 +144,12 @@ std::vector<PoseError> evaluate_riemannian(const ManifoldModel& model,
 /// The same for a Euclidean model, measured with the demonstrations' declared space.
 std::vector<PoseError> evaluate_pose(const Model& model, const std::vector<Demonstration>& demos,
                                      int smooth = 1);
+/// evaluate_riemannian under the name of the Euclidean one, for code written over both geometries.
+inline std::vector<PoseError> evaluate_pose(const ManifoldModel& model,
+                                            const std::vector<Demonstration>& demos,
+                                            int smooth = 1) {
+  return evaluate_riemannian(model, demos, smooth);
+}
 
 /// Fits a Riemannian skill (skill format version 3, "geometry": "riemannian"): the model, the
 /// memory of the demonstrations (names, times, frames, sample count; no statistics pieces, which
