@@ -54,6 +54,11 @@ function openObject(obj, source) {
     renderAll(); requestReproduction(); evaluateAll();
     showInfo(`opened ${obj.demos.length} demonstrations from ${source}`);
   } else if (obj.format === 'tpgmm.skill') {
+    const P = obj.model && Array.isArray(obj.model.mu) ? obj.model.mu.length : null;
+    if (P !== null && P !== state.task.frames.length) {
+      showError(`${source}: the skill has ${P} frames, the page's task ${state.task.frames.length}: open its demonstrations first (their file carries the task) or make a task of ${P} frames`);
+      return;
+    }
     const mem = obj.memory && Array.isArray(obj.memory.demos) ? obj.memory.demos.map((d) => d.name) : [];
     setSkill(obj, { op: 'open', method: `open ${source}`, demos: mem, ms: null }, null);
     showInfo(`opened the skill ${source}`);

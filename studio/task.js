@@ -188,7 +188,7 @@ export function renderTask() {
   $('task-summary').classList.toggle('hidden', !fixed);
   $('task-table').classList.toggle('hidden', fixed);
   $('task-controls').classList.toggle('hidden', fixed);
-  $('subtitle').textContent = `teaching ${preset ? `the ${preset} task` : 'your task'}: ${task.frames.map((f) => f.name).join(', ')} — draw demonstrations, learn, move the task parameters, add demonstrations incrementally`;
+  $('subtitle').textContent = `teaching ${preset ? `the ${preset} task` : 'your task'} (${task.frames.map((f) => f.name).join(', ')}): draw demonstrations, learn, move the task parameters, add demonstrations`;
 }
 
 export function listenToTheTaskPanel() {

@@ -1143,6 +1143,15 @@ async function main() {
   assert.equal(await page3.locator('[data-testid=marker-target]').count(), 1, 'the target marker is drawn');
   assert.equal(s3.taskFixed, true);
   await shot2(page3, '13-reaching-reopened.png');
+  // the sweeping skill (3 frames) on the reaching page (2) is refused with the reason
+  const sweepSkillFile = path.join(reachDir, 'sweep.skill.json');
+  writeFileSync(sweepSkillFile, JSON.stringify(savedSkill));
+  await page3.setInputFiles('#open-file', [sweepSkillFile]);
+  await page3.waitForFunction(() => (window.studioState.message || {}).kind === 'error');
+  s3 = await S3();
+  assert.equal(s3.skill, null, 'a skill of another task is not taken');
+  assert.match(s3.message.text, /the skill has 3 frames, the page's task 2/);
+  log(`a 3-frame skill on the reaching page: ${JSON.stringify(s3.message.text)}`);
   log(`reaching: saved and opened again: task ${JSON.stringify(s3.task)}, markers ${JSON.stringify(s3.markers)}`);
   activePage = page;
 
