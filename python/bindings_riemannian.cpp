@@ -15,6 +15,7 @@
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/manifold.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/skill.hpp"
 #include "tpgmm/techniques.hpp"
@@ -132,6 +133,41 @@ std::string skill_repr(const RiemannianSkill& s) {
          ", memory_demos=" + std::to_string(s.memory.demos.size()) + ")";
 }
 
+// Exp_{m_k}(v_k) (exp) or Log_{m_k}(x_k) (log) for every row k, part by part (the library's
+// StateSpace, time left out): means and points T x D, tangent vectors T x d.
+Eigen::MatrixXd map_rows(const std::vector<std::string>& names, const py::object& means,
+                         const py::object& other, bool exp) {
+  const Space space = space_from_names(names, "space");
+  const manifold::StateSpace ss(space);
+  const Eigen::MatrixXd m = to_matrix(means, "mean");
+  const Eigen::MatrixXd x = to_matrix(other, exp ? "tangent" : "y");
+  const Eigen::Index D = space.ambient_dim(), d = space.tangent_dim();
+  if (m.cols() != D || x.rows() != m.rows() || x.cols() != (exp ? d : D)) {
+    throw InvalidInput(std::string(exp ? "exp_map" : "log_map") + ": mean must be T x " +
+                       std::to_string(D) + " and " + (exp ? "tangent T x " : "y T x ") +
+                       std::to_string(exp ? d : D) + " for space of D = " + std::to_string(D) +
+                       ", d = " + std::to_string(d) + "; got " + std::to_string(m.rows()) + " x " +
+                       std::to_string(m.cols()) + " and " + std::to_string(x.rows()) + " x " +
+                       std::to_string(x.cols()));
+  }
+  check_unit_quaternions(space, m, "mean");
+  if (!exp) check_unit_quaternions(space, x, "y");
+  if (!x.allFinite()) throw InvalidInput(std::string(exp ? "tangent" : "y") + ": not finite");
+  Eigen::MatrixXd out(m.rows(), exp ? D : d);
+  Eigen::VectorXd a(1 + D), b(1 + (exp ? d : D)), r(1 + (exp ? D : d));
+  for (Eigen::Index k = 0; k < m.rows(); ++k) {
+    a << 0.0, m.row(k).transpose();
+    b << 0.0, x.row(k).transpose();
+    if (exp) {
+      ss.exp(a, b, r);
+    } else {
+      ss.log(a, b, r);
+    }
+    out.row(k) = r.tail(r.size() - 1).transpose();
+  }
+  return out;
+}
+
 }  // namespace
 
 void init_riemannian(py::module_& m) {
@@ -240,6 +276,26 @@ void init_riemannian(py::module_& m) {
         return "PoseError('" + e.name + "', full=" + std::string(py::repr(py::float_(e.full))) +
                ", angle_mean_deg=" + std::string(py::repr(py::float_(e.angle_mean_deg))) + ")";
       });
+
+  // ---- the manifold's maps
+  // ------------------------------------------------------------------------
+  m.def(
+      "exp_map",
+      [](const std::vector<std::string>& space, const py::object& mean, const py::object& tangent) {
+        return map_rows(space, mean, tangent, true);
+      },
+      py::arg("space"), py::arg("mean"), py::arg("tangent"),
+      "Exp_{mean_k}(tangent_k) for every row k, part by part: R<n> parts mean + v, S3 parts\n"
+      "exp(v) * mean (quaternions [qx qy qz qw]). mean T x D (unit quaternions), tangent T x d\n"
+      "(3 per S3 part); space as Demonstration.space, e.g. ['R3', 'S3']. Returns T x D.");
+  m.def(
+      "log_map",
+      [](const std::vector<std::string>& space, const py::object& mean, const py::object& y) {
+        return map_rows(space, mean, y, false);
+      },
+      py::arg("space"), py::arg("mean"), py::arg("y"),
+      "Log_{mean_k}(y_k) for every row k (the inverse of exp_map within a quarter turn):\n"
+      "T x d tangent vectors at the means.");
 
   // ---- reproduce / evaluate / mean_log_likelihood ----------------------------------------------
   m.def("reproduce", &reproduce_manifold, py::arg("model"), py::arg("frames"), py::arg("t"),

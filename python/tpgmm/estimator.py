@@ -651,14 +651,16 @@ class TaskParameterizedGMM:
         covariance over many draws tend to predict's at every k. (It is not a draw from the
         conditional product GMM, whose per-step law is a mixture, and not a smooth path.)
 
+        With geometry="riemannian" the draw is made where the covariance lives, in the tangent
+        space at the mean, and mapped onto the manifold: y(k) = Exp_mean[k](v), v ~ N(0, cov[k])
+        (:func:`tpgmm.exp_map`: R<n> parts mean + v, S3 parts exp(v) * mean), so every drawn
+        quaternion has unit norm and Log_mean[k](y(k)) = v (a wrapped Gaussian).
+
         random_state: None (fresh entropy), an int seed or a numpy Generator, as
         ``numpy.random.default_rng`` takes; the same seed gives the same draws.
         Returns an array (n_samples, T, D).
         """
         self._check_fitted("sample")
-        if self._riemannian():
-            raise InvalidInput("sample: geometry riemannian has no sampling (a Gaussian draw "
-                               "about a unit quaternion is not one); sample is Euclidean only")
         if isinstance(n_samples, bool) or not isinstance(n_samples, numbers.Integral) \
                 or n_samples < 1:
             raise InvalidInput(f"sample: n_samples must be an integer >= 1, got {n_samples!r}")
@@ -669,8 +671,12 @@ class TaskParameterizedGMM:
             w, V = np.linalg.eigh(cov)
             L = V * np.sqrt(np.clip(w, 0.0, None))[:, None, :]
         rng = np.random.default_rng(random_state)
-        z = rng.standard_normal((int(n_samples),) + mean.shape)
-        return mean[None] + np.einsum("kij,nkj->nki", L, z)
+        z = rng.standard_normal((int(n_samples),) + cov.shape[:2])
+        v = np.einsum("kij,nkj->nki", L, z)
+        if not self._riemannian():
+            return mean[None] + v
+        space = self.skill_.model.space
+        return np.stack([_core.exp_map(space, mean, v[n]) for n in range(v.shape[0])])
 
     def score(self, demos: Any) -> float:
         """The mean log-likelihood per sample of the demonstrations (as scikit-learn's

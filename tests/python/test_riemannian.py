@@ -321,8 +321,6 @@ def test_estimator_riemannian(skill, learn, added, sleeve):
     V = 7  # 1 + d
     assert est.n_parameters() == (K - 1) + K * 3 * (V + V * (V + 1) // 2)
     with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
-        est.sample(d.frames, d.t)
-    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
         est.add(added, "addition")
     est.add(added, "direct")
     assert isinstance(est.last_add_report_, tpgmm.AddReport)
@@ -330,6 +328,51 @@ def test_estimator_riemannian(skill, learn, added, sleeve):
     assert np.array_equal(est.means_, tpgmm.add_by_direct_update(skill, added).skill.model.mu)
     # from a skill: the geometry is the skill's
     assert tpgmm.TaskParameterizedGMM.from_skill(skill).geometry == "riemannian"
+
+
+def quat_mul(a, b):
+    """a (x) b for quaternions [qx qy qz qw] along the last axis (written here, not the library's)."""
+    av, aw, bv, bw = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
+    return np.concatenate([aw * bv + bw * av + np.cross(av, bv),
+                           aw * bw - np.sum(av * bv, axis=-1, keepdims=True)], axis=-1)
+
+
+def quat_log_at(m, q):
+    """Log_m(q) = log(q (x) m^-1), the sign with w >= 0 so |u| = arccos|w| <= pi/2."""
+    r = quat_mul(q, m * np.array([-1.0, -1.0, -1.0, 1.0]))
+    r = np.where(r[..., 3:] < 0, -r, r)
+    n = np.linalg.norm(r[..., :3], axis=-1, keepdims=True)
+    return r[..., :3] * np.arctan2(n, r[..., 3:]) / np.where(n > 0, n, 1.0)
+
+
+def test_sample_on_the_manifold(skill, learn, sleeve):
+    # A wrapped Gaussian: v ~ N(0, cov_k) in the tangent space at the GMR mean, y = Exp_mean(v).
+    # Checked (1) exactly: Log_mean(y) computed here from quaternion algebra equals the v drawn
+    # from the same seed (1e-10: the exp/log round trip in double precision); (2) every drawn
+    # quaternion is unit (1e-12); (3) statistically: n = 2000 draws, the tangent samples' mean
+    # within 5 standard errors of 0 and their covariance within 5 standard errors of cov.
+    est = tpgmm.TaskParameterizedGMM.from_skill(skill)
+    d = sleeve.demos[-1]
+    n = 2000
+    mean, cov = est.predict(d.frames, d.t, return_cov=True)
+    draws = est.sample(d.frames, d.t, n_samples=n, random_state=7)
+    assert draws.shape == (n, d.T, 7)
+    assert np.max(np.abs(np.linalg.norm(draws[..., 3:], axis=-1) - 1)) <= 1e-12
+    z = np.random.default_rng(7).standard_normal((n, d.T, 6))
+    v = np.einsum("kij,nkj->nki", np.linalg.cholesky(cov), z)
+    u = np.concatenate([draws[..., :3] - mean[None, :, :3],
+                        quat_log_at(mean[None, :, 3:], draws[..., 3:])], axis=-1)
+    np.testing.assert_allclose(u, v, rtol=0, atol=1e-10)
+    var = np.diagonal(cov, axis1=1, axis2=2)
+    assert np.all(np.abs(u.mean(axis=0)) <= 5 * np.sqrt(var / n))
+    centred = u - u.mean(axis=0)
+    emp = np.einsum("nki,nkj->kij", centred, centred) / (n - 1)
+    assert np.all(np.abs(emp - cov) <= 5 * np.sqrt((var[:, :, None] * var[:, None, :] + cov ** 2) / n))
+    # exp_map and log_map are each other's inverse on these points (1e-12)
+    back = tpgmm.log_map(["R3", "S3"], mean, draws[0])
+    np.testing.assert_allclose(back, v[0], rtol=0, atol=1e-10)
+    with pytest.raises(tpgmm.InvalidInput, match="exp_map: mean must be T x 7"):
+        tpgmm.exp_map(["R3", "S3"], mean[:, :6], v[0])
 
 
 def test_estimator_refusals(learn):
