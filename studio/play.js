@@ -4,9 +4,8 @@
 // moves the state; it needs no new plan (the law is optimal from any state). Moved markers change
 // the frames: live.js asks for the new plan and the loop switches to its gains at the sample it
 // has reached.
-import { api } from './api.js';
 import { clampToWorld, renderPlayLayer, renderWorkspace } from './drawing.js';
-import { adoptPlan, controlBody } from './live.js';
+import { adoptPlan, controlBody, skillPost } from './live.js';
 import { clearMessage, renderStatus, showError } from './messages.js';
 import { renderPlayControls } from './panel.js';
 import { clone, defaults, playing, state } from './state.js';
@@ -23,7 +22,7 @@ export async function startPlay() {
   renderPlayControls();
   const t0 = performance.now();
   try {
-    const a = await api('POST', '/api/control', controlBody(skill, markers, null));
+    const a = await skillPost('/api/control', controlBody(skill, markers, null));
     const p = state.play;
     if (!p || p.id !== id || skill !== state.skill) return;
     adoptPlan(a, markers, skill, performance.now() - t0);

@@ -134,6 +134,11 @@ if(TPGMM_NODE AND TPGMM_CHROMIUM AND EXISTS "${_playwright}")
            COMMAND ${TPGMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio.test.mjs)
   set_tests_properties(studio_browser PROPERTIES TIMEOUT 600 ENVIRONMENT
     "TPGMM_TOOL=$<TARGET_FILE:tpgmm_cli>;TPGMM_SCREENSHOTS=${CMAKE_BINARY_DIR}/studio-screenshots;CHROMIUM=${TPGMM_CHROMIUM}")
+  # Live dragging (docs/STUDIO.md): correctness asserted, the latency numbers logged, never asserted.
+  add_test(NAME studio_latency
+           COMMAND ${TPGMM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/latency.test.mjs)
+  set_tests_properties(studio_latency PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "TPGMM_TOOL=$<TARGET_FILE:tpgmm_cli>;TPGMM_SCREENSHOTS=${CMAKE_BINARY_DIR}/studio-screenshots;CHROMIUM=${TPGMM_CHROMIUM}")
 elseif(TPGMM_REQUIRE_BROWSER_TESTS)
   message(FATAL_ERROR "the studio's browser tests need node (${TPGMM_NODE}), chromium "
           "(${TPGMM_CHROMIUM}) and ${_playwright}: run scripts/setup.sh")
