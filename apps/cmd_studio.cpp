@@ -54,9 +54,14 @@ struct StudioArgs {
 // within the read timeout) must not take every worker; see docs/RELIABILITY.md, "Under load".
 constexpr std::size_t worker_threads = 32;
 
+// API answers go uncompressed: Debian's httplib compresses the exact types it lists (among them
+// "application/json") with Brotli at quality 11 when the client accepts it, which cost 50-80 ms
+// per 32 kB reproduction on loopback -- most of a live drag's round trip (docs/STUDIO.md, "Live
+// dragging"). The charset parameter is correct for JSON and is not on that list;
+// test_studio_api checks that no answer carries a Content-Encoding.
 void send(httplib::Response& res, const studio::Answer& a) {
   res.status = a.status;
-  res.set_content(a.body, "application/json");
+  res.set_content(a.body, "application/json; charset=utf-8");
 }
 
 // The socket of the connection a request arrived on, found by its peer's address and port (httplib

@@ -891,3 +891,22 @@ def test_the_held_skills_are_bounded(two_skills, drawn):
             assert got == 200, a
     finally:
         assert stop(proc) == 0
+
+
+def test_api_answers_are_not_compressed(server, learned, drawn):
+    # A client that accepts Brotli and gzip (as Chromium does) gets the answer as is: compressing
+    # a 32 kB reproduction took 50-80 ms on loopback (apps/cmd_studio.cpp send()), most of a
+    # live drag's round trip. The body is the JSON itself, byte for byte, declared as UTF-8.
+    host, port = server
+    body = json.dumps({"skill": learned["skill"], "markers": drawn[0]["markers"], "samples": 200})
+    conn = http.client.HTTPConnection(host, port, timeout=60)
+    conn.request("POST", "/api/reproduce", body=body.encode(),
+                 headers={"Content-Type": "application/json",
+                          "Accept-Encoding": "br, gzip, deflate"})
+    res = conn.getresponse()
+    raw = res.read()
+    conn.close()
+    assert res.status == 200
+    assert res.getheader("Content-Encoding") is None
+    assert res.getheader("Content-Type") == "application/json; charset=utf-8"
+    assert json.loads(raw.decode())["mean"]
