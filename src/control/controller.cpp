@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "control_detail.hpp"
 #include "tpgmm/control.hpp"
 #include "tpgmm/error.hpp"
 
@@ -23,27 +24,20 @@ void Controller::replan(const std::vector<Frame>& frames, Eigen::Index k,
   tracks.reserve(frames.size());
   for (const auto& f : frames) tracks.emplace_back(f);
   validate_task_parameters(tracks, model_.dim(), model_.frames(), t_.size(), "controller: frames");
-  const Eigen::Index T = t_.size(), N = chain_.state_dim();
+  const Eigen::Index T = t_.size();
   if (replans_ == 0) {  // the whole grid from the default start
     targets_ = lqt_targets(model_, tracks, t_, options_);
-    plan_ = lqt(chain_, targets_, options_.r, targets_.start);
+    plan_ = detail::lqt_solve(chain_, targets_, options_.r, targets_.start, true);
   } else {
     // The law at sample k depends only on the targets from k on (the backward recursion runs from
     // T down to k), so re-planning the samples k..T-1 gives the law of the whole-grid plan there,
     // at a cost in proportion to what is left. The reproduction starts smooth - 1 samples earlier:
-    // the moving average at k reads them (ReproduceOptions::smooth).
+    // the moving average at k reads them (ReproduceOptions::smooth). Targets, gains and path are
+    // written in place from k on (the model, times, options, frames and x were checked).
     const Eigen::Index first = std::max<Eigen::Index>(0, k - (options_.smooth - 1));
-    const LqtTargets tail = lqt_targets(model_, tracks, t_.segment(first, T - first), options_);
-    const LqtTargets from_k = targets_from(tail, k - first);
-    targets_.m.bottomRows(T - k) = from_k.m;
-    for (Eigen::Index j = k; j < T; ++j) {
-      targets_.Q[static_cast<std::size_t>(j)] = from_k.Q[static_cast<std::size_t>(j - k)];
-    }
-    const LqtSolution s = lqt(chain_, from_k, options_.r, x);
-    plan_.K.middleCols(k * N, (T - 1 - k) * N) = s.K;
-    plan_.f.bottomRows(T - 1 - k) = s.f;
-    plan_.x.bottomRows(T - k) = s.x;
-    plan_.u.bottomRows(T - 1 - k) = s.u;
+    detail::targets_into(model_, frames, t_.segment(first, T - first), options_, first, k - first,
+                         targets_);
+    detail::riccati_from(chain_, targets_, options_.r, x, k, true, plan_);
   }
   frames_ = frames;
   ++replans_;

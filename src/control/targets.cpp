@@ -5,6 +5,8 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "../reproduce_detail.hpp"
+#include "control_detail.hpp"
 #include "tpgmm/control.hpp"
 #include "tpgmm/error.hpp"
 
@@ -33,31 +35,53 @@ void LqtOptions::validate() const {
 
 namespace {
 
-// sigma^-1 into Q's top-left D × D block, sigma checked positive definite by its Cholesky factor.
+// True if sigma (fixed D = 2 or 3, symmetric) is positive definite, by its leading principal
+// minors (Sylvester's criterion): no square root or division, the same answer as a Cholesky
+// factorisation except within rounding of singular (LLT::compute took ~6 % of a controller
+// re-plan with its L1 norm, perf). Written as !(m <= 0) like Eigen's LLT, so a NaN passes here and
+// is caught by the finiteness check of the targets.
+template <int D, typename Sigma>
+bool positive_definite(const Sigma& S) {
+  static_assert(D == 2 || D == 3);
+  if (S(0, 0) <= 0.0) return false;
+  const double m2 = S(0, 0) * S(1, 1) - S(1, 0) * S(1, 0);
+  if (m2 <= 0.0) return false;
+  if constexpr (D == 3) {
+    const double m3 = S(0, 0) * (S(1, 1) * S(2, 2) - S(2, 1) * S(2, 1)) -
+                      S(1, 0) * (S(1, 0) * S(2, 2) - S(2, 1) * S(2, 0)) +
+                      S(2, 0) * (S(1, 0) * S(2, 1) - S(1, 1) * S(2, 0));
+    if (m3 <= 0.0) return false;
+  }
+  return true;
+}
+
+// sigma^-1 into Q's top-left D × D block, sigma checked positive definite first.
 // D = 2, 3 with fixed sizes (closed-form inverse): the dynamic-size Cholesky solve against the
 // identity was ~40 % of `lqt` from a skill (perf, T = 200, D = 2).
 template <int D, typename Sigma, typename Block>
 bool invert_into(const Sigma& sigma, Block&& Q) {
   using MatDD = Eigen::Matrix<double, D, D>;
   MatDD S = sigma;
-  const Eigen::LLT<MatDD> llt(S);
-  if (llt.info() != Eigen::Success) return false;
   if constexpr (D == Eigen::Dynamic) {
+    const Eigen::LLT<MatDD> llt(S);
+    if (llt.info() != Eigen::Success) return false;
     S = llt.solve(MatDD::Identity(S.rows(), S.cols()));
   } else {
+    if (!positive_definite<D>(S)) return false;
     S = S.inverse().eval();
   }
   Q = 0.5 * (S + S.transpose());
   return true;
 }
 
-// Position block: mean y with precision inverse(sigma); zero on the derivatives.
-template <typename Sigma>
-void position_target(const Eigen::Ref<const Eigen::VectorXd>& y, const Sigma& sigma, Eigen::Index k,
-                     LqtTargets& out) {
+// Position block of row k: mean y with precision inverse(sigma); zero on the derivatives.
+// y is any D-vector expression (a row of a column-major mean, a segment): a Ref to a contiguous
+// vector would copy a strided row into a heap temporary at every sample.
+template <typename Y, typename Sigma>
+void position_target(const Y& y, const Sigma& sigma, Eigen::Index k, LqtTargets& out) {
   const Eigen::Index D = y.size();
   out.m.row(k).setZero();
-  out.m.row(k).head(D) = y.transpose();
+  out.m.row(k).head(D) = y;
   auto Qk = out.Q[static_cast<std::size_t>(k)];
   Qk.setZero();
   const bool ok = D == 2   ? invert_into<2>(sigma, Qk.topLeftCorner(D, D))
@@ -67,6 +91,40 @@ void position_target(const Eigen::Ref<const Eigen::VectorXd>& y, const Sigma& si
     throw NumericalError("lqt: the covariance at sample " + std::to_string(k + 1) +
                          " is not positive definite");
   }
+}
+
+// The gmr targets of a reproduction's samples skip.. into rows first + skip.. of out.
+void gmr_rows(const Eigen::MatrixXd& mean, const Covariances& sigma, Eigen::Index first,
+              Eigen::Index skip, LqtTargets& out) {
+  for (Eigen::Index j = skip; j < mean.rows(); ++j) {
+    position_target(mean.row(j), sigma[static_cast<std::size_t>(j)], first + j, out);
+  }
+}
+
+// q_k = argmax_i log(pi_i N(t | mu_i,t, sigma_i,tt)) of the product Gaussians (the GMR's time
+// weights h_i(t) before normalisation); the first on ties.
+Eigen::Index most_likely(const Eigen::VectorXd& priors, const std::vector<Gaussian>& g, double t) {
+  Eigen::Index best = 0;
+  double best_score = -INFINITY;
+  for (Eigen::Index i = 0; i < priors.size(); ++i) {
+    const Gaussian& c = g[static_cast<std::size_t>(i)];
+    const double var = c.sigma(0, 0), d = t - c.mu[0];
+    const double score = std::log(priors[i]) - 0.5 * std::log(var) - 0.5 * d * d / var;
+    if (score > best_score) {
+      best_score = score;
+      best = i;
+    }
+  }
+  return best;
+}
+
+// The components target of row k at time t: the most likely product's marginal on y (time
+// dropped).
+void component_row(const Model& model, const std::vector<Gaussian>& products, double t,
+                   Eigen::Index k, LqtTargets& out) {
+  const Eigen::Index D = model.dim();
+  const Gaussian& g = products[static_cast<std::size_t>(most_likely(model.priors(), products, t))];
+  position_target(g.mu.tail(D).transpose(), g.sigma.bottomRightCorner(D, D), k, out);
 }
 
 void allocate(LqtTargets& out, Eigen::Index T, Eigen::Index N) {
@@ -93,34 +151,10 @@ LqtTargets gmr_targets(const Trajectory& reproduction, int order) {
   }
   LqtTargets out;
   allocate(out, T, order * D);
-  for (Eigen::Index k = 0; k < T; ++k) {
-    position_target(reproduction.mean.row(k).transpose(),
-                    reproduction.sigma[static_cast<std::size_t>(k)], k, out);
-  }
+  gmr_rows(reproduction.mean, reproduction.sigma, 0, 0, out);
   set_start(reproduction, order, out);
   return out;
 }
-
-namespace {
-
-// q_k = argmax_i log(pi_i N(t | mu_i,t, sigma_i,tt)) of the product Gaussians (the GMR's time
-// weights h_i(t) before normalisation); the first on ties.
-Eigen::Index most_likely(const Eigen::VectorXd& priors, const std::vector<Gaussian>& g, double t) {
-  Eigen::Index best = 0;
-  double best_score = -INFINITY;
-  for (Eigen::Index i = 0; i < priors.size(); ++i) {
-    const Gaussian& c = g[static_cast<std::size_t>(i)];
-    const double var = c.sigma(0, 0), d = t - c.mu[0];
-    const double score = std::log(priors[i]) - 0.5 * std::log(var) - 0.5 * d * d / var;
-    if (score > best_score) {
-      best_score = score;
-      best = i;
-    }
-  }
-  return best;
-}
-
-}  // namespace
 
 LqtTargets targets_from(const LqtTargets& targets, Eigen::Index k) {
   const Eigen::Index T = targets.m.rows();
@@ -149,8 +183,8 @@ LqtTargets lqt_targets(const Model& model, const TaskParameters& frames,
   if (options.target == LqtTarget::Gmr) {
     out = gmr_targets(rep, options.order);
   } else {
-    const Eigen::Index T = t.size(), D = model.dim();
-    allocate(out, T, options.order * D);
+    const Eigen::Index T = t.size();
+    allocate(out, T, options.order * model.dim());
     bool constant = true;
     for (const auto& f : frames) constant = constant && f.is_constant();
     std::vector<Frame> at(frames.size());
@@ -160,15 +194,45 @@ LqtTargets lqt_targets(const Model& model, const TaskParameters& frames,
         for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(k);
         products = product_of_gaussians(model, at);
       }
-      const Gaussian& g =
-          products[static_cast<std::size_t>(most_likely(model.priors(), products, t[k]))];
-      // The product Gaussian's marginal on y (time dropped).
-      position_target(g.mu.tail(D), g.sigma.bottomRightCorner(D, D), k, out);
+      component_row(model, products, t[k], k, out);
     }
     set_start(rep, options.order, out);
   }
   if (reproduction != nullptr) *reproduction = std::move(rep);
   return out;
+}
+
+void detail::targets_into(const Model& model, const std::vector<Frame>& frames,
+                          const Eigen::Ref<const Eigen::VectorXd>& t_tail,
+                          const LqtOptions& options, Eigen::Index first, Eigen::Index skip,
+                          LqtTargets& out) {
+  if (options.target == LqtTarget::Gmr) {
+    // reproduce()'s path for constant frames (the same products, GMR and moving average), without
+    // its validation of what the caller checked.
+    ConstantFramesMean gmr(frames, t_tail, model.components());
+    const Eigen::MatrixXd& mean = gmr(model);
+    Covariances sigma;
+    gmr.covariance(sigma);
+    if (options.smooth == 1) {
+      gmr_rows(mean, sigma, first, skip, out);
+    } else {
+      gmr_rows(moving_average(mean, options.smooth), sigma, first, skip, out);
+    }
+  } else {  // the products once (constant frames); no reproduction needed
+    const std::vector<Gaussian> products = product_of_gaussians(model, frames);
+    for (Eigen::Index j = skip; j < t_tail.size(); ++j) {
+      component_row(model, products, t_tail[j], first + j, out);
+    }
+  }
+  // Finite inputs can still overflow (frames far from the skill's): the check lqt() makes, on the
+  // rows written. A sum is finite when every term is (one vectorised pass over the contiguous
+  // blocks); only a non-finite sum (a NaN or Inf, or an overflow of the sum) looks term by term.
+  const Eigen::Index row = first + skip, rows = t_tail.size() - skip, n = out.Q.dim();
+  const auto m = out.m.middleRows(row, rows);
+  const auto Q = out.Q.block().middleCols(row * n, rows * n);
+  if (!std::isfinite(m.sum() + Q.sum()) && !(m.allFinite() && Q.allFinite())) {
+    throw InvalidInput("lqt: a target is not finite");
+  }
 }
 
 LqtSolution lqt(const Model& model, const TaskParameters& frames,
@@ -184,7 +248,7 @@ LqtSolution lqt(const Model& model, const TaskParameters& frames,
                        ")");
   }
   const LqtTargets targets = lqt_targets(model, frames, t, options, reproduction);
-  return lqt(chain, targets, options.r, x1.size() == 0 ? targets.start : x1);
+  return detail::lqt_solve(chain, targets, options.r, x1.size() == 0 ? targets.start : x1, true);
 }
 
 }  // namespace tpgmm
