@@ -297,21 +297,37 @@ void init_incremental(py::module_& m) {
       "batch_refit",
       [](const std::vector<Demonstration>& old_demos, const std::vector<Demonstration>& new_demos,
          Eigen::Index K, double reg, const std::string& init, int min_iter, int max_iter,
-         double tol, double init_reg, bool close_last_bin, std::uint64_t seed,
-         int kmeans_max_iter) {
+         double tol, double init_reg, bool close_last_bin, std::uint64_t seed, int kmeans_max_iter,
+         const std::string& geometry) -> py::object {
+        const Geometry g = parse_geometry(geometry);
         const FitOptions o = fit_options(K, reg, init, min_iter, max_iter, tol, init_reg,
                                          close_last_bin, seed, kmeans_max_iter);
-        py::gil_scoped_release nogil;
-        return batch_refit(old_demos, new_demos, o);
+        if (g == Geometry::Riemannian) {
+          RiemannianAddResult r;
+          {
+            py::gil_scoped_release nogil;
+            r = batch_refit<ManifoldModel>(old_demos, new_demos, o);
+          }
+          return py::cast(std::move(r));
+        }
+        AddResult r;
+        {
+          py::gil_scoped_release nogil;
+          r = batch_refit<Model>(old_demos, new_demos, o);
+        }
+        return py::cast(std::move(r));
       },
       py::arg("old_demos"), py::arg("new_demos"), py::arg("K"), py::kw_only(),
       py::arg("reg") = d.reg, py::arg("init") = "time", py::arg("min_iter") = d.min_iter,
       py::arg("max_iter") = d.max_iter, py::arg("tol") = d.tol, py::arg("init_reg") = d.init.reg,
       py::arg("close_last_bin") = d.init.close_last_bin, py::arg("seed") = d.init.seed,
-      py::arg("kmeans_max_iter") = d.init.kmeans_max_iter,
+      py::arg("kmeans_max_iter") = d.init.kmeans_max_iter, py::arg("geometry") = "euclidean",
       "The batch re-estimate the incremental techniques are judged against: fit() on the old\n"
       "and new trajectories together (lists of Demonstration, y T x D each). It needs the old\n"
-      "trajectories, so it is an evaluation reference, not a product path.");
+      "trajectories, so it is an evaluation reference, not a product path.\n"
+      "geometry: 'euclidean' (an AddResult, its skill a Skill) or 'riemannian' (the Riemannian\n"
+      "EM of fit(geometry='riemannian') on old + new: a RiemannianAddResult, its skill a\n"
+      "RiemannianSkill). The skill's history is the fit's, its op 'batch'.");
 
   // The registry: every technique by name, with its options, as the tool's --method.
   m.def(

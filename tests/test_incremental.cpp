@@ -21,6 +21,7 @@
 #include "tpgmm/local_data.hpp"
 #include "tpgmm/model_selection.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/tasks.hpp"
 #include "tpgmm/techniques.hpp"
 
@@ -1127,6 +1128,48 @@ TEST(TimeVaryingFrames, ModelAdditionUsesLbfgsWithTheExactGradient) {
   EXPECT_TRUE(r.report.eq13->converged) << r.report.message;
   EXPECT_LT(r.report.eq13->after, r.report.eq13->before);
   EXPECT_LE(r.report.eq13->evaluations, 2 * c.report.eq13->evaluations);
+}
+
+// Batch refit is one template over the model: on the manifold it is the Riemannian EM of
+// fit_riemannian_skill on old + new with the options' K and reg, bit for bit (the same code), its
+// history the fit's with op "batch" (led by the geometry), its means' quaternions unit.
+TEST(BatchRefit, RiemannianIsTheRiemannianFitOfAllDemonstrations) {
+  const TaskSet set = make_sleeve();
+  const auto old = set.select(set.learn), added = set.select(set.add);
+  std::vector<Demonstration> all = old;
+  all.insert(all.end(), added.begin(), added.end());
+  const RiemannianAddResult r = batch_refit<ManifoldModel>(old, added, k_options(3));
+  const RiemannianSkill fit = fit_riemannian_skill(all, k_options(3));
+  const ManifoldModel &a = r.skill.model, &b = fit.model;
+  ASSERT_EQ(a.components(), 3);
+  ASSERT_EQ(a.frames(), b.frames());
+  EXPECT_EQ(a.priors(), b.priors());
+  for (Eigen::Index j = 0; j < a.frames(); ++j) {
+    for (Eigen::Index i = 0; i < a.components(); ++i) {
+      EXPECT_EQ(a.mu(j, i), b.mu(j, i)) << j << " " << i;
+      EXPECT_EQ(a.sigma(j, i), b.sigma(j, i)) << j << " " << i;
+      // [t, x y z, qx qy qz qw]: the S3 part of each mean is a unit quaternion.
+      EXPECT_NEAR(a.mu(j, i).tail(4).norm(), 1.0, 1e-12);
+    }
+  }
+  EXPECT_EQ(r.skill.fit.iterations, fit.fit.iterations);
+  EXPECT_EQ(r.skill.memory, fit.memory);
+  EXPECT_EQ(r.skill.memory.demos.size(), all.size());
+  ASSERT_EQ(r.skill.history.size(), 1u);
+  EXPECT_EQ(r.skill.history[0].op, "batch");
+  EXPECT_EQ(r.skill.history[0].demos, fit.history[0].demos);
+  EXPECT_EQ(r.skill.history[0].options, fit.history[0].options);
+  ASSERT_FALSE(r.skill.history[0].options.empty());
+  EXPECT_EQ(r.skill.history[0].options[0].first, "geometry");
+  EXPECT_EQ(r.report.method, "batch");
+  EXPECT_EQ(r.report.demos_added, static_cast<int>(added.size()));
+  validate_skill(r.skill, "batch");
+  // The Euclidean one, called as before, is fit_skill on the same demonstrations.
+  const AddResult e = batch_refit(old, added, k_options(3));
+  const Skill ef = fit_skill(all, k_options(3));
+  EXPECT_EQ(e.skill.model.priors(), ef.model.priors());
+  EXPECT_EQ(e.skill.model.mu(0, 0), ef.model.mu(0, 0));
+  EXPECT_EQ(e.skill.history.back().op, "batch");
 }
 
 }  // namespace

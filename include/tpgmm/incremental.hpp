@@ -142,9 +142,14 @@ RiemannianAddResult add_by_direct_update(const RiemannianSkill& skill,
                                          const DirectUpdateOptions& options = {});
 
 /// Batch re-estimate for comparison: fit on the old and new trajectories together (it needs the
-/// old trajectories, so it is an evaluation reference, not a product path).
-AddResult batch_refit(const std::vector<Demonstration>& old_demos,
-                      const std::vector<Demonstration>& new_demos, const FitOptions& options);
+/// old trajectories, so it is an evaluation reference, not a product path), in the geometry of M:
+/// Model (the default) fit_skill, ManifoldModel fit_riemannian_skill (the Riemannian EM on the
+/// demonstrations' space; options.threads 1, time-based init), with options' K and reg. The
+/// skill's history is that fit's, its op "batch". Instantiated for Model and ManifoldModel.
+template <class M = Model>
+BasicAddResult<M> batch_refit(const std::vector<Demonstration>& old_demos,
+                              const std::vector<Demonstration>& new_demos,
+                              const FitOptions& options);
 
 /// Eq. 13 for a model: sum over demonstrations m of (1/T_m) sum_k ||y_m(k) - y^s_m(k)||^2, with
 /// y^s the model's reproduction for the demonstration's frames and times (no smoothing).

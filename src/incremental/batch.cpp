@@ -1,16 +1,23 @@
-// The batch re-estimate the incremental techniques are judged against.
+// The batch re-estimate the incremental techniques are judged against, in either geometry.
 
 #include "driver.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
 
-AddResult batch_refit(const std::vector<Demonstration>& old_demos,
-                      const std::vector<Demonstration>& new_demos, const FitOptions& options) {
+template <class M>
+BasicAddResult<M> batch_refit(const std::vector<Demonstration>& old_demos,
+                              const std::vector<Demonstration>& new_demos,
+                              const FitOptions& options) {
   const auto t0 = detail::Clock::now();
   std::vector<Demonstration> all = old_demos;
   all.insert(all.end(), new_demos.begin(), new_demos.end());
-  AddResult out;
-  out.skill = fit_skill(all, options);
+  BasicAddResult<M> out;
+  if constexpr (geometry_of<M> == Geometry::Riemannian) {
+    out.skill = fit_riemannian_skill(all, options);
+  } else {
+    out.skill = fit_skill(all, options);
+  }
   out.skill.history.back().op = "batch";
   out.report.method = "batch";
   out.report.demos_added = static_cast<int>(new_demos.size());
@@ -22,4 +29,11 @@ AddResult batch_refit(const std::vector<Demonstration>& old_demos,
   out.report.seconds = detail::seconds_since(t0);
   return out;
 }
+
+template AddResult batch_refit<Model>(const std::vector<Demonstration>&,
+                                      const std::vector<Demonstration>&, const FitOptions&);
+template RiemannianAddResult batch_refit<ManifoldModel>(const std::vector<Demonstration>&,
+                                                        const std::vector<Demonstration>&,
+                                                        const FitOptions&);
+
 }  // namespace tpgmm

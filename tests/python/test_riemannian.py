@@ -440,3 +440,32 @@ def test_on_an_undeclared_space_it_is_the_euclidean_model(learn, sleeve):
         assert max_rel(m_r, m_e) <= 1e-12 and max_rel(s_r, s_e) <= 1e-12, d.name
     ll_r, ll_e = tpgmm.mean_log_likelihood(r, flat), tpgmm.mean_log_likelihood(e, flat)
     assert abs(ll_r - ll_e) <= 1e-12 * abs(ll_e)
+
+
+def test_batch_refit_on_the_manifold_is_the_riemannian_fit_of_all(skill, learn, added):
+    """batch_refit(geometry="riemannian") runs the Riemannian EM of fit(geometry="riemannian") on
+    old + new (the same code): the same model bit for bit, unit quaternion means, a "batch"
+    history entry led by the geometry; the Euclidean one is still fit() on old + new."""
+    r = tpgmm.batch_refit(learn, added, K, geometry="riemannian")
+    assert isinstance(r, tpgmm.RiemannianAddResult)
+    assert isinstance(r.skill, tpgmm.RiemannianSkill) and r.report.method == "batch"
+    f = tpgmm.fit(learn + added, K, geometry="riemannian")
+    for a, b in [(r.skill.model.priors, f.model.priors), (r.skill.model.mu, f.model.mu),
+                 (r.skill.model.sigma, f.model.sigma)]:
+        np.testing.assert_array_equal(a, b)
+    assert r.skill.fit.iterations == f.fit.iterations
+    mu = np.asarray(r.skill.model.mu)  # P x K x (1 + 7): [t, x y z, qx qy qz qw]
+    assert np.max(np.abs(np.linalg.norm(mu[..., 4:8], axis=-1) - 1)) <= 1e-12
+    assert r.skill.memory.sample_count == sum(d.T for d in learn + added)
+    assert len(r.skill.history) == 1 and r.skill.history[0].op == "batch"
+    assert list(r.skill.history[0].options)[0] == "geometry"
+    assert r.skill.history[0].options["geometry"] == "riemannian"
+    assert r.report.demos_added == len(added)
+    # Its error on the added demonstrations is below the skill fitted on the old ones only.
+    before = np.mean([e.error for e in tpgmm.evaluate(skill, added)])
+    assert np.mean([e.error for e in tpgmm.evaluate(r.skill, added)]) < before
+    e = tpgmm.batch_refit(learn, added, K)
+    assert isinstance(e, tpgmm.AddResult) and isinstance(e.skill, tpgmm.Skill)
+    assert e.skill.model == tpgmm.fit(learn + added, K).model
+    with pytest.raises(tpgmm.InvalidInput, match="geometry"):
+        tpgmm.batch_refit(learn, added, K, geometry="spherical")
