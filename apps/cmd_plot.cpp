@@ -3,6 +3,9 @@
 // Gaussians in the global frame and the GMR reproduction with its covariance for one set of task
 // parameters, the demonstrations and their local data) through the library, writes them as a
 // `tpgmm.plot` JSON (docs/FORMATS.md) and runs experiments/plot_skill.py, which only draws.
+// Either geometry: the skill is read once (AnySkill) and the code below is written over its
+// model; a riemannian skill adds the rotation matrices of the reproduced quaternions at regular
+// samples (drawn as small frames) and the tangent coordinates of the drawn positions.
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,11 +17,14 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "cli.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/manifold.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm::cli {
 namespace {
@@ -71,7 +77,8 @@ struct DemosFile {
   std::vector<Demonstration> demos;  // empty for a situations file
 };
 
-DemosFile read_demos_file(const Skill& skill, const PlotArgs& a) {
+template <class M>
+DemosFile read_demos_file(const BasicSkill<M>& skill, const PlotArgs& a) {
   DemosFile f;
   f.situations = tpgmm::read_situations(a.demos);
   const auto& first = f.situations.front();
@@ -94,7 +101,8 @@ DemosFile read_demos_file(const Skill& skill, const PlotArgs& a) {
   return f;
 }
 
-Chosen pick_situation(const Skill& skill, const std::vector<Situation>& situations,
+template <class M>
+Chosen pick_situation(const BasicSkill<M>& skill, const std::vector<Situation>& situations,
                       const PlotArgs& a) {
   std::vector<std::string> names;
   if (!a.demos.empty()) {
@@ -121,9 +129,21 @@ Chosen pick_situation(const Skill& skill, const std::vector<Situation>& situatio
                      ")");
 }
 
-// The K product Gaussians (eq. 2) for the situation's frames: once when every frame is constant;
+// The K product Gaussians of one set of frames, as (mean, covariance): eq. 2, or on the manifold
+// the product in the tangent space (mean 1+D ambient, covariance 1+d tangent).
+std::vector<Gaussian> products_of(const Model& model, const std::vector<Frame>& frames) {
+  return product_of_gaussians(model, frames);
+}
+std::vector<Gaussian> products_of(const ManifoldModel& model, const std::vector<Frame>& frames) {
+  std::vector<Gaussian> out;
+  for (auto& g : product_riemannian(model, frames)) out.push_back({g.mu, g.sigma});
+  return out;
+}
+
+// The K product Gaussians for the situation's frames: once when every frame is constant;
 // otherwise each component's product at the sample nearest its mean time.
-json products_json(const Model& model, const Chosen& s) {
+template <class M>
+json products_json(const M& model, const Chosen& s) {
   bool constant = true;
   for (const auto& f : s.frames) constant = constant && f.is_constant();
   auto frames_at = [&](Eigen::Index n) {
@@ -132,7 +152,7 @@ json products_json(const Model& model, const Chosen& s) {
     return at;
   };
   std::vector<Gaussian> once;
-  if (constant) once = product_of_gaussians(model, frames_at(0));
+  if (constant) once = products_of(model, frames_at(0));
   json out = json::array();
   for (Eigen::Index i = 0; i < model.components(); ++i) {
     Gaussian g;
@@ -145,7 +165,7 @@ json products_json(const Model& model, const Chosen& s) {
       t_mean /= static_cast<double>(model.frames());
       Eigen::Index n = 0;
       (s.t.array() - t_mean).abs().minCoeff(&n);
-      g = product_of_gaussians(model, frames_at(n))[static_cast<std::size_t>(i)];
+      g = products_of(model, frames_at(n))[static_cast<std::size_t>(i)];
       at_t = s.t[n];
     }
     out.push_back({{"mu", to_json(g.mu)}, {"sigma", to_json(g.sigma)}, {"frames_at_t", at_t}});
@@ -153,8 +173,9 @@ json products_json(const Model& model, const Chosen& s) {
   return out;
 }
 
-// y (T × D) of a demonstration in the local coordinates of each of its frames, x = A^-1 (y - b).
-json local_data_json(const Demonstration& d) {
+// y (T × D) of a demonstration in the local coordinates of each of its frames, x = A^-1 (y - b);
+// on the manifold the frame's inverse action on [t; y] (quaternions rotated back), time dropped.
+json local_data_json(const Model&, const Demonstration& d) {
   json per_frame = json::array();
   for (const auto& track : d.frames) {
     Eigen::MatrixXd x(d.y.rows(), d.y.cols());
@@ -170,6 +191,86 @@ json local_data_json(const Demonstration& d) {
     per_frame.push_back(to_json(x));
   }
   return per_frame;
+}
+json local_data_json(const ManifoldModel& model, const Demonstration& d) {
+  const manifold::StateSpace S(model.space());
+  json per_frame = json::array();
+  for (std::size_t j = 0; j < d.frames.size(); ++j) {
+    const auto& track = d.frames[j];
+    Eigen::MatrixXd x(d.y.rows(), d.y.cols());
+    Eigen::VectorXd g(1 + d.y.cols());
+    const std::string where = "plot: demo '" + d.name + "' frame " + std::to_string(j + 1);
+    std::optional<ManifoldFrame> fixed;
+    if (track.is_constant()) fixed = manifold_frame(S, track.samples[0], where);
+    for (Eigen::Index n = 0; n < d.y.rows(); ++n) {
+      g << d.t[n], d.y.row(n).transpose();
+      const ManifoldFrame f = fixed ? *fixed : manifold_frame(S, track.at(n), where);
+      x.row(n) = to_local(S, f, g).tail(d.y.cols()).transpose();
+    }
+    per_frame.push_back(to_json(x));
+  }
+  return per_frame;
+}
+
+// Where the drawn coordinates are in a riemannian state: each --coords entry (1-based in y) must
+// be in a Euclidean part; its 1-based index in the tangent vector (after time) is where the
+// position block of a tangent covariance is. The rotation's axes are drawn when both coordinates
+// lie in one R3 part (coordinate c of it is the rotation's axis c): "axes" 0-based, else null.
+struct Placement {
+  std::vector<int> tangent;
+  json axes = nullptr;
+  Eigen::Index quaternion = -1;  // 0-based offset in y of the first quaternion part, -1: none
+};
+
+Placement place_coords(const Space& space, const std::vector<int>& coords) {
+  Placement p;
+  p.tangent.assign(coords.size(), 0);
+  std::vector<Eigen::Index> part_of(coords.size(), -1), within(coords.size(), 0);
+  Eigen::Index amb = 0, tan = 0;
+  for (std::size_t k = 0; k < space.parts.size(); ++k) {
+    const SpacePart& part = space.parts[k];
+    if (part.kind == PartKind::Quaternion && p.quaternion < 0) p.quaternion = amb;
+    for (std::size_t c = 0; c < coords.size(); ++c) {
+      const Eigen::Index y = coords[c] - 1;
+      if (y < amb || y >= amb + part.dim) continue;
+      if (part.kind == PartKind::Quaternion) {
+        throw InvalidInput("plot: --coords " + std::to_string(coords[c]) +
+                           " is a quaternion entry of the riemannian skill's space (" +
+                           std::to_string(y + 1) + " of " + std::to_string(space.ambient_dim()) +
+                           "); choose coordinates of its Euclidean parts (positions)");
+      }
+      part_of[c] = static_cast<Eigen::Index>(k);
+      within[c] = y - amb;
+      p.tangent[c] = static_cast<int>(tan + (y - amb) + 1);
+    }
+    amb += part.dim;
+    tan += part.kind == PartKind::Quaternion ? 3 : part.dim;
+  }
+  if (part_of[0] == part_of[1] && space.parts[static_cast<std::size_t>(part_of[0])].dim == 3) {
+    p.axes = {within[0], within[1]};
+  }
+  return p;
+}
+
+// The reproduced orientation at 12 regular samples (the first and last among them): its
+// quaternion (the mean's first S3 part) and rotation matrix R(q), rows as JSON arrays.
+json orientation_json(const Trajectory& traj, const Placement& p) {
+  const Eigen::Index T = traj.t.size(), n = std::min<Eigen::Index>(12, T);
+  json samples = json::array(), t = json::array(), q = json::array(), R = json::array();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index at =
+        n == 1 ? 0
+               : static_cast<Eigen::Index>(
+                     std::lround(static_cast<double>(k * (T - 1)) / static_cast<double>(n - 1)));
+    const manifold::Quat quat = traj.mean.row(at).segment<4>(p.quaternion).transpose();
+    samples.push_back(at);
+    t.push_back(traj.t[at]);
+    q.push_back(to_json(Eigen::VectorXd(quat)));
+    R.push_back(to_json(Eigen::MatrixXd(manifold::rotation_matrix(quat))));
+  }
+  return {{"offset", p.quaternion}, {"samples", std::move(samples)},
+          {"t", std::move(t)},      {"quaternion", std::move(q)},
+          {"R", std::move(R)},      {"axes", p.axes}};
 }
 
 // The run of `tpgmm simulate` (or the plan of `reproduce --controller lqt`) for the chosen
@@ -259,9 +360,11 @@ json executed_json(const std::string& path, const Chosen& s, Eigen::Index D) {
   return out;
 }
 
-json plot_data(const Skill& skill, const std::vector<Demonstration>& demos, const Chosen& s,
+template <class M>
+json plot_data(const BasicSkill<M>& skill, const std::vector<Demonstration>& demos, const Chosen& s,
                const PlotArgs& a) {
-  const Model& m = skill.model;
+  constexpr bool riemannian = geometry_of<M> == Geometry::Riemannian;
+  const M& m = skill.model;
   json local = json::array();
   for (Eigen::Index j = 0; j < m.frames(); ++j) {
     json mu = json::array(), sigma = json::array();
@@ -281,13 +384,21 @@ json plot_data(const Skill& skill, const std::vector<Demonstration>& demos, cons
     json e = {{"name", d.name}, {"t", to_json(d.t)}, {"frames", to_json(d.frames)}};
     if (d.y.size() > 0) {
       e["y"] = to_json(d.y);
-      e["local"] = local_data_json(d);
+      e["local"] = local_data_json(m, d);
     }
     ds.push_back(std::move(e));
   }
-  return {
+  json space = nullptr, tangent = nullptr, orientation = nullptr;
+  if constexpr (riemannian) {
+    const Placement p = place_coords(m.space(), a.coords);
+    space = m.space().names();
+    tangent = p.tangent;
+    if (p.quaternion >= 0) orientation = orientation_json(traj, p);
+  }
+  json out = {
       {"format", "tpgmm.plot"},
       {"version", 1},
+      {"geometry", to_string(geometry_of<M>)},
       {"skill", a.skill},
       {"demos_file", a.demos.empty() ? json(nullptr) : json(a.demos)},
       {"figure", a.out},
@@ -295,6 +406,8 @@ json plot_data(const Skill& skill, const std::vector<Demonstration>& demos, cons
       {"frames", m.frames()},
       {"dim", m.dim()},
       {"coords", a.coords},
+      {"space", std::move(space)},
+      {"tangent_coords", std::move(tangent)},
       {"priors", to_json(m.priors())},
       {"local", std::move(local)},
       {"situation", {{"name", s.name}, {"source", s.source}, {"frames", to_json(s.frames)}}},
@@ -304,8 +417,18 @@ json plot_data(const Skill& skill, const std::vector<Demonstration>& demos, cons
         {"t", to_json(traj.t)},
         {"mean", to_json(traj.mean)},
         {"sigma", std::move(sig)}}},
-      {"demos", std::move(ds)},
-      {"controller", a.executed.empty() ? json(nullptr) : executed_json(a.executed, s, m.dim())}};
+      {"orientation", std::move(orientation)},
+      {"demos", std::move(ds)}};
+  if constexpr (riemannian) {
+    if (!a.executed.empty()) {
+      throw InvalidInput("plot: --executed needs a euclidean skill (" + a.skill +
+                         " is riemannian; tpgmm simulate runs euclidean skills only)");
+    }
+    out["controller"] = nullptr;
+  } else {
+    out["controller"] = a.executed.empty() ? json(nullptr) : executed_json(a.executed, s, m.dim());
+  }
+  return out;
 }
 
 // A unique temporary file name for the plot data (removed after drawing).
@@ -348,22 +471,8 @@ int draw(const PlotArgs& a, const std::string& data_path) {
   return 0;
 }
 
-int run_plot(const PlotArgs& a) {
-  const std::filesystem::path out(a.out);
-  const std::string ext = lower_extension(out);
-  if (ext != ".png" && ext != ".svg") {
-    throw InvalidInput("plot: -o/--output '" + a.out + "': unknown figure format '" + ext +
-                       "' (expected .png or .svg)");
-  }
-  const auto dir = out.parent_path();
-  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
-    throw InvalidInput("plot: -o/--output '" + a.out + "': directory '" + dir.string() +
-                       "' does not exist");
-  }
-  if (a.no_draw && a.json_path.empty()) {
-    throw InvalidInput("plot: --no-draw needs --json PATH (the data it would draw)");
-  }
-  const auto skill = tpgmm::read_skill(a.skill);
+template <class M>
+int plot_skill(const PlotArgs& a, const BasicSkill<M>& skill) {
   for (const int c : a.coords) {
     if (c < 1 || c > skill.model.dim() || a.coords[0] == a.coords[1]) {
       throw InvalidInput("plot: --coords " + std::to_string(a.coords[0]) + "," +
@@ -397,6 +506,25 @@ int run_plot(const PlotArgs& a) {
   return rc;
 }
 
+int run_plot(const PlotArgs& a) {
+  const std::filesystem::path out(a.out);
+  const std::string ext = lower_extension(out);
+  if (ext != ".png" && ext != ".svg") {
+    throw InvalidInput("plot: -o/--output '" + a.out + "': unknown figure format '" + ext +
+                       "' (expected .png or .svg)");
+  }
+  const auto dir = out.parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+    throw InvalidInput("plot: -o/--output '" + a.out + "': directory '" + dir.string() +
+                       "' does not exist");
+  }
+  if (a.no_draw && a.json_path.empty()) {
+    throw InvalidInput("plot: --no-draw needs --json PATH (the data it would draw)");
+  }
+  const AnySkill any = tpgmm::read_any_skill(a.skill);
+  return std::visit([&](const auto& skill) { return plot_skill(a, skill); }, any);
+}
+
 }  // namespace
 
 Command add_plot_command(CLI::App& app) {
@@ -409,7 +537,10 @@ Command add_plot_command(CLI::App& app) {
       "The reproduction uses the frames and time samples of the first demonstration of DEMOS "
       "(or of the skill's first remembered demonstration without DEMOS); --demo NAME chooses "
       "another. Skills with dim > 2 are drawn projected on their first two spatial coordinates "
-      "(--coords chooses others). "
+      "(--coords chooses others). A riemannian skill (either geometry is read) is drawn by its "
+      "positions (--coords of its Euclidean parts; the Gaussians' and the GMR covariance's "
+      "position blocks as ellipses) with the reproduced orientation as small frames, the "
+      "rotation's axes projected on the drawn plane, at 12 regular samples along the path. "
       "The numbers are computed here and written as a tpgmm.plot JSON (docs/FORMATS.md); "
       "experiments/plot_skill.py draws them with Debian's /usr/bin/python3 and "
       "python3-matplotlib.");

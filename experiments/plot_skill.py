@@ -15,6 +15,14 @@ Every number is computed by the tool (the library); this script only draws:
 
 Skills with D > 2 are drawn on two spatial coordinates, by default the first two (`tpgmm plot
 --coords I,J`, the JSON's 1-based "coords"); the titles say so.
+
+A riemannian skill ("geometry": "riemannian", states with unit-quaternion parts) is drawn by its
+positions: the coordinates "coords" of its Euclidean parts, the Gaussians' and the GMR
+covariance's position blocks (their tangent-space covariances at rows "tangent_coords", the
+position part of the tangent space being the positions' own) as the same ellipses, and the
+reproduced orientation as small frames at the JSON's "orientation" samples: the three columns of
+R(q) projected on the drawn plane (x red, y green, z blue), when the drawn coordinates are two
+of an R3 part; the legend says so.
 """
 
 import argparse
@@ -25,7 +33,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from figure_common import (covariance_ellipse, data_extent, draw_frame,  # noqa: E402
-                           frame_legend_handles, frame_scale, np, plt, save)
+                           frame_legend_handles, frame_scale, np, plt, save, tplot)
 from matplotlib import patheffects  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
@@ -44,13 +52,22 @@ def component_color(i):
     return COMPONENT_COLORS[i % len(COMPONENT_COLORS)]
 
 
-def draw_gaussians(ax, mus, sigmas, dims, *, lw=1.2):
+def covariance_rows(data, dims):
+    """Where the drawn coordinates are in a Gaussian's covariance (time is variable 0): the
+    coordinates themselves, or on the manifold their rows in the tangent space."""
+    tangent = data.get("tangent_coords")
+    return list(tangent) if tangent else [1 + d for d in dims]
+
+
+def draw_gaussians(ax, mus, sigmas, dims, *, lw=1.2, rows=None):
     """Spatial coordinates `dims` (0-based, after time) of K Gaussians: filled 1-std and dashed
-    2-std ellipses, the mean and its 1-based number."""
+    2-std ellipses, the mean and its 1-based number. `rows`: the covariance's rows of those
+    coordinates (default 1 + dims)."""
     v = [1 + d for d in dims]  # time is variable 0
+    r = v if rows is None else list(rows)
     for i, (mu, S) in enumerate(zip(mus, sigmas)):
         mu = np.asarray(mu, dtype=float)[v]
-        S = np.asarray(S, dtype=float)[np.ix_(v, v)]
+        S = np.asarray(S, dtype=float)[np.ix_(r, r)]
         c = component_color(i)
         ax.add_patch(covariance_ellipse(mu, S, n_std=1.0, facecolor=c, edgecolor=c, alpha=0.3,
                                         lw=lw))
@@ -62,13 +79,14 @@ def draw_gaussians(ax, mus, sigmas, dims, *, lw=1.2):
                     path_effects=[patheffects.withStroke(linewidth=2.5, foreground="white")])
 
 
-def gaussian_extent(mus, sigmas, dims):
+def gaussian_extent(mus, sigmas, dims, rows=None):
     """Corners of the 2-std boxes of the Gaussians, to include them in the axis limits."""
     v = [1 + d for d in dims]
+    r = v if rows is None else list(rows)
     pts = []
     for mu, S in zip(mus, sigmas):
         mu = np.asarray(mu, dtype=float)[v]
-        sd = np.sqrt(np.clip(np.diag(np.asarray(S, dtype=float)[np.ix_(v, v)]), 0, None))
+        sd = np.sqrt(np.clip(np.diag(np.asarray(S, dtype=float)[np.ix_(r, r)]), 0, None))
         pts += [mu - 2 * sd, mu + 2 * sd]
     return np.array(pts)
 
@@ -87,13 +105,14 @@ def fit_limits(ax, points):
 
 def local_panel(ax, data, j, dims, projected):
     local = data["local"][j]
-    pts = [gaussian_extent(local["mu"], local["sigma"], dims)]
+    rows = covariance_rows(data, dims)
+    pts = [gaussian_extent(local["mu"], local["sigma"], dims, rows)]
     for d in data["demos"]:
         if "local" in d:
             x = np.asarray(d["local"][j], dtype=float)[:, dims]
             ax.plot(x[:, 0], x[:, 1], color="0.75", lw=0.8, zorder=0)
             pts.append(x)
-    draw_gaussians(ax, local["mu"], local["sigma"], dims)
+    draw_gaussians(ax, local["mu"], local["sigma"], dims, rows=rows)
     stacked = np.vstack(pts)
     identity = {"A": np.eye(data["dim"]).tolist(), "b": [0.0] * data["dim"]}
     draw_frame(ax, identity, 0.15 * data_extent([stacked], 2), lw=1.2, alpha=0.7,
@@ -101,7 +120,9 @@ def local_panel(ax, data, j, dims, projected):
     pts.append(np.zeros((1, 2)))
     fit_limits(ax, np.vstack(pts))
     a, b = (d + 1 for d in dims)
-    ax.set_title(f"frame {j + 1}: the {data['K']} Gaussians in its coordinates"
+    gaussians = ("Gaussians' position blocks\n" if data.get("geometry") == "riemannian"
+                 else "Gaussians ")
+    ax.set_title(f"frame {j + 1}: the {data['K']} {gaussians}in its coordinates"
                  + (f" (x{a}, x{b})" if projected else ""), fontsize=9)
     ax.set_xlabel(f"x{a} (frame {j + 1})")
     ax.set_ylabel(f"x{b} (frame {j + 1})")
@@ -111,8 +132,10 @@ def local_panel(ax, data, j, dims, projected):
 def global_panel(ax, data, dims, projected):
     situation = data["situation"]
     repro = data["reproduction"]
+    rows = covariance_rows(data, dims)
+    srows = [r - 1 for r in rows]  # the GMR covariance has no time row
     mean = np.asarray(repro["mean"], dtype=float)[:, dims]
-    sigma = np.asarray(repro["sigma"], dtype=float)[:, dims][:, :, dims]
+    sigma = np.asarray(repro["sigma"], dtype=float)[:, srows][:, :, srows]
     demos = [d for d in data["demos"] if "y" in d]
     ys = [np.asarray(d["y"], dtype=float)[:, dims] for d in demos]
     extent = data_extent(ys + [mean], 2)
@@ -135,14 +158,19 @@ def global_panel(ax, data, dims, projected):
 
     mus = [p["mu"] for p in data["products"]]
     sigmas = [p["sigma"] for p in data["products"]]
-    draw_gaussians(ax, mus, sigmas, dims)
-    pts.append(gaussian_extent(mus, sigmas, dims))
+    draw_gaussians(ax, mus, sigmas, dims, rows=rows)
+    pts.append(gaussian_extent(mus, sigmas, dims, rows))
 
     T = mean.shape[0]
     for k in sorted(set(range(0, T, max(1, T // 25))) | {T - 1}):
         ax.add_patch(covariance_ellipse(mean[k], sigma[k], n_std=1.0, facecolor=REPRO_COLOR,
                                         edgecolor="none", alpha=0.12, zorder=2))
     ax.plot(mean[:, 0], mean[:, 1], color=REPRO_COLOR, lw=2, zorder=3)
+    orientation = data.get("orientation")
+    drawn_orientation = bool(orientation) and orientation.get("axes") is not None
+    if drawn_orientation:
+        tplot.draw_rotation_axes(ax, mean[orientation["samples"]], orientation["R"],
+                                 0.6 * scale, orientation["axes"], zorder=6)
     run = data.get("controller")
     if run:
         planned = np.asarray(run["planned"], dtype=float)[:, dims]
@@ -161,7 +189,10 @@ def global_panel(ax, data, dims, projected):
     where = "" if situation["source"] == data.get("demos_file") else f" (from {situation['source']})"
     a, b = (d + 1 for d in dims)
     proj = f", projected on y{a}, y{b} of D = {data['dim']}" if projected else ""
-    ax.set_title(f"global frame: product Gaussians and reproduction for the frames of "
+    riemannian = data.get("geometry") == "riemannian"
+    what = ("positions of the product Gaussians and reproduction, orientation as frames"
+            if riemannian else "product Gaussians and reproduction")
+    ax.set_title(f"global frame: {what} for the frames of "
                  f"'{situation['name']}'{where}{proj}", fontsize=9)
     ax.set_xlabel(f"y{a}")
     ax.set_ylabel(f"y{b}")
@@ -171,6 +202,22 @@ def global_panel(ax, data, dims, projected):
                Patch(facecolor=REPRO_COLOR, alpha=0.25, label="GMR covariance, 1 std"),
                Patch(facecolor="0.5", alpha=0.35, edgecolor="0.3",
                      label="Gaussians: 1 std (filled), 2 std (dashed)")]
+    if riemannian:
+        handles[1] = Patch(facecolor=REPRO_COLOR, alpha=0.25,
+                           label="GMR covariance, 1 std (position block, tangent space)")
+        handles[2] = Patch(facecolor="0.5", alpha=0.35, edgecolor="0.3",
+                           label="Gaussians' position blocks: 1 std (filled), 2 std (dashed)")
+        if drawn_orientation:
+            n = len(orientation["samples"])
+            handles.append(Line2D([], [], color="0.15", lw=0, marker="o", ms=3,
+                                  label=f"orientation at {n} samples: axes of R(q) of the "
+                                        f"reproduced quaternion, projected on y{a}, y{b}"))
+            handles += [Line2D([], [], color=tplot.axis_color(k), lw=1.1,
+                               label=f"R(q) axis {'xyz'[k]}") for k in range(3)]
+        elif orientation:
+            handles.append(Line2D([], [], color="none",
+                                  label="orientation not drawn: the drawn coordinates are not "
+                                        "two of one R3 part"))
     if shown is not None:
         handles.insert(0, Line2D([], [], color=DEMO_COLOR, lw=3,
                                  label=f"{situation['name']} (demonstration)"))
@@ -197,8 +244,10 @@ def draw(data, out):
     for j in range(P):
         local_panel(fig.add_subplot(gs[0, j]), data, j, dims, projected)
     global_panel(fig.add_subplot(gs[1, :]), data, dims, projected)
+    space = data.get("space")
     fig.suptitle(f"{os.path.basename(data['skill'])}: K = {data['K']} components, "
                  f"P = {P} frames, D = {data['dim']}"
+                 + (f" (riemannian, space {' x '.join(space)})" if space else "")
                  + (f" (drawn: spatial coordinates {dims[0] + 1} and {dims[1] + 1})"
                     if projected else ""),
                  fontsize=11)

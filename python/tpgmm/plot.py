@@ -34,6 +34,7 @@ __all__ = [
     "plot_errors",
     "covariance_ellipse",
     "draw_frame",
+    "draw_rotation_axes",
     "frame_legend_handles",
     "frame_scale",
     "data_extent",
@@ -134,6 +135,26 @@ def draw_frame(ax, frame, scale: float, *, three_d: bool = False, lw: float = 1.
         # inside the axes, off the tick labels.
         ax.annotate(label, o, xytext=(0, -5), textcoords="offset points", ha="center",
                     va="top", fontsize=7, color=origin_color, zorder=zorder)
+    return ax
+
+
+def draw_rotation_axes(ax, origins, rotations, scale: float, axes=(0, 1), *, lw: float = 1.1,
+                       alpha: float = 0.9, zorder: int = 4):
+    """Orientations along a path as small frames: at each origin (N x 2, the drawn position) the
+    three columns of its rotation matrix (N x 3 x 3) times `scale`, projected on the drawn plane
+    (rows `axes` of R, 0-based: the plane's coordinates as axes of the rotation), as lines in
+    :func:`axis_color` (x red, y green, z blue). An axis seen end-on is drawn short."""
+    origins = np.asarray(origins, dtype=float).reshape(-1, 2)
+    rotations = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    if origins.shape[0] != rotations.shape[0]:
+        raise ValueError(f"{origins.shape[0]} origins but {rotations.shape[0]} rotations")
+    rows = list(axes)
+    for o, R in zip(origins, rotations):
+        for k in range(3):
+            tip = o + scale * R[rows, k]
+            ax.plot([o[0], tip[0]], [o[1], tip[1]], color=axis_color(k), lw=lw, alpha=alpha,
+                    solid_capstyle="round", zorder=zorder)
+        ax.plot([o[0]], [o[1]], "o", color="0.15", ms=2.2, zorder=zorder)
     return ax
 
 

@@ -256,3 +256,90 @@ def test_plot_executed_bad_input(cli, skill_file, tpgmm01, tmp_path):
             "--no-draw", "--json", tmp_path / "d.json")
     assert r.returncode == 0
     assert not (tmp_path / "f.png").exists()
+
+
+# ---- a riemannian skill ------------------------------------------------------------------------
+
+def rotation_matrix(q):
+    """R(q) of a unit quaternion [qx qy qz qw] (R v = vec(q [v, 0] q^-1)), written here."""
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+@pytest.fixture(scope="module")
+def riemannian_files(tmp_path_factory, cli):
+    """The sleeve task's learned demonstrations ([R3, S3]) and the tool's riemannian K = 3 skill."""
+    base = tmp_path_factory.mktemp("plot-riemannian")
+    demos, skill = base / "sleeve.json", base / "skill.json"
+    cli("generate", "sleeve", "-o", demos, "--group", "learn", "-q")
+    cli("fit", demos, "-k", 3, "--geometry", "riemannian", "-o", skill)
+    return demos, skill
+
+
+def test_plot_of_a_riemannian_skill_agrees_with_python_and_numpy(cli, riemannian_files, tmp_path):
+    demos_path, skill_path = riemannian_files
+    data_path, png = tmp_path / "plot.json", tmp_path / "sleeve-riemannian.png"
+    cli("plot", skill_path, demos_path, "-o", png, "--json", data_path, "--demo", "demo02")
+    assert_picture(png)
+    d = json.loads(data_path.read_text())
+    assert d["geometry"] == "riemannian" and d["space"] == ["R3", "S3"]
+    assert d["coords"] == [1, 2] and d["tangent_coords"] == [1, 2]
+    skill = tpgmm.load_skill(str(skill_path))
+    assert isinstance(skill, tpgmm.RiemannianSkill)
+    demo = next(x for x in tpgmm.load_demonstrations(demos_path) if x.name == "demo02")
+    # The GMR mean and its tangent covariance: Python's reproduce of the same skill file.
+    mean, sigma = tpgmm.reproduce(skill, demo.frames, demo.t)
+    np.testing.assert_allclose(d["reproduction"]["mean"], mean, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(d["reproduction"]["sigma"], sigma, rtol=0,
+                               atol=1e-12 * abs(sigma).max())
+    # The frames drawn: R(q) of the reproduced quaternion (y entries 4-7) at 12 regular samples.
+    o = d["orientation"]
+    T = demo.T
+    assert o["offset"] == 3 and o["axes"] == [0, 1]
+    assert o["samples"] == [round(k * (T - 1) / 11) for k in range(12)]
+    np.testing.assert_array_equal(o["t"], np.asarray(demo.t)[o["samples"]])
+    for k, q, R in zip(o["samples"], o["quaternion"], o["R"]):
+        np.testing.assert_allclose(q, mean[k, 3:7], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(R, rotation_matrix(mean[k, 3:7]), rtol=0, atol=1e-12)
+        assert abs(np.linalg.det(R) - 1) <= 1e-12
+    # The Gaussians in each frame are the skill's, exactly (mu 1+D ambient, sigma 1+d tangent).
+    mu, sg = np.asarray(skill.model.mu), np.asarray(skill.model.sigma)
+    np.testing.assert_array_equal(np.array([f["mu"] for f in d["local"]]), mu)
+    np.testing.assert_array_equal(np.array([f["sigma"] for f in d["local"]]), sg)
+    # Local data: positions A_pos^-1 (p - b_pos), quaternions (b_q a)^-1 q, both of unit norm.
+    for entry, x in zip(d["demos"], tpgmm.load_demonstrations(demos_path)):
+        y = np.asarray(x.y)
+        for j, f in enumerate(x.frames):
+            A, b = np.asarray(f.A), np.asarray(f.b)
+            local = np.asarray(entry["local"][j])
+            positions = np.linalg.solve(A[:3, :3], (y[:, :3] - b[:3]).T).T
+            np.testing.assert_allclose(local[:, :3], positions, rtol=0, atol=1e-12)
+            assert np.max(np.abs(np.linalg.norm(local[:, 3:7], axis=1) - 1)) <= 1e-12
+    # Products: K Gaussians on the manifold, unit quaternions, symmetric tangent covariances.
+    assert len(d["products"]) == 3
+    for p in d["products"]:
+        assert abs(np.linalg.norm(p["mu"][4:8]) - 1) <= 1e-12
+        S = np.asarray(p["sigma"])
+        assert S.shape == (7, 7) and np.max(np.abs(S - S.T)) <= 1e-12 * abs(S).max()
+        assert np.linalg.eigvalsh(S).min() > 0
+
+
+def test_plot_of_a_riemannian_skill_bad_input(cli, riemannian_files, tmp_path):
+    demos_path, skill_path = riemannian_files
+    r = cli("plot", skill_path, demos_path, "-o", tmp_path / "f.png", "--coords", "1,5",
+            check=False)
+    assert r.returncode == 2
+    line = one_line(r)
+    assert "--coords 5" in line and "quaternion" in line
+    r = cli("plot", skill_path, demos_path, "-o", tmp_path / "f.png", "--executed",
+            tmp_path / "none.json", check=False)
+    assert r.returncode == 2 and "euclidean skill" in one_line(r)
+    # Coordinates 1 and 3 (x, z): the tangent rows follow, and the frames' axes are rows 0 and 2.
+    data_path = tmp_path / "xz.json"
+    cli("plot", skill_path, "-o", tmp_path / "xz.png", "--coords", "3,1", "--json", data_path,
+        "--no-draw")
+    d = json.loads(data_path.read_text())
+    assert d["tangent_coords"] == [3, 1] and d["orientation"]["axes"] == [2, 0]
+    assert not list(tmp_path.glob("*.png"))
