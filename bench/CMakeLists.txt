@@ -37,3 +37,8 @@ add_executable(bench_control bench_control.cpp)
 target_link_libraries(bench_control PRIVATE tpgmm benchmark::benchmark)
 target_compile_definitions(bench_control PRIVATE TPGMM_DATA="${PROJECT_SOURCE_DIR}/data")
 tpgmm_warnings(bench_control)
+
+# The manifold EM against the Euclidean EM on the sleeve demonstrations (issue 21 item 2).
+add_executable(bench_riemannian bench_riemannian.cpp)
+target_link_libraries(bench_riemannian PRIVATE tpgmm tpgmm_experiments benchmark::benchmark)
+tpgmm_warnings(bench_riemannian)

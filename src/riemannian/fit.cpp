@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "../em_loop.hpp"
+#include "../vector_exp.hpp"
 #include "detail.hpp"
 #include "tpgmm/error.hpp"
 
@@ -67,54 +68,41 @@ void tangent_logs(const manifold::StateSpace& S, const ManifoldLocalData& data,
   }
 }
 
-namespace {
-
-// u <- L^-1 u for a lower-triangular L (column-major, d × d), by columns: the operations of
-// Eigen's triangularView<Lower>().solveInPlace for d <= 8 (one panel), without its dispatch per
-// call (it ran once per sample, component and frame).
-void forward_substitute(const Eigen::MatrixXd& L, double* u) {
-  const Eigen::Index d = L.rows();
-  for (Eigen::Index c = 0; c < d; ++c) {
-    if (u[c] == 0.0) continue;
-    u[c] /= L(c, c);
-    const double* col = L.col(c).data();
-    for (Eigen::Index r = c + 1; r < d; ++r) u[r] -= u[c] * col[r];
-  }
-}
-
-}  // namespace
-
 double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
                         const ManifoldModel& model, const std::vector<Eigen::MatrixXd>& logs,
                         Eigen::MatrixXd& h) {
   const Eigen::Index K = model.components(), N = data.N, d = S.tangent();
   h.resize(N, K);
-  Eigen::VectorXd u(d);
   const double log2pi = std::log(2.0 * std::numbers::pi);
+  Eigen::LLT<Eigen::MatrixXd> llt(d);
+  Eigen::MatrixXd Linv(d, d), Z(d, N);
   for (Eigen::Index i = 0; i < K; ++i) {
     h.col(i).setConstant(std::log(model.priors()[i]));
     for (Eigen::Index j = 0; j < data.P; ++j) {
-      const Eigen::LLT<Eigen::MatrixXd> llt(model.sigma(j, i));
+      llt.compute(model.sigma(j, i));
       if (llt.info() != Eigen::Success)
         throw NumericalError("riemannian EM: a covariance is not positive definite");
-      const Eigen::MatrixXd L = llt.matrixL();
-      const double logdet = 2.0 * L.diagonal().array().log().sum();
-      const auto& U = logs[static_cast<std::size_t>(j * K + i)];
-      for (Eigen::Index n = 0; n < N; ++n) {
-        u = U.col(n);
-        forward_substitute(L, u.data());
-        const double m2 = u.squaredNorm();
-        h(n, i) += -0.5 * (m2 + logdet + static_cast<double>(d) * log2pi);
-      }
+      // ||L^-1 u||^2 of every sample at once: one product with L^-1 (the Euclidean EM's
+      // whitening), then the columns' squared norms.
+      Linv.setIdentity();
+      llt.matrixL().solveInPlace(Linv);
+      const double logdet = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+      Z.noalias() = Linv * logs[static_cast<std::size_t>(j * K + i)];
+      h.col(i).array() -= 0.5 * (Z.colwise().squaredNorm().transpose().array() +
+                                 (logdet + static_cast<double>(d) * log2pi));
     }
   }
-  double total = 0.0;
-  for (Eigen::Index n = 0; n < N; ++n) {
-    const double mx = h.row(n).maxCoeff();
-    const double s = (h.row(n).array() - mx).exp().sum();
-    total += mx + std::log(s);
-    h.row(n) = ((h.row(n).array() - mx).exp() / s).matrix();
+  // Log-sum-exp over the components of each sample (eq. 15), by columns with the Euclidean EM's
+  // vectorised exp.
+  const Eigen::VectorXd mx = h.rowwise().maxCoeff();
+  Eigen::ArrayXd sum = Eigen::ArrayXd::Zero(N);
+  for (Eigen::Index i = 0; i < K; ++i) {
+    detail::exp_shifted(h.col(i).data(), mx.data(), N);
+    sum += h.col(i).array();
   }
+  const double total = (mx.array() + sum.log()).sum();
+  sum = sum.inverse();
+  for (Eigen::Index i = 0; i < K; ++i) h.col(i).array() *= sum;
   return total / static_cast<double>(N);
 }
 

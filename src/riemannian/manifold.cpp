@@ -2,21 +2,10 @@
 
 #include "tpgmm/manifold.hpp"
 
-#include <Eigen/Geometry>  // cross()
 #include <cmath>
 #include <numbers>
 
 namespace tpgmm::manifold {
-
-Quat quat_mul(const Quat& a, const Quat& b) {
-  const Eigen::Vector3d av = a.head<3>(), bv = b.head<3>();
-  Quat r;
-  r.head<3>() = a[3] * bv + b[3] * av + av.cross(bv);
-  r[3] = a[3] * b[3] - av.dot(bv);
-  return r;
-}
-
-Quat quat_conj(const Quat& q) { return {-q[0], -q[1], -q[2], q[3]}; }
 
 Eigen::Matrix3d rotation_matrix(const Quat& q) {
   const double x = q[0], y = q[1], z = q[2], w = q[3];
@@ -35,17 +24,6 @@ Eigen::Matrix4d left_matrix(const Quat& a) {
       -y, x, w, z,    //
       -x, -y, -z, w;
   return L;
-}
-
-Eigen::Vector3d quat_log(const Quat& r_in) {
-  // q and -q are one rotation: take the representative with w >= 0, so the geodesic is the
-  // shorter one and |u| = arccos|w| <= pi/2.
-  const Quat r = r_in[3] < 0.0 ? Quat(-r_in) : r_in;
-  const Eigen::Vector3d v = r.head<3>();
-  const double s = v.norm(), w = r[3];
-  // atan2(s, w) / s, with its limit 1/w (series error below 1e-17 for s < 1e-8).
-  const double f = s < 1e-8 ? 1.0 / w : std::atan2(s, w) / s;
-  return f * v;
 }
 
 Quat quat_exp(const Eigen::Vector3d& u) {
@@ -174,15 +152,28 @@ int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X
                  const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::VectorXd& m,
                  const Eigen::MatrixXd* logs_at_start) {
   const double total = w.sum();
+  // The samples that move the mean: w_n >= kNegligibleWeight * total. The others add below
+  // N 1e-30 max |Log| / total to a step, far under its rounding; an EM's responsibilities leave
+  // about 45 % of them (the sleeve, K = 4), whose Logs were half of the M-step.
+  const double cutoff = kNegligibleWeight * total;
+  Eigen::Index active = 0;
+  for (Eigen::Index n = 0; n < X.cols(); ++n) active += w[n] >= cutoff ? 1 : 0;
+  Eigen::MatrixXd Xa(X.rows(), active);
+  Eigen::VectorXd wa(active);
+  for (Eigen::Index n = 0, c = 0; n < X.cols(); ++n) {
+    if (w[n] < cutoff) continue;
+    Xa.col(c) = X.col(n);
+    wa[c++] = w[n];
+  }
   Eigen::VectorXd step(S.tangent()), next(S.ambient());
   int it = 0;
   for (it = 1; it <= 30; ++it) {
     if (it == 1 && logs_at_start != nullptr) {
       step.setZero();
       for (Eigen::Index n = 0; n < X.cols(); ++n)
-        if (w[n] != 0.0) step += w[n] * logs_at_start->col(n);
+        if (w[n] >= cutoff) step += w[n] * logs_at_start->col(n);
     } else {
-      S.weighted_log_sum(m, X, w, step);
+      S.weighted_log_sum(m, Xa, wa, step);
     }
     step /= total;
     S.exp(m, step, next);
