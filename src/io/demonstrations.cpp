@@ -147,7 +147,7 @@ std::vector<Demonstration> read_demonstrations(const std::string& path) {
 
 std::string frames_to_json(const TaskParameters& frames) { return to_json(frames).dump(); }
 
-std::string demonstrations_to_json(const std::vector<Demonstration>& demos) {
+json io_detail::demonstrations_json(const std::vector<Demonstration>& demos) {
   validate_demonstrations(demos);
   json list = json::array();
   for (const auto& d : demos) {
@@ -162,7 +162,11 @@ std::string demonstrations_to_json(const std::vector<Demonstration>& demos) {
                {"frames", demos.front().frame_count()},
                {"demos", std::move(list)}};
   if (demos.front().space.declared()) root["space"] = demos.front().space.names();
-  return root.dump(1) + "\n";
+  return root;
+}
+
+std::string demonstrations_to_json(const std::vector<Demonstration>& demos) {
+  return demonstrations_json(demos).dump(1) + "\n";
 }
 
 void write_demonstrations(const std::string& path, const std::vector<Demonstration>& demos) {

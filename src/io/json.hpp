@@ -9,7 +9,9 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
+#include "tpgmm/demonstration.hpp"
 #include "tpgmm/frame.hpp"
 
 namespace tpgmm::io_detail {
@@ -57,5 +59,7 @@ json to_json(const Eigen::VectorXd& v);
 json to_json(const Eigen::MatrixXd& m);
 /// Per frame {"A", "b"} when constant, else {"A": [T matrices], "b": [T vectors]}.
 json to_json(const TaskParameters& frames);
+/// The demonstrations file (validated) before it is written out: demonstrations_to_json's.
+json demonstrations_json(const std::vector<Demonstration>& demos);
 
 }  // namespace tpgmm::io_detail

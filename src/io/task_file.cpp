@@ -144,7 +144,7 @@ std::optional<Task> read_demonstrations_task(const std::string& path) {
 
 std::string demonstrations_to_json(const std::vector<Demonstration>& demos, const Task& task) {
   validate_task(task, "task");
-  json root = parse_json(demonstrations_to_json(demos), "demonstrations");
+  json root = demonstrations_json(demos);
   if (root["dim"] != 2 || root["frames"] != task.frames.size()) {
     throw InvalidInput("task: its " + std::to_string(task.frames.size()) +
                        " frames of dim 2 do not match the demonstrations' " +
