@@ -301,6 +301,10 @@ int run_studio(const StudioArgs& a) {
     setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
   });
   server.set_keep_alive_timeout(1);
+  // A drag sends a request every animation frame on one connection; httplib's default closes a
+  // connection after 5 requests, so every fifth move paid a new connection (connect, accept, a
+  // worker taken) on top of its round trip. A connection is still closed after 1 s idle.
+  server.set_keep_alive_max_count(100000);
   server.set_error_handler(httplib::Server::HandlerWithResponse([&](const httplib::Request& req,
                                                                     httplib::Response& res) {
     if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;

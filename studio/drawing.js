@@ -53,14 +53,33 @@ export function clampToWorld(x, y) {
   return [Math.min(WORLD.x1, Math.max(WORLD.x0, x)), Math.min(WORLD.y1, Math.max(WORLD.y0, y))];
 }
 
-// 1-sigma ellipse of a 2x2 covariance
-function ellipse(parent, mu, S, cls, extra) {
+// 1-sigma ellipse of a 2x2 covariance, made by `make(name, attrs)` (el into a layer, or a pool's put)
+function ellipse(make, mu, S, cls, extra) {
   const a = S[0][0], b = S[0][1], c = S[1][1];
   const m = (a + c) / 2, d = Math.sqrt(((a - c) / 2) ** 2 + b * b);
   const l1 = Math.max(m + d, 0), l2 = Math.max(m - d, 0);
   const deg = (0.5 * Math.atan2(2 * b, a - c)) * 180 / Math.PI;
-  return el('ellipse', Object.assign({ cx: P(mu[0]), cy: P(mu[1]), rx: P(Math.sqrt(l1)), ry: P(Math.sqrt(l2)),
-    transform: `rotate(${deg.toFixed(3)} ${P(mu[0])} ${P(mu[1])})`, class: cls }, extra || {}), parent);
+  return make('ellipse', Object.assign({ cx: P(mu[0]), cy: P(mu[1]), rx: P(Math.sqrt(l1)), ry: P(Math.sqrt(l2)),
+    transform: `rotate(${deg.toFixed(3)} ${P(mu[0])} ${P(mu[1])})`, class: cls }, extra || {}));
+}
+
+// A layer redrawn by reusing its elements in order: put(name, attrs) gives the next child, made
+// only when the one there is of another kind, with exactly `attrs` (others removed); end() drops
+// the children left over. The reproduction is redrawn on every answer to a marker's move: the
+// same elements with new numbers cost the browser far less than new ones.
+function pool(g) {
+  let i = 0;
+  return {
+    put(name, attrs) {
+      let e = g.children[i];
+      if (!e || e.localName !== name) { e = document.createElementNS(SVGNS, name); g.insertBefore(e, g.children[i] || null); }
+      i++;
+      for (const at of Array.from(e.attributes)) if (!(at.name in attrs)) e.removeAttribute(at.name);
+      for (const [k, v] of Object.entries(attrs)) { const t = String(v); if (e.getAttribute(k) !== t) e.setAttribute(k, t); }
+      return e;
+    },
+    end() { while (g.children.length > i) g.lastChild.remove(); },
+  };
 }
 
 export function renderGrid() {
@@ -107,33 +126,30 @@ export function renderStrokes(live) {
   if (live && live.length > 1) el('path', { d: pathD(live.map((p) => [p[1], p[2]])), class: 'stroke-live' }, g);
 }
 
-function renderReproduction() {
-  const gr = $('layer-repro'), ge = $('layer-ellipses'), gp = $('layer-products'), gc = $('layer-compare');
-  clear(gr); clear(ge); clear(gp); clear(gc);
+export function renderReproduction() {
+  const gr = pool($('layer-repro')), ge = pool($('layer-ellipses')), gp = pool($('layer-products')), gc = pool($('layer-compare'));
   const r = state.reproduction;
   const comparing = !!state.compare;
   if (r && r.skillId === skillId(state.skill)) {
     if (!comparing && $('show-products').checked && Array.isArray(r.products)) {
       r.products.forEach((q, i) => {
-        const e = ellipse(gp, q.mu, q.sigma, 'product-ellipse', { 'fill-opacity': (0.05 + 0.35 * q.prior).toFixed(3) });
-        e.dataset.testid = `product-${i + 1}`;
-        el('circle', { cx: P(q.mu[0]), cy: P(q.mu[1]), r: 0.006, class: 'product-centre' }, gp);
+        ellipse(gp.put, q.mu, q.sigma, 'product-ellipse', { 'fill-opacity': (0.05 + 0.35 * q.prior).toFixed(3), 'data-testid': `product-${i + 1}` });
+        gp.put('circle', { cx: P(q.mu[0]), cy: P(q.mu[1]), r: 0.006, class: 'product-centre' });
       });
     }
     if (!comparing && $('show-ellipses').checked) {
-      for (let k = 0; k < r.mean.length; k += ELLIPSE_EVERY) ellipse(ge, r.mean[k], r.sigma[k], 'repro-ellipse');
+      for (let k = 0; k < r.mean.length; k += ELLIPSE_EVERY) ellipse(ge.put, r.mean[k], r.sigma[k], 'repro-ellipse');
     }
-    const p = el('path', { d: pathD(r.mean), class: comparing ? 'compare-path existing' : 'repro-path' }, gr);
-    if (comparing) p.setAttribute('stroke', COLOURS.existing);
-    p.dataset.testid = 'repro-path';
+    gr.put('path', Object.assign({ d: pathD(r.mean), class: comparing ? 'compare-path existing' : 'repro-path', 'data-testid': 'repro-path' },
+      comparing ? { stroke: COLOURS.existing } : {}));
   }
   if (comparing) {
     for (const e of state.compare.entries) {
       if (e.key === 'existing' || !e.repro) continue;
-      const p = el('path', { d: pathD(e.repro.mean), class: 'compare-path', stroke: e.colour }, gc);
-      p.dataset.testid = `compare-path-${e.key}`;
+      gc.put('path', { d: pathD(e.repro.mean), class: 'compare-path', stroke: e.colour, 'data-testid': `compare-path-${e.key}` });
     }
   }
+  for (const g of [gr, ge, gp, gc]) g.end();
 }
 
 // A marker's fill: by the frame's place in the task (the sweeping task's start yellow, object
@@ -152,20 +168,34 @@ const GRIP = [0, -0.085];  // a stroke-start marker's move grip, in its own fram
 // its axes v1 (red), v2 (green) and the round handle that turns it; a stroke-start frame also
 // with its move grip (its body starts strokes); a relative frame with dashed axes from the frames
 // it is made of, not draggable. Each labelled with its name.
+//
+// The elements are built once per task (and again when the layer was cleared or the task's frames
+// changed); a move only sets each marker's placement: its group's transform, its grip's counter-
+// rotation and its label's place. A marker's move is the studio's most frequent redraw (every
+// pointer move of a drag), and new elements would cost the browser a style and layout pass over
+// them on every one.
+let markerElements = null;  // { signature, layer, labels, entries: [{ f, grp, grip, label }] }
 export function renderMarkers() {
-  const g = $('layer-markers'); clear(g);
+  const g = $('layer-markers');
   const labels = document.querySelector('[data-role=marker-labels]');
+  const signature = JSON.stringify(state.task.frames.map((f) => [f.name, f.kind, f.of, f.towards, hasMarker(f)]));
+  const built = markerElements;
+  const intact = built && built.signature === signature && built.layer === g && built.labels === labels
+    && built.entries.every((x) => x.grp.parentNode === g && (!x.label || x.label.parentNode === labels));
+  if (!intact) markerElements = buildMarkers(g, labels, signature);
+  for (const x of markerElements.entries) placeMarker(x);
+}
+
+function buildMarkers(g, labels, signature) {
+  clear(g);
   if (labels) clear(labels);
+  const entries = [];
   // points under the oriented ones (as the object under start and dustpan before)
   const order = state.task.frames.map((f, i) => [f, i]).sort((a, b) => (a[0].kind === 'point' ? 0 : 1) - (b[0].kind === 'point' ? 0 : 1));
   for (const [f, i] of order) {
     const key = f.name;
-    const m = hasMarker(f) ? state.markers[key] : relativeFrame(f, state.markers);
-    if (!m) continue;
     const hasAxes = oriented(f.kind) || f.kind === 'relative';
-    const angle = hasAxes ? m.angle || 0 : 0;
-    const grp = el('g', { class: `marker kind-${f.kind}`,
-      transform: `translate(${P(m.at[0])} ${P(m.at[1])}) rotate(${(angle * 180 / Math.PI).toFixed(3)})` }, g);
+    const grp = el('g', { class: `marker kind-${f.kind}` }, g);
     grp.dataset.testid = `marker-${key}`;
     grp.dataset.kind = f.kind;
     if (f.kind !== 'relative') grp.dataset.marker = key;
@@ -182,12 +212,13 @@ export function renderMarkers() {
     body.setAttribute('class', 'marker-body');
     body.setAttribute('fill', f.kind === 'relative' ? '#ffffff' : MARKER_FILLS[i % MARKER_FILLS.length]);
     body.dataset.testid = `marker-${key}-body`;
+    let grip = null;
     if (f.kind === 'relative') {
       el('title', {}, body).textContent = `${key}: relative frame at ${f.of}, its v1 towards ${f.towards} (moves with them)`;
     } else if (f.kind === 'stroke-start') {
       body.dataset.drag = 'body-draws';
       el('title', {}, body).textContent = `${key}: press here and drag to draw a demonstration from it; move the marker by its grip`;
-      const grip = el('g', { class: 'grip', transform: `translate(${GRIP[0]} ${GRIP[1]}) rotate(${(-angle * 180 / Math.PI).toFixed(3)})` }, grp);
+      grip = el('g', { class: 'grip' }, grp);
       const sq = el('rect', { x: -0.018, y: -0.018, width: 0.036, height: 0.036, rx: 0.005, class: 'grip-box' }, grip);
       sq.dataset.drag = 'move';
       sq.dataset.testid = `marker-${key}-grip`;
@@ -204,21 +235,41 @@ export function renderMarkers() {
       handle.dataset.drag = 'rotate';
       el('title', {}, handle).textContent = `turn the ${key} frame (v1)`;
     }
+    let label = null;
     if (labels) {
-      // the label sits opposite the axes (away from v1 + v2), so it never covers them; a
-      // stroke-start marker's opposite v1 (its grip is beside -v2), and so a relative frame's
-      // (opposite its axes lies the label of the frame it sits on)
-      const c = Math.cos(angle), sn = Math.sin(angle);
-      const dir = f.kind === 'stroke-start' || f.kind === 'relative' ? [-c, -sn] : [-(c - sn), -(sn + c)];
-      const n = Math.hypot(dir[0], dir[1]) || 1;
-      const ux = dir[0] / n, uy = dir[1] / n;
-      const off = f.kind === 'relative' ? 0.075 : 0.06;
-      const lx = m.at[0] + off * ux, ly = m.at[1] + off * uy;
-      const anchor = ux > 0.38 ? 'start' : ux < -0.38 ? 'end' : 'middle';
-      const t = el('text', { x: P(lx), y: P(-ly + 0.014), class: `marker-label${f.kind === 'relative' ? ' relative' : ''}`, 'text-anchor': anchor }, labels);
-      t.textContent = key;
-      t.dataset.testid = `marker-label-${key}`;
+      label = el('text', { class: `marker-label${f.kind === 'relative' ? ' relative' : ''}` }, labels);
+      label.textContent = key;
+      label.dataset.testid = `marker-label-${key}`;
     }
+    entries.push({ f, grp, grip, label });
+  }
+  return { signature, layer: g, labels, entries };
+}
+
+// A built marker placed at its frame (hidden while it has none: a relative frame of markers not
+// placed yet).
+function placeMarker({ f, grp, grip, label }) {
+  const m = hasMarker(f) ? state.markers[f.name] : relativeFrame(f, state.markers);
+  grp.style.display = m ? '' : 'none';
+  if (label) label.style.display = m ? '' : 'none';
+  if (!m) return;
+  const hasAxes = oriented(f.kind) || f.kind === 'relative';
+  const angle = hasAxes ? m.angle || 0 : 0;
+  grp.setAttribute('transform', `translate(${P(m.at[0])} ${P(m.at[1])}) rotate(${(angle * 180 / Math.PI).toFixed(3)})`);
+  if (grip) grip.setAttribute('transform', `translate(${GRIP[0]} ${GRIP[1]}) rotate(${(-angle * 180 / Math.PI).toFixed(3)})`);
+  if (label) {
+    // the label sits opposite the axes (away from v1 + v2), so it never covers them; a
+    // stroke-start marker's opposite v1 (its grip is beside -v2), and so a relative frame's
+    // (opposite its axes lies the label of the frame it sits on)
+    const c = Math.cos(angle), sn = Math.sin(angle);
+    const dir = f.kind === 'stroke-start' || f.kind === 'relative' ? [-c, -sn] : [-(c - sn), -(sn + c)];
+    const n = Math.hypot(dir[0], dir[1]) || 1;
+    const ux = dir[0] / n, uy = dir[1] / n;
+    const off = f.kind === 'relative' ? 0.075 : 0.06;
+    const lx = m.at[0] + off * ux, ly = m.at[1] + off * uy;
+    label.setAttribute('x', P(lx));
+    label.setAttribute('y', P(-ly + 0.014));
+    label.setAttribute('text-anchor', ux > 0.38 ? 'start' : ux < -0.38 ? 'end' : 'middle');
   }
 }
 
@@ -278,8 +329,11 @@ function renderLegend() {
   }
   item('<svg viewBox="0 0 28 12"><line x1="3" y1="9" x2="25" y2="9" stroke="#c0392b" stroke-width="2"/><line x1="3" y1="9" x2="3" y2="1" stroke="#2e8b57" stroke-width="2"/></svg>',
     'frame axes v1 (red), v2 (green)', 'axes');
-  $('legend').innerHTML = items.join('');
+  // the same legend is not re-parsed (every answer to a marker's move redraws the workspace)
+  const html = items.join('');
+  if (html !== legendHtml) { $('legend').innerHTML = html; legendHtml = html; }
 }
+let legendHtml = null;
 
 export function renderWorkspace(live) {
   renderDemos();

@@ -10,7 +10,7 @@
 // sent again with the skill. Skill objects are never changed in place (state.js skillId relies on
 // that too), so a key is kept per object.
 import { api, ApiError } from './api.js';
-import { renderWorkspace } from './drawing.js';
+import { renderReproduction, renderWorkspace } from './drawing.js';
 import { clearMessage, renderStatus, showError } from './messages.js';
 import { clone, defaults, playing, skillId, smoothValue, state } from './state.js';
 
@@ -70,6 +70,9 @@ async function runReproduction() {
   const t0 = performance.now();
   const timing = {};
   let drawnAnswer = null;
+  // an answer for the skill already drawn changes only the reproduction's layers (the markers were
+  // drawn as they moved, the demonstrations did not change): only those are redrawn
+  const sameSkill = !!state.reproduction && state.reproduction.skillId === skillId(skill);
   try {
     const jobs = [skillPost('/api/reproduce', body(skill), timing)];
     const entries = cmp ? cmp.entries.filter((e) => e.key !== 'existing' && e.skill) : [];
@@ -88,7 +91,7 @@ async function runReproduction() {
   } finally {
     reproInFlight = false;
     const t1 = performance.now();
-    renderWorkspace();
+    if (drawnAnswer && sameSkill) renderReproduction(); else renderWorkspace();
     renderStatus();
     if (drawnAnswer && drawnAnswer === state.reproduction) {
       const t2 = performance.now();

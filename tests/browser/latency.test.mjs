@@ -21,6 +21,11 @@
 // offers br: httplib then compresses every answer with Brotli at its default quality 11, about
 // 50 ms for a 32 kB reproduction; "identity" measures the answers uncompressed).
 // TPGMM_STUDIO_CPU_THROTTLE=N slows the page's CPU N times, as in studio.test.mjs.
+// TPGMM_LATENCY_STATIC=DIR serves the page from DIR (--static) instead of the copy compiled into
+// the tool: a page being edited, or an older one to compare with, against the same server.
+// TPGMM_LATENCY_TRACE=FILE writes a Chromium trace of the drag (devtools.timeline, loading,
+// scheduler, compositor) to FILE, for chrome://tracing or a script: where a round trip's time
+// goes on the page's threads.
 import { spawn } from 'node:child_process';
 import { cpSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { loadavg, tmpdir } from 'node:os';
@@ -93,6 +98,7 @@ const quantile = (xs, q) => { const s = xs.slice().sort((a, b) => a - b); return
 async function main() {
   mkdirSync(SHOTS, { recursive: true });
   const extra = [];
+  if (process.env.TPGMM_LATENCY_STATIC) extra.push('--static', process.env.TPGMM_LATENCY_STATIC);
   if (FULL_SKILL) {
     staticDir = mkdtempSync(path.join(tmpdir(), 'tpgmm-latency-page-'));
     cpSync(fileURLToPath(new URL('../../studio', import.meta.url)), staticDir, { recursive: true });
@@ -204,6 +210,12 @@ async function main() {
   const from = await toClient(centre);
   await page.mouse.move(from[0], from[1]);
   await page.mouse.down();
+  let tracer = null; const traceEvents = [];
+  if (process.env.TPGMM_LATENCY_TRACE) {
+    tracer = await context.newCDPSession(page);
+    tracer.on('Tracing.dataCollected', (e) => traceEvents.push(...e.value));
+    await tracer.send('Tracing.start', { categories: 'devtools.timeline,disabled-by-default-devtools.timeline,toplevel,loading,netlog,blink.user_timing,blink,cc,renderer.scheduler,input', transferMode: 'ReportEvents' });
+  }
   const dragT0 = Date.now(), load0 = loadavg()[0];
   for (let i = 1; i <= MOVES; i++) {
     // a circle of radius 0.2 around where the object was, in MOVES steps
@@ -214,6 +226,11 @@ async function main() {
     if (i === Math.floor(MOVES / 4)) await shot('latency-02-dragging.png');
   }
   const dragS = (Date.now() - dragT0) / 1000;
+  if (tracer) {
+    const done = new Promise((r) => tracer.once('Tracing.tracingComplete', r));
+    await tracer.send('Tracing.end'); await done;
+    writeFileSync(process.env.TPGMM_LATENCY_TRACE, JSON.stringify({ traceEvents }));
+  }
   await page.mouse.up();
   await idle();
   const all = await page.evaluate(() => window.studioLatency);

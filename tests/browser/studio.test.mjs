@@ -78,8 +78,10 @@ const PUSH_BOUNDS = { later20: 0.0168, end: 1.1e-4 };
 // Bounds: the values measured + 25 %, rounded up, as above. Measured: the new situation (start
 // turned towards the target) ends 0.0539 from the target; with the target moved by 0.271 it ends
 // 0.0206 from it (the end moved 0.267 with it) and starts 0.0092 from the start marker. For scale:
-// the learned demonstrations' eq. 17 errors are 0.0398 ... 0.0506 (K = 4 from 4 strokes).
-const REACH_BOUNDS = { endBefore: 0.068, end: 0.026, start: 0.012 };
+// the learned demonstrations' eq. 17 errors are 0.0398 ... 0.0506 (K = 4 from 4 strokes). Played
+// (LQT, undisturbed) in the moved situation the executed path ends 0.0206 from the target, as the
+// reproduction does.
+const REACH_BOUNDS = { endBefore: 0.068, end: 0.026, start: 0.012, playEnd: 0.026 };
 const MOVED_BOUND = 0.053;
 
 if (!TOOL) {
@@ -1116,6 +1118,54 @@ async function main() {
   assert.ok(reachNumbers.start < REACH_BOUNDS.start, `the reproduction starts within ${REACH_BOUNDS.start} of the start marker (${reachNumbers.start})`);
   await shot2(page3, '12-reaching-reproduced.png');
 
+  // play on the reaching task: the same closed loop (section 3b) over /api/control's plan for the
+  // task's markers; undisturbed, on the page's own clock, the executed states are the plan's
+  const control3 = [];
+  page3.on('request', (r) => { if (r.url().endsWith('/api/control')) control3.push(r.postDataJSON()); });
+  await page3.click('#play');
+  await page3.waitForFunction(() => (window.studioState.play || {}).status === 'done', null, { timeout: 120000 });
+  await idle3();
+  s3 = await S3();
+  assert.equal(s3.play.executed.length, SAMPLES, 'reaching, play: one executed state per sample');
+  assert.equal(control3.length, 1, 'reaching, play: one /api/control request');
+  assert.deepEqual(control3[0].task, REACHING, 'reaching, play: the request carries the task');
+  assert.deepEqual(control3[0].markers, s3.markers, 'reaching, play: for the markers shown');
+  const plan3 = await (await fetch(new URL('api/control', url), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(control3[0]) })).json();
+  const exec3 = Math.max(...s3.play.executed.map((x, k) => Math.max(...x.map((v, i) => Math.abs(v - plan3.lqt.x[k][i])))));
+  const playEnd3 = dist([s3.play.executed.at(-1)[0], s3.play.executed.at(-1)[1]], movedTarget);
+  numbers.reaching.playPlan = exec3; numbers.reaching.playEnd = playEnd3;
+  log(`reaching, play: ${s3.play.executed.length} samples, the executed states from /api/control's x within ${exec3.toExponential(1)}; ends ${playEnd3.toFixed(4)} from the target`);
+  assert.ok(exec3 < PLAY_TOL, `reaching, play: the executed states are the plan's x (max difference ${exec3}, tolerance ${PLAY_TOL})`);
+  assert.ok(playEnd3 < REACH_BOUNDS.playEnd, `reaching, play: the executed path ends within ${REACH_BOUNDS.playEnd} of the target (${playEnd3})`);
+  assert.equal(await page3.locator('[data-testid=exec-path]').count(), 1, 'reaching, play: the executed path stays drawn');
+  await shot2(page3, '12b-reaching-played.png');
+
+  // a fifth reaching stroke in this situation, then every technique and batch compared on it
+  const fifth3 = await draw3(reach(s3.markers.start.at, movedTarget, 0.12));
+  assert.equal(fifth3.status, 'new');
+  const existing3 = fifth3.error;
+  await page3.click('#compare');
+  await page3.waitForSelector('[data-testid=compare-result]:not(.hidden)', { timeout: 30000 });
+  await current3();
+  s3 = await S3();
+  assert.deepEqual(s3.compare.entries.map((e) => e.key), ['existing', ...techniques, 'batch'], 'reaching, compare: every technique and batch');
+  const compared3 = {};
+  for (const e of s3.compare.entries) {
+    assert.equal(e.error, null, `reaching, compare: ${e.key} ran (${e.error})`);
+    compared3[e.key] = Number(await page3.getAttribute(`[data-testid=cmp-${fifth3.name}-${e.key}]`, 'data-value'));
+    if (e.key === 'existing') continue;
+    assert.ok(e.reproduction && e.reproduction.mean.length === SAMPLES, `reaching, compare: ${e.key}'s reproduction`);
+    assert.deepEqual(e.reproduction.markers, s3.markers, `reaching, compare: ${e.key} reproduced for the markers shown`);
+    assert.equal(await page3.locator(`[data-testid=compare-path-${e.key}]`).count(), 1, `reaching, compare: ${e.key}'s line drawn`);
+    assert.ok(compared3[e.key] < existing3, `reaching, compare: ${e.key}'s error on the new stroke (${compared3[e.key]}) below the existing skill's (${existing3})`);
+  }
+  assert.equal(compared3.existing, existing3, 'reaching, compare: the existing column is the list\'s error');
+  numbers.reaching.compared = compared3;
+  log(`reaching, compare on ${fifth3.name}: ${Object.entries(compared3).map(([k, v]) => `${k} ${v.toFixed(4)}`).join(', ')}`);
+  await shot2(page3, '12c-reaching-compared.png');
+  await checkTheFit(page3, s3.compare.entries.length + 1);
+  await page3.click('#compare-close');
+
   // saved and opened again: the task and the markers come back
   const [reachDownload] = await Promise.all([page3.waitForEvent('download'), page3.click('#save-demos')]);
   const reachDir = mkdtempSync(path.join(tmpdir(), 'tpgmm-studio-reach-'));
@@ -1128,7 +1178,7 @@ async function main() {
   await page3.reload();
   await open3();
   await page3.setInputFiles('#open-file', [reachFile]);
-  await page3.waitForFunction(() => window.studioState.demos.length === 4);
+  await page3.waitForFunction(() => window.studioState.demos.length === 5);
   await idle3();
   s3 = await S3();
   assert.deepEqual(s3.task, REACHING, 'the re-opened file restores the task');
