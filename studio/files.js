@@ -31,6 +31,16 @@ export function downloadSkill() {
 // the last one's task parameters; a skill becomes the skill (undo goes back).
 function openObject(obj, source) {
   if (!obj || typeof obj !== 'object') { showError(`${source}: not a JSON object`); return; }
+  // The workspace is the plane: what is not 2-D positions (the orientation task's 3-D positions
+  // and quaternions, a riemannian skill) is refused with where it can be used instead.
+  if (obj.format === 'tpgmm.skill' && obj.geometry === 'riemannian') {
+    showError(`${source}: a riemannian skill (${Array.isArray(obj.space) ? obj.space.join(' × ') : 'positions and orientations'}): the studio teaches tasks in the plane; tpgmm reproduce, evaluate, add, plot and the Python package read it`);
+    return;
+  }
+  if (obj.format === 'tpgmm.demonstrations' && obj.dim !== 2) {
+    showError(`${source}: demonstrations of dimension ${JSON.stringify(obj.dim)}${Array.isArray(obj.space) ? ` (${obj.space.join(' × ')})` : ''}: the studio teaches tasks in the plane (dimension 2); tpgmm fit and the Python package read them`);
+    return;
+  }
   if (obj.format === 'tpgmm.demonstrations') {
     if (!Array.isArray(obj.demos)) { showError(`${source}: no 'demos' list`); return; }
     const task = taskOfFile(obj);
@@ -55,6 +65,11 @@ function openObject(obj, source) {
     showInfo(`opened ${obj.demos.length} demonstrations from ${source}`);
   } else if (obj.format === 'tpgmm.skill') {
     const P = obj.model && Array.isArray(obj.model.mu) ? obj.model.mu.length : null;
+    const D = P && Array.isArray(obj.model.mu[0]) && Array.isArray(obj.model.mu[0][0]) ? obj.model.mu[0][0].length - 1 : null;
+    if (D !== null && D !== 2) {
+      showError(`${source}: a skill of dimension ${D}: the studio teaches tasks in the plane (dimension 2); tpgmm reproduce, evaluate, add and the Python package read it`);
+      return;
+    }
     if (P !== null && P !== state.task.frames.length) {
       showError(`${source}: the skill has ${P} frames, the page's task ${state.task.frames.length}: open its demonstrations first (their file carries the task) or make a task of ${P} frames`);
       return;

@@ -1202,6 +1202,23 @@ async function main() {
   assert.equal(s3.skill, null, 'a skill of another task is not taken');
   assert.match(s3.message.text, /the skill has 3 frames, the page's task 2/);
   log(`a 3-frame skill on the reaching page: ${JSON.stringify(s3.message.text)}`);
+  // the orientation task's files (3-D positions and quaternions; a riemannian skill fitted by the
+  // tool) are refused with where they can be used, and the page keeps what it had
+  const sleeveFile = path.join(reachDir, 'sleeve.json'), sleeveSkillFile = path.join(reachDir, 'sleeve.skill.json');
+  execFileSync(TOOL, ['generate', 'sleeve', '-o', sleeveFile, '--group', 'learn', '--samples', '50']);
+  execFileSync(TOOL, ['fit', sleeveFile, '-k', '3', '--geometry', 'riemannian', '-o', sleeveSkillFile, '-q']);
+  for (const [file, pattern] of [[sleeveSkillFile, /a riemannian skill \(R3 × S3\): the studio teaches tasks in the plane/],
+                                 [sleeveFile, /demonstrations of dimension 7 \(R3 × S3\): the studio teaches tasks in the plane/]]) {
+    await page3.setInputFiles('#open-file', [file]);
+    await page3.waitForFunction((f) => ((window.studioState.message || {}).text || '').startsWith(f), path.basename(file));
+    s3 = await S3();
+    assert.equal(s3.message.kind, 'error');
+    assert.match(s3.message.text, pattern);
+    assert.equal(s3.skill, null, `${path.basename(file)}: no skill taken`);
+    assert.equal(s3.demos.length, 5, `${path.basename(file)}: the page's demonstrations stay`);
+    assert.deepEqual(s3.task, REACHING, `${path.basename(file)}: the task stays`);
+    log(`${path.basename(file)} on the page: ${JSON.stringify(s3.message.text)}`);
+  }
   log(`reaching: saved and opened again: task ${JSON.stringify(s3.task)}, markers ${JSON.stringify(s3.markers)}`);
   activePage = page;
 
