@@ -148,7 +148,8 @@ ProductWorkspace::ProductWorkspace(Eigen::Index var)
 void ProductWorkspace::compute(const Model& model, Eigen::Index i,
                                const std::vector<Eigen::MatrixXd>& Ab,
                                const std::vector<Eigen::VectorXd>& bb, Eigen::VectorXd& mu,
-                               Eigen::MatrixXd& sigma, ProductParts* parts) {
+                               Eigen::MatrixXd& sigma, ProductParts* parts,
+                               const std::vector<char>* reuse) {
   if (parts != nullptr && parts->precision.size() != Ab.size()) {
     parts->precision.assign(Ab.size(), I_);
     parts->mean.assign(Ab.size(), mu_g_);
@@ -156,6 +157,12 @@ void ProductWorkspace::compute(const Model& model, Eigen::Index i,
   precision_.setZero();
   eta_.setZero();
   for (std::size_t j = 0; j < Ab.size(); ++j) {
+    if (parts != nullptr && reuse != nullptr && (*reuse)[j] != 0) {
+      // Frame j as at the last call: its transformed precision and mean are the parts kept.
+      precision_ += parts->precision[j];
+      eta_.noalias() += parts->precision[j] * parts->mean[j];
+      continue;
+    }
     const auto& A = Ab[j];
     // eq. 1: the component seen in the global frame through frame j.
     tmp_.noalias() = A * model.sigma(static_cast<Eigen::Index>(j), i);
@@ -222,70 +229,116 @@ ConstantFramesMean::ConstantFramesMean(const std::vector<Frame>& frames,
 }
 
 const Eigen::MatrixXd& ConstantFramesMean::operator()(const Model& model) {
+  condition(model, nullptr);
+  mixture(0);
+  return mean_;
+}
+
+const Eigen::MatrixXd& ConstantFramesMean::update(const Model& model,
+                                                  const std::vector<Frame>& frames,
+                                                  Eigen::Index from) {
+  // The lifted frames in place (no allocation), noting which are unchanged.
+  reuse_.resize(frames.size());
+  for (std::size_t j = 0; j < frames.size(); ++j) {
+    auto A = Ab_[j].bottomRightCorner(D_, D_);
+    auto b = bb_[j].tail(D_);
+    reuse_[j] = parts_valid_ && A == frames[j].A && b == frames[j].b ? 1 : 0;
+    if (reuse_[j] == 0) {
+      A = frames[j].A;
+      b = frames[j].b;
+    }
+  }
+  parts_valid_ = false;  // until every product is made again (a NumericalError leaves them stale)
+  condition(model, &reuse_);
+  mixture(from);
+  return mean_;
+}
+
+void ConstantFramesMean::condition(const Model& model, const std::vector<char>* reuse) {
   for (Eigen::Index i = 0; i < K_; ++i) {
     Eigen::VectorXd& mu = keep_parts_ ? mu_k_[idx(i)] : mu_p_;
     Eigen::MatrixXd& sigma = keep_parts_ ? sigma_k_[idx(i)] : sigma_p_;
-    product_.compute(model, i, Ab_, bb_, mu, sigma, keep_parts_ ? &parts_[idx(i)] : nullptr);
+    product_.compute(model, i, Ab_, bb_, mu, sigma, keep_parts_ ? &parts_[idx(i)] : nullptr, reuse);
     // GMR on time: the component's weight as a function of t and its conditional mean.
     mu_t_[i] = mu[0];
     mu_y_.col(i) = mu.tail(D_);
     gmr::condition_on_time(sigma, model.priors()[i], i, log_norm_, inv_var_t_, gain_,
                            cond_cov_[idx(i)]);
   }
+  parts_valid_ = keep_parts_;
+}
+
+void ConstantFramesMean::mixture(Eigen::Index from) {
+  // Every pass is elementwise over the samples from..T-1, so the values there do not depend on
+  // `from`.
+  const Eigen::Index n = T_ - from;
+  const auto t = t_.segment(from, n).array();
   for (Eigen::Index i = 0; i < K_; ++i) {
-    w_.col(i).array() = gmr::log_weight(log_norm_[i], inv_var_t_[i], t_.array() - mu_t_[i]);
+    w_.col(i).segment(from, n).array() = gmr::log_weight(log_norm_[i], inv_var_t_[i], t - mu_t_[i]);
   }
-  mx_ = w_.col(0);
-  for (Eigen::Index i = 1; i < K_; ++i) mx_ = mx_.cwiseMax(w_.col(i));
-  total_.setZero();
+  auto mx = mx_.segment(from, n);
+  auto total = total_.segment(from, n);
+  mx = w_.col(0).segment(from, n);
+  for (Eigen::Index i = 1; i < K_; ++i) mx = mx.cwiseMax(w_.col(i).segment(from, n));
+  total.setZero();
   for (Eigen::Index i = 0; i < K_; ++i) {
-    exp_shifted(w_.col(i).data(), mx_.data(), T_);
-    total_ += w_.col(i);
+    exp_shifted(w_.col(i).data() + from, mx_.data() + from, n);
+    total += w_.col(i).segment(from, n);
   }
-  mean_.setZero();
+  mean_.middleRows(from, n).setZero();
   for (Eigen::Index i = 0; i < K_; ++i) {
-    w_.col(i).array() /= total_.array();
-    dt_.array() = t_.array() - mu_t_[i];
+    auto h = w_.col(i).segment(from, n).array();
+    h /= total.array();
+    auto dt = dt_.segment(from, n).array();
+    dt = t - mu_t_[i];
     for (Eigen::Index d = 0; d < D_; ++d) {
       // h_i(t) m_i(t), per output dimension.
-      mean_.col(d).array() +=
-          w_.col(i).array() * gmr::conditional_mean(mu_y_(d, i), gain_(d, i), dt_.array());
+      mean_.col(d).segment(from, n).array() +=
+          h * gmr::conditional_mean(mu_y_(d, i), gain_(d, i), dt);
     }
   }
-  return mean_;
 }
 
 void ConstantFramesMean::covariance(Covariances& sigma) {
-  upper_.setZero();
+  sigma.resize(static_cast<std::size_t>(T_), D_);
+  covariance(sigma, 0);
+}
+
+void ConstantFramesMean::covariance(Covariances& sigma, Eigen::Index from) {
+  if (sigma.size() != static_cast<std::size_t>(T_) || sigma.dim() != D_) {
+    sigma.resize(static_cast<std::size_t>(T_), D_);
+  }
+  const Eigen::Index n = T_ - from;
+  upper_.middleRows(from, n).setZero();
   for (Eigen::Index i = 0; i < K_; ++i) {
-    dt_.array() = t_.array() - mu_t_[i];
+    auto dt = dt_.segment(from, n).array();
+    dt = t_.segment(from, n).array() - mu_t_[i];
     for (Eigen::Index d = 0; d < D_; ++d) {
-      dm_.col(d).array() =
-          gmr::conditional_mean(mu_y_(d, i), gain_(d, i), dt_.array()) - mean_.col(d).array();
+      dm_.col(d).segment(from, n).array() = gmr::conditional_mean(mu_y_(d, i), gain_(d, i), dt) -
+                                            mean_.col(d).segment(from, n).array();
     }
-    const auto h = w_.col(i).array();  // responsibilities, normalised by operator()
+    const auto h = w_.col(i).segment(from, n).array();  // responsibilities, normalised
     const auto& C = cond_cov_[static_cast<std::size_t>(i)];
     Eigen::Index q = 0;
     for (Eigen::Index a = 0; a < D_; ++a) {
       for (Eigen::Index b = a; b < D_; ++b, ++q) {
-        upper_.col(q).array() +=
-            gmr::spread_share(h, C(a, b), dm_.col(a).array(), dm_.col(b).array());
+        upper_.col(q).segment(from, n).array() += gmr::spread_share(
+            h, C(a, b), dm_.col(a).segment(from, n).array(), dm_.col(b).segment(from, n).array());
       }
     }
   }
-  sigma.resize(static_cast<std::size_t>(T_), D_);
   // Entry (a, b) of every sample's matrix is one pass with stride D^2 through the block (one
   // D × D matrix per sample, column-major), and its mirror (b, a) another.
-  double* out = sigma.block().data();
+  double* out = sigma.block().data() + from * D_ * D_;
   const Eigen::InnerStride<> stride(D_ * D_);
   Eigen::Index q = 0;
   for (Eigen::Index a = 0; a < D_; ++a) {
     for (Eigen::Index b = a; b < D_; ++b, ++q) {
-      Eigen::Map<Eigen::VectorXd, 0, Eigen::InnerStride<>>(out + a + b * D_, T_, stride) =
-          upper_.col(q);
+      Eigen::Map<Eigen::VectorXd, 0, Eigen::InnerStride<>>(out + a + b * D_, n, stride) =
+          upper_.col(q).segment(from, n);
       if (b != a) {
-        Eigen::Map<Eigen::VectorXd, 0, Eigen::InnerStride<>>(out + b + a * D_, T_, stride) =
-            upper_.col(q);
+        Eigen::Map<Eigen::VectorXd, 0, Eigen::InnerStride<>>(out + b + a * D_, n, stride) =
+            upper_.col(q).segment(from, n);
       }
     }
   }

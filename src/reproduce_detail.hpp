@@ -32,10 +32,12 @@ class ProductWorkspace {
  public:
   explicit ProductWorkspace(Eigen::Index var);
   /// mu (1+D) and sigma ((1+D) × (1+D)) of component i for lifted frames Ab, bb; with `parts`,
-  /// also what the product was made of (sized on first use, then reused).
+  /// also what the product was made of (sized on first use, then reused). With `parts` and
+  /// `reuse`, the frames j with reuse[j] != 0 are not transformed again: parts->precision[j] and
+  /// parts->mean[j] are taken as theirs (the same values, summed in the same order).
   void compute(const Model& model, Eigen::Index i, const std::vector<Eigen::MatrixXd>& Ab,
                const std::vector<Eigen::VectorXd>& bb, Eigen::VectorXd& mu, Eigen::MatrixXd& sigma,
-               ProductParts* parts = nullptr);
+               ProductParts* parts = nullptr, const std::vector<char>* reuse = nullptr);
 
  private:
   Eigen::MatrixXd I_, tmp_, sigma_g_, precision_, inv_;
@@ -55,6 +57,13 @@ class ConstantFramesMean {
                      Eigen::Index K, bool keep_parts = false);
   /// The mean for `model`; valid until the next call.
   const Eigen::MatrixXd& operator()(const Model& model);
+  /// The online re-plan's path (needs keep_parts): the frames become `frames` (the same P and D
+  /// as the constructor's) and the mean is computed at samples from..T-1 only (rows before
+  /// `from` are left unspecified). The products over frames equal to the last call's are not
+  /// transformed again (their parts are kept), so `model` must be the same at every call. The
+  /// values are operator()'s for those frames, bit for bit.
+  const Eigen::MatrixXd& update(const Model& model, const std::vector<Frame>& frames,
+                                Eigen::Index from);
 
   // After operator(): the quantities of the last call, for reverse-mode differentiation.
   const Eigen::VectorXd& times() const { return t_; }
@@ -71,12 +80,19 @@ class ConstantFramesMean {
   /// After operator(): the GMR covariance (D × D) at every time, with the mixture spread term
   /// sum_i h_i (Sigma_i,y|t + (m_i - m)(m_i - m)^T), into `sigma` (resized to T matrices).
   void covariance(Covariances& sigma);
+  /// After update(..., from): the covariance at samples from..T-1 into those matrices of `sigma`
+  /// (resized to T matrices only when it has another shape; the others are left as they are).
+  void covariance(Covariances& sigma, Eigen::Index from);
 
  private:
   static std::size_t idx(Eigen::Index i) { return static_cast<std::size_t>(i); }
+  void condition(const Model& model, const std::vector<char>* reuse);  // products, GMR on time
+  void mixture(Eigen::Index from);  // responsibilities and mean at samples from..T-1
   Eigen::Index K_, D_, var_, T_;
   bool keep_parts_;
-  std::vector<Eigen::VectorXd> mu_k_;     // with keep_parts: K products
+  bool parts_valid_ = false;           // parts_ hold the products' parts for the frames in Ab_, bb_
+  std::vector<char> reuse_;            // update(): frames equal to the last call's
+  std::vector<Eigen::VectorXd> mu_k_;  // with keep_parts: K products
   std::vector<Eigen::MatrixXd> sigma_k_;  // with keep_parts
   std::vector<ProductParts> parts_;       // with keep_parts
   std::vector<Eigen::MatrixXd> Ab_;       // blockdiag(1, A_j)

@@ -8,6 +8,7 @@
 //   minimise sum_{k=1..T} (x_k - m_k)^T Q_k (x_k - m_k) + sum_{k=1..T-1} r u_k^T u_k.
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,10 @@
 #include "tpgmm/reproduce.hpp"
 
 namespace tpgmm {
+
+namespace detail {
+struct ReplanWorkspace;
+}
 
 /// The discrete integrator chain of order n (1..3) in D dimensions with time step dt.
 struct IntegratorChain {
@@ -147,6 +152,17 @@ class Controller {
  private:
   void replan(const std::vector<Frame>& frames, Eigen::Index k,
               const Eigen::Ref<const Eigen::VectorXd>& x);
+  // What re-plans keep (src/control/control_detail.hpp): made at the first plan; a copy of the
+  // controller starts with none (it is a cache: the next re-plan recomputes everything).
+  struct Workspace {
+    std::unique_ptr<detail::ReplanWorkspace> p;
+    Workspace();
+    ~Workspace();
+    Workspace(const Workspace&);
+    Workspace& operator=(const Workspace&);
+    Workspace(Workspace&&) noexcept;
+    Workspace& operator=(Workspace&&) noexcept;
+  };
   Model model_;
   Eigen::VectorXd t_;
   LqtOptions options_;
@@ -156,6 +172,7 @@ class Controller {
   LqtSolution plan_;
   Eigen::VectorXd u_;
   std::size_t replans_ = 0;
+  Workspace ws_;
 };
 
 /// A disturbance of a closed-loop run: dy (D) is added to the position at the first sample with

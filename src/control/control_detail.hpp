@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "../reproduce_detail.hpp"
 #include "tpgmm/control.hpp"
 
 namespace tpgmm::detail {
@@ -26,13 +27,24 @@ void riccati_from(const IntegratorChain& chain, const LqtTargets& targets, doubl
 LqtSolution lqt_solve(const IntegratorChain& chain, const LqtTargets& targets, double r,
                       const Eigen::Ref<const Eigen::VectorXd>& x1, bool positional);
 
-/// The targets the options ask for at the times t_tail = t[first..T-1] (T - first samples) for
-/// constant frames (P of them, validated by the caller), written into rows first + skip .. T-1 of
-/// `out` (sized for the whole grid; rows before are left as they are): the same values as
-/// lqt_targets over t_tail for those rows (the first `skip` samples are computed for the
-/// reproduction's moving average only). `start` is not touched.
-void targets_into(const Model& model, const std::vector<Frame>& frames,
-                  const Eigen::Ref<const Eigen::VectorXd>& t_tail, const LqtOptions& options,
-                  Eigen::Index first, Eigen::Index skip, LqtTargets& out);
+/// What an online controller keeps between its re-plans (Controller::replan): its frames as
+/// tracks for their validation, and the GMR over its whole grid with each component's product
+/// parts per frame, so that a re-plan neither allocates nor transforms again the frames that did
+/// not change.
+struct ReplanWorkspace {
+  ReplanWorkspace(const std::vector<Frame>& frames, const Eigen::VectorXd& t, Eigen::Index K);
+  TaskParameters tracks;   ///< the frames last validated, one constant track each
+  ConstantFramesMean gmr;  ///< over the controller's whole time grid, with parts kept
+  Covariances sigma;       ///< the GMR covariance at every sample of the grid
+};
+
+/// The targets the options ask for at the samples k..T-1 of the grid the workspace was made for
+/// (T samples), for constant frames (P of them, validated by the caller; the model the one of
+/// every earlier call with this workspace), written into rows k..T-1 of `out` (sized for the
+/// whole grid; rows before are left as they are): the same values as lqt_targets over the times
+/// t[first..T-1] for those rows, with first = max(0, k - (smooth - 1)) (the reproduction's moving
+/// average at k reads the samples from first on). `start` is not touched.
+void targets_into(const Model& model, const std::vector<Frame>& frames, const LqtOptions& options,
+                  Eigen::Index k, ReplanWorkspace& ws, LqtTargets& out);
 
 }  // namespace tpgmm::detail

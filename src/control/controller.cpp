@@ -18,25 +18,45 @@ Controller::Controller(Model model, Eigen::VectorXd t, LqtOptions options)
   u_ = Eigen::VectorXd::Zero(model_.dim());
 }
 
+Controller::Workspace::Workspace() = default;
+Controller::Workspace::~Workspace() = default;
+Controller::Workspace::Workspace(const Workspace&) {}
+Controller::Workspace& Controller::Workspace::operator=(const Workspace&) {
+  p.reset();
+  return *this;
+}
+Controller::Workspace::Workspace(Workspace&&) noexcept = default;
+Controller::Workspace& Controller::Workspace::operator=(Workspace&&) noexcept = default;
+
 void Controller::replan(const std::vector<Frame>& frames, Eigen::Index k,
                         const Eigen::Ref<const Eigen::VectorXd>& x) {
-  TaskParameters tracks;
-  tracks.reserve(frames.size());
-  for (const auto& f : frames) tracks.emplace_back(f);
-  validate_task_parameters(tracks, model_.dim(), model_.frames(), t_.size(), "controller: frames");
-  const Eigen::Index T = t_.size();
+  if (!ws_.p) {  // the first plan of this controller (or of a copy of it: a fresh workspace)
+    TaskParameters tracks;
+    tracks.reserve(frames.size());
+    for (const auto& f : frames) tracks.emplace_back(f);
+    validate_task_parameters(tracks, model_.dim(), model_.frames(), t_.size(),
+                             "controller: frames");
+    ws_.p = std::make_unique<detail::ReplanWorkspace>(frames, t_, model_.components());
+  } else {
+    // The frames into the kept tracks in place (no allocation for frames of the right shape).
+    TaskParameters& tracks = ws_.p->tracks;
+    if (tracks.size() != frames.size()) tracks.resize(frames.size(), FrameTrack(Frame{}));
+    for (std::size_t j = 0; j < frames.size(); ++j) tracks[j].samples.front() = frames[j];
+    validate_task_parameters(tracks, model_.dim(), model_.frames(), t_.size(),
+                             "controller: frames");
+  }
   if (replans_ == 0) {  // the whole grid from the default start
-    targets_ = lqt_targets(model_, tracks, t_, options_);
+    targets_ = lqt_targets(model_, ws_.p->tracks, t_, options_);
     plan_ = detail::lqt_solve(chain_, targets_, options_.r, targets_.start, true);
   } else {
     // The law at sample k depends only on the targets from k on (the backward recursion runs from
     // T down to k), so re-planning the samples k..T-1 gives the law of the whole-grid plan there,
-    // at a cost in proportion to what is left. The reproduction starts smooth - 1 samples earlier:
-    // the moving average at k reads them (ReproduceOptions::smooth). Targets, gains and path are
-    // written in place from k on (the model, times, options, frames and x were checked).
-    const Eigen::Index first = std::max<Eigen::Index>(0, k - (options_.smooth - 1));
-    detail::targets_into(model_, frames, t_.segment(first, T - first), options_, first, k - first,
-                         targets_);
+    // at a cost in proportion to what is left. The GMR is computed from smooth - 1 samples
+    // earlier (the moving average at k reads them, ReproduceOptions::smooth) and only the products
+    // over frames that changed are recomputed (the workspace keeps the others'). Targets, gains
+    // and path are written in place from k on (the model, times, options, frames and x were
+    // checked).
+    detail::targets_into(model_, frames, options_, k, *ws_.p, targets_);
     detail::riccati_from(chain_, targets_, options_.r, x, k, true, plan_);
   }
   frames_ = frames;

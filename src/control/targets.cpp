@@ -3,6 +3,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 
 #include "../reproduce_detail.hpp"
@@ -202,34 +203,43 @@ LqtTargets lqt_targets(const Model& model, const TaskParameters& frames,
   return out;
 }
 
+detail::ReplanWorkspace::ReplanWorkspace(const std::vector<Frame>& frames, const Eigen::VectorXd& t,
+                                         Eigen::Index K)
+    : gmr(frames, t, K, true) {
+  for (const auto& f : frames) tracks.emplace_back(f);
+}
+
 void detail::targets_into(const Model& model, const std::vector<Frame>& frames,
-                          const Eigen::Ref<const Eigen::VectorXd>& t_tail,
-                          const LqtOptions& options, Eigen::Index first, Eigen::Index skip,
+                          const LqtOptions& options, Eigen::Index k, ReplanWorkspace& ws,
                           LqtTargets& out) {
+  const Eigen::VectorXd& t = ws.gmr.times();
+  const Eigen::Index T = t.size();
   if (options.target == LqtTarget::Gmr) {
     // reproduce()'s path for constant frames (the same products, GMR and moving average), without
-    // its validation of what the caller checked.
-    ConstantFramesMean gmr(frames, t_tail, model.components());
-    const Eigen::MatrixXd& mean = gmr(model);
-    Covariances sigma;
-    gmr.covariance(sigma);
+    // its validation of what the caller checked, over the samples the targets from k need.
+    const Eigen::Index first = std::max<Eigen::Index>(0, k - (options.smooth - 1));
+    const Eigen::MatrixXd& mean = ws.gmr.update(model, frames, first);
+    ws.gmr.covariance(ws.sigma, first);
     if (options.smooth == 1) {
-      gmr_rows(mean, sigma, first, skip, out);
-    } else {
-      gmr_rows(moving_average(mean, options.smooth), sigma, first, skip, out);
+      for (Eigen::Index j = k; j < T; ++j) {
+        position_target(mean.row(j), ws.sigma[static_cast<std::size_t>(j)], j, out);
+      }
+    } else {  // the moving average of the samples from first on, as over t[first..T-1]
+      const Eigen::MatrixXd avg = moving_average(mean.middleRows(first, T - first), options.smooth);
+      for (Eigen::Index j = k; j < T; ++j) {
+        position_target(avg.row(j - first), ws.sigma[static_cast<std::size_t>(j)], j, out);
+      }
     }
   } else {  // the products once (constant frames); no reproduction needed
     const std::vector<Gaussian> products = product_of_gaussians(model, frames);
-    for (Eigen::Index j = skip; j < t_tail.size(); ++j) {
-      component_row(model, products, t_tail[j], first + j, out);
-    }
+    for (Eigen::Index j = k; j < T; ++j) component_row(model, products, t[j], j, out);
   }
   // Finite inputs can still overflow (frames far from the skill's): the check lqt() makes, on the
   // rows written. A sum is finite when every term is (one vectorised pass over the contiguous
   // blocks); only a non-finite sum (a NaN or Inf, or an overflow of the sum) looks term by term.
-  const Eigen::Index row = first + skip, rows = t_tail.size() - skip, n = out.Q.dim();
-  const auto m = out.m.middleRows(row, rows);
-  const auto Q = out.Q.block().middleCols(row * n, rows * n);
+  const Eigen::Index rows = T - k, n = out.Q.dim();
+  const auto m = out.m.middleRows(k, rows);
+  const auto Q = out.Q.block().middleCols(k * n, rows * n);
   if (!std::isfinite(m.sum() + Q.sum()) && !(m.allFinite() && Q.allFinite())) {
     throw InvalidInput("lqt: a target is not finite");
   }
