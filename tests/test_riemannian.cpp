@@ -10,6 +10,7 @@
 
 #include "test_util.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/tasks.hpp"
@@ -376,9 +377,9 @@ TEST(Incremental, GenerativeAndDirectKeepUnitQuaternionsAndModelAdditionIsRefuse
   const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
   AddSettings settings;
   settings.em = options(4);
-  // The registry's techniques that declare the manifold: generative and direct.
+  // The registry's techniques that declare the manifold: generative, direct and stats.
   EXPECT_EQ(technique_names(Geometry::Riemannian),
-            (std::vector<std::string>{"generative", "direct"}));
+            (std::vector<std::string>{"generative", "direct", "stats"}));
   for (const std::string& method : technique_names(Geometry::Riemannian)) {
     const RiemannianAddResult r = tpgmm::add(s, add, method, settings);
     EXPECT_EQ(r.report.method, method);
@@ -398,7 +399,7 @@ TEST(Incremental, GenerativeAndDirectKeepUnitQuaternionsAndModelAdditionIsRefuse
     }
     EXPECT_LT(a, b) << method;
   }
-  for (const std::string method : {"addition", "stats"}) {
+  for (const std::string method : {"addition"}) {
     try {
       tpgmm::add(s, add, method, settings);
       ADD_FAILURE() << method << " ran on a riemannian skill";
@@ -566,4 +567,225 @@ TEST(Tool, NonUnitQuaternionIsAnErrorNamingDemoSampleAndNorm) {
   EXPECT_NE(r.err.find("demo03"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("sample 10"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("norm 1.01"), std::string::npos) << r.err;
+}
+
+// ---- stats on the manifold ---------------------------------------------------------------------
+
+namespace {
+
+// Pieces of one sample each (count 1, no covariance) of demonstrations, built here from the public
+// frame action: per sample and frame the local state frame_j^-1([t; y]).
+std::vector<StatPiece> one_sample_pieces(const Space& space, const std::vector<Demonstration>& ds) {
+  const manifold::StateSpace S(space);
+  std::vector<StatPiece> out;
+  for (const auto& d : ds) {
+    for (Eigen::Index n = 0; n < d.samples(); ++n) {
+      StatPiece p;
+      p.demo = d.name;
+      p.count = 1.0;
+      Eigen::VectorXd z(S.ambient());
+      z[0] = d.t[n];
+      z.tail(S.ambient() - 1) = d.y.row(n).transpose();
+      for (const auto& track : d.frames) {
+        p.mean.push_back(to_local(S, manifold_frame(S, track.at(n), "test"), z));
+        p.cov.push_back(Eigen::MatrixXd::Zero(S.tangent(), S.tangent()));
+      }
+      out.push_back(std::move(p));
+    }
+  }
+  return out;
+}
+
+// Mean over demonstrations of eq. 17 on the positions and of the mean geodesic angle.
+std::pair<double, double> mean_pose_error(const ManifoldModel& m,
+                                          const std::vector<Demonstration>& demos) {
+  double pos = 0.0, ang = 0.0;
+  for (const auto& e : evaluate_riemannian(m, demos, 1)) {
+    pos += e.position;
+    ang += e.angle_mean_deg;
+  }
+  return {pos / static_cast<double>(demos.size()), ang / static_cast<double>(demos.size())};
+}
+
+AddSettings stats_settings(const std::string& start) {
+  AddSettings s;
+  s.em = options(4);
+  s.set("start", start);
+  return s;
+}
+
+}  // namespace
+
+// With pieces of one sample each the manifold stats EM is the riemannian batch EM on all the
+// data term for term (the same units in the same order, the same initialisation: frequency
+// weights of 1): measured equal to the last bit; asserted within 1e-10 (relative to the entry's
+// magnitude, at least 1) and the same iteration count.
+TEST(Stats, OneSamplePiecesGiveTheRiemannianBatchEm) {
+  const auto learn = sleeve().select(sleeve().learn);
+  const auto add = sleeve().select(sleeve().add);
+  RiemannianSkill s = fit_riemannian_skill(learn, options(4));
+  s.memory.stats = one_sample_pieces(s.model.space(), learn);
+  const RiemannianAddResult r = tpgmm::add(s, add, "stats", stats_settings("time"));
+  std::vector<Demonstration> all = learn;
+  all.insert(all.end(), add.begin(), add.end());
+  const ManifoldFitResult b = fit_riemannian(all, options(4));
+  const ManifoldModel& a = r.skill.model;
+  double worst = (a.priors() - b.model.priors()).cwiseAbs().maxCoeff();
+  for (Eigen::Index j = 0; j < a.frames(); ++j) {
+    for (Eigen::Index i = 0; i < a.components(); ++i) {
+      const auto rel = [](const auto& x, const auto& y) {
+        return (x - y).cwiseAbs().maxCoeff() / std::max(1.0, y.cwiseAbs().maxCoeff());
+      };
+      worst = std::max(worst, rel(a.mu(j, i), b.model.mu(j, i)));
+      worst = std::max(worst, rel(a.sigma(j, i), b.model.sigma(j, i)));
+    }
+  }
+  std::printf(
+      "stats with one-sample pieces vs riemannian batch EM: worst difference %.3g, "
+      "iterations %d and %d\n",
+      worst, r.report.em.iterations, b.report.iterations);
+  EXPECT_LT(worst, 1e-10);
+  EXPECT_EQ(r.report.em.iterations, b.report.iterations);
+}
+
+// The pieces a riemannian skill keeps are Karcher means and tangent covariances of their runs
+// (checked against the definition: the tangent mean of the run's logs at the piece's mean is zero,
+// and the covariance is their scatter / count), 20 per demonstration; an addition by stats (time
+// start) of the 4 added sleeve demonstrations to the 4 learnt, K = 4, reproduces all 8 within 1.05
+// x the batch re-estimate's error, on the positions (eq. 17) and on the mean geodesic angle
+// (measured: 0.9776 and 1.0299); the added skill round-trips through its file with its pieces,
+// bit for bit, and the skill read back takes a further addition.
+TEST(Stats, RiemannianPiecesAdditionWithinRatioOfBatchAndRoundTrip) {
+  const auto learn = sleeve().select(sleeve().learn);
+  const auto add = sleeve().select(sleeve().add);
+  const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
+  ASSERT_EQ(s.memory.stats.size(), learn.size() * static_cast<std::size_t>(kStatPieces));
+  {
+    const manifold::StateSpace S(s.model.space());
+    const Demonstration& d = learn.front();
+    Eigen::Index lo = 0;
+    double worst_mean = 0.0, worst_cov = 0.0;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(kStatPieces); ++k) {
+      const StatPiece& p = s.memory.stats[k];
+      EXPECT_EQ(p.demo, d.name);
+      const auto n = static_cast<Eigen::Index>(p.count);
+      for (std::size_t j = 0; j < p.mean.size(); ++j) {
+        Eigen::VectorXd sum = Eigen::VectorXd::Zero(S.tangent());
+        Eigen::MatrixXd C = Eigen::MatrixXd::Zero(S.tangent(), S.tangent());
+        for (Eigen::Index m = lo; m < lo + n; ++m) {
+          Eigen::VectorXd z(S.ambient()), u(S.tangent());
+          z[0] = d.t[m];
+          z.tail(S.ambient() - 1) = d.y.row(m).transpose();
+          const Eigen::VectorXd x = to_local(S, manifold_frame(S, d.frames[j].at(m), "t"), z);
+          S.log(p.mean[j], x, u);
+          sum += u;
+          C += u * u.transpose() / p.count;
+        }
+        worst_mean = std::max(worst_mean, sum.norm() / p.count);
+        worst_cov = std::max(worst_cov, (C - p.cov[j]).cwiseAbs().maxCoeff());
+      }
+      lo += n;
+    }
+    EXPECT_EQ(lo, d.samples());
+    EXPECT_LT(worst_mean, 1e-10);
+    EXPECT_LT(worst_cov, 1e-12);
+  }
+  std::vector<Demonstration> all = learn;
+  all.insert(all.end(), add.begin(), add.end());
+  const RiemannianAddResult r = tpgmm::add(s, add, "stats", stats_settings("time"));
+  EXPECT_EQ(r.skill.memory.stats.size(), all.size() * static_cast<std::size_t>(kStatPieces));
+  Eigen::Index samples = 0;
+  for (const auto& d : all) samples += d.samples();
+  EXPECT_EQ(r.skill.memory.sample_count, samples);
+  const RiemannianAddResult b = batch_refit<ManifoldModel>(learn, add, options(4));
+  const auto [sp, sa] = mean_pose_error(r.skill.model, all);
+  const auto [bp, ba] = mean_pose_error(b.skill.model, all);
+  std::printf(
+      "sleeve, K = 4, add %zu to %zu: stats position eq.17 %.5g (batch %.5g, ratio %.4f), "
+      "angle %.4g deg (batch %.4g, ratio %.4f)\n",
+      add.size(), learn.size(), sp, bp, sp / bp, sa, ba, sa / ba);
+  EXPECT_LT(sp / bp, 1.05);
+  EXPECT_LT(sa / ba, 1.05);
+  // "best" keeps, of the time start and the model start, the run with the higher EM objective
+  // (here the model start's: position ratio 1.196, angle 0.972, measured).
+  const RiemannianAddResult best = tpgmm::add(s, add, "stats", stats_settings("best"));
+  const RiemannianAddResult from_model = tpgmm::add(s, add, "stats", stats_settings("model"));
+  EXPECT_GE(best.report.em.loglik_trace.back(), r.report.em.loglik_trace.back());
+  EXPECT_EQ(best.report.em.loglik_trace.back(),
+            std::max(r.report.em.loglik_trace.back(), from_model.report.em.loglik_trace.back()));
+  for (const auto& e : evaluate_riemannian(r.skill.model, all, 1))
+    EXPECT_LT(e.norm_deviation, 1e-12) << e.name;
+
+  // The file keeps the pieces: written and read back, the memory is the same to the last bit.
+  const std::string text = riemannian_skill_to_json(r.skill);
+  const RiemannianSkill back = parse_riemannian_skill(text, "stats skill");
+  EXPECT_EQ(back.memory, r.skill.memory);
+  EXPECT_EQ(back.memory.stats.front().cov.front().rows(), 7);
+  // And the skill read back adds by stats as the one in memory did.
+  Demonstration once_more = add.front();
+  once_more.name = "once more";
+  const auto again = tpgmm::add(back, {once_more}, "stats");
+  EXPECT_EQ(again.skill.memory.stats.size(),
+            r.skill.memory.stats.size() + static_cast<std::size_t>(kStatPieces));
+}
+
+// A riemannian skill's memory.stats of the wrong shape is refused in one line: by the reader (a
+// cov of 1 + D rows, the Euclidean shape; a mean's quaternion not of unit norm) and by stats on a
+// skill built in memory (a mean of the wrong size). A riemannian skill without pieces (written
+// before they were kept) is refused by stats naming memory.stats; direct still adds to it.
+TEST(Stats, RiemannianPiecesOfTheWrongShapeAreRefused) {
+  const auto learn = sleeve().select(sleeve().learn);
+  const auto add = sleeve().select(sleeve().add);
+  const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
+  const auto one_line = [](const std::string& what) {
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  };
+  const auto refused = [&](const std::string& text, const std::string& needle) {
+    try {
+      parse_riemannian_skill(text, "bad.json");
+      ADD_FAILURE() << "accepted: " << needle;
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("memory.stats"), std::string::npos) << e.what();
+      one_line(e.what());
+    }
+  };
+  nlohmann::json j = nlohmann::json::parse(riemannian_skill_to_json(s));
+  {
+    nlohmann::json bad = j;
+    auto& cov = bad["memory"]["stats"][3]["cov"][0];
+    nlohmann::json row = cov[0];
+    row.push_back(0.0);
+    for (auto& r : cov) r.push_back(0.0);
+    cov.push_back(row);  // 8 x 8: the Euclidean 1 + D
+    refused(bad.dump(), "tangent");
+  }
+  {
+    nlohmann::json bad = j;
+    bad["memory"]["stats"][0]["mean"][1][7] = 2.0;  // qw: |q| != 1
+    refused(bad.dump(), "unit norm");
+  }
+  {
+    RiemannianSkill bad = s;
+    bad.memory.stats[5].mean[2].conservativeResize(6);
+    try {
+      tpgmm::add(bad, add, "stats");
+      ADD_FAILURE() << "a piece's mean of 6 entries was accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("memory.stats[6]"), std::string::npos) << e.what();
+      one_line(e.what());
+    }
+  }
+  {
+    RiemannianSkill old = s;
+    old.memory.stats.clear();
+    try {
+      tpgmm::add(old, add, "stats");
+      ADD_FAILURE() << "stats ran without pieces";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("memory.stats"), std::string::npos) << e.what();
+      one_line(e.what());
+    }
+    EXPECT_TRUE(tpgmm::add(old, add, "direct").skill.memory.stats.empty());
+  }
 }

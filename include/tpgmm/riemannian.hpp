@@ -152,8 +152,9 @@ inline std::vector<PoseError> evaluate_pose(const ManifoldModel& model,
 }
 
 /// Fits a Riemannian skill (skill format version 3, "geometry": "riemannian"): the model, the
-/// memory of the demonstrations (names, times, frames, sample count; no statistics pieces, which
-/// are Euclidean moments) and a "fit" history entry recording the geometry.
+/// memory of the demonstrations (names, times, frames, sample count, and the statistics pieces of
+/// the "stats" technique on the manifold: per run of samples and frame its count, Karcher mean and
+/// tangent covariance) and a "fit" history entry recording the geometry.
 RiemannianSkill fit_riemannian_skill(const std::vector<Demonstration>& demos,
                                      const FitOptions& options);
 void validate_skill(const RiemannianSkill& skill, const std::string& where);

@@ -65,6 +65,14 @@ void check_addition(const BasicSkill<M>& skill, const std::vector<Demonstration>
     }
   }
   check_space(skill.model, new_demos);
+  if (needs == MemoryNeed::Stats && geometry_of<M> == Geometry::Riemannian &&
+      skill.memory.stats.empty() && !skill.memory.demos.empty()) {
+    throw InvalidInput(label +
+                       " needs the statistics of the earlier demonstrations (memory.stats), and "
+                       "this riemannian skill has none (written before riemannian skills kept "
+                       "them); fit it again, or use direct, which needs only "
+                       "memory.sample_count");
+  }
   if (needs == MemoryNeed::Stats && (skill.memory.stats.empty() && !skill.memory.demos.empty())) {
     throw InvalidInput(label +
                        " needs the statistics of the earlier demonstrations (memory.stats, "
@@ -85,6 +93,15 @@ void check_addition(const BasicSkill<M>& skill, const std::vector<Demonstration>
   }
 }
 
+// The memory of the new demonstrations in the model's geometry: the statistics pieces are
+// Euclidean moments for a Model, Karcher means and tangent covariances for a ManifoldModel.
+Memory remember_for(const Model&, const std::vector<Demonstration>& demos) {
+  return remember(demos);
+}
+Memory remember_for(const ManifoldModel& model, const std::vector<Demonstration>& demos) {
+  return riemannian_detail::remember(model.space(), demos);
+}
+
 template <class M>
 BasicSkill<M> extended(const BasicSkill<M>& skill, M model, FitReport report,
                        const std::vector<Demonstration>& new_demos, Eigen::Index sample_count,
@@ -93,12 +110,10 @@ BasicSkill<M> extended(const BasicSkill<M>& skill, M model, FitReport report,
   out.model = std::move(model);
   out.fit = std::move(report);
   out.memory = skill.memory;
-  const Memory added = remember(new_demos);
+  const Memory added = remember_for(out.model, new_demos);
   out.memory.demos.insert(out.memory.demos.end(), added.demos.begin(), added.demos.end());
-  // Statistics are Euclidean moments, kept by Euclidean skills that have them for every earlier
-  // demonstration.
-  if (geometry_of<M> == Geometry::Euclidean &&
-      (!out.memory.stats.empty() || out.memory.demos.empty()))
+  // The pieces are kept by skills that have them for every earlier demonstration.
+  if (!out.memory.stats.empty() || out.memory.demos.empty())
     out.memory.stats.insert(out.memory.stats.end(), added.stats.begin(), added.stats.end());
   out.memory.sample_count = sample_count;
   out.history = skill.history;

@@ -46,7 +46,7 @@ struct Outcome {
 /// on them with every frame track that is written per sample but constant in value made one
 /// constant frame (so the technique takes the constant path: the same numbers, without
 /// per-sample products), times the whole addition, and extends the skill's memory (the new
-/// demonstrations' names, times and frames; statistics pieces in the Euclidean geometry) and
+/// demonstrations' names, times and frames; statistics pieces in the model's geometry) and
 /// history ("add" with the technique's options; on the manifold led by "geometry"). `method` is
 /// the registry name ("generative"), `label` the words used in messages ("model addition").
 template <class M>

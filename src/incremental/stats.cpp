@@ -24,15 +24,37 @@
 // per component whose responsibility is held at one, it is the direct update. It starts from the
 // current model. The new demonstrations' pieces are appended to the memory by the driver (every
 // technique keeps them).
+//
+// On the manifold (riemannian skills, states [t; R^3; S^3]) a piece is, per frame, its count n_b,
+// the Karcher mean m_jb of its local states and their covariance C_jb in the tangent space at m_jb
+// (riemannian_detail::summarise). The same EM over units, each formula the manifold EM's:
+//   E-step  log h[b,i] = log pi_i + sum_j (log N(Log_mu_ji(m_jb) | 0, Sigma_ji)
+//                                          - 1/2 tr(Sigma_ji^{-1} G C_jb G^T)),
+//   M-step  mu_ji = the Karcher mean of the m_jb weighted by g[b,i] = n_b h[b,i] (karcher_mean),
+//           Sigma_ji = sum_b g[b,i] (u u^T + G C_jb G^T) / W_i + reg I, u = Log_mu_ji(m_jb),
+// with G the parallel transport from T_{m_jb} to T_{mu_ji} along their geodesic. This is the
+// expectation of the log-density to first order: it treats a piece's samples x = Exp_m(v),
+// v ~ (0, C), as Log_mu(x) ~ Log_mu(m) + G v, i.e. it takes the differential of Log_mu at m to be
+// the transport. Exact on the Euclidean parts (time, position); on S^3 the error is of order
+// |v|^2 |Log_mu(m)| (curvature), and a piece spans a run of about a twentieth of a demonstration,
+// whose tangent spread is a few degrees. The exact expectation would need the Jacobian of Log and
+// its second derivative per piece and component at every step, for a correction below the
+// regularisation on the data measured (docs/ALGORITHMS.md). With pieces of one sample each (count
+// 1, no covariance) the EM is the riemannian batch EM term for term, and the time start is its
+// initialisation (frequency weights: the bin's total weight n, tangent covariance / (n - 1)).
 
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "../em_loop.hpp"
+#include "../riemannian/detail.hpp"
 #include "driver.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/fit.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
 
@@ -141,6 +163,43 @@ Model weighted_time_init(const LocalData& data, const std::vector<double>& w,
   return m;
 }
 
+// The starts of the EM over units, in both geometries: from the current model (`run` updates
+// it), from the weighted time-based init (as batch), or both with the run that ends with the
+// higher EM objective (the data's bound) kept ("best").
+template <class M, class Run, class Init>
+std::pair<M, FitReport> from_starts(const M& model, const std::string& start, const Run& run,
+                                    const Init& init) {
+  M cur = model;
+  FitReport rep;
+  if (start != "time") rep = run(cur);
+  if (start != "model") {
+    M alt = init();
+    FitReport r2 = run(alt);
+    if (start == "time" || r2.loglik_trace.back() > rep.loglik_trace.back()) {
+      cur = std::move(alt);
+      rep = std::move(r2);
+    }
+  }
+  return {std::move(cur), std::move(rep)};
+}
+
+// What the driver takes from stats, in both geometries.
+template <class M>
+detail::Outcome<M> outcome(M model, FitReport rep, const std::string& what, Eigen::Index pieces,
+                           const FitOptions& fo, Eigen::Index sample_count) {
+  detail::Outcome<M> o;
+  o.report.em = rep;
+  o.report.message = rep.message;
+  o.report.summary = what + std::to_string(rep.iterations) + " iterations (" + to_string(rep.stop) +
+                     "), " + std::to_string(pieces) + " pieces";
+  o.options = describe(fo);
+  o.options.insert(o.options.begin(), {"method", std::string("stats")});
+  o.sample_count = sample_count;
+  o.fit = std::move(rep);
+  o.model = std::move(model);
+  return o;
+}
+
 struct StatsOptions {
   /// "best": from both starts below, the higher EM objective kept; "time": weighted time-based
   /// init (as batch); "model": the skill's model.
@@ -190,37 +249,146 @@ AddResult add_by_stats(const Skill& skill, const std::vector<Demonstration>& new
           const auto jj = static_cast<std::size_t>(j);
           data.X[jj].bottomRows(fresh.N) = fresh.X[jj];
         }
-        // From the weighted time-based init (as batch) and from the current model; the run that
-        // ends with the higher EM objective (the data's bound) is kept ("best", the default).
-        Model cur = skill.model;
-        FitReport rep;
-        if (options.start != "time") rep = detail::expected_em(data, weight, Sflat, fo, true, cur);
-        if (options.start != "model") {
-          Model alt = weighted_time_init(data, weight, Sflat, skill.model.components(), fo.init);
-          FitReport r2 = detail::expected_em(data, weight, Sflat, fo, true, alt);
-          if (options.start == "time" || r2.loglik_trace.back() > rep.loglik_trace.back()) {
-            cur = std::move(alt);
-            rep = std::move(r2);
-          }
-        }
+        auto [cur, rep] = from_starts(
+            skill.model, options.start,
+            [&](Model& m) { return detail::expected_em(data, weight, Sflat, fo, true, m); },
+            [&] {
+              return weighted_time_init(data, weight, Sflat, skill.model.components(), fo.init);
+            });
         rep.loglik = mean_log_likelihood(fresh, cur);
         rep.message = "EM over " + std::to_string(pieces) + " stored pieces + " +
                       std::to_string(fresh.N) + " new samples: " + rep.message +
                       "; loglik is that of the added demonstrations";
         cur.validate("stats result");
 
-        detail::Outcome<Model> o;
-        o.report.em = rep;
-        o.report.message = rep.message;
-        o.report.summary = "EM on stored statistics + new data: " + std::to_string(rep.iterations) +
-                           " iterations (" + to_string(rep.stop) + "), " + std::to_string(pieces) +
-                           " pieces";
-        o.options = describe(fo);
-        o.options.insert(o.options.begin(), {"method", std::string("stats")});
-        o.sample_count = skill.memory.sample_count + fresh.N;
-        o.fit = rep;
-        o.model = std::move(cur);
-        return o;
+        return outcome(std::move(cur), std::move(rep),
+                       "EM on stored statistics + new data: ", pieces, fo,
+                       skill.memory.sample_count + fresh.N);
+      });
+}
+
+// ---- on the manifold ---------------------------------------------------------------------------
+
+// The EM over weighted units on the manifold (the header comment's E- and M-step), from `cur`,
+// which it updates; the stopping rule of the EM on the bound's weighted mean.
+FitReport expected_em_riemannian(const manifold::StateSpace& S,
+                                 const riemannian_detail::ManifoldLocalData& data,
+                                 const riemannian_detail::WeightedUnits& units,
+                                 const FitOptions& fo, ManifoldModel& cur) {
+  using namespace riemannian_detail;
+  const Eigen::Index K = cur.components(), P = cur.frames(), d = S.tangent();
+  const double W = units.w.sum();
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(d, d), reg = fo.reg * I;
+  Eigen::MatrixXd h, extra = Eigen::MatrixXd::Zero(data.N, K);
+  std::vector<Eigen::MatrixXd> logs;
+  tangent_logs(S, data, cur, logs);
+  return detail::iterate(fo, [&] {
+    // The trace terms of the pieces: -1/2 sum_j tr(Sigma_ji^{-1} G C_jb G^T).
+    for (Eigen::Index i = 0; i < K; ++i) {
+      for (Eigen::Index j = 0; j < P && units.pieces > 0; ++j) {
+        const Eigen::LLT<Eigen::MatrixXd> llt(cur.sigma(j, i));
+        if (llt.info() != Eigen::Success)
+          throw NumericalError("stats (riemannian): a covariance is not positive definite");
+        const Eigen::MatrixXd inv = llt.solve(I);
+        const auto& X = data.X[static_cast<std::size_t>(j)];
+        for (Eigen::Index b = 0; b < units.pieces; ++b) {
+          const double tr =
+              inv
+                  .cwiseProduct(transported(
+                      S, X.col(b), cur.mu(j, i),
+                      units.cov[static_cast<std::size_t>(j)][static_cast<std::size_t>(b)]))
+                  .sum();
+          extra(b, i) = (j == 0 ? 0.0 : extra(b, i)) - 0.5 * tr;
+        }
+      }
+    }
+    const double bound = responsibilities(S, data, cur, logs, h, &extra, &units.w);
+    for (Eigen::Index i = 0; i < K; ++i) {
+      const Eigen::VectorXd g = units.w.cwiseProduct(h.col(i));
+      const double Wi = g.sum();
+      if (!(Wi > 0.0)) {
+        throw NumericalError("stats (riemannian): component " + std::to_string(i + 1) +
+                             " has no responsibility left (use fewer components)");
+      }
+      cur.priors()[i] = Wi / W;
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const auto& X = data.X[static_cast<std::size_t>(j)];
+        auto& U = logs[static_cast<std::size_t>(j * K + i)];
+        // The manifold EM's M-step (fit.cpp) on the weights g, plus the pieces' covariances
+        // transported to the new mean.
+        manifold::karcher_mean(S, X, g, cur.mu(j, i), &U);
+        S.log_columns(cur.mu(j, i), X, U);
+        Eigen::MatrixXd scatter = weighted_scatter(U, g);
+        for (Eigen::Index b = 0; b < units.pieces; ++b)
+          scatter +=
+              g[b] *
+              transported(S, X.col(b), cur.mu(j, i),
+                          units.cov[static_cast<std::size_t>(j)][static_cast<std::size_t>(b)]);
+        cur.sigma(j, i) = scatter / Wi + reg;
+      }
+    }
+    cur.priors() /= cur.priors().sum();
+    return bound;
+  });
+}
+
+RiemannianAddResult add_by_stats(const RiemannianSkill& skill,
+                                 const std::vector<Demonstration>& new_demos,
+                                 const StatsOptions& options) {
+  return detail::drive<ManifoldModel>(
+      skill, new_demos, "stats", "stats", MemoryNeed::Stats, [&] { options.validate(); },
+      [&](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos) {
+        using namespace riemannian_detail;
+        const FitOptions fo = detail::em_options(skill, options.em, options.reg);
+        fo.validate();
+        if (fo.threads != 1)
+          throw InvalidInput("geometry riemannian: threads must be 1 (its EM is single-threaded)");
+        if (fo.init.method != InitMethod::TimeBased)
+          throw InvalidInput(
+              "geometry riemannian: only the time-based initialisation is available");
+        check_stat_pieces(skill.model, skill.memory.stats, "stats");
+        const manifold::StateSpace S(skill.model.space());
+        const Eigen::Index P = skill.model.frames();
+        const ManifoldLocalData fresh = to_local(S, new_demos);
+        // Units: the stored pieces (their means), then the new samples.
+        WeightedUnits units;
+        units.pieces = static_cast<Eigen::Index>(skill.memory.stats.size());
+        ManifoldLocalData data;
+        data.P = P;
+        data.N = units.pieces + fresh.N;
+        data.t.resize(data.N);
+        data.X.assign(static_cast<std::size_t>(P), Eigen::MatrixXd(S.ambient(), data.N));
+        units.w = Eigen::VectorXd::Ones(data.N);
+        units.cov.assign(static_cast<std::size_t>(P), {});
+        for (Eigen::Index b = 0; b < units.pieces; ++b) {
+          const StatPiece& p = skill.memory.stats[static_cast<std::size_t>(b)];
+          units.w[b] = p.count;
+          data.t[b] = p.mean.front()[0];
+          for (Eigen::Index j = 0; j < P; ++j) {
+            const auto jj = static_cast<std::size_t>(j);
+            data.X[jj].col(b) = p.mean[jj];
+            units.cov[jj].push_back(p.cov[jj]);
+          }
+        }
+        data.t.tail(fresh.N) = fresh.t;
+        for (Eigen::Index j = 0; j < P; ++j) {
+          const auto jj = static_cast<std::size_t>(j);
+          data.X[jj].rightCols(fresh.N) = fresh.X[jj];
+        }
+        // The Euclidean run's starts.
+        auto [cur, rep] = from_starts(
+            skill.model, options.start,
+            [&](ManifoldModel& m) { return expected_em_riemannian(S, data, units, fo, m); },
+            [&] { return init_time_based(S, data, skill.model.components(), fo.init, &units); });
+        cur.validate("stats result");
+        rep.loglik = mean_log_likelihood_riemannian(cur, new_demos);
+        rep.message = "EM over " + std::to_string(units.pieces) + " stored pieces + " +
+                      std::to_string(fresh.N) + " new samples: " + rep.message +
+                      " (riemannian); loglik is that of the added demonstrations";
+
+        return outcome(std::move(cur), std::move(rep),
+                       "EM on stored statistics + new data on the manifold: ", units.pieces, fo,
+                       skill.memory.sample_count + fresh.N);
       });
 }
 
@@ -234,9 +402,6 @@ Technique stats_technique() {
   t.section = "this library (EM on stored statistics, §7's open problem)";
   t.summary = "EM on the new demos + stored per-demo statistics, re-weighted under the model";
   t.needs = MemoryNeed::Stats;
-  t.no_manifold =
-      "its pieces are Euclidean moments (means and covariances of runs of samples); on S^3 they "
-      "would be Karcher means and tangent covariances, which the riemannian skill does not store";
   t.options = {{"start",
                 "start",
                 "EM start: best (both below, the higher EM objective kept), time (time-based init "
@@ -246,6 +411,14 @@ Technique stats_technique() {
                 1e300,
                 {"best", "time", "model"}}};
   t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
+    StatsOptions o;
+    o.start = option_string(s, "start", o.start);
+    o.reg = s.reg;
+    o.em = s.em;
+    return add_by_stats(skill, demos, o);
+  };
+  t.run_manifold = [](const RiemannianSkill& skill, const std::vector<Demonstration>& demos,
+                      const AddSettings& s) {
     StatsOptions o;
     o.start = option_string(s, "start", o.start);
     o.reg = s.reg;

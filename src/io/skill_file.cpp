@@ -9,6 +9,7 @@
 #include <variant>
 #include <vector>
 
+#include "../riemannian/detail.hpp"
 #include "json.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
@@ -186,8 +187,10 @@ FitReport parse_fit(const json& j, const std::string& where) {
 
 namespace {
 
-// memory: sample_count, demos (names, times, frames) and the optional stats pieces (version 2).
-Memory parse_memory(const json& root, Eigen::Index D, Eigen::Index P, const std::string& source) {
+// memory: sample_count, demos (names, times, frames) and the optional stats pieces (version 2;
+// riemannian skills: means of 1 + D entries, covariances of 1 + d, the tangent dimension).
+Memory parse_memory(const json& root, Eigen::Index D, Eigen::Index P, const std::string& source,
+                    Eigen::Index cov_var) {
   Memory memory;
   const std::string mw = source + ": memory";
   const json& mem = field(root, "memory", source);
@@ -231,18 +234,25 @@ Memory parse_memory(const json& root, Eigen::Index D, Eigen::Index P, const std:
         const json& m = array(mean[jj], pw + ": mean");
         const json& c = array(cov[jj], pw + ": cov");
         if (static_cast<Eigen::Index>(m.size()) != var ||
-            static_cast<Eigen::Index>(c.size()) != var)
-          fail(pw, "mean and cov must have 1 + dim = " + std::to_string(var) + " entries per row");
+            static_cast<Eigen::Index>(c.size()) != cov_var)
+          fail(pw,
+               cov_var == var
+                   ? "mean and cov must have 1 + dim = " + std::to_string(var) + " entries per row"
+                   : "mean must have 1 + dim = " + std::to_string(var) +
+                         " entries and cov 1 + tangent dim = " + std::to_string(cov_var) + " rows");
         Eigen::VectorXd mu(var);
-        Eigen::MatrixXd sg(var, var);
+        Eigen::MatrixXd sg(cov_var, cov_var);
         for (Eigen::Index a = 0; a < var; ++a) {
           const auto aa = static_cast<std::size_t>(a);
           if (!m[aa].is_number()) fail(pw + ": mean", "expected numbers");
           mu[a] = m[aa].get<double>();
+        }
+        for (Eigen::Index a = 0; a < cov_var; ++a) {
+          const auto aa = static_cast<std::size_t>(a);
           const json& row = array(c[aa], pw + ": cov");
-          if (static_cast<Eigen::Index>(row.size()) != var)
+          if (static_cast<Eigen::Index>(row.size()) != cov_var)
             fail(pw + ": cov", "expected a square matrix");
-          for (Eigen::Index b = 0; b < var; ++b) {
+          for (Eigen::Index b = 0; b < cov_var; ++b) {
             const auto bb = static_cast<std::size_t>(b);
             if (!row[bb].is_number()) fail(pw + ": cov", "expected numbers");
             sg(a, b) = row[bb].get<double>();
@@ -307,7 +317,7 @@ Skill parse_skill(const std::string& text, const std::string& source) {
   Skill s;
   s.model = parse_model(field(root, "model", source), source + ": model");
   s.fit = parse_fit(field(root, "fit", source), source + ": fit");
-  s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source);
+  s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source, s.model.dim() + 1);
   s.history = parse_history(root, source);
   validate_skill(s, source);
   return s;
@@ -423,7 +433,8 @@ RiemannianSkill parse_riemannian_skill(const std::string& text, const std::strin
   RiemannianSkill s;
   s.model = parse_manifold_model(field(root, "model", source), space, source + ": model");
   s.fit = parse_fit(field(root, "fit", source), source + ": fit");
-  s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source);
+  s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source, s.model.tangent());
+  riemannian_detail::check_stat_pieces(s.model, s.memory.stats, source);
   s.history = parse_history(root, source);
   validate_skill(s, source);
   return s;
@@ -435,6 +446,7 @@ RiemannianSkill read_riemannian_skill(const std::string& path) {
 
 std::string riemannian_skill_to_json(const RiemannianSkill& s) {
   validate_skill(s, "skill to write");
+  riemannian_detail::check_stat_pieces(s.model, s.memory.stats, "skill to write");
   json root = {{"format", "tpgmm.skill"},
                {"version", kRiemannianSkillVersion},
                {"geometry", "riemannian"},

@@ -3,6 +3,7 @@
 // techniques.
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "tpgmm/riemannian.hpp"
@@ -25,9 +26,12 @@ void tangent_logs(const manifold::StateSpace& S, const ManifoldLocalData& data,
 
 /// E-step (eq. 15 on the manifold): h (N × K) ∝ pi_i prod_j N(Log_mu(j,i)(X_j[n]) | 0, Sigma(j,i)),
 /// returns the mean log-likelihood per sample. From the logs of tangent_logs at model's means.
+/// `extra` (N × K), when given, is added to each log-density before normalising (the "stats"
+/// technique's trace terms); `weight` (N), when given, weights the returned mean.
 double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
                         const ManifoldModel& model, const std::vector<Eigen::MatrixXd>& logs,
-                        Eigen::MatrixXd& h);
+                        Eigen::MatrixXd& h, const Eigen::MatrixXd* extra = nullptr,
+                        const Eigen::VectorXd* weight = nullptr);
 /// The same, computing the logs.
 double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
                         const ManifoldModel& model, Eigen::MatrixXd& h);
@@ -40,10 +44,49 @@ Eigen::MatrixXd weighted_scatter(const Eigen::MatrixXd& U, const Eigen::VectorXd
 Eigen::MatrixXd tangent_scatter(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
                                 const Eigen::VectorXd& w, const Eigen::VectorXd& m);
 
+/// Weighted units for EM on stored statistics (the "stats" technique on the manifold): unit n of a
+/// ManifoldLocalData has weight w[n] (a count of samples); the first `pieces` units are pieces
+/// with, per frame j, a covariance cov[j][b] in the tangent space at their mean X_j[b]; the others
+/// are plain samples (no covariance).
+struct WeightedUnits {
+  Eigen::VectorXd w;
+  Eigen::Index pieces = 0;
+  std::vector<std::vector<Eigen::MatrixXd>> cov;  ///< P × pieces
+};
+
+/// T C T^T with T the parallel transport from T_from to T_to: a tangent covariance at `from`
+/// carried to `to` (the identity on Euclidean parts).
+Eigen::MatrixXd transported(const manifold::StateSpace& S,
+                            const Eigen::Ref<const Eigen::VectorXd>& from,
+                            const Eigen::Ref<const Eigen::VectorXd>& to, const Eigen::MatrixXd& C);
+
+/// A first estimate of a weighted mean to start Gauss-Newton from: the weighted average of the
+/// ambient rows with each quaternion aligned to the heaviest sample's hemisphere, normalised.
+Eigen::VectorXd chordal_mean(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
+                             const Eigen::VectorXd& w);
+
 /// Time-based initialisation on the manifold: the Euclidean one's bins (init_time_based), per bin
 /// and frame the Karcher mean and the tangent covariance / (n - 1) + reg I, priors by bin count.
+/// With `units`, over weighted units: n = the bin's total weight (frequency weights), the Karcher
+/// mean weighted, and the pieces' covariances transported to it added to the scatter; with unit
+/// weights and no pieces this is the unweighted one exactly.
 ManifoldModel init_time_based(const manifold::StateSpace& S, const ManifoldLocalData& data,
-                              Eigen::Index K, const InitOptions& options);
+                              Eigen::Index K, const InitOptions& options,
+                              const WeightedUnits* units = nullptr);
+
+/// The "stats" pieces of demonstrations on the manifold (skill memory.stats): per demonstration
+/// kStatPieces runs of consecutive samples (fewer if it has fewer than 2 kStatPieces samples), per
+/// run and frame the count, the Karcher mean of the local states and their tangent covariance
+/// about it (normalised by the count).
+std::vector<StatPiece> summarise(const manifold::StateSpace& S, const Demonstration& demo);
+/// The memory of demonstrations for a riemannian skill: names, times, frames, sample count and the
+/// pieces of summarise.
+Memory remember(const Space& space, const std::vector<Demonstration>& demos);
+/// Checks a riemannian skill's memory.stats against its model: P means of 1 + D entries with
+/// quaternion parts of unit norm (1e-6), P covariances (1+d) × (1+d), finite, symmetric (relative
+/// 1e-9), count >= 1. One-line InvalidInput starting with `where`.
+void check_stat_pieces(const ManifoldModel& model, const std::vector<StatPiece>& pieces,
+                       const std::string& where);
 
 /// The demonstrations' space, or R^D when undeclared; checks that all share it.
 Space space_of(const std::vector<Demonstration>& demos);

@@ -70,7 +70,8 @@ void tangent_logs(const manifold::StateSpace& S, const ManifoldLocalData& data,
 
 double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
                         const ManifoldModel& model, const std::vector<Eigen::MatrixXd>& logs,
-                        Eigen::MatrixXd& h) {
+                        Eigen::MatrixXd& h, const Eigen::MatrixXd* extra,
+                        const Eigen::VectorXd* weight) {
   const Eigen::Index K = model.components(), N = data.N, d = S.tangent();
   h.resize(N, K);
   const double log2pi = std::log(2.0 * std::numbers::pi);
@@ -91,6 +92,7 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
       h.col(i).array() -= 0.5 * (Z.colwise().squaredNorm().transpose().array() +
                                  (logdet + static_cast<double>(d) * log2pi));
     }
+    if (extra != nullptr) h.col(i) += extra->col(i);
   }
   // Log-sum-exp over the components of each sample (eq. 15), by columns with the Euclidean EM's
   // vectorised exp.
@@ -100,10 +102,12 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
     detail::exp_shifted(h.col(i).data(), mx.data(), N);
     sum += h.col(i).array();
   }
-  const double total = (mx.array() + sum.log()).sum();
+  const double total = weight != nullptr
+                           ? (weight->array() * (mx.array() + sum.log())).sum() / weight->sum()
+                           : (mx.array() + sum.log()).sum() / static_cast<double>(N);
   sum = sum.inverse();
   for (Eigen::Index i = 0; i < K; ++i) h.col(i).array() *= sum;
-  return total / static_cast<double>(N);
+  return total;
 }
 
 double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& data,
@@ -125,14 +129,15 @@ Eigen::MatrixXd tangent_scatter(const manifold::StateSpace& S, const Eigen::Matr
   return weighted_scatter(U, w);
 }
 
-}  // namespace riemannian_detail
+Eigen::MatrixXd transported(const manifold::StateSpace& S,
+                            const Eigen::Ref<const Eigen::VectorXd>& from,
+                            const Eigen::Ref<const Eigen::VectorXd>& to, const Eigen::MatrixXd& C) {
+  if (S.quaternion_parts().empty()) return C;
+  const Eigen::MatrixXd T = S.transport(from, to);
+  Eigen::MatrixXd out = T * C * T.transpose();
+  return 0.5 * (out + out.transpose());
+}
 
-namespace {
-
-using namespace riemannian_detail;
-
-// A first estimate of a weighted mean to start Gauss-Newton from: the weighted average of the
-// ambient rows with each quaternion aligned to the first sample's hemisphere, then normalised.
 Eigen::VectorXd chordal_mean(const manifold::StateSpace& S, const Eigen::MatrixXd& X,
                              const Eigen::VectorXd& w) {
   Eigen::Index ref = 0;
@@ -157,11 +162,14 @@ Eigen::VectorXd chordal_mean(const manifold::StateSpace& S, const Eigen::MatrixX
   return m;
 }
 
-}  // namespace
+}  // namespace riemannian_detail
+
+using namespace riemannian_detail;
 
 ManifoldModel riemannian_detail::init_time_based(const manifold::StateSpace& S,
                                                  const ManifoldLocalData& data, Eigen::Index K,
-                                                 const InitOptions& options) {
+                                                 const InitOptions& options,
+                                                 const WeightedUnits* units) {
   if (K > data.N) {
     throw InvalidInput("K = " + std::to_string(K) + " is larger than the number of samples (" +
                        std::to_string(data.N) + ")");
@@ -172,16 +180,29 @@ ManifoldModel riemannian_detail::init_time_based(const manifold::StateSpace& S,
   const Eigen::MatrixXd reg = options.reg * Eigen::MatrixXd::Identity(S.tangent(), S.tangent());
   for (Eigen::Index i = 0; i < K; ++i) {
     const auto& b = bins[static_cast<std::size_t>(i)];
-    const auto n = static_cast<double>(b.size());
-    const Eigen::VectorXd w = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(b.size()));
+    Eigen::VectorXd w = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(b.size()));
+    if (units != nullptr)
+      for (std::size_t c = 0; c < b.size(); ++c) w[static_cast<Eigen::Index>(c)] = units->w[b[c]];
+    // Frequency weights: the bin's total weight is its sample count (b.size() without units).
+    const double n = units != nullptr ? w.sum() : static_cast<double>(b.size());
     for (Eigen::Index j = 0; j < data.P; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
       Eigen::MatrixXd sub(S.ambient(), static_cast<Eigen::Index>(b.size()));
       for (std::size_t c = 0; c < b.size(); ++c)
-        sub.col(static_cast<Eigen::Index>(c)) = data.X[static_cast<std::size_t>(j)].col(b[c]);
+        sub.col(static_cast<Eigen::Index>(c)) = data.X[jj].col(b[c]);
       Eigen::VectorXd m = chordal_mean(S, sub, w);
       manifold::karcher_mean(S, sub, w, m);
       model.mu(j, i) = m;
-      model.sigma(j, i) = tangent_scatter(S, sub, w, m) / (n - 1.0) + reg;
+      Eigen::MatrixXd scatter = tangent_scatter(S, sub, w, m);
+      if (units != nullptr) {
+        for (std::size_t c = 0; c < b.size(); ++c) {
+          if (b[c] >= units->pieces) continue;
+          scatter += w[static_cast<Eigen::Index>(c)] *
+                     transported(S, sub.col(static_cast<Eigen::Index>(c)), m,
+                                 units->cov[jj][static_cast<std::size_t>(b[c])]);
+        }
+      }
+      model.sigma(j, i) = scatter / (n - 1.0) + reg;
     }
     model.priors()[i] = n;
     binned += n;

@@ -1,6 +1,9 @@
-// Riemannian skills: fitting one (src/skill.cpp checks skills of both geometries). Their
-// incremental techniques are the registry's (src/incremental/), through the driver both geometries
-// share.
+// Riemannian skills: fitting one and what its memory keeps (src/skill.cpp checks skills of both
+// geometries). Their incremental techniques are the registry's (src/incremental/), through the
+// driver both geometries share.
+
+#include <algorithm>
+#include <cmath>
 
 #include "../incremental/driver.hpp"
 #include "detail.hpp"
@@ -8,28 +11,83 @@
 
 namespace tpgmm {
 
-using namespace riemannian_detail;
+namespace riemannian_detail {
 
-namespace {
+std::vector<StatPiece> summarise(const manifold::StateSpace& S, const Demonstration& d) {
+  const ManifoldLocalData data = to_local(S, {d});
+  // The runs of the Euclidean summarise (src/skill.cpp): the same count and boundaries.
+  const Eigen::Index n = std::min<Eigen::Index>(kStatPieces, std::max<Eigen::Index>(1, data.N / 2));
+  std::vector<StatPiece> out;
+  for (Eigen::Index b = 0; b < n; ++b) {
+    const Eigen::Index lo = b * data.N / n, hi = (b + 1) * data.N / n;
+    StatPiece p;
+    p.demo = d.name;
+    p.count = static_cast<double>(hi - lo);
+    const Eigen::VectorXd w = Eigen::VectorXd::Ones(hi - lo);
+    for (Eigen::Index j = 0; j < data.P; ++j) {
+      const Eigen::MatrixXd X = data.X[static_cast<std::size_t>(j)].middleCols(lo, hi - lo);
+      Eigen::VectorXd m = chordal_mean(S, X, w);
+      manifold::karcher_mean(S, X, w, m);
+      p.cov.push_back(tangent_scatter(S, X, w, m) / p.count);
+      p.mean.push_back(std::move(m));
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
 
-Memory remember_names_times_frames(const std::vector<Demonstration>& demos) {
-  Memory m;  // no stats pieces: they are Euclidean moments, which this geometry does not use
+Memory remember(const Space& space, const std::vector<Demonstration>& demos) {
+  const manifold::StateSpace S(space);
+  Memory m;
   for (const auto& d : demos) {
     m.sample_count += d.samples();
     m.demos.push_back({d.name, d.t, d.frames});
+    const auto pieces = summarise(S, d);
+    m.stats.insert(m.stats.end(), pieces.begin(), pieces.end());
   }
   return m;
 }
 
-}  // namespace
+void check_stat_pieces(const ManifoldModel& model, const std::vector<StatPiece>& pieces,
+                       const std::string& where) {
+  const manifold::StateSpace S(model.space());
+  const auto P = static_cast<std::size_t>(model.frames());
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    const StatPiece& p = pieces[k];
+    const std::string pw = where + ": memory.stats[" + std::to_string(k + 1) + "]";
+    if (!(p.count >= 1.0) || !std::isfinite(p.count))
+      throw InvalidInput(pw + ": count must be a finite number >= 1 (samples summarised)");
+    if (p.mean.size() != P || p.cov.size() != P)
+      throw InvalidInput(pw + ": expected a mean and a cov for each of the " + std::to_string(P) +
+                         " frames");
+    for (std::size_t j = 0; j < P; ++j) {
+      const Eigen::VectorXd& m = p.mean[j];
+      const Eigen::MatrixXd& c = p.cov[j];
+      if (m.size() != S.ambient() || c.rows() != S.tangent() || c.cols() != S.tangent())
+        throw InvalidInput(pw + ": a riemannian piece's mean has 1 + D = " +
+                           std::to_string(S.ambient()) + " entries and its cov is " +
+                           std::to_string(S.tangent()) + " x " + std::to_string(S.tangent()) +
+                           " (1 + the tangent dimension); got " + std::to_string(m.size()) +
+                           " and " + std::to_string(c.rows()) + " x " + std::to_string(c.cols()));
+      if (!m.allFinite() || !c.allFinite()) throw InvalidInput(pw + ": values must be finite");
+      for (const auto& q : S.quaternion_parts())
+        if (std::abs(m.segment<4>(q.ambient).norm() - 1.0) > 1e-6)
+          throw InvalidInput(pw + ": the mean's quaternion must be of unit norm (within 1e-6)");
+      if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, c.cwiseAbs().maxCoeff()))
+        throw InvalidInput(pw + ": cov must be symmetric");
+    }
+  }
+}
+
+}  // namespace riemannian_detail
 
 RiemannianSkill fit_riemannian_skill(const std::vector<Demonstration>& demos,
                                      const FitOptions& options) {
   ManifoldFitResult r = fit_riemannian(demos, options);
   RiemannianSkill s;
+  s.memory = riemannian_detail::remember(r.model.space(), demos);
   s.model = std::move(r.model);
   s.fit = std::move(r.report);
-  s.memory = remember_names_times_frames(demos);
   s.history.push_back(detail::history_entry(Geometry::Riemannian, "fit", demos, describe(options)));
   return s;
 }

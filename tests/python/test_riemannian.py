@@ -383,8 +383,33 @@ def test_estimator_refusals(learn):
     est = tpgmm.TaskParameterizedGMM(K).set_params(geometry="riemannian")
     assert isinstance(est.fit(learn).skill_, tpgmm.RiemannianSkill)
     assert "stats" in tpgmm.TaskParameterizedGMM.add_methods
-    with pytest.raises(tpgmm.InvalidInput, match="technique 'stats' has no riemannian version"):
-        est.add(learn[:1], "stats")
+    # The techniques without a manifold run are refused with the registry's reason; the others
+    # (read from the registry, stats among them) run.
+    assert "stats" in tpgmm.estimator.RIEMANNIAN_ADD_METHODS
+    for name in tpgmm.estimator.TECHNIQUES:
+        if name not in tpgmm.estimator.RIEMANNIAN_ADD_METHODS:
+            with pytest.raises(tpgmm.InvalidInput,
+                               match=f"technique '{name}' has no riemannian version"):
+                est.add(learn[:1], name)
+
+
+def test_stats_on_the_manifold(skill, added, sleeve):
+    """stats on a riemannian skill (its pieces: Karcher means and tangent covariances): unit
+    quaternions, the memory extended, a file that round-trips, and the estimator runs it."""
+    result = tpgmm.add(skill, added, "stats", start="time")
+    new = result.skill
+    assert isinstance(new, tpgmm.RiemannianSkill) and result.report.method == "stats"
+    assert new.memory.sample_count == skill.memory.sample_count + sum(d.T for d in added)
+    assert [r.name for r in new.memory.demos] == sleeve.learn + sleeve.add
+    for d in sleeve.demos:
+        mean, _ = tpgmm.reproduce(new, d.frames, d.t, covariance=False)
+        assert np.max(np.abs(quaternion_norms(mean) - 1)) <= 1e-12, d.name
+    text = tpgmm.skill_to_json(new)
+    assert tpgmm.skill_to_json(tpgmm.skill_from_json(text)) == text
+    est = tpgmm.TaskParameterizedGMM.from_skill(skill)
+    est.add(added, "stats", start="time")
+    assert est.last_add_report_.method == "stats"
+    assert isinstance(est.skill_, tpgmm.RiemannianSkill)
 
 
 # ---- Demonstration.space -----------------------------------------------------------------------
