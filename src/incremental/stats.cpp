@@ -402,14 +402,15 @@ Technique stats_technique() {
   t.section = "this library (EM on stored statistics, §7's open problem)";
   t.summary = "EM on the new demos + stored per-demo statistics, re-weighted under the model";
   t.needs = MemoryNeed::Stats;
-  t.options = {{"start",
-                "start",
-                "EM start: best (both below, the higher EM objective kept), time (time-based init "
-                "over the statistics, as batch) or model (the skill's)",
-                std::string("time"),
-                -1e300,
-                1e300,
-                {"best", "time", "model"}}};
+  t.options = {
+      {"start",
+       "start",
+       "EM start: best (both below, the higher EM objective kept), time (time-based init "
+       "over the statistics, as batch) or model (the skill's)",
+       std::string("best"),  // StatsOptions' default: the one the tool, Python and the studio show
+       -1e300,
+       1e300,
+       {"best", "time", "model"}}};
   t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
     StatsOptions o;
     o.start = option_string(s, "start", o.start);
