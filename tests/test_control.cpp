@@ -9,6 +9,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -480,6 +481,49 @@ TEST(Controller, ReplanFromTheSampleReachedIsTheWholeGridLaw) {
     // The plan's path from sample k starts at the state the controller was given there.
     EXPECT_LE((p.x.row(k) - X.row(k)).cwiseAbs().maxCoeff(), 1e-12 * max_abs(X));
   }
+}
+
+// A re-plan keeps each frame's share of the components' products and transforms again only the
+// frames that changed. Through re-plans where the object frame moves, then the start frame alone,
+// then both, the law from each re-plan's sample on is the whole-grid plan's for the frames of that
+// moment, and a copy of the controller taken just before (a copy keeps no products: it recomputes
+// every frame's share) re-plans to the same law bit for bit. Reusing a stale share (the frame that
+// moved, or the one of an earlier re-plan) fails both.
+TEST(Controller, ReplanRecomputesOnlyTheFramesThatChanged) {
+  const Model model = hand_model();
+  auto start_moved = hand_frames(Eigen::Vector2d(1.2, 0.3));
+  start_moved[0].b = Eigen::Vector2d(0.05, -0.04);
+  auto both_moved = start_moved;
+  both_moved[0].A = Eigen::Rotation2Dd(0.1).toRotationMatrix();
+  both_moved[1].b = Eigen::Vector2d(0.9, 0.2);
+  const std::vector<std::pair<Eigen::Index, std::vector<Frame>>> steps = {
+      {0, hand_frames()},
+      {50, hand_frames(Eigen::Vector2d(1.2, 0.3))},
+      {90, start_moved},
+      {130, both_moved},
+      {160, hand_frames()}};
+  LqtOptions o;
+  Controller ctl(model, grid(), o);
+  const Eigen::Index N = ctl.chain().state_dim(), T = grid().size();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(N);
+  x.head(2) = Eigen::Vector2d(0.02, -0.01);
+  for (const auto& [k, frames] : steps) {
+    Controller copy = ctl;
+    const Eigen::VectorXd u = ctl.step(grid()[k], x, frames);
+    const Eigen::VectorXd uc = copy.step(grid()[k], x, frames);
+    EXPECT_EQ(u, uc);
+    const LqtSolution& p = ctl.plan();
+    EXPECT_EQ(p.K.rightCols((T - 1 - k) * N), copy.plan().K.rightCols((T - 1 - k) * N));
+    EXPECT_EQ(p.f.bottomRows(T - 1 - k), copy.plan().f.bottomRows(T - 1 - k));
+    const LqtSolution whole = lqt(model, tracks(frames), grid(), o);
+    EXPECT_LE(max_abs(p.K.rightCols((T - 1 - k) * N) - whole.K.rightCols((T - 1 - k) * N)),
+              1e-12 * max_abs(whole.K))
+        << "re-plan at sample " << k;
+    EXPECT_LE(max_abs(p.f.bottomRows(T - 1 - k) - whole.f.bottomRows(T - 1 - k)),
+              1e-12 * max_abs(whole.f))
+        << "re-plan at sample " << k;
+  }
+  EXPECT_EQ(ctl.replans(), steps.size());
 }
 
 TEST(Controller, MovingObjectIsReached) {

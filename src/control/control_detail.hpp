@@ -12,6 +12,20 @@
 
 namespace tpgmm::detail {
 
+/// The inverse of a 2 × 2 matrix by Eigen's formula (Eigen/src/LU/InverseImpl.h: the cofactors
+/// times 1 / determinant), the same operations in the same order, so the same bits as
+/// S.inverse(); inline (GCC 12 left Eigen's as an out-of-line call, ~5 % of a re-plan, perf).
+template <typename M>
+Eigen::Matrix2d inverse2(const M& S) {
+  const double invdet = 1.0 / (S(0, 0) * S(1, 1) - S(1, 0) * S(0, 1));
+  Eigen::Matrix2d out;
+  out(0, 0) = S(1, 1) * invdet;
+  out(1, 0) = -S(1, 0) * invdet;
+  out(0, 1) = -S(0, 1) * invdet;
+  out(1, 1) = S(0, 0) * invdet;
+  return out;
+}
+
 /// The backward recursion over samples T-1 down to `from` and the forward pass from state x at
 /// `from` (the formulas of lqt(), include/tpgmm/control.hpp), into s's columns and rows from
 /// `from` on (s sized for the whole grid; what is before `from` is left as it is). With

@@ -283,7 +283,12 @@ void riccati(const IntegratorChain& chain, const Dynamics& dyn, const LqtTargets
       llt.solveInPlace(Kk);
       llt.solveInPlace(fk);
     } else {
-      const MatDD Sinv = S.inverse();
+      MatDD Sinv;
+      if constexpr (D == 2) {
+        Sinv = detail::inverse2(S);
+      } else {
+        Sinv = S.inverse();
+      }
       Kk = Sinv * Kk;
       fk = Sinv * fk;
     }

@@ -67,6 +67,9 @@ bool invert_into(const Sigma& sigma, Block&& Q) {
     const Eigen::LLT<MatDD> llt(S);
     if (llt.info() != Eigen::Success) return false;
     S = llt.solve(MatDD::Identity(S.rows(), S.cols()));
+  } else if constexpr (D == 2) {
+    if (!positive_definite<D>(S)) return false;
+    S = detail::inverse2(S);
   } else {
     if (!positive_definite<D>(S)) return false;
     S = S.inverse().eval();
