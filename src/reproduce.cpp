@@ -135,6 +135,46 @@ void lift_frames(const std::vector<Frame>& frames, std::vector<Eigen::MatrixXd>&
   }
 }
 
+namespace {
+
+// Eq. 1 for frame (A, b) lifted, at the fixed size n = 1 + D (the online re-plan's path for
+// D = 2, ConstantFramesMean::update): the component seen in the global frame as its precision
+// and mean, by the formulas of ProductWorkspace::compute in Eigen's fixed-size kernels (the
+// dynamic-size 3 × 3 products, Cholesky factor and triangular solves were ~12 % of a re-plan,
+// perf); equal to them within rounding. False if A sigma A^T is not positive definite.
+template <int n>
+bool transform_fixed(const Eigen::MatrixXd& A, const Eigen::VectorXd& b,
+                     const Eigen::MatrixXd& sigma, const Eigen::VectorXd& mu,
+                     Eigen::MatrixXd& precision, Eigen::VectorXd& mean) {
+  using Mat = Eigen::Matrix<double, n, n>;
+  using Vec = Eigen::Matrix<double, n, 1>;
+  const Mat Af = A;
+  const Mat S = Af * Mat(sigma) * Af.transpose();
+  const Eigen::LLT<Mat> llt(S);
+  if (llt.info() != Eigen::Success) return false;
+  precision = llt.solve(Mat::Identity());
+  mean = Af * Vec(mu) + Vec(b);
+  return true;
+}
+
+// Eq. 2's inversion at the fixed size n: sigma = (precision)^-1 (symmetrised first and after),
+// mu = sigma eta. False if the precision is not positive definite.
+template <int n>
+bool product_fixed(const Eigen::MatrixXd& precision, const Eigen::VectorXd& eta,
+                   Eigen::VectorXd& mu, Eigen::MatrixXd& sigma) {
+  using Mat = Eigen::Matrix<double, n, n>;
+  const Mat Pm = 0.5 * (precision + precision.transpose());
+  const Eigen::LLT<Mat> llt(Pm);
+  if (llt.info() != Eigen::Success) return false;
+  const Mat inv = llt.solve(Mat::Identity());
+  const Mat S = 0.5 * (inv + inv.transpose());
+  sigma = S;
+  mu = S * Eigen::Matrix<double, n, 1>(eta);
+  return true;
+}
+
+}  // namespace
+
 ProductWorkspace::ProductWorkspace(Eigen::Index var)
     : I_(Eigen::MatrixXd::Identity(var, var)),
       tmp_(var, var),
@@ -154,11 +194,28 @@ void ProductWorkspace::compute(const Model& model, Eigen::Index i,
     parts->precision.assign(Ab.size(), I_);
     parts->mean.assign(Ab.size(), mu_g_);
   }
+  const auto not_positive = [i](std::size_t j) {
+    return NumericalError("product of Gaussians: component " + std::to_string(i + 1) +
+                          " in frame " + std::to_string(j + 1) + " is not positive definite");
+  };
+  const auto product_not_positive = [i] {
+    return NumericalError("product of Gaussians: precision of component " + std::to_string(i + 1) +
+                          " is not positive definite");
+  };
+  // The online path (reuse given) for D = 2 at fixed sizes.
+  const bool fixed3 = parts != nullptr && reuse != nullptr && I_.rows() == 3;
   precision_.setZero();
   eta_.setZero();
   for (std::size_t j = 0; j < Ab.size(); ++j) {
-    if (parts != nullptr && reuse != nullptr && (*reuse)[j] != 0) {
-      // Frame j as at the last call: its transformed precision and mean are the parts kept.
+    const bool kept = parts != nullptr && reuse != nullptr && (*reuse)[j] != 0;
+    if (kept || fixed3) {
+      // Frame j as at the last call (its transformed precision and mean are the parts kept), or
+      // transformed again at fixed size into the parts.
+      const auto jj = static_cast<Eigen::Index>(j);
+      if (!kept && !transform_fixed<3>(Ab[j], bb[j], model.sigma(jj, i), model.mu(jj, i),
+                                       parts->precision[j], parts->mean[j])) {
+        throw not_positive(j);
+      }
       precision_ += parts->precision[j];
       eta_.noalias() += parts->precision[j] * parts->mean[j];
       continue;
@@ -170,10 +227,7 @@ void ProductWorkspace::compute(const Model& model, Eigen::Index i,
     mu_g_.noalias() = A * model.mu(static_cast<Eigen::Index>(j), i);
     mu_g_ += bb[j];
     llt_.compute(sigma_g_);
-    if (llt_.info() != Eigen::Success) {
-      throw NumericalError("product of Gaussians: component " + std::to_string(i + 1) +
-                           " in frame " + std::to_string(j + 1) + " is not positive definite");
-    }
+    if (llt_.info() != Eigen::Success) throw not_positive(j);
     inv_ = I_;
     llt_.solveInPlace(inv_);
     precision_ += inv_;
@@ -185,12 +239,13 @@ void ProductWorkspace::compute(const Model& model, Eigen::Index i,
   }
   if (parts != nullptr) parts->eta = eta_;
   // eq. 2: Sigma = (sum_j Sigma_j^{-1})^{-1}, mu = Sigma sum_j Sigma_j^{-1} mu_j.
+  if (fixed3) {
+    if (!product_fixed<3>(precision_, eta_, mu, sigma)) throw product_not_positive();
+    return;
+  }
   tmp_ = 0.5 * (precision_ + precision_.transpose());
   llt_.compute(tmp_);
-  if (llt_.info() != Eigen::Success) {
-    throw NumericalError("product of Gaussians: precision of component " + std::to_string(i + 1) +
-                         " is not positive definite");
-  }
+  if (llt_.info() != Eigen::Success) throw product_not_positive();
   inv_ = I_;
   llt_.solveInPlace(inv_);
   sigma = 0.5 * (inv_ + inv_.transpose());
