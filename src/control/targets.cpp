@@ -80,14 +80,17 @@ bool invert_into(const Sigma& sigma, Block&& Q) {
 
 // Position block of row k: mean y with precision inverse(sigma); zero on the derivatives.
 // y is any D-vector expression (a row of a column-major mean, a segment): a Ref to a contiguous
-// vector would copy a strided row into a heap temporary at every sample.
+// vector would copy a strided row into a heap temporary at every sample. Without `zero_rest` the
+// row's entries outside the position block are left as they are (a re-plan's: zero since the
+// builder wrote them; filling them was ~3 % of a re-plan).
 template <typename Y, typename Sigma>
-void position_target(const Y& y, const Sigma& sigma, Eigen::Index k, LqtTargets& out) {
+void position_target(const Y& y, const Sigma& sigma, Eigen::Index k, LqtTargets& out,
+                     bool zero_rest = true) {
   const Eigen::Index D = y.size();
-  out.m.row(k).setZero();
+  if (zero_rest) out.m.row(k).setZero();
   out.m.row(k).head(D) = y;
   auto Qk = out.Q[static_cast<std::size_t>(k)];
-  Qk.setZero();
+  if (zero_rest) Qk.setZero();
   const bool ok = D == 2   ? invert_into<2>(sigma, Qk.topLeftCorner(D, D))
                   : D == 3 ? invert_into<3>(sigma, Qk.topLeftCorner(D, D))
                            : invert_into<Eigen::Dynamic>(sigma, Qk.topLeftCorner(D, D));
@@ -219,18 +222,19 @@ void detail::targets_into(const Model& model, const std::vector<Frame>& frames,
   const Eigen::Index T = t.size();
   if (options.target == LqtTarget::Gmr) {
     // reproduce()'s path for constant frames (the same products, GMR and moving average), without
-    // its validation of what the caller checked, over the samples the targets from k need.
+    // its validation of what the caller checked, over the samples the targets from k need. The
+    // rows' derivative parts are the zeros the gmr builder wrote (the controller's first plan).
     const Eigen::Index first = std::max<Eigen::Index>(0, k - (options.smooth - 1));
     const Eigen::MatrixXd& mean = ws.gmr.update(model, frames, first);
     ws.gmr.covariance(ws.sigma, first);
     if (options.smooth == 1) {
       for (Eigen::Index j = k; j < T; ++j) {
-        position_target(mean.row(j), ws.sigma[static_cast<std::size_t>(j)], j, out);
+        position_target(mean.row(j), ws.sigma[static_cast<std::size_t>(j)], j, out, false);
       }
     } else {  // the moving average of the samples from first on, as over t[first..T-1]
       const Eigen::MatrixXd avg = moving_average(mean.middleRows(first, T - first), options.smooth);
       for (Eigen::Index j = k; j < T; ++j) {
-        position_target(avg.row(j - first), ws.sigma[static_cast<std::size_t>(j)], j, out);
+        position_target(avg.row(j - first), ws.sigma[static_cast<std::size_t>(j)], j, out, false);
       }
     }
   } else {  // the products once (constant frames); no reproduction needed
