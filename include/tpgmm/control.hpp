@@ -129,8 +129,9 @@ LqtSolution lqt(const Model& model, const TaskParameters& frames,
 /// whole grid. When the frames differ from the last call's at sample k, the targets and the
 /// backward recursion are recomputed for the new (constant) frames over the samples k..T-1 only:
 /// the law there is the whole-grid plan's for those frames (it depends only on the targets from
-/// k on), at a cost in proportion to the samples left. With unchanged frames a tick is one
-/// D × nD product and allocates nothing.
+/// k on), at a cost in proportion to the samples left; the components' Gaussians seen through the
+/// frames that did not change are kept from the last re-plan, not transformed again. With
+/// unchanged frames a tick is one D × nD product and allocates nothing.
 class Controller {
  public:
   Controller(Model model, Eigen::VectorXd t, LqtOptions options = {});
