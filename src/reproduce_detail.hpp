@@ -61,7 +61,9 @@ class ConstantFramesMean {
   /// as the constructor's) and the mean is computed at samples from..T-1 only (rows before
   /// `from` are left unspecified). The products over frames equal to the last call's are not
   /// transformed again (their parts are kept), so `model` must be the same at every call. The
-  /// values are operator()'s for those frames, bit for bit.
+  /// values are operator()'s for those frames within rounding: for D = 2 the changed frames'
+  /// transforms and the products' inversions run at fixed size (cbe9fdc, at most 5e-15 of each
+  /// value's size, measured), for other D bit for bit.
   const Eigen::MatrixXd& update(const Model& model, const std::vector<Frame>& frames,
                                 Eigen::Index from);
 
