@@ -20,12 +20,18 @@ bool Memory::operator==(const Memory& o) const {
   return sample_count == o.sample_count && demos == o.demos && stats == o.stats;
 }
 
+std::vector<std::pair<Eigen::Index, Eigen::Index>> stat_runs(Eigen::Index N) {
+  const Eigen::Index n = std::min<Eigen::Index>(kStatPieces, std::max<Eigen::Index>(1, N / 2));
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> runs;
+  runs.reserve(static_cast<std::size_t>(n));
+  for (Eigen::Index b = 0; b < n; ++b) runs.emplace_back(b * N / n, (b + 1) * N / n);
+  return runs;
+}
+
 std::vector<StatPiece> summarise(const Demonstration& d) {
   const LocalData data = to_local({d});
-  const Eigen::Index n = std::min<Eigen::Index>(kStatPieces, std::max<Eigen::Index>(1, data.N / 2));
   std::vector<StatPiece> out;
-  for (Eigen::Index b = 0; b < n; ++b) {
-    const Eigen::Index lo = b * data.N / n, hi = (b + 1) * data.N / n;
+  for (const auto& [lo, hi] : stat_runs(data.N)) {
     StatPiece p;
     p.demo = d.name;
     p.count = static_cast<double>(hi - lo);

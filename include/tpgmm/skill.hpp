@@ -35,6 +35,9 @@ struct StatPiece {
   bool operator==(const StatPiece& other) const;
 };
 inline constexpr int kStatPieces = 20;
+/// The runs [first, last) of a demonstration's N samples that become its pieces: kStatPieces equal
+/// runs, fewer (of at least 2 samples) when N < 2 kStatPieces; both geometries' summaries use them.
+std::vector<std::pair<Eigen::Index, Eigen::Index>> stat_runs(Eigen::Index N);
 
 /// The statistics pieces of one demonstration (kStatPieces runs, fewer if it has fewer samples).
 std::vector<StatPiece> summarise(const Demonstration& demo);

@@ -16,10 +16,8 @@ namespace riemannian_detail {
 std::vector<StatPiece> summarise(const manifold::StateSpace& S, const Demonstration& d) {
   const ManifoldLocalData data = to_local(S, {d});
   // The runs of the Euclidean summarise (src/skill.cpp): the same count and boundaries.
-  const Eigen::Index n = std::min<Eigen::Index>(kStatPieces, std::max<Eigen::Index>(1, data.N / 2));
   std::vector<StatPiece> out;
-  for (Eigen::Index b = 0; b < n; ++b) {
-    const Eigen::Index lo = b * data.N / n, hi = (b + 1) * data.N / n;
+  for (const auto& [lo, hi] : stat_runs(data.N)) {
     StatPiece p;
     p.demo = d.name;
     p.count = static_cast<double>(hi - lo);
