@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "../vector_exp.hpp"
+
 namespace tpgmm::manifold {
 
 Eigen::Matrix3d rotation_matrix(const Quat& q) {
@@ -90,6 +92,72 @@ void StateSpace::exp(const Eigen::Ref<const Eigen::VectorXd>& m,
 
 namespace {
 
+using detail::load2;
+using detail::store2;
+using detail::Vec2d;
+using Vec2l = detail::Vec2l;
+
+inline Vec2d splat(double v) { return Vec2d{v, v}; }
+
+// quat_log(quat_mul(x, mc)) of two quaternions x at once (lane k: x = [a0 a1 a2 a3][k]), into
+// u0..u2: per lane the same operations in the same order as the scalar functions (so the same
+// bits; SSE2 has no fused multiply-add), log_factor's first branch in the vector registers and its
+// second one (s / w > 0.66, rotations farther than 67 degrees from m) lane by lane.
+inline void quat_log2(Vec2d a0, Vec2d a1, Vec2d a2, Vec2d a3, const Quat& mc, Vec2d& u0, Vec2d& u1,
+                      Vec2d& u2) {
+  const Vec2d b0 = splat(mc[0]), b1 = splat(mc[1]), b2 = splat(mc[2]), b3 = splat(mc[3]);
+  Vec2d r0 = a3 * b0 + b3 * a0 + (a1 * b2 - a2 * b1);
+  Vec2d r1 = a3 * b1 + b3 * a1 + (a2 * b0 - a0 * b2);
+  Vec2d r2 = a3 * b2 + b3 * a2 + (a0 * b1 - a1 * b0);
+  Vec2d r3 = a3 * b3 - (a0 * b0 + a1 * b1 + a2 * b2);
+  const Vec2l neg = r3 < 0.0;
+  r0 = neg ? -r0 : r0;
+  r1 = neg ? -r1 : r1;
+  r2 = neg ? -r2 : r2;
+  r3 = neg ? -r3 : r3;
+  const Vec2d s2 = r0 * r0 + r1 * r1 + r2 * r2;
+  const Vec2d ww = r3 * r3;
+  // log_factor's first branch: (1 + z P(z)/Q(z)) / w with z = s2 / w^2.
+  constexpr double P0 = -8.750608600031904122785e-01, P1 = -1.615753718733365076637e+01,
+                   P2 = -7.500855792314704667340e+01, P3 = -1.228866684490136173410e+02,
+                   P4 = -6.485021904942025371773e+01, Q0 = 2.485846490142306297962e+01,
+                   Q1 = 1.650270098316988542046e+02, Q2 = 4.328810604912902668951e+02,
+                   Q3 = 4.853903996359136964868e+02, Q4 = 1.945506571482613964425e+02;
+  const Vec2d z = s2 / ww;
+  const Vec2d num = (((P0 * z + P1) * z + P2) * z + P3) * z + P4;
+  const Vec2d den = ((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4;
+  Vec2d f = (1.0 + z * (num / den)) / r3;
+  const Vec2l far = s2 > 0.4356 * ww;
+  if (far[0] != 0 || far[1] != 0) {
+    for (int k = 0; k < 2; ++k)
+      if (far[k] != 0) f[k] = log_factor(s2[k], r3[k]);
+  }
+  u0 = f * r0;
+  u1 = f * r1;
+  u2 = f * r2;
+}
+
+// sum_n w_n Log_m(q_n) over n quaternions stored as four rows (structure of arrays: qx[n], qy[n],
+// qz[n], qw[n]), two per vector: lane 0 sums the even samples, lane 1 the odd ones, then the two
+// and the last odd sample.
+Eigen::Vector3d weighted_quat_log_sum(const double* qx, const double* qy, const double* qz,
+                                      const double* qw, const double* w, Eigen::Index n,
+                                      const Quat& m) {
+  const Quat mc = quat_conj(m);
+  Vec2d s0 = splat(0.0), s1 = s0, s2 = s0, u0, u1, u2;
+  Eigen::Index k = 0;
+  for (; k + 2 <= n; k += 2) {
+    quat_log2(load2(qx + k), load2(qy + k), load2(qz + k), load2(qw + k), mc, u0, u1, u2);
+    const Vec2d wk = load2(w + k);
+    s0 += wk * u0;
+    s1 += wk * u1;
+    s2 += wk * u2;
+  }
+  Eigen::Vector3d s(s0[0] + s0[1], s1[0] + s1[1], s2[0] + s2[1]);
+  if (k < n) s += w[k] * log_at(m, Quat(qx[k], qy[k], qz[k], qw[k]));
+  return s;
+}
+
 // Log_m(x) of a pose state [t; R3; S3] with mc = m's quaternion conjugated: the operations of
 // StateSpace::log on that layout, in the same order (so the same bits), on fixed sizes.
 inline void pose_log(const double* m, const Quat& mc, const double* x, double* u) {
@@ -105,6 +173,35 @@ inline void pose_log(const double* m, const Quat& mc, const double* x, double* u
 void StateSpace::log_columns(const Eigen::Ref<const Eigen::VectorXd>& m,
                              const Eigen::Ref<const Eigen::MatrixXd>& X,
                              Eigen::Ref<Eigen::MatrixXd> U) const {
+  if (pose_ && X.outerStride() == 8 && U.outerStride() == 7) {
+    // Two samples per vector, the same bits as pose_log's.
+    const Quat mc = quat_conj(m.segment<4>(4));
+    const double* x = X.data();
+    double* u = U.data();
+    const Eigen::Index N = X.cols();
+    Eigen::Index n = 0;
+    Vec2d u0, u1, u2;
+    for (; n + 2 <= N; n += 2) {
+      const double* xa = x + 8 * n;
+      const double* xb = xa + 8;
+      double* ua = u + 7 * n;
+      double* ub = ua + 7;
+      for (int k = 0; k < 4; ++k) {
+        ua[k] = xa[k] - m[k];
+        ub[k] = xb[k] - m[k];
+      }
+      quat_log2(Vec2d{xa[4], xb[4]}, Vec2d{xa[5], xb[5]}, Vec2d{xa[6], xb[6]}, Vec2d{xa[7], xb[7]},
+                mc, u0, u1, u2);
+      ua[4] = u0[0];
+      ua[5] = u1[0];
+      ua[6] = u2[0];
+      ub[4] = u0[1];
+      ub[5] = u1[1];
+      ub[6] = u2[1];
+    }
+    if (n < N) pose_log(m.data(), mc, x + 8 * n, u + 7 * n);
+    return;
+  }
   if (pose_) {
     const Quat mc = quat_conj(m.segment<4>(4));
     for (Eigen::Index n = 0; n < X.cols(); ++n)
@@ -158,29 +255,59 @@ int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X
   const double cutoff = kNegligibleWeight * total;
   Eigen::Index active = 0;
   for (Eigen::Index n = 0; n < X.cols(); ++n) active += w[n] >= cutoff ? 1 : 0;
-  Eigen::MatrixXd Xa(X.rows(), active);
+  const auto& quats = S.quaternion_parts();
+  const auto nq = static_cast<Eigen::Index>(quats.size());
+  // The active samples' quaternions as rows (structure of arrays, 4 rows per part) and weights.
+  Eigen::MatrixXd Q(4 * nq, active);
   Eigen::VectorXd wa(active);
   for (Eigen::Index n = 0, c = 0; n < X.cols(); ++n) {
     if (w[n] < cutoff) continue;
-    Xa.col(c) = X.col(n);
+    for (Eigen::Index p = 0; p < nq; ++p)
+      Q.block<4, 1>(4 * p, c) = X.col(n).segment<4>(quats[static_cast<std::size_t>(p)].ambient);
     wa[c++] = w[n];
   }
-  Eigen::VectorXd step(S.tangent()), next(S.ambient());
-  int it = 0;
-  for (it = 1; it <= 30; ++it) {
-    if (it == 1 && logs_at_start != nullptr) {
-      step.setZero();
-      for (Eigen::Index n = 0; n < X.cols(); ++n)
-        if (w[n] >= cutoff) step += w[n] * logs_at_start->col(n);
-    } else {
-      S.weighted_log_sum(m, Xa, wa, step);
+  // Q's rows, contiguous.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Qr = Q;
+  auto quat_sum = [&](Eigen::Index p, const Quat& mq) {
+    return weighted_quat_log_sum(Qr.row(4 * p).data(), Qr.row(4 * p + 1).data(),
+                                 Qr.row(4 * p + 2).data(), Qr.row(4 * p + 3).data(), wa.data(),
+                                 active, mq);
+  };
+  // Step 1: every part. The Euclidean parts' step is their weighted mean's: after it they are
+  // that mean, and a further step would only add its rounding, so the steps after it move the
+  // quaternion parts alone (their Logs the only ones computed).
+  Eigen::VectorXd step = Eigen::VectorXd::Zero(S.tangent()), next(S.ambient());
+  if (logs_at_start != nullptr) {
+    for (Eigen::Index n = 0; n < X.cols(); ++n)
+      if (w[n] >= cutoff) step += w[n] * logs_at_start->col(n);
+  } else {
+    for (Eigen::Index n = 0; n < X.cols(); ++n) {
+      if (w[n] < cutoff) continue;
+      for (const auto& e : S.euclidean_parts())
+        step.segment(e.tangent, e.size) +=
+            w[n] * (X.col(n).segment(e.ambient, e.size) - m.segment(e.ambient, e.size));
     }
-    step /= total;
-    S.exp(m, step, next);
-    m = next;
-    if (step.norm() < 1e-12) break;
+    for (Eigen::Index p = 0; p < nq; ++p)
+      step.segment<3>(quats[static_cast<std::size_t>(p)].tangent) =
+          quat_sum(p, m.segment<4>(quats[static_cast<std::size_t>(p)].ambient));
   }
-  return it;
+  step /= total;
+  S.exp(m, step, next);
+  m = next;
+  if (step.norm() < 1e-12 || nq == 0) return 1;
+  Eigen::VectorXd qstep(3 * nq);
+  int it = 2;
+  for (; it <= 30; ++it) {
+    for (Eigen::Index p = 0; p < nq; ++p)
+      qstep.segment<3>(3 * p) =
+          quat_sum(p, m.segment<4>(quats[static_cast<std::size_t>(p)].ambient)) / total;
+    for (Eigen::Index p = 0; p < nq; ++p) {
+      auto mq = m.segment<4>(quats[static_cast<std::size_t>(p)].ambient);
+      mq = exp_at(mq, qstep.segment<3>(3 * p));
+    }
+    if (qstep.norm() < 1e-12) break;
+  }
+  return std::min(it, 30);
 }
 
 }  // namespace tpgmm::manifold
