@@ -43,6 +43,7 @@ tpgmm_test(test_regressions)
 tpgmm_test(test_progress)
 tpgmm_test(test_model_selection NO_CLI)
 tpgmm_test(test_riemannian)  # R^n × S^3 states: quaternion maps, product, GMR, EM, files, tool
+target_include_directories(test_riemannian PRIVATE ${PROJECT_SOURCE_DIR}/src)  # eq13_manifold.hpp
 tpgmm_test(test_plot)  # tpgmm plot --json: the numbers drawn are the library's
 tpgmm_test(test_import)
 target_link_libraries(test_import PRIVATE ZLIB::ZLIB)  # writes deflate members of .npz files

@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
+#include "incremental/eq13.hpp"
+#include "incremental/eq13_manifold.hpp"
 #include "test_util.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/incremental.hpp"
@@ -371,15 +374,16 @@ TEST(Euclidean, SmallRotationsAgreeWithTheEuclideanFitToFirstOrder) {
   EXPECT_GT(g1 / g2, 2.5);
 }
 
-TEST(Incremental, GenerativeAndDirectKeepUnitQuaternionsAndModelAdditionIsRefused) {
+TEST(Incremental, EveryTechniqueKeepsUnitQuaternionsAndImprovesTheAdded) {
   const auto learn = sleeve().select(sleeve().learn);
   const auto add = sleeve().select(sleeve().add);
   const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
   AddSettings settings;
   settings.em = options(4);
-  // The registry's techniques that declare the manifold: generative, direct and stats.
+  settings.set("max_evaluations", std::int64_t{400});  // model addition: a short optimisation
+  // Every registered technique declares the manifold.
   EXPECT_EQ(technique_names(Geometry::Riemannian),
-            (std::vector<std::string>{"generative", "direct", "stats"}));
+            (std::vector<std::string>{"generative", "addition", "direct", "stats"}));
   for (const std::string& method : technique_names(Geometry::Riemannian)) {
     const RiemannianAddResult r = tpgmm::add(s, add, method, settings);
     EXPECT_EQ(r.report.method, method);
@@ -399,22 +403,196 @@ TEST(Incremental, GenerativeAndDirectKeepUnitQuaternionsAndModelAdditionIsRefuse
     }
     EXPECT_LT(a, b) << method;
   }
-  for (const std::string method : {"addition"}) {
-    try {
-      tpgmm::add(s, add, method, settings);
-      ADD_FAILURE() << method << " ran on a riemannian skill";
-    } catch (const InvalidInput& e) {
-      // The refusal names the technique and gives the registry's reason.
-      EXPECT_NE(std::string(e.what()).find("technique '" + method + "' has no riemannian"),
-                std::string::npos)
-          << e.what();
-      EXPECT_NE(std::string(e.what()).find(find_technique(method).no_manifold), std::string::npos);
-    }
-  }
   // The space of the new demonstrations must be the skill's.
   auto flat = add;
   for (auto& d : flat) d.space = Space{}.or_euclidean(d.dim());
   EXPECT_THROW(tpgmm::add(s, flat, "direct", settings), InvalidInput);
+}
+
+// ---- model addition on the manifold (§4.2: eq. 6-9 by weighted Karcher means, eq. 13 by GMR) ----
+
+TEST(ModelAddition, MergedMeanOfTwoComponentsIsTheGeodesicMidpoint) {
+  // Two one-component, one-frame models; w = [1; 1] and f1 = 1/2 give equal weights, so the merged
+  // mean is the Karcher mean of two points: the positions' average and the quaternions' slerp at
+  // 1/2 (Eigen's, an independent reference); the covariance eps I + u u^T with u = Log_m(theta_1)
+  // of length half the distance on S^3 (the spread term; transport keeps eps I).
+  std::mt19937_64 rng(7);
+  const Space space = pose_space();
+  const double eps = 1e-3;
+  for (int trial = 0; trial < 20; ++trial) {
+    ManifoldModel a(space, 1, 1), b(space, 1, 1);
+    const Quat qa = random_unit(rng);
+    Quat qb = random_unit(rng);
+    if (qa.dot(qb) < 0) qb = -qb;
+    const Eigen::Vector3d pa = random_vec(rng, 1.0), pb = random_vec(rng, 1.0);
+    a.mu(0, 0) << 0.3, pa, qa;
+    b.mu(0, 0) << 0.3, pb, qb;
+    a.sigma(0, 0) = b.sigma(0, 0) = eps * Eigen::MatrixXd::Identity(7, 7);
+    const detail::ManifoldSimplifier simplifier(a, b, 0.5);
+    const double w[2] = {1.0, 1.0};
+    ManifoldModel out(space, 1, 1);
+    ASSERT_TRUE(simplifier.simplify(w, out));
+    Eigen::Quaterniond ea, eb;
+    ea.coeffs() = qa;
+    eb.coeffs() = qb;
+    const Quat mid = ea.slerp(0.5, eb).coeffs();
+    const Eigen::VectorXd& m = out.mu(0, 0);
+    EXPECT_LT(quat_distance(m.tail<4>(), mid), 1e-12) << trial;
+    EXPECT_LT((m.segment<3>(1) - 0.5 * (pa + pb)).norm(), 1e-12) << trial;
+    EXPECT_NEAR(m[0], 0.3, 1e-15);
+    const double half = 0.5 * std::acos(std::min(1.0, qa.dot(qb)));  // half the S^3 distance
+    const Eigen::MatrixXd& S = out.sigma(0, 0);
+    const Eigen::Vector3d dp = 0.5 * (pa - pb);
+    EXPECT_LT((S.block<3, 3>(1, 1) - eps * Eigen::Matrix3d::Identity() - dp * dp.transpose())
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-12);
+    const double trace = S.block<3, 3>(4, 4).trace();
+    EXPECT_NEAR(trace, 3 * eps + half * half, 1e-12) << trial;
+    EXPECT_NEAR(S(0, 0), eps, 1e-15);
+    EXPECT_DOUBLE_EQ(out.priors()[0], 1.0);
+    // Unequal weights (f1 = 0.3): the weighted Karcher mean of two points is the geodesic point
+    // at 0.7 of the way (slerp at 0.7; the chordal mean differs at third order in the distance).
+    ASSERT_TRUE(detail::ManifoldSimplifier(a, b, 0.3).simplify(w, out));
+    EXPECT_LT(quat_distance(out.mu(0, 0).tail<4>(), ea.slerp(0.7, eb).coeffs()), 1e-12) << trial;
+    EXPECT_LT((out.mu(0, 0).segment<3>(1) - (0.3 * pa + 0.7 * pb)).norm(), 1e-12) << trial;
+  }
+}
+
+TEST(ModelAddition, OnAnAllEuclideanSpaceIsTheEuclideanSimplificationAndEq13) {
+  // With no quaternion part the manifold simplification and eq. 13 are eq. 7-9 and 13 exactly
+  // (detail::Simplifier, eq13_objective): the Euclidean models and theirs, at random mixing
+  // matrices, agree to 1e-12 (simplification) and 1e-10 relative (eq. 13).
+  const TaskSet set = make_task("sweeping");
+  const auto learn = set.select(set.learn);
+  const auto add = set.select(set.add);
+  const FitResult e1 = fit(learn, options(4)), e2 = fit(add, options(4));
+  const ManifoldFitResult r1 = fit_riemannian(learn, options(4)),
+                          r2 = fit_riemannian(add, options(4));
+  // Both geometries from the same numbers: the manifold models copied from the Euclidean ones.
+  ManifoldModel m1 = r1.model, m2 = r2.model;
+  for (Eigen::Index j = 0; j < 3; ++j) {
+    for (Eigen::Index i = 0; i < 4; ++i) {
+      m1.mu(j, i) = e1.model.mu(j, i);
+      m1.sigma(j, i) = e1.model.sigma(j, i);
+      m2.mu(j, i) = e2.model.mu(j, i);
+      m2.sigma(j, i) = e2.model.sigma(j, i);
+    }
+  }
+  m1.priors() = e1.model.priors();
+  m2.priors() = e2.model.priors();
+  const detail::Simplifier es(e1.model, e2.model, 0.5);
+  const detail::ManifoldSimplifier ms(m1, m2, 0.5);
+  std::vector<Demonstration> targets = learn;
+  targets.insert(targets.end(), add.begin(), add.end());
+  const detail::ManifoldEq13Targets eq13(targets, m1.space());
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.02, 1.0);
+  for (int trial = 0; trial < 5; ++trial) {
+    std::vector<double> w(8 * 4);
+    for (auto& v : w) v = u(rng);
+    Model eo(4, 3, 2);
+    ManifoldModel mo(m1.space(), 4, 3);
+    ASSERT_TRUE(es.simplify(w.data(), eo));
+    ASSERT_TRUE(ms.simplify(w.data(), mo));
+    EXPECT_LT((eo.priors() - mo.priors()).cwiseAbs().maxCoeff(), 1e-15);
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      for (Eigen::Index i = 0; i < 4; ++i) {
+        EXPECT_LT((eo.mu(j, i) - mo.mu(j, i)).cwiseAbs().maxCoeff(), 1e-12);
+        EXPECT_LT((eo.sigma(j, i) - mo.sigma(j, i)).cwiseAbs().maxCoeff(), 1e-12);
+      }
+    }
+    const double fe = eq13_objective(eo, targets), fm = eq13(mo);
+    EXPECT_NEAR(fm, fe, 1e-10 * fe) << trial;
+  }
+}
+
+TEST(ModelAddition, WithoutTheNewComponentsOrWithTheSameDemonstrationsIsTheExistingModel) {
+  const auto learn = sleeve().select(sleeve().learn);
+  const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
+  const ManifoldFitResult other = fit_riemannian(sleeve().select(sleeve().add), options(4));
+  auto expect_existing = [&](const ManifoldModel& m, double tol, const std::string& what) {
+    EXPECT_LT((m.priors() - s.model.priors()).cwiseAbs().maxCoeff(), tol) << what;
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      for (Eigen::Index i = 0; i < 4; ++i) {
+        EXPECT_LT((m.mu(j, i) - s.model.mu(j, i)).cwiseAbs().maxCoeff(), tol) << what;
+        EXPECT_LT((m.sigma(j, i) - s.model.sigma(j, i)).cwiseAbs().maxCoeff(),
+                  tol * s.model.sigma(j, i).cwiseAbs().maxCoeff())
+            << what;
+      }
+    }
+  };
+  // W = [I; 0]: each component merges with nothing, so the existing model comes back.
+  std::vector<double> w(8 * 4, 0.0);
+  for (int l = 0; l < 4; ++l) w[static_cast<std::size_t>(l * 8 + l)] = 0.45;
+  ManifoldModel out(s.model.space(), 4, 3);
+  ASSERT_TRUE(detail::ManifoldSimplifier(s.model, other.model, 0.5).simplify(w.data(), out));
+  expect_existing(out, 1e-14, "W = [I; 0]");
+  // The concatenation of the model with itself at eq. 12's start w0 [I; I]: each pair merges two
+  // equal Gaussians (the Karcher mean of a point with itself, no spread).
+  for (int l = 0; l < 4; ++l) w[static_cast<std::size_t>(l * 8 + 4 + l)] = 0.45;
+  ASSERT_TRUE(detail::ManifoldSimplifier(s.model, s.model, 0.5).simplify(w.data(), out));
+  expect_existing(out, 1e-13, "itself at w0 [I; I]");
+
+  // End to end: adding the learned demonstrations again (renamed) fits the same new model, so
+  // eq. 12's start is the existing model. With a budget of one evaluation the result is that
+  // start: the skill's model to 1e-13, and eq. 13 there is the existing model's, computed here
+  // from its reproductions (the replays' term is zero; the demonstrations' term by positions'
+  // differences and quaternions' logs, manifold::log_at) to 1e-10 relative. With a longer run
+  // the optimiser lowers eq. 13.
+  auto again = learn;
+  for (auto& d : again) d.name += "_again";
+  AddSettings settings;
+  settings.em = options(4);
+  settings.set("max_evaluations", std::int64_t{1});
+  const RiemannianAddResult r = tpgmm::add(s, again, "addition", settings);
+  expect_existing(r.skill.model, 1e-13, "one evaluation");
+  ReproduceOptions ro;
+  ro.covariance = false;
+  double f = 0.0;
+  for (const auto& d : learn) {
+    const Eigen::MatrixXd y = reproduce_riemannian(s.model, d.frames, d.t, ro).mean;
+    double sum = 0.0;
+    for (Eigen::Index k = 0; k < d.samples(); ++k) {
+      sum += (y.row(k).head<3>() - d.y.row(k).head<3>()).squaredNorm();
+      sum +=
+          manifold::log_at(d.y.row(k).segment<4>(3).transpose(), y.row(k).segment<4>(3).transpose())
+              .squaredNorm();
+    }
+    f += sum / static_cast<double>(d.samples());
+  }
+  ASSERT_TRUE(r.report.eq13.has_value());
+  EXPECT_NEAR(r.report.eq13->before, f, 1e-10 * f);
+  EXPECT_NEAR(r.report.eq13->after, f, 1e-10 * f);
+  settings.set("max_evaluations", std::int64_t{300});
+  const RiemannianAddResult longer = tpgmm::add(s, again, "addition", settings);
+  EXPECT_NEAR(longer.report.eq13->before, f, 1e-10 * f);
+  EXPECT_LT(longer.report.eq13->after, 0.999 * f);
+}
+
+TEST(ModelAddition, BadOptionsOnARiemannianSkillAreOneLineErrors) {
+  const auto learn = sleeve().select(sleeve().learn);
+  const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
+  const auto add = sleeve().select(sleeve().add);
+  auto refused = [&](const std::string& name, OptionValue v, const std::string& expected) {
+    AddSettings settings;
+    settings.em = options(4);
+    settings.set(name, std::move(v));
+    try {
+      tpgmm::add(s, add, "addition", settings);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const InvalidInput& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(expected), std::string::npos) << m;
+      EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    }
+  };
+  refused("optimizer", std::string("lbfgs"), "optimizer lbfgs needs eq. 13's gradient");
+  refused("optimizer", std::string("newton"), "unknown optimizer 'newton'");
+  refused("grow", true, "grow is Euclidean only");
+  refused("f1", 1.5, "option f1 must be in (0, 1)");
+  refused("w0", 0.0, "option w0 must be in (0, 1]");
+  refused("max_evaluations", std::int64_t{0}, "max_evaluations must be at least 1");
 }
 
 TEST(Incremental, DirectUpdateOnEuclideanSpaceIsEq14To16) {
@@ -546,11 +724,23 @@ TEST(Tool, FitReproduceEvaluateAndAddWithGeometryRiemannian) {
               "riem_add");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(read_riemannian_skill(temp("skill2.json")).memory.demos.size(), 8u);
-  r = run_cli("add " + temp("skill.json") + " " + temp("add.json") + " --method addition -o " +
-                  temp("skill3.json"),
-              "riem_add_refused");
+  // Model addition on the manifold, listed for the geometry; lbfgs refused in one line.
+  r = run_cli("add --list-methods --geometry riemannian", "riem_list");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("addition\n"), std::string::npos) << r.out;
+  r = run_cli("add " + temp("skill.json") + " " + temp("add.json") +
+                  " --method addition --max-evals 150 -o " + temp("skill3.json"),
+              "riem_add_addition");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const RiemannianSkill added = read_riemannian_skill(temp("skill3.json"));
+  EXPECT_EQ(added.memory.demos.size(), 8u);
+  EXPECT_EQ(added.history.back().options.front().first, "geometry");
+  r = run_cli("add " + temp("skill.json") + " " + temp("add.json") +
+                  " --method addition --optimizer lbfgs -o " + temp("skill4.json"),
+              "riem_add_lbfgs");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("Euclidean only"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("optimizer lbfgs needs eq. 13's gradient"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
 
 TEST(Tool, NonUnitQuaternionIsAnErrorNamingDemoSampleAndNorm) {

@@ -34,8 +34,8 @@ PoseResult euclidean_pose(const std::string& method, const Model& model, double 
                           const std::string& note, const std::vector<Demonstration>& all,
                           int smooth);
 /// The manifold's rows of one run: its existing skill (fitted once, passed in), generative,
-/// direct, stats (every technique the registry runs on the manifold), and the batch re-estimate
-/// on learned + added; model addition is Euclidean only.
+/// addition, direct, stats (every technique the registry runs on the manifold), and the batch
+/// re-estimate on learned + added.
 void riemannian_pose_runs(ExperimentRun& run, const RiemannianSkill& existing,
                           double existing_seconds, const std::vector<Demonstration>& learn,
                           const std::vector<Demonstration>& added, const FitOptions& fo,

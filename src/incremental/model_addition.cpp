@@ -8,12 +8,15 @@
 #include <exception>
 #include <nlopt.hpp>
 #include <random>
+#include <type_traits>
 
 #include "../incremental_detail.hpp"
 #include "driver.hpp"
 #include "eq13.hpp"
+#include "eq13_manifold.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/model_selection.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
 
@@ -62,11 +65,50 @@ Optimizer optimizer_from_string(const std::string& name) {
 
 namespace {
 
+// What eq. 13 is made of in each geometry: the simplification (eq. 7-9) and the objective over
+// the targets. The exact gradient (Eq13Gradient) exists for the Euclidean model only.
+template <class M>
+struct Eq13Of;
+template <>
+struct Eq13Of<Model> {
+  using Simplifier = detail::Simplifier;
+  using Targets = Eq13Targets;
+  static Targets targets(const std::vector<Demonstration>& t, const Model&, Eigen::Index K) {
+    return Targets(t, K);
+  }
+  static Model blank(const Model& like, Eigen::Index K) {
+    return Model(K, like.frames(), like.dim());
+  }
+  static double value(const Targets& t, const Model& m) { return t(m); }
+};
+template <>
+struct Eq13Of<ManifoldModel> {
+  using Simplifier = detail::ManifoldSimplifier;
+  using Targets = detail::ManifoldEq13Targets;
+  static Targets targets(const std::vector<Demonstration>& t, const ManifoldModel& like,
+                         Eigen::Index) {
+    return Targets(t, like.space());
+  }
+  static ManifoldModel blank(const ManifoldModel& like, Eigen::Index K) {
+    return ManifoldModel(like.space(), K, like.frames());
+  }
+  // The reproduction checks the model it is given: a simplified model it refuses (a covariance
+  // not positive definite in rounding) is a point the optimiser must leave, as a NumericalError.
+  static double value(const Targets& t, const ManifoldModel& m) {
+    try {
+      return t(m);
+    } catch (const InvalidInput&) {
+      return HUGE_VAL;
+    }
+  }
+};
+
+template <class M>
 struct ObjectiveState {
-  const Simplifier* simplifier;
-  const Eq13Targets* targets;
-  const Eq13Gradient* gradient;  // exact gradient (constant and time-varying frames)
-  Model work;
+  const typename Eq13Of<M>::Simplifier* simplifier;
+  const typename Eq13Of<M>::Targets* targets;
+  const Eq13Gradient* gradient;  // exact gradient (constant and time-varying frames; Euclidean)
+  M work;
   std::vector<double> best_x;
   double best = HUGE_VAL;
   int evaluations = 0;
@@ -82,7 +124,7 @@ struct ObjectiveState {
     double f = penalty;
     if (simplifier->simplify(x, work)) {
       try {
-        f = (*targets)(work);
+        f = Eq13Of<M>::value(*targets, work);
       } catch (const NumericalError&) {
         f = penalty;
       }
@@ -116,21 +158,24 @@ struct ObjectiveState {
   }
 };
 
+template <class M>
 double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
-  auto* st = static_cast<ObjectiveState*>(data);
-  if (grad != nullptr && st->gradient != nullptr) {
-    double f = st->penalty;
-    ++st->evaluations;
-    if (!(*st->gradient)(x, st->work, f, grad) || !std::isfinite(f)) {
-      f = st->penalty;
-      for (unsigned k = 0; k < n; ++k) grad[k] = 0.0;
+  auto* st = static_cast<ObjectiveState<M>*>(data);
+  if constexpr (std::is_same_v<M, Model>) {
+    if (grad != nullptr && st->gradient != nullptr) {
+      double f = st->penalty;
+      ++st->evaluations;
+      if (!(*st->gradient)(x, st->work, f, grad) || !std::isfinite(f)) {
+        f = st->penalty;
+        for (unsigned k = 0; k < n; ++k) grad[k] = 0.0;
+      }
+      if (f < st->best) {
+        st->best = f;
+        st->best_x.assign(x, x + n);
+      }
+      st->report();
+      return f;
     }
-    if (f < st->best) {
-      st->best = f;
-      st->best_x.assign(x, x + n);
-    }
-    st->report();
-    return f;
   }
   const double f = st->eval(x, n);
   if (grad != nullptr) {
@@ -200,42 +245,46 @@ namespace {
 
 // One simplification of the concatenated model to Kout components: eq. 13 minimised over the
 // mixing matrix from x (the start), by the options' optimiser.
+template <class M>
 struct Simplified {
-  Model model;
+  M model;
   Eq13Report eq;
   std::string stop;
   std::vector<double> w;  // the mixing matrix of `model` (the best point found)
 };
 
-Simplified simplify_by_eq13(const Skill& skill, const Model& added,
-                            const std::vector<Demonstration>& targets, Eigen::Index Kout,
-                            std::vector<double> x, const ModelAdditionOptions& options,
-                            Clock::time_point t0) {
-  const Simplifier simplifier(skill.model, added, options.f1, Kout);
+template <class M>
+Simplified<M> simplify_by_eq13(const BasicSkill<M>& skill, const M& added,
+                               const std::vector<Demonstration>& targets, Eigen::Index Kout,
+                               std::vector<double> x, const ModelAdditionOptions& options,
+                               Clock::time_point t0) {
+  using Of = Eq13Of<M>;
+  const typename Of::Simplifier simplifier(skill.model, added, options.f1, Kout);
   const auto n = static_cast<std::size_t>(simplifier.rows() * simplifier.cols());
-  const Eq13Targets eq13(targets, Kout);
-  const Eq13Gradient gradient(simplifier, targets);
-  ObjectiveState st{&simplifier,
-                    &eq13,
-                    &gradient,
-                    Model(Kout, skill.model.frames(), skill.model.dim()),
-                    {},
-                    HUGE_VAL,
-                    0,
-                    t0,
-                    0.0,
-                    &options.progress,
-                    1e30,
-                    options.progress_after,
-                    options.progress_every,
-                    nullptr};
+  const typename Of::Targets eq13 = Of::targets(targets, skill.model, Kout);
+  std::optional<Eq13Gradient> gradient;
+  if constexpr (std::is_same_v<M, Model>) gradient.emplace(simplifier, targets);
+  ObjectiveState<M> st{&simplifier,
+                       &eq13,
+                       gradient ? &*gradient : nullptr,
+                       Of::blank(skill.model, Kout),
+                       {},
+                       HUGE_VAL,
+                       0,
+                       t0,
+                       0.0,
+                       &options.progress,
+                       1e30,
+                       options.progress_after,
+                       options.progress_every,
+                       nullptr};
   const double f_before = st.eval(x.data(), n);
   st.penalty = std::max(1e30, 1e6 * f_before);
 
   nlopt::opt opt(nlopt_algorithm(options.optimizer), static_cast<unsigned>(n));
   opt.set_lower_bounds(std::vector<double>(n, 0.0));
   opt.set_upper_bounds(std::vector<double>(n, 1.0));
-  opt.set_min_objective(nlopt_objective, &st);
+  opt.set_min_objective(nlopt_objective<M>, &st);
   opt.set_maxeval(options.max_evaluations);
   opt.set_ftol_rel(options.ftol_rel);
   opt.set_xtol_rel(options.xtol_rel);
@@ -264,8 +313,7 @@ Simplified simplify_by_eq13(const Skill& skill, const Model& added,
   if (st.stopped) std::rethrow_exception(st.stopped);
   if (st.evaluations > options.max_evaluations) converged = false;
 
-  Simplified out{
-      Model(Kout, skill.model.frames(), skill.model.dim()), {}, std::move(stop), st.best_x};
+  Simplified<M> out{Of::blank(skill.model, Kout), {}, std::move(stop), st.best_x};
   if (st.best_x.empty() || !simplifier.simplify(st.best_x.data(), out.model)) {
     throw NumericalError("model addition: no valid mixing matrix found");
   }
@@ -332,18 +380,37 @@ std::vector<double> start_point(Eigen::Index K, Eigen::Index Kn,
   return x;
 }
 
-// The technique's estimation (the driver does the rest). With `end`, also the end point of the
-// K-component simplification: w, eq. 13 and its exact gradient there (the tests' stationarity
-// check, detail::model_addition_end_point).
-detail::Outcome<Model> model_addition_outcome(const Skill& skill,
-                                              const std::vector<Demonstration>& new_demos,
-                                              const ModelAdditionOptions& options,
-                                              Clock::time_point t0, detail::Eq13EndPoint* end) {
+// The geometry's EM and log-likelihood.
+FitResult fit_new(const Model&, const std::vector<Demonstration>& d, const FitOptions& fo) {
+  return fit(d, fo);
+}
+ManifoldFitResult fit_new(const ManifoldModel&, const std::vector<Demonstration>& d,
+                          const FitOptions& fo) {
+  return fit_riemannian(d, fo);
+}
+double loglik_of(const Model& m, const std::vector<Demonstration>& d) {
+  return mean_log_likelihood(to_local(d), m);
+}
+double loglik_of(const ManifoldModel& m, const std::vector<Demonstration>& d) {
+  return mean_log_likelihood_riemannian(m, d);
+}
+
+// The technique's estimation (the driver does the rest), in both geometries: on the manifold
+// the new demonstrations' model is the Riemannian EM's, the simplification ManifoldSimplifier's
+// and eq. 13 the manifold GMR's (derivative-free optimisers only; no grow). With `end`
+// (Euclidean), also the end point of the K-component simplification: w, eq. 13 and its exact
+// gradient there (the tests' stationarity check, detail::model_addition_end_point).
+template <class M>
+detail::Outcome<M> model_addition_outcome(const BasicSkill<M>& skill,
+                                          const std::vector<Demonstration>& new_demos,
+                                          const ModelAdditionOptions& options, Clock::time_point t0,
+                                          detail::Eq13EndPoint* end) {
+  constexpr bool euclidean = std::is_same_v<M, Model>;
   const Eigen::Index K = skill.model.components();
 
   // Step 1: the model of the new demonstrations (time-based init + EM), K components.
   const FitOptions fo = detail::em_options(skill, options.em, options.reg);
-  const FitResult added = fit(new_demos, fo);
+  const auto added = fit_new(skill.model, new_demos, fo);
 
   // Eq. 13 targets: the existing model's reproductions of the remembered demonstrations,
   // and the new demonstrations themselves.
@@ -351,67 +418,71 @@ detail::Outcome<Model> model_addition_outcome(const Skill& skill,
   targets.insert(targets.end(), new_demos.begin(), new_demos.end());
 
   // Steps 2-3: concatenate (eq. 6) and simplify (eq. 7-9) by optimising w from eq. 12.
-  Simplified best = simplify_by_eq13(skill, added.model, targets, K,
-                                     start_point(K, K, {}, options.w0), options, t0);
-  if (end != nullptr) {
-    const Simplifier simplifier(skill.model, added.model, options.f1, K);
-    const Eq13Gradient gradient(simplifier, targets);
-    Model work(K, skill.model.frames(), skill.model.dim());
-    end->w = best.w;
-    end->gradient.assign(best.w.size(), 0.0);
-    if (!gradient(end->w.data(), work, end->objective, end->gradient.data()))
-      throw NumericalError("model addition: the end point's mixing matrix is invalid");
+  Simplified<M> best = simplify_by_eq13(skill, added.model, targets, K,
+                                        start_point(K, K, {}, options.w0), options, t0);
+  if constexpr (euclidean) {
+    if (end != nullptr) {
+      const Simplifier simplifier(skill.model, added.model, options.f1, K);
+      const Eq13Gradient gradient(simplifier, targets);
+      Model work(K, skill.model.frames(), skill.model.dim());
+      end->w = best.w;
+      end->gradient.assign(best.w.size(), 0.0);
+      if (!gradient(end->w.data(), work, end->objective, end->gradient.data()))
+        throw NumericalError("model addition: the end point's mixing matrix is invalid");
+    }
   }
 
   // --grow: K' = K .. K + K_new, the lowest BIC on the replayed + new data.
   std::optional<GrowReport> grow;
-  if (options.grow) {
-    GrowReport g;
-    g.K_before = K;
-    const LocalData data = to_local(targets);
-    g.samples = data.N;
-    const Eigen::Index Kn = added.model.components(), P = skill.model.frames(),
-                       D = skill.model.dim();
-    auto candidate = [&](const Simplified& s) {
-      KCandidate c;
-      c.K = s.model.components();
-      c.parameters = parameter_count(c.K, P, D);
-      c.loglik = mean_log_likelihood(data, s.model);
-      c.bic = tpgmm::bic(c.loglik, data.N, c.parameters);
-      c.iterations = s.eq.evaluations;
-      return c;
-    };
-    g.candidates.push_back(candidate(best));
-    double lowest = g.candidates.back().bic;
-    g.K_after = K;
-    const std::vector<Eigen::Index> order = novelty_order(skill.model, added.model);
-    for (Eigen::Index m = 1; m <= Kn; ++m) {
-      const std::vector<Eigen::Index> kept(order.begin(), order.begin() + m);
-      try {
-        Simplified s = simplify_by_eq13(skill, added.model, targets, K + m,
-                                        start_point(K, Kn, kept, options.w0), options, t0);
-        KCandidate c = candidate(s);
-        if (std::isfinite(c.bic) && c.bic < lowest) {  // ties keep the smaller K'
-          lowest = c.bic;
-          g.K_after = K + m;
-          best = std::move(s);
-        }
-        g.candidates.push_back(std::move(c));
-      } catch (const NumericalError& e) {
+  if constexpr (euclidean) {
+    if (options.grow) {
+      GrowReport g;
+      g.K_before = K;
+      const LocalData data = to_local(targets);
+      g.samples = data.N;
+      const Eigen::Index Kn = added.model.components(), P = skill.model.frames(),
+                         D = skill.model.dim();
+      auto candidate = [&](const Simplified<M>& s) {
         KCandidate c;
-        c.K = K + m;
+        c.K = s.model.components();
         c.parameters = parameter_count(c.K, P, D);
-        c.failed = e.what();
-        g.candidates.push_back(std::move(c));
+        c.loglik = mean_log_likelihood(data, s.model);
+        c.bic = tpgmm::bic(c.loglik, data.N, c.parameters);
+        c.iterations = s.eq.evaluations;
+        return c;
+      };
+      g.candidates.push_back(candidate(best));
+      double lowest = g.candidates.back().bic;
+      g.K_after = K;
+      const std::vector<Eigen::Index> order = novelty_order(skill.model, added.model);
+      for (Eigen::Index m = 1; m <= Kn; ++m) {
+        const std::vector<Eigen::Index> kept(order.begin(), order.begin() + m);
+        try {
+          Simplified<M> s = simplify_by_eq13(skill, added.model, targets, K + m,
+                                             start_point(K, Kn, kept, options.w0), options, t0);
+          KCandidate c = candidate(s);
+          if (std::isfinite(c.bic) && c.bic < lowest) {  // ties keep the smaller K'
+            lowest = c.bic;
+            g.K_after = K + m;
+            best = std::move(s);
+          }
+          g.candidates.push_back(std::move(c));
+        } catch (const NumericalError& e) {
+          KCandidate c;
+          c.K = K + m;
+          c.parameters = parameter_count(c.K, P, D);
+          c.failed = e.what();
+          g.candidates.push_back(std::move(c));
+        }
       }
+      grow = std::move(g);
     }
-    grow = std::move(g);
   }
-  Model result = std::move(best.model);
+  M result = std::move(best.model);
   const Eq13Report& eq = best.eq;
   const bool converged = eq.converged;
 
-  detail::Outcome<Model> o;
+  detail::Outcome<M> o;
   AddReport& rep = o.report;
   rep.eq13 = eq;
   rep.em = added.report;
@@ -439,7 +510,7 @@ detail::Outcome<Model> model_addition_outcome(const Skill& skill,
   fr.converged = converged;
   fr.stop = converged ? StopReason::Converged : StopReason::MaxIterations;
   fr.reg = fo.reg;
-  fr.loglik = mean_log_likelihood(to_local(new_demos), result);
+  fr.loglik = loglik_of(result, new_demos);
   fr.message = "model addition (" + rep.message + "); loglik is that of the added demonstrations";
   o.fit = std::move(fr);
   o.options = {{"method", std::string("addition")},
@@ -473,6 +544,53 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
       });
 }
 
+namespace {
+
+// Model addition on a riemannian skill (the registry's run_manifold): the same options, but the
+// manifold GMR has no gradient here (derivative-free optimisers; bobyqa when none is asked for)
+// and grow ranks candidates by Euclidean KL divergences.
+void validate_on_manifold(const ModelAdditionOptions& o) {
+  o.validate();
+  if (o.optimizer == Optimizer::Lbfgs)
+    throw InvalidInput(
+        "model addition on a riemannian skill: optimizer lbfgs needs eq. 13's gradient, which "
+        "the manifold GMR does not provide; use bobyqa (the default there), sbplx or neldermead");
+  if (o.grow)
+    throw InvalidInput(
+        "model addition on a riemannian skill: grow is Euclidean only (it ranks the new "
+        "components by KL divergences of Euclidean Gaussians)");
+}
+
+RiemannianAddResult add_by_model_addition(const RiemannianSkill& skill,
+                                          const std::vector<Demonstration>& new_demos,
+                                          const ModelAdditionOptions& options) {
+  const auto t0 = Clock::now();
+  return detail::drive<ManifoldModel>(
+      skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
+      [&] { validate_on_manifold(options); },
+      [&](const RiemannianSkill& s, const std::vector<Demonstration>& d) {
+        return model_addition_outcome(s, d, options, t0, nullptr);
+      });
+}
+
+// The registry's options read into ModelAdditionOptions; `optimizer` when none is given.
+ModelAdditionOptions read_options(const AddSettings& s, Optimizer optimizer) {
+  ModelAdditionOptions o;
+  o.f1 = detail::option_double(s, "f1", o.f1);
+  o.w0 = detail::option_double(s, "w0", o.w0);
+  o.optimizer = optimizer_from_string(detail::option_string(s, "optimizer", to_string(optimizer)));
+  o.max_evaluations = static_cast<int>(detail::option_int(s, "max_evaluations", o.max_evaluations));
+  o.ftol_rel = detail::option_double(s, "ftol_rel", o.ftol_rel);
+  o.xtol_rel = detail::option_double(s, "xtol_rel", o.xtol_rel);
+  o.grow = detail::option_bool(s, "grow", o.grow);
+  o.reg = s.reg;
+  o.em = s.em;
+  o.progress = s.progress;
+  return o;
+}
+
+}  // namespace
+
 detail::Eq13EndPoint detail::model_addition_end_point(const Skill& skill,
                                                       const std::vector<Demonstration>& new_demos,
                                                       const ModelAdditionOptions& options) {
@@ -494,19 +612,20 @@ Technique model_addition_technique() {
   Technique t;
   t.name = "addition";
   t.section = "§4.2";
-  t.summary = "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13)";
+  t.summary =
+      "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13); on the "
+      "manifold by weighted Karcher means and bobyqa (no gradient there): the best orientation on "
+      "the added sleeve demos (5.4 deg one at a time against batch's 7.6) but 18-58 s per "
+      "addition against under 1 s (docs/ALGORITHMS.md)";
   t.needs = MemoryNeed::Demos;
-  t.no_manifold =
-      "model addition is Euclidean only: its simplification fits eq. 13 by moment matching "
-      "(eq. 7-9) with the Euclidean GMR's exact gradient; on S^3 merging needs weighted Karcher "
-      "means and the manifold GMR's gradient, which this library does not have";
   const ModelAdditionOptions d;
   t.options = {
       {"f1", "f1", "weight of the existing model in the concatenation (eq. 6)", d.f1, 0.0, 1.0, {}},
       {"w0", "w0", "initial mixing matrix w0 [I; I] (eq. 12)", d.w0, 0.0, 1.0, {}},
       {"optimizer",
        "optimizer",
-       "lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's)",
+       "lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's); on a "
+       "riemannian skill bobyqa is the default and lbfgs is refused (no manifold gradient)",
        std::string(to_string(d.optimizer)),
        -1e300,
        1e300,
@@ -542,18 +661,11 @@ Technique model_addition_technique() {
        {}},
   };
   t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
-    ModelAdditionOptions o;
-    o.f1 = option_double(s, "f1", o.f1);
-    o.w0 = option_double(s, "w0", o.w0);
-    o.optimizer = optimizer_from_string(option_string(s, "optimizer", to_string(o.optimizer)));
-    o.max_evaluations = static_cast<int>(option_int(s, "max_evaluations", o.max_evaluations));
-    o.ftol_rel = option_double(s, "ftol_rel", o.ftol_rel);
-    o.xtol_rel = option_double(s, "xtol_rel", o.xtol_rel);
-    o.grow = option_bool(s, "grow", o.grow);
-    o.reg = s.reg;
-    o.em = s.em;
-    o.progress = s.progress;
-    return add_by_model_addition(skill, demos, o);
+    return add_by_model_addition(skill, demos, read_options(s, ModelAdditionOptions{}.optimizer));
+  };
+  t.run_manifold = [](const RiemannianSkill& skill, const std::vector<Demonstration>& demos,
+                      const AddSettings& s) {
+    return add_by_model_addition(skill, demos, read_options(s, Optimizer::Bobyqa));
   };
   return t;
 }

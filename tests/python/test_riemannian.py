@@ -284,13 +284,36 @@ def test_generative_equals_the_tool(cli, skill, added, tmp_path):
         assert max_rel(ours.sigma, ref["sigma"]) <= 1e-12, method
 
 
-def test_model_addition_is_refused(skill, added):
-    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
-        tpgmm.add_by_model_addition(skill, added)
-    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
-        tpgmm.add_by_model_addition(skill, added, optimizer="bobyqa")
-    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
-        tpgmm.add(skill, added, "addition")
+def test_model_addition_on_the_manifold_equals_the_tool(cli, skill, added, tmp_path):
+    # The binding and the registry's add are one computation (bit for bit); the tool runs it with
+    # the same settings (its history entry is the same). The tool's model is not compared: the
+    # module is built with LTO, and rounding-level differences send bobyqa on another path
+    # (measured: eq. 13 after 120 evaluations 0.052586 here, 0.052617 by the tool).
+    skill_path, new_path = tmp_path / "s.json", tmp_path / "new.json"
+    tpgmm.save_skill(skill_path, skill)
+    tpgmm.save_demonstrations(new_path, added)
+    out = tmp_path / "addition.json"
+    cli("add", skill_path, new_path, "--method", "addition", "--max-evals", "120", "-o", out, "-q")
+    tool = tpgmm.load_skill(str(out))
+    assert isinstance(tool, tpgmm.RiemannianSkill) and len(tool.memory.demos) == 8
+    a = tpgmm.add_by_model_addition(skill, added, max_evaluations=120)
+    b = tpgmm.add(skill, added, "addition", max_evaluations=120)
+    for field in ("priors", "mu", "sigma"):
+        assert np.array_equal(getattr(a.skill.model, field), getattr(b.skill.model, field))
+    for r in (a, b):
+        assert isinstance(r.skill, tpgmm.RiemannianSkill)
+        assert r.report.method == "addition" and r.report.eq13["optimizer"] == "bobyqa"
+        assert r.report.eq13["after"] < r.report.eq13["before"]
+        assert r.report.eq13["evaluations"] == 121  # the start, then the budget
+        assert r.skill.history[-1].options == tool.history[-1].options
+        assert np.max(np.abs(quaternion_norms(tpgmm.reproduce(r.skill, added[0].frames,
+                                                              added[0].t)[0]) - 1)) <= 1e-12
+    addition = next(t for t in tpgmm.techniques() if t["name"] == "addition")
+    assert "riemannian" in addition["geometries"]
+    with pytest.raises(tpgmm.InvalidInput, match="optimizer lbfgs needs eq. 13's gradient"):
+        tpgmm.add_by_model_addition(skill, added, optimizer="lbfgs")
+    with pytest.raises(tpgmm.InvalidInput, match="grow is Euclidean only"):
+        tpgmm.add(skill, added, "addition", grow=True)
 
 
 # ---- the estimator -----------------------------------------------------------------------------
@@ -320,8 +343,8 @@ def test_estimator_riemannian(skill, learn, added, sleeve):
     assert est.error(learn) == tpgmm.mean_error(tpgmm.evaluate(skill, learn))
     V = 7  # 1 + d
     assert est.n_parameters() == (K - 1) + K * 3 * (V + V * (V + 1) // 2)
-    with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
-        est.add(added, "addition")
+    with pytest.raises(tpgmm.InvalidInput, match="optimizer lbfgs"):
+        est.add(added, "addition", optimizer="lbfgs")
     est.add(added, "direct")
     assert isinstance(est.last_add_report_, tpgmm.AddReport)
     assert est.last_add_report_.method == "direct"
