@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <type_traits>
 
 #include "../em_loop.hpp"
 #include "../vector_exp.hpp"
@@ -12,6 +13,117 @@
 #include "tpgmm/error.hpp"
 
 namespace tpgmm {
+namespace {
+
+using detail::Vec2d;
+
+// Fixed-size kernels of the E- and M-step products for tangent dimension D (the Eigen products
+// of 7 x 7 by 7 x N were 45 % of the sleeve's fit, mostly packing): two samples per vector, lane
+// 0 the even columns of U (D x N, column-major), lane 1 the odd ones.
+template <int D>
+inline void load_pair(const double* U, Eigen::Index n, Vec2d* u) {
+  const double* a = U + D * n;
+#pragma GCC unroll 16
+  for (int c = 0; c < D; ++c) u[c] = Vec2d{a[c], a[c + D]};
+}
+
+// out[n] = ||L^-1 u_n||^2 with Linv = L^-1 lower triangular.
+template <int D>
+void whitened_norms(const Eigen::MatrixXd& Linv, const Eigen::MatrixXd& U, double* out) {
+  double L[D][D];
+  for (int r = 0; r < D; ++r)
+    for (int c = 0; c <= r; ++c) L[r][c] = Linv(r, c);
+  const Eigen::Index N = U.cols();
+  Eigen::Index n = 0;
+  Vec2d u[D];
+  for (; n + 2 <= N; n += 2) {
+    load_pair<D>(U.data(), n, u);
+    Vec2d q = Vec2d{0.0, 0.0};
+#pragma GCC unroll 16
+    for (int r = 0; r < D; ++r) {
+      Vec2d z = L[r][0] * u[0];
+#pragma GCC unroll 16
+      for (int c = 1; c <= r; ++c) z += L[r][c] * u[c];
+      q += z * z;
+    }
+    out[n] = q[0];
+    out[n + 1] = q[1];
+  }
+  for (; n < N; ++n) {
+    const double* a = U.data() + D * n;
+    double q = 0.0;
+    for (int r = 0; r < D; ++r) {
+      double z = L[r][0] * a[0];
+      for (int c = 1; c <= r; ++c) z += L[r][c] * a[c];
+      q += z * z;
+    }
+    out[n] = q;
+  }
+}
+
+// sum_n w_n u_n u_n^T, exactly symmetric, over the samples with |w_n| >= kNegligibleWeight
+// sum |w| (as karcher_mean's: the others change no entry beyond its rounding; an EM's
+// responsibilities leave about 45 % of them). One sample at a time, each column c of the lower
+// triangle as pairs of rows c + 2p, c + 2p + 1 in one vector (the last row alone when D - c is
+// odd); every entry summed in sample order.
+constexpr int pair_offset(int D, int c) {
+  return c == 0 ? 0 : pair_offset(D, c - 1) + (D - c + 1) / 2;
+}
+
+template <int D>
+Eigen::MatrixXd scatter(const Eigen::MatrixXd& U, const Eigen::VectorXd& w) {
+  constexpr int E = pair_offset(D, D);
+  Vec2d acc[E];
+  double single[D];
+  for (auto& a : acc) a = Vec2d{0.0, 0.0};
+  for (auto& a : single) a = 0.0;
+  const double cutoff = manifold::kNegligibleWeight * w.cwiseAbs().sum();
+  for (Eigen::Index n = 0; n < U.cols(); ++n) {
+    const double wn = w[n];
+    if (std::abs(wn) < cutoff) continue;
+    const double* u = U.data() + D * n;
+#pragma GCC unroll 16
+    for (int c = 0; c < D; ++c) {
+      const double wu = wn * u[c];
+      const Vec2d wu2 = Vec2d{wu, wu};
+#pragma GCC unroll 8
+      for (int p = 0; p < (D - c) / 2; ++p)
+        acc[pair_offset(D, c) + p] += wu2 * detail::load2(u + c + 2 * p);
+      if ((D - c) % 2 != 0) single[c] += wu * u[D - 1];
+    }
+  }
+  Eigen::MatrixXd out(D, D);
+  for (int c = 0; c < D; ++c) {
+    for (int p = 0; p < (D - c) / 2; ++p) {
+      const Vec2d a = acc[pair_offset(D, c) + p];
+      out(c + 2 * p, c) = out(c, c + 2 * p) = a[0];
+      out(c + 2 * p + 1, c) = out(c, c + 2 * p + 1) = a[1];
+    }
+    if ((D - c) % 2 != 0) out(D - 1, c) = out(c, D - 1) = single[c];
+  }
+  return out;
+}
+
+// The kernels' tangent dimensions: 1 + d of t + S3, t + R2 + S3 and the pose t + R3 + S3.
+template <class F>
+bool with_fixed_size(Eigen::Index d, F&& f) {
+  switch (d) {
+    case 4:
+      f(std::integral_constant<int, 4>{});
+      return true;
+    case 6:
+      f(std::integral_constant<int, 6>{});
+      return true;
+    case 7:
+      f(std::integral_constant<int, 7>{});
+      return true;
+    default:
+      return false;
+  }
+}
+
+}  // namespace
+
 namespace riemannian_detail {
 
 Space space_of(const std::vector<Demonstration>& demos) {
@@ -76,7 +188,8 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
   h.resize(N, K);
   const double log2pi = std::log(2.0 * std::numbers::pi);
   Eigen::LLT<Eigen::MatrixXd> llt(d);
-  Eigen::MatrixXd Linv(d, d), Z(d, N);
+  Eigen::MatrixXd Linv(d, d), Z;
+  Eigen::VectorXd q(N);
   for (Eigen::Index i = 0; i < K; ++i) {
     h.col(i).setConstant(std::log(model.priors()[i]));
     for (Eigen::Index j = 0; j < data.P; ++j) {
@@ -88,9 +201,13 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
       Linv.setIdentity();
       llt.matrixL().solveInPlace(Linv);
       const double logdet = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
-      Z.noalias() = Linv * logs[static_cast<std::size_t>(j * K + i)];
-      h.col(i).array() -= 0.5 * (Z.colwise().squaredNorm().transpose().array() +
-                                 (logdet + static_cast<double>(d) * log2pi));
+      const Eigen::MatrixXd& U = logs[static_cast<std::size_t>(j * K + i)];
+      if (!with_fixed_size(
+              d, [&](auto D) { whitened_norms<decltype(D)::value>(Linv, U, q.data()); })) {
+        Z.noalias() = Linv * U;
+        q = Z.colwise().squaredNorm().transpose();
+      }
+      h.col(i).array() -= 0.5 * (q.array() + (logdet + static_cast<double>(d) * log2pi));
     }
     if (extra != nullptr) h.col(i) += extra->col(i);
   }
@@ -118,7 +235,10 @@ double responsibilities(const manifold::StateSpace& S, const ManifoldLocalData& 
 }
 
 Eigen::MatrixXd weighted_scatter(const Eigen::MatrixXd& U, const Eigen::VectorXd& w) {
-  Eigen::MatrixXd out = U * w.asDiagonal() * U.transpose();
+  Eigen::MatrixXd out;
+  if (with_fixed_size(U.rows(), [&](auto D) { out = scatter<decltype(D)::value>(U, w); }))
+    return out;
+  out = U * w.asDiagonal() * U.transpose();
   return 0.5 * (out + out.transpose());
 }
 
