@@ -22,8 +22,9 @@ a position and a unit quaternion ``[qx qy qz qw]``, D = 7); the :class:`Manifold
 the tangent space at its mean, d = 3 per S3 part (d = 6 for R3 x S3); a reproduction has
 ``mean`` (T x D, unit quaternions) and ``sigma`` (T x d x d, tangent at the mean).
 :func:`reproduce`, :func:`evaluate`, :func:`evaluate_pose`, :func:`add_generative`,
-:func:`add_by_direct_update`, :func:`load_skill` and :func:`save_skill` take either kind of
-skill; model addition is Euclidean only (InvalidInput).
+:func:`add_by_direct_update`, :func:`add_by_model_addition` (on the manifold by Karcher means and
+bobyqa; lbfgs and grow refused), :func:`load_skill` and :func:`save_skill` take either kind of
+skill.
 
 The paper's tasks: :func:`make_sweeping`, :func:`make_grid`, :func:`make_sleeve` (or
 :func:`make_task` by name) generate seeded demonstrations as a :class:`TaskSet`, the same as
