@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,9 +47,18 @@ Eigen::VectorXd to_vector(py::handle h, const std::string& what);
 ///   - a Frame (constant),
 ///   - a pair (A, b) of arrays D × D and D (constant),
 ///   - a pair (A, b) of stacked arrays T × D × D and T × D (one frame per time sample), or
-///   - a list of T Frames or (A, b) pairs (one frame per time sample).
-/// `where` prefixes messages ("frames", "demo 'demo01'"); frames are numbered from 1.
+///   - a list of T Frames or (A, b) pairs (one frame per time sample),
+/// or a pair of stacked arrays for all P frames: A (P × D × D) and b (P × D), constant, or
+/// A (T × P × D × D) and b (T × P × D), one frame per time sample. The one conversion of frames
+/// on the Python side (the estimator's `as_frames` calls it). `where` prefixes messages
+/// ("frames", "demo 'demo01'"); frames are numbered from 1.
 TaskParameters to_task_parameters(py::handle frames, const std::string& where);
+/// The same, then validated (validate_task_parameters) against the expected dimension D, frame
+/// count P and number of time samples T; an unset one is taken from the frames (D from the first
+/// frame, T from the first frame given per sample).
+TaskParameters to_task_parameters(py::handle frames, const std::string& where,
+                                  std::optional<Eigen::Index> D, std::optional<Eigen::Index> P,
+                                  std::optional<Eigen::Index> T);
 /// The inverse: a list with, per frame, a Frame (constant) or a list of T Frames (per sample).
 py::list from_task_parameters(const TaskParameters& frames);
 

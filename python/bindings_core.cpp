@@ -90,6 +90,11 @@ FrameTrack to_track(py::handle item, const std::string& where) {
   if (py::isinstance<py::tuple>(item) || py::isinstance<py::list>(item)) {
     const auto seq = py::reinterpret_borrow<py::sequence>(item);
     if (seq.size() == 0) throw InvalidInput(where + ": an empty list of per-sample frames");
+    Array first;
+    // Two entries, the first neither a Frame nor an (A, b) pair: an (A, b) pair whose A is not
+    // numbers (to_matrix says so), not a list of two per-sample frames.
+    if (seq.size() == 2 && !py::isinstance<Frame>(seq[0]) && !is_pair(seq[0], &first))
+      return FrameTrack(frame_from_pair(item, where));
     std::vector<Frame> frames;
     frames.reserve(seq.size());
     for (std::size_t k = 0; k < seq.size(); ++k) {
@@ -216,9 +221,66 @@ Eigen::VectorXd to_vector(py::handle h, const std::string& what) {
   return out;
 }
 
+namespace {
+
+std::string dims_text(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t k = 0; k < a.ndim(); ++k) s += (k ? ", " : "") + std::to_string(a.shape(k));
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+// A pair of stacked arrays: A (P × D × D) and b (P × D), P constant frames, or A (T × P × D × D)
+// and b (T × P × D), P frames per time sample; nullopt for every other form (a list of P entries:
+// a list of two per-frame entries does not convert to one numeric array).
+std::optional<TaskParameters> stacked_frames(py::handle frames, const std::string& where) {
+  if (!(py::isinstance<py::tuple>(frames) || py::isinstance<py::list>(frames))) return {};
+  const auto seq = py::reinterpret_borrow<py::sequence>(frames);
+  if (seq.size() != 2 || py::isinstance<Frame>(seq[0]) || py::isinstance<py::str>(seq[0]))
+    return {};
+  // C order, so the entries are read by index below (a broadcast or sliced view is copied).
+  using CArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  const CArray A = CArray::ensure(seq[0]);
+  if (!A || (A.ndim() != 3 && A.ndim() != 4)) return {};
+  const CArray b = CArray::ensure(seq[1]);
+  if (!b || b.ndim() != A.ndim() - 1) return {};
+  const bool per_sample = A.ndim() == 4;
+  const py::ssize_t lead = per_sample ? 2 : 1;  // T, P or P
+  bool ok = A.shape(lead) == A.shape(lead + 1) && b.shape(lead) == A.shape(lead);
+  for (py::ssize_t k = 0; k < lead; ++k) ok = ok && b.shape(k) == A.shape(k);
+  if (!ok) {
+    throw InvalidInput(where + ": " + (per_sample ? "per-sample stacked" : "stacked") +
+                       " frames A is " + dims_text(A) + " and b " + dims_text(b) + ", expected " +
+                       (per_sample ? "(T, P, D, D) and (T, P, D)" : "(P, D, D) and (P, D)"));
+  }
+  const py::ssize_t T = per_sample ? A.shape(0) : 1, P = A.shape(lead - 1), D = A.shape(lead);
+  TaskParameters out(static_cast<std::size_t>(P));
+  const double* a = A.data();
+  const double* v = b.data();
+  for (py::ssize_t j = 0; j < P; ++j) {
+    std::vector<Frame> samples(static_cast<std::size_t>(T));
+    for (py::ssize_t k = 0; k < T; ++k) {
+      // Row-major: entry (k, j, r, c) of A at ((k P + j) D + r) D + c.
+      Frame& f = samples[static_cast<std::size_t>(k)];
+      const double* Ak = a + (k * P + j) * D * D;
+      f.A =
+          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+              Ak, D, D);
+      f.b = Eigen::Map<const Eigen::VectorXd>(v + (k * P + j) * D, D);
+    }
+    out[static_cast<std::size_t>(j)] =
+        per_sample ? FrameTrack(std::move(samples)) : FrameTrack(samples.front());
+  }
+  return out;
+}
+
+}  // namespace
+
 TaskParameters to_task_parameters(py::handle frames, const std::string& where) {
+  if (auto stacked = stacked_frames(frames, where)) return std::move(*stacked);
   if (!(py::isinstance<py::list>(frames) || py::isinstance<py::tuple>(frames))) {
-    throw InvalidInput(where + ": frames must be a list with one entry per frame, got " +
+    throw InvalidInput(where +
+                       ": frames must be a list with one entry per frame or a pair of stacked "
+                       "arrays A (P, D, D), b (P, D), got " +
                        std::string(py::str(py::type::handle_of(frames).attr("__name__"))));
   }
   const auto seq = py::reinterpret_borrow<py::sequence>(frames);
@@ -227,6 +289,26 @@ TaskParameters to_task_parameters(py::handle frames, const std::string& where) {
   for (std::size_t j = 0; j < seq.size(); ++j) {
     out.push_back(to_track(seq[j], where + " frame " + std::to_string(j + 1)));
   }
+  return out;
+}
+
+TaskParameters to_task_parameters(py::handle frames, const std::string& where,
+                                  std::optional<Eigen::Index> D, std::optional<Eigen::Index> P,
+                                  std::optional<Eigen::Index> T) {
+  TaskParameters out = to_task_parameters(frames, where);
+  if (out.empty()) throw InvalidInput(where + ": needs at least one frame (the list is empty)");
+  // Unset expectations are taken from the frames themselves: D from the first frame, T from the
+  // first frame given per sample.
+  const Eigen::Index dim = D ? *D : out.front().samples.front().A.rows();
+  Eigen::Index n = 1;
+  for (const auto& track : out) {
+    if (track.samples.size() > 1) {
+      n = static_cast<Eigen::Index>(track.samples.size());
+      break;
+    }
+  }
+  validate_task_parameters(out, dim, P ? *P : static_cast<Eigen::Index>(out.size()), T ? *T : n,
+                           where);
   return out;
 }
 
@@ -569,6 +651,40 @@ void init_core(py::module_& m) {
       "\nt: T time samples.\n\n"
       "Returns mean (T x D) and sigma (T x D x D, the GMR covariance with the mixture spread\n"
       "term and no added regularisation), or None for sigma when covariance=False.";
+  m.def(
+      "as_frames",
+      [](py::handle frames, const std::string& where, std::optional<Eigen::Index> D,
+         std::optional<Eigen::Index> P, std::optional<Eigen::Index> T) {
+        const TaskParameters tp = to_task_parameters(frames, where, D, P, T);
+        py::list out;
+        for (const auto& track : tp) {
+          const auto n = static_cast<py::ssize_t>(track.samples.size());
+          const auto d = static_cast<py::ssize_t>(track.samples.front().A.rows());
+          py::array_t<double> A(n == 1 ? std::vector<py::ssize_t>{d, d}
+                                       : std::vector<py::ssize_t>{n, d, d});
+          py::array_t<double> b(n == 1 ? std::vector<py::ssize_t>{d}
+                                       : std::vector<py::ssize_t>{n, d});
+          double* a = A.mutable_data();
+          double* v = b.mutable_data();
+          for (py::ssize_t k = 0; k < n; ++k) {
+            const Frame& f = track.samples[static_cast<std::size_t>(k)];
+            for (py::ssize_t r = 0; r < d; ++r) {
+              v[k * d + r] = f.b(r);
+              for (py::ssize_t c = 0; c < d; ++c) a[(k * d + r) * d + c] = f.A(r, c);
+            }
+          }
+          out.append(py::make_tuple(std::move(A), std::move(b)));
+        }
+        return out;
+      },
+      py::arg("frames"), py::kw_only(), py::arg("where") = "frames", py::arg("D") = py::none(),
+      py::arg("P") = py::none(), py::arg("T") = py::none(),
+      "as_frames(frames, *, where='frames', D=None, P=None, T=None) -> list of (A, b)\n\n"
+      "Task parameters in any form the package takes (a list of P Frames, (A, b) pairs, lists of\n"
+      "T of those or stacked per-sample arrays; or stacked A (P, D, D), b (P, D) or A (T, P, D, "
+      "D),\nb (T, P, D)), converted and validated against D, P and T (None: taken from the "
+      "frames).\nReturns P pairs of new arrays: A (D, D), b (D,) for a constant frame, A (T, D, "
+      "D),\nb (T, D) for one given per sample. Messages name `where` and the frame (1-based).");
   m.def("reproduce", &reproduce_py, py::arg("model"), py::arg("frames"), py::arg("t"),
         py::arg("smooth") = 1, py::arg("covariance") = true, reproduce_doc.c_str());
   m.def(

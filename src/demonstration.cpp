@@ -45,7 +45,7 @@ void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::
   }
 }
 
-void validate_demonstrations(const std::vector<Demonstration>& demos) {
+void validate_demonstration_set(const std::vector<Demonstration>& demos) {
   if (demos.empty()) throw InvalidInput("no demonstrations: the list is empty");
   const Eigen::Index dim = demos.front().dim();
   const Eigen::Index P = demos.front().frame_count();
@@ -54,7 +54,14 @@ void validate_demonstrations(const std::vector<Demonstration>& demos) {
   std::set<std::string> names;
   const Demonstration* declared = nullptr;
   for (const auto& d : demos) {
-    validate_demonstration(d, dim, P);
+    if (d.dim() != dim) {
+      throw InvalidInput("demo '" + d.name + "': y is " + shape_text(d.y.rows(), d.y.cols()) +
+                         ", expected " + shape_text(d.y.rows(), dim) + " (T x dim)");
+    }
+    if (d.frame_count() != P) {
+      throw InvalidInput("demo '" + d.name + "': has " + std::to_string(d.frame_count()) +
+                         " frames, expected " + std::to_string(P));
+    }
     // A demonstration without a declared space (e.g. a replay of the Euclidean generative
     // technique) goes with declared ones; two different declarations do not.
     if (d.space.declared() && declared != nullptr && d.space != declared->space) {
@@ -66,6 +73,11 @@ void validate_demonstrations(const std::vector<Demonstration>& demos) {
       throw InvalidInput("demo '" + d.name + "': name used twice");
     }
   }
+}
+
+void validate_demonstrations(const std::vector<Demonstration>& demos) {
+  validate_demonstration_set(demos);
+  for (const auto& d : demos) validate_demonstration(d, demos.front().dim(), d.frame_count());
 }
 
 }  // namespace tpgmm

@@ -39,4 +39,9 @@ void validate_demonstration(const Demonstration& demo, Eigen::Index dim, Eigen::
 /// space the same (undeclared ones go with it), names unique.
 void validate_demonstrations(const std::vector<Demonstration>& demos);
 
+/// The checks of validate_demonstrations across the set only (not empty, one D and P, one
+/// declared space, names unique), for a caller that has validated each demonstration already (the
+/// readers, which name the file and entry in their messages).
+void validate_demonstration_set(const std::vector<Demonstration>& demos);
+
 }  // namespace tpgmm

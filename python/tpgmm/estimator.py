@@ -30,7 +30,7 @@ Frames (task parameters) are accepted everywhere in one of these forms (:func:`a
 - a pair of stacked arrays ``A`` (P x D x D), ``b`` (P x D): P constant frames;
 - a pair of stacked arrays ``A`` (T x P x D x D), ``b`` (T x P x D): P frames per time sample.
 
-Indices in messages are 1-based, as everywhere in tpgmm (``frames[2]`` is the second frame).
+Indices in messages are 1-based, as everywhere in tpgmm (``frame 2`` is the second frame).
 """
 
 from __future__ import annotations
@@ -107,149 +107,26 @@ def _float_array(x: Any, what: str) -> np.ndarray:
     return np.array(a, dtype=np.float64, order="C")  # a copy: the caller may change its own
 
 
-def _is_pair(x: Any) -> bool:
-    return isinstance(x, (tuple, list)) and len(x) == 2 and not isinstance(x[0], _core.Frame)
-
-
-def _stacked_pair(frames: Any) -> Optional[Tuple[np.ndarray, np.ndarray]]:
-    """(A, b) if `frames` is a pair of stacked arrays A (P, D, D) / (T, P, D, D) and b one axis
-    less; None for every other form (a list of P entries)."""
-    if not _is_pair(frames):
-        return None
-    A, b = _numeric(frames[0]), _numeric(frames[1])
-    if A is None or b is None or A.ndim not in (3, 4) or b.ndim != A.ndim - 1:
-        return None
-    return np.array(A, order="C"), np.array(b, order="C")
-
-
-def _check_frame(A: np.ndarray, b: np.ndarray, name: str, D: Optional[int],
-                 T: Optional[int], per_sample: bool) -> int:
-    """Checks one frame's A and b (constant: D x D and D; per sample: T x D x D and T x D) and
-    returns its D."""
-    lead = A.shape[:1] if per_sample else ()
-    if A.ndim != len(lead) + 2 or A.shape[-1] != A.shape[-2]:
-        raise InvalidInput(f"{name}.A is {_shape_text(A.shape)}, expected "
-                           + ("(T, D, D)" if per_sample else "a square D x D matrix"))
-    d = A.shape[-1]
-    if D is not None and d != D:
-        expected = f"(T, {D}, {D})" if per_sample else f"{D}x{D}"
-        raise InvalidInput(f"{name}.A is {_shape_text(A.shape)}, expected {expected}")
-    if b.shape != lead + (d,):
-        expected = f"({lead[0]}, {d})" if per_sample else f"({d},)"
-        raise InvalidInput(f"{name}.b is {_shape_text(b.shape)}, expected {expected} "
-                           f"(A is {_shape_text(A.shape)})")
-    if per_sample and T is not None and A.shape[0] != T:
-        raise InvalidInput(f"{name} holds {A.shape[0]} per-sample frames, expected T = {T} "
-                           "(one per time sample)")
-    if not (np.isfinite(A).all() and np.isfinite(b).all()):
-        raise InvalidInput(f"{name} has a non-finite entry in A or b")
-    return d
-
-
-def _per_sample_list(item: Sequence[Any], name: str, D: Optional[int]
-                     ) -> Tuple[np.ndarray, np.ndarray]:
-    """A list of T Frames / (A, b) pairs as stacked arrays (T, D, D), (T, D)."""
-    As, bs = [], []
-    for k, f in enumerate(item):
-        sname = f"{name}[{k + 1}]"
-        if isinstance(f, _core.Frame):
-            A, b = np.asarray(f.A), np.asarray(f.b)
-        elif _is_pair(f):
-            A = _float_array(f[0], f"{sname}.A")
-            b = _float_array(f[1], f"{sname}.b")
-        else:
-            raise InvalidInput(f"{sname}: expected a Frame or an (A, b) pair (D x D, D), "
-                               f"got {_type_name(f)}")
-        D = _check_frame(A, b, sname, D, None, per_sample=False)
-        As.append(A)
-        bs.append(b)
-    return np.stack(As), np.stack(bs)
-
-
 def as_frames(frames: Any, *, where: str = "frames", D: Optional[int] = None,
               P: Optional[int] = None, T: Optional[int] = None
               ) -> List[Tuple[np.ndarray, np.ndarray]]:
     """The one conversion of task parameters used by the estimator (fit's demonstrations,
-    predict, reproduce, sample, add).
+    predict, reproduce, sample, add): the library's own (``tpgmm._tpgmm.as_frames``, the
+    conversion every function of the package applies to its ``frames``), so the estimator takes
+    exactly the forms and gives exactly the messages the functions do.
 
     frames: any of the forms of the module's docstring: a list of P entries (each a Frame, an
     (A, b) pair, a list of T of those, or stacked per-sample arrays A (T, D, D), b (T, D)); a
     pair of stacked arrays A (P, D, D), b (P, D); or A (T, P, D, D), b (T, P, D).
-    D, P, T: the expected dimension, number of frames and number of time samples (None: any;
-    D is then the first frame's).
+    D, P, T: the expected dimension, number of frames and number of time samples (None: taken
+    from the frames: D from the first, T from the first given per sample).
 
     Returns a list of P pairs of new float64 arrays, ``(A (D, D), b (D,))`` for a constant
     frame and ``(A (T, D, D), b (T, D))`` for a frame given per sample: a form every function of
     the package takes. Raises :class:`tpgmm.InvalidInput` naming `where`, the frame (1-based)
-    and the shape expected and given.
+    and what is wrong (shape, non-finite entry, singular A, count).
     """
-    stacked = _stacked_pair(frames)
-    entries: List[Tuple[np.ndarray, np.ndarray]] = []
-    if stacked is not None:
-        A, b = stacked
-        if A.ndim == 3:  # P constant frames
-            if A.shape[1] != A.shape[2] or b.shape != A.shape[:2] \
-                    or (D is not None and A.shape[1] != D):
-                d = D if D is not None else "D"
-                raise InvalidInput(f"{where}: stacked frames A is {_shape_text(A.shape)} and b "
-                                   f"{_shape_text(b.shape)}, expected (P, {d}, {d}) and "
-                                   f"(P, {d})")
-            entries = [(A[j].copy(), b[j].copy()) for j in range(A.shape[0])]
-            per_sample = [False] * A.shape[0]
-        else:  # per sample: T x P x D x D, T x P x D
-            if A.shape[2] != A.shape[3] or b.shape != A.shape[:3] \
-                    or (D is not None and A.shape[2] != D) or (T is not None and A.shape[0] != T):
-                d = D if D is not None else "D"
-                t = T if T is not None else "T"
-                raise InvalidInput(f"{where}: per-sample stacked frames A is "
-                                   f"{_shape_text(A.shape)} and b {_shape_text(b.shape)}, "
-                                   f"expected ({t}, P, {d}, {d}) and ({t}, P, {d})")
-            entries = [(np.ascontiguousarray(A[:, j]), np.ascontiguousarray(b[:, j]))
-                       for j in range(A.shape[1])]
-            per_sample = [True] * A.shape[1]
-        if P is not None and len(entries) != P:
-            raise InvalidInput(f"{where}: stacked frames hold {len(entries)} frames, expected "
-                               f"P = {P} (one per task parameter)")
-    else:
-        if not isinstance(frames, (list, tuple)):
-            raise InvalidInput(
-                f"{where}: frames must be a list with one entry per task parameter or a pair "
-                f"of stacked arrays A (P, D, D), b (P, D), got {_type_name(frames)}")
-        if P is not None and len(frames) != P:
-            raise InvalidInput(f"{where}: frames has {len(frames)} entries, expected P = {P} "
-                               "(one per task parameter)")
-        if len(frames) == 0:
-            raise InvalidInput(f"{where}: frames is empty, expected at least one frame")
-        per_sample = []
-        for j, item in enumerate(frames):
-            name = f"{where}: frames[{j + 1}]"
-            if isinstance(item, _core.Frame):
-                entries.append((np.array(item.A), np.array(item.b)))
-                per_sample.append(False)
-            elif _is_pair(item) and _numeric(item[0]) is not None \
-                    and _numeric(item[0]).ndim in (2, 3):
-                A = _float_array(item[0], f"{name}.A")
-                b = _float_array(item[1], f"{name}.b")
-                entries.append((A, b))
-                per_sample.append(A.ndim == 3)
-            elif isinstance(item, (list, tuple)) and len(item) > 0 and (
-                    all(isinstance(f, _core.Frame) or _is_pair(f) for f in item)
-                    or (not _is_pair(item) and any(isinstance(f, _core.Frame) for f in item))):
-                entries.append(_per_sample_list(item, name, D))
-                per_sample.append(True)
-            elif _is_pair(item):  # an (A, b) pair with something else than numbers in it
-                A = _float_array(item[0], f"{name}.A")
-                b = _float_array(item[1], f"{name}.b")
-                entries.append((A, b))
-                per_sample.append(A.ndim == 3)
-            else:
-                raise InvalidInput(
-                    f"{name}: expected a Frame, an (A, b) pair (D x D, D), stacked per-sample "
-                    f"arrays (T x D x D, T x D) or a list of T frames, got {_type_name(item)}")
-    for j, ((A, b), ps) in enumerate(zip(entries, per_sample)):
-        d = _check_frame(A, b, f"{where}: frames[{j + 1}]", D, T, ps)
-        D = d if D is None else D
-    return entries
+    return _core.as_frames(frames, where=where, D=D, P=P, T=T)
 
 
 def _as_times(t: Any, where: str) -> np.ndarray:

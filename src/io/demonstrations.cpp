@@ -126,7 +126,7 @@ std::vector<Demonstration> parse_entries(const std::string& text, const std::str
           throw InvalidInput("demo '" + d.name + "': name used twice");
       }
     } else {
-      validate_demonstrations(demos);
+      validate_demonstration_set(demos);  // each one was validated above
     }
   } catch (const InvalidInput& e) {
     throw InvalidInput(source + ": " + e.what());

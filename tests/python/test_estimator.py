@@ -197,6 +197,22 @@ def test_as_frames_returns_the_canonical_pairs(demos):
     assert [(A.shape, b.shape) for A, b in out] == [((d.T, 2, 2), (d.T, 2))] * 2
 
 
+def test_the_functions_take_every_form_the_estimator_takes(fitted, demos):
+    """One conversion (the library's): tpgmm.reproduce and tpgmm.Demonstration take the stacked
+    forms as the estimator does, with results bit-identical to the Frame list's."""
+    d = demos[0]
+    model = fitted.skill_.model
+    ref_mean, ref_cov = tpgmm.reproduce(model, d.frames, d.t)
+    for name, (frames, _) in frame_forms(d).items():
+        mean, cov = tpgmm.reproduce(model, frames, d.t)
+        if name.startswith("per"):  # per-sample products: equal to rounding (measured ~1e-16)
+            assert np.abs(mean - ref_mean).max() <= 1e-12, name
+        else:
+            assert np.array_equal(mean, ref_mean) and np.array_equal(cov, ref_cov), name
+        again = tpgmm.Demonstration("x", d.t, d.y, frames)
+        assert again.P == d.P, name
+
+
 # ---- score / bic / error ------------------------------------------------------------------------
 
 
@@ -411,31 +427,38 @@ def bad_frames(demo):
     T = demo.T
     A = np.stack([f1.A, f2.A])
     b = np.stack([f1.b, f2.b])
+    # The library's messages (the estimator converts through the C++ conversion every function
+    # applies, python/bindings_core.cpp), frames numbered from 1 as everywhere in tpgmm.
     return [
-        ([f1, (np.eye(3), np.zeros(3))], r"^predict: frames\[2\]\.A is 3x3, expected 2x2$"),
-        ([f1, (np.eye(2), np.zeros(3))],
-         r"^predict: frames\[2\]\.b is \(3,\), expected \(2,\) \(A is 2x2\)$"),
-        ([(np.ones((2, 3)), np.zeros(2)), f2],
-         r"^predict: frames\[1\]\.A is 2x3, expected a square D x D matrix$"),
-        ([f1], r"^predict: frames has 1 entries, expected P = 2 \(one per task parameter\)$"),
-        ([f1, f2, f1], r"^predict: frames has 3 entries, expected P = 2"),
-        ((A[:1], b[:1]), r"^predict: stacked frames hold 1 frames, expected P = 2"),
-        ((A, b[:, :1]), r"^predict: stacked frames A is \(2, 2, 2\) and b 2x1, expected "
-                        r"\(P, 2, 2\) and \(P, 2\)$"),
+        ([f1, (np.eye(3), np.zeros(3))], r"^predict frame 2: A is 3x3, expected 2x2$"),
+        ([f1, (np.eye(2), np.zeros(3))], r"^predict frame 2: b has 3 entries, expected 2$"),
+        ([(np.ones((2, 3)), np.zeros(2)), f2], r"^predict frame 1: A is 2x3, expected 2x2$"),
+        ([f1], r"^predict: has 1 frames, expected 2$"),
+        ([f1, f2, f1], r"^predict: has 3 frames, expected 2$"),
+        ((A[:1], b[:1]), r"^predict: has 1 frames, expected 2$"),
+        ((A, b[:, :1]), r"^predict: stacked frames A is \(2, 2, 2\) and b \(2, 1\), expected "
+                        r"\(P, D, D\) and \(P, D\)$"),
         ((np.zeros((T - 1, 2, 2, 2)), np.zeros((T - 1, 2, 2))),
-         r"^predict: per-sample stacked frames A is \(199, 2, 2, 2\) and b \(199, 2, 2\), "
-         r"expected \(200, P, 2, 2\) and \(200, P, 2\)$"),
-        ([[f1] * (T - 1), f2],
-         r"^predict: frames\[1\] holds 199 per-sample frames, expected T = 200"),
-        ([[f1, "x"], f2], r"^predict: frames\[1\]\[2\]: expected a Frame or an \(A, b\) pair"),
-        ([f1, 7], r"^predict: frames\[2\]: expected a Frame, an \(A, b\) pair"),
+         r"^predict frame 1: has 199 samples, expected 1 \(constant\) or 200 \(one per time "
+         r"sample\)$"),
+        ((np.zeros((T, 2, 2, 3)), np.zeros((T, 2, 2))),
+         r"^predict: per-sample stacked frames A is \(200, 2, 2, 3\) and b \(200, 2, 2\), "
+         r"expected \(T, P, D, D\) and \(T, P, D\)$"),
+        ([[f1] * (T - 1), f2], r"^predict frame 1: has 199 samples, expected 1 \(constant\)"),
+        ([[f1, "x"], f2],
+         r"^predict frame 1 sample 2: expected a Frame or an \(A, b\) pair \(D x D, D\), got "
+         r"str$"),
+        ([f1, 7], r"^predict frame 2: expected a Frame, an \(A, b\) pair"),
         ([f1, (np.full((2, 2), np.nan), np.zeros(2))],
-         r"^predict: frames\[2\] has a non-finite entry in A or b$"),
-        ([f1, (["a", "b"], np.zeros(2))],
-         r"^predict: frames\[2\]\.A must be an array of numbers, got list$"),
-        ([[f1] * 3 + [(np.eye(3), np.zeros(3))], f2],
-         r"^predict: frames\[1\]\[4\]\.A is 3x3, expected 2x2$"),
-        (f1, r"^predict: frames must be a list with one entry per task parameter"),
+         r"^predict frame 2: A has a non-finite entry$"),
+        ([f1, (["a", "b"], np.zeros(2))], r"^predict frame 2: A must be an array of numbers, got "
+                                          r"list$"),
+        ([[f1] * (T - 1) + [(np.eye(3), np.zeros(3))], f2],
+         r"^predict frame 1 sample 200: A is 3x3, expected 2x2$"),
+        ([f1, (np.array([[1.0, 2.0], [2.0, 4.0]]), np.zeros(2))],
+         r"^predict frame 2: A is singular"),
+        (f1, r"^predict: frames must be a list with one entry per frame or a pair of stacked "
+             r"arrays"),
     ]
 
 
@@ -446,7 +469,7 @@ def test_bad_frames_are_named_with_the_shapes(fitted, demos):
             fitted.predict(frames, d.t)
     with pytest.raises(ValueError):  # InvalidInput is a ValueError
         fitted.sample([d.frames[0]], d.t)
-    with pytest.raises(tpgmm.InvalidInput, match=r"^sample: frames\[2\]\.A is 3x3, expected 2x2"):
+    with pytest.raises(tpgmm.InvalidInput, match=r"^sample frame 2: A is 3x3, expected 2x2$"):
         fitted.sample([d.frames[0], (np.eye(3), np.zeros(3))], d.t)
     with pytest.raises(tpgmm.InvalidInput, match=r"^predict: t is 200x1, expected a 1-D array"):
         fitted.predict(d.frames, np.asarray(d.t)[:, None])
@@ -455,7 +478,7 @@ def test_bad_frames_are_named_with_the_shapes(fitted, demos):
 def test_bad_demonstrations_are_named(fitted, demos):
     d = demos[0]
     with pytest.raises(tpgmm.InvalidInput,
-                       match=r"^add: demos\[1\]: frames\[2\]\.A is 3x3, expected 2x2$"):
+                       match=r"^add: demos\[1\] frame 2: A is 3x3, expected 2x2$"):
         fitted.add([(d.t, d.y, [d.frames[0], (np.eye(3), np.zeros(3))])], method="direct")
     with pytest.raises(tpgmm.InvalidInput,
                        match=r"^score: demos\[1\]: y is 200x3, expected \(200, 2\)"):

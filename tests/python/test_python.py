@@ -448,7 +448,8 @@ def test_bad_frames(demos):
     raises(lambda: tpgmm.Demonstration("x", d.t, d.y, [d.frames[0], (np.eye(3), np.zeros(3))]),
            "demo 'x' frame 2: A is 3x3, expected 2x2")
     raises(lambda: tpgmm.Demonstration("x", d.t, d.y, d.frames[0]),
-           "demo 'x': frames must be a list with one entry per frame, got Frame")
+           "demo 'x': frames must be a list with one entry per frame or a pair of stacked "
+           "arrays A (P, D, D), b (P, D), got Frame")
     raises(lambda: tpgmm.Demonstration("x", d.t, d.y, [d.frames[0], [d.frames[1]] * 7]),
            "demo 'x' frame 2: has 7 samples, expected 1 (constant) or 200 (one per time sample)")
     raises(lambda: tpgmm.Demonstration("x", d.t, d.y, [d.frames[0], 3.0]),
