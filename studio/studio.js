@@ -18,7 +18,7 @@ import { addNew, cancelJobs, compareAll, discardStroke, evaluateAll, learn, remo
 
 // ------------------------------------------------------------------ wiring
 listenToThePointer();
-listenToTheTaskPanel();
+listenToTheTaskPanel(renderAll);
 $('message-close').addEventListener('click', clearMessage);
 $('play').addEventListener('click', () => {
   if (playing() || (state.play && state.play.status === 'planning')) { stopPlay(); endPush(); } else startPlay();

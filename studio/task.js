@@ -8,9 +8,13 @@
 import { $, button } from './dom.js';
 import { MARKER_FILLS } from './drawing.js';
 import { clearMessage, showError } from './messages.js';
-import { renderAll } from './panel.js';
 import { clone, freeSpot, hasMarker, KIND_TEXT, KINDS, markerOfKind, markersFor, MAX_FRAMES, MAX_NAME, oriented,
          PRESETS, presetOf, state, taskFixed, taskProblem } from './state.js';
+
+// What redraws the page after the task changed: the panel's renderAll, handed in by the wiring
+// (studio.js, listenToTheTaskPanel), so that this card, which the panel draws, does not import
+// the panel back.
+let renderPage = () => {};
 
 // The task becomes `task` (checked first: a change that would make it invalid is refused with
 // the reason) with `markers`.
@@ -25,7 +29,7 @@ function setTask(task, markers) {
   state.task = task;
   state.markers = markersFor(task, markers);
   state.reproduction = null;
-  renderAll();
+  renderPage();
   return true;
 }
 
@@ -191,7 +195,8 @@ export function renderTask() {
   $('subtitle').textContent = `teaching ${preset ? `the ${preset} task` : 'your task'} (${task.frames.map((f) => f.name).join(', ')}): draw demonstrations, learn, move the task parameters, add demonstrations`;
 }
 
-export function listenToTheTaskPanel() {
+export function listenToTheTaskPanel(rerender) {
+  renderPage = rerender;
   $('task-preset').addEventListener('change', (e) => choosePreset(e.target.value));
   $('task-add').addEventListener('click', addFrame);
 }
