@@ -49,9 +49,11 @@ class ProgressBridge {
   std::unique_ptr<py::error_already_set> error_;
 };
 
-FitOptions em_fit_options(const Skill& skill, const std::optional<double>& reg, int min_iter,
-                          int max_iter, double tol, const std::string& init, double init_reg,
-                          bool close_last_bin, std::uint64_t seed, int kmeans_max_iter) {
+template <class M>
+FitOptions em_fit_options(const BasicSkill<M>& skill, const std::optional<double>& reg,
+                          int min_iter, int max_iter, double tol, const std::string& init,
+                          double init_reg, bool close_last_bin, std::uint64_t seed,
+                          int kmeans_max_iter) {
   // K and reg are the skill's unless reg is given; fit_options validates the rest now, before
   // any work, so a bad keyword is reported as such.
   return fit_options(skill.model.components(), reg.value_or(skill.fit.reg), init, min_iter,
@@ -72,10 +74,14 @@ template <class M>
 BasicAddResult<M> add_by_registry(const BasicSkill<M>& skill,
                                   const std::vector<Demonstration>& new_demos,
                                   const std::string& method, std::optional<double> reg,
-                                  py::object progress, py::kwargs options) {
+                                  int min_iter, int max_iter, double tol, const std::string& init,
+                                  double init_reg, bool close_last_bin, std::uint64_t seed,
+                                  int kmeans_max_iter, py::object progress, py::kwargs options) {
   const Technique& t = find_technique(method);
   AddSettings settings;
   settings.reg = reg;
+  settings.em = em_fit_options(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
+                               seed, kmeans_max_iter);
   for (const auto& [key, value] : options) {
     const std::string name = py::str(key);
     const TechniqueOption* known = nullptr;
@@ -371,11 +377,14 @@ void init_incremental(py::module_& m) {
       "`method` (see techniques(); on a riemannian skill those whose geometries include\n"
       "'riemannian', the others refused with their reason), with its options as keywords\n"
       "(e.g. add(skill, new, 'addition', optimizer='bobyqa')). reg: regularisation, default\n"
-      "the skill's. progress: as add_by_model_addition's.";
+      "the skill's. The EM keywords (min_iter ... kmeans_max_iter) are those of fit, for the\n"
+      "techniques that run an EM (every one but direct). progress: as add_by_model_addition's.";
+  const std::string add_doc_full = std::string(add_doc) + "\n" + kEmKeywordsDoc;
   m.def("add", &add_by_registry<Model>, py::arg("skill"), py::arg("new_demos"), py::arg("method"),
-        py::kw_only(), py::arg("reg") = py::none(), py::arg("progress") = py::none(), add_doc);
+        py::kw_only(), py::arg("reg") = py::none(), TPGMM_EM_KEYWORDS(d),
+        py::arg("progress") = py::none(), add_doc_full.c_str());
   m.def("add", &add_by_registry<ManifoldModel>, py::arg("skill"), py::arg("new_demos"),
-        py::arg("method"), py::kw_only(), py::arg("reg") = py::none(),
+        py::arg("method"), py::kw_only(), py::arg("reg") = py::none(), TPGMM_EM_KEYWORDS(d),
         py::arg("progress") = py::none());
 
   const char* eq13_doc =

@@ -39,7 +39,7 @@ import inspect
 import math
 import numbers
 import os
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -62,14 +62,10 @@ GEOMETRIES: Tuple[str, ...] = ("euclidean", "riemannian")
 RIEMANNIAN_ADD_METHODS: Tuple[str, ...] = tuple(
     t["name"] for t in _core.techniques() if "riemannian" in t["geometries"])
 
-ADD_METHODS: Dict[str, Callable[..., Any]] = {
-    "generative": _core.add_generative,
-    "addition": _core.add_by_model_addition,
-    "direct": _core.add_by_direct_update,
-}
 #: Every registered technique (tpgmm/techniques.hpp, `tpgmm add --list-methods`), in the
-#: registry's order. Those of ADD_METHODS run through their functions (which take the estimator's
-#: EM options); the others through the registry's :func:`tpgmm.add` (with reg_covar as reg).
+#: registry's order, read from the library: :meth:`TaskParameterizedGMM.add` runs each through the
+#: registry's :func:`tpgmm.add` with the estimator's EM options (no list of techniques is kept
+#: here).
 TECHNIQUES: Tuple[str, ...] = tuple(t["name"] for t in _core.techniques())
 #: The keywords of ``predict(..., controller="lqt")``: those of :func:`tpgmm.lqt` besides the
 #: model, frames, times and smooth.
@@ -434,29 +430,26 @@ class TaskParameterizedGMM:
 
         new: demonstrations (a list, a path, ...; the fitted D and P). Unnamed ones get names
         the skill's memory does not hold yet.
-        method: one of :data:`TECHNIQUES`, the names of ``tpgmm add --method`` --
-        ``"generative"`` (§4.1, :func:`tpgmm.add_generative`), ``"addition"`` (§4.2,
-        :func:`tpgmm.add_by_model_addition`), ``"direct"`` (§4.3,
-        :func:`tpgmm.add_by_direct_update`), or another registered one (e.g. ``"stats"``, run by
-        :func:`tpgmm.add` with ``reg=reg_covar`` and its own options).
-        options: keywords of that function (e.g. ``optimizer="neldermead"``, ``f1``, ``smooth``).
-        The EM keywords default to the estimator's parameters (reg_covar, min_iter, max_iter,
-        tol, init, init_reg, close_last_bin, random_state, kmeans_max_iter); with the default
-        parameters the result is the function's with its defaults, bit for bit.
+        method: one of :data:`TECHNIQUES`, the names of ``tpgmm add --method``
+        (``"generative"`` §4.1, ``"addition"`` §4.2, ``"direct"`` §4.3, ``"stats"``), run by the
+        registry's :func:`tpgmm.add`.
+        options: the technique's options (``tpgmm.techniques()``; e.g. ``optimizer="neldermead"``,
+        ``f1``, ``smooth``, ``start``) and ``progress``. The EM keywords default to the
+        estimator's parameters (reg_covar, min_iter, max_iter, tol, init, init_reg,
+        close_last_bin, random_state, kmeans_max_iter); with the default parameters the result
+        is the technique's function's (e.g. :func:`tpgmm.add_by_model_addition`) with its
+        defaults, bit for bit.
         """
         self._check_fitted("add")
         if method not in TECHNIQUES:
             raise InvalidInput(f"add: method {method!r} is not one of "
                                f"{', '.join(repr(m) for m in TECHNIQUES)}")
         demos = self._demos(new, "add", new=True)
-        # Either geometry: the library's functions take a Skill or a RiemannianSkill, and refuse
-        # a technique without a manifold version with its reason before any work.
-        if method in ADD_METHODS:
-            kw = self._em_options("add")
-            kw.update(options)
-            result = ADD_METHODS[method](self.skill_, demos, **kw)
-        else:
-            result = _core.add(self.skill_, demos, method, reg=self.reg_covar, **options)
+        # Either geometry: the registry takes a Skill or a RiemannianSkill, and refuses a
+        # technique without a manifold version with its reason before any work.
+        kw = self._em_options("add")
+        kw.update(options)
+        result = _core.add(self.skill_, demos, method, **kw)
         self._set_skill(result.skill)
         self.last_add_report_ = result.report
         return self
@@ -594,4 +587,4 @@ class TaskParameterizedGMM:
         return float(_core.mean_error(errors))
 
 
-__all__ = ["ADD_METHODS", "GEOMETRIES", "LQT_OPTIONS", "NotFittedError", "RIEMANNIAN_ADD_METHODS", "TECHNIQUES", "TaskParameterizedGMM", "as_frames"]
+__all__ = ["GEOMETRIES", "LQT_OPTIONS", "NotFittedError", "RIEMANNIAN_ADD_METHODS", "TECHNIQUES", "TaskParameterizedGMM", "as_frames"]

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import tpgmm
-from tpgmm.estimator import ADD_METHODS, as_frames
+from tpgmm.estimator import TECHNIQUES, as_frames
 
 K = 3
 
@@ -283,13 +283,22 @@ def test_error_is_the_mean_of_eq17(fitted, demos):
 # ---- add ----------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("method", list(ADD_METHODS))
+#: Each technique's own function (stats has none: the registry's tpgmm.add is its function).
+FUNCTIONS = {"generative": tpgmm.add_generative, "addition": tpgmm.add_by_model_addition,
+             "direct": tpgmm.add_by_direct_update,
+             "stats": lambda skill, new: tpgmm.add(skill, new, "stats")}
+
+
+def test_every_technique_has_its_function_here():
+    assert set(TECHNIQUES) == set(FUNCTIONS)
+
+
+@pytest.mark.parametrize("method", list(FUNCTIONS))
 def test_add_equals_the_function_api(demos, method):
-    """Each technique through add(method=...) gives the function's skill bit for bit."""
-    functions = {"generative": tpgmm.add_generative, "addition": tpgmm.add_by_model_addition,
-                 "direct": tpgmm.add_by_direct_update}
+    """Each technique through add(method=...) (the registry, with the estimator's EM options)
+    gives the technique's own function's skill with its defaults, bit for bit."""
     est = tpgmm.TaskParameterizedGMM(n_components=K).fit(demos[:3])
-    expected = functions[method](tpgmm.fit(demos[:3], K=K), demos[3:])
+    expected = FUNCTIONS[method](tpgmm.fit(demos[:3], K=K), demos[3:])
     assert est.add(demos[3:], method=method) is est
     assert est.skill_.model == expected.skill.model
     assert np.array_equal(est.means_, expected.skill.model.mu)
