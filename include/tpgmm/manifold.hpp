@@ -139,7 +139,9 @@ inline constexpr double kNegligibleWeight = 1e-30;
 /// Gauss-Newton from `start`: m <- Exp_m(sum w_n Log_m(x_n) / sum w) until the step's norm is
 /// below 1e-12 or after 30 steps, over the samples with w_n >= kNegligibleWeight sum w. Returns the
 /// number of steps. `logs_at_start`, when given, are Log_start of X's columns already computed (the
-/// E-step's, tangent × N): the first step reads them instead of recomputing them.
+/// E-step's, tangent × N): the first step reads them instead of recomputing them. After the first
+/// step the Euclidean parts are their weighted mean (one step is exact there), so the later steps
+/// move the quaternion parts alone and their stop rule reads the quaternion parts' step.
 int karcher_mean(const StateSpace& S, const Eigen::Ref<const Eigen::MatrixXd>& X,
                  const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::VectorXd& m,
                  const Eigen::MatrixXd* logs_at_start = nullptr);
