@@ -722,6 +722,68 @@ TEST(Stats, SkillFormatVersion2RoundTripAndVersion1Read) {
   EXPECT_TRUE(d.skill.memory.stats.empty());
 }
 
+// stats' default start "best" runs both starts (the skill's model, the weighted time init) and
+// keeps the run with the lower eq. 17 estimated from what the skill keeps. Reference, written
+// independently here from the demonstrations themselves (constant frames: a piece's local mean
+// carried to the world is exactly the mean of y over its run): per old demonstration the
+// count-weighted distance between y's and the reproduction's means over each run of stat_runs,
+// per new one eq. 17 without smoothing, averaged over demonstrations. "bound" keeps the run with
+// the higher EM objective (the earlier default). Each must equal one of the single-start runs bit
+// for bit, and "best" the one with the lower reference estimate; over the chains below the two
+// choices differ at least once (else the test would not tell them apart).
+double eq17_from_runs(const Model& model, const std::vector<Demonstration>& old,
+                      const std::vector<Demonstration>& added) {
+  double total = 0.0;
+  ReproduceOptions ro;
+  ro.covariance = false;
+  for (const auto& d : old) {
+    const Eigen::MatrixXd yhat = reproduce(model, d.frames, d.t, ro).mean;
+    double err = 0.0;
+    for (const auto& [first, last] : stat_runs(d.t.size())) {
+      const Eigen::Index n = last - first;
+      err += static_cast<double>(n) * (d.y.middleRows(first, n).colwise().mean() -
+                                       yhat.middleRows(first, n).colwise().mean())
+                                          .norm();
+    }
+    total += err / static_cast<double>(d.t.size());
+  }
+  for (const auto& d : added)
+    total += mean_euclidean_error(reproduce(model, d.frames, d.t, ro).mean, d.y);
+  return total / static_cast<double>(old.size() + added.size());
+}
+
+TEST(Stats, BestStartKeepsTheLowerEq17Estimate) {
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+  int differ = 0;
+  for (const Eigen::Index K : {2, 3, 4, 5}) {
+    std::vector<Demonstration> old = {all[0]};
+    Skill skill = fit_skill(old, k_options(K));
+    for (std::size_t m = 1; m < all.size(); ++m) {
+      const std::vector<Demonstration> added = {all[m]};
+      auto run = [&](const std::string& start) {
+        AddSettings s;
+        s.set("start", start);
+        return tpgmm::add(skill, added, "stats", s).skill.model;
+      };
+      const Model time = run("time"), model = run("model"), best = run("best"),
+                  bound = run("bound");
+      const double e_time = eq17_from_runs(time, old, added);
+      const double e_model = eq17_from_runs(model, old, added);
+      const std::string where = "K " + std::to_string(K) + " step " + std::to_string(m);
+      // Ties are left out: the estimates of the two runs differ by more than rounding.
+      if (std::abs(e_time - e_model) > 1e-9 * std::max(e_time, e_model)) {
+        EXPECT_TRUE(best == (e_time < e_model ? time : model)) << where;
+      }
+      EXPECT_TRUE(bound == time || bound == model) << where;
+      if (!(best == bound)) ++differ;
+      old.push_back(all[m]);
+      skill = tpgmm::add(skill, added, "stats").skill;  // chain on, as the chained experiment
+      EXPECT_TRUE(skill.model == best) << where;        // the default is best
+    }
+  }
+  EXPECT_GT(differ, 0) << "best and bound never differed: the test cannot tell them apart";
+}
+
 // ---- chained additions -------------------------------------------------------------------------
 
 // The chained experiment's tables are complete and finite, the batch column is 1, and the fourth

@@ -47,13 +47,16 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "../em_loop.hpp"
 #include "../riemannian/detail.hpp"
 #include "driver.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/evaluate.hpp"
 #include "tpgmm/fit.hpp"
+#include "tpgmm/reproduce.hpp"
 #include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
@@ -163,19 +166,69 @@ Model weighted_time_init(const LocalData& data, const std::vector<double>& w,
   return m;
 }
 
+// Eq. 17 (the mean over demonstrations of the mean distance between reproduction and
+// demonstration, no smoothing) estimated from what the skill keeps and the new demonstrations:
+// a remembered demonstration contributes, per stored piece (its run of samples, stat_runs), the
+// distance between the piece's mean position and the mean of the reproduction over the piece's
+// samples (its frames and times from memory.demos), weighted by the piece's count; a new one its
+// eq. 17. The piece's mean position is its local mean carried to the world by each frame at the
+// run's middle sample, averaged over the frames (exact for constant frames).
+double eq17_estimate(const Model& model, const Memory& memory,
+                     const std::vector<Demonstration>& new_demos) {
+  const Eigen::Index P = model.frames(), D = model.dim();
+  ReproduceOptions ro;
+  ro.covariance = false;
+  double total = 0.0;
+  for (const auto& r : memory.demos) {
+    const Trajectory tr = reproduce(model, r.frames, r.t, ro);
+    const auto runs = stat_runs(r.t.size());
+    // A demonstration's pieces are consecutive in memory.stats, in the order of its runs.
+    std::size_t b = 0;
+    while (b < memory.stats.size() && memory.stats[b].demo != r.name) ++b;
+    if (b + runs.size() > memory.stats.size())
+      throw InvalidInput("stats: memory.stats lacks the pieces of demo '" + r.name + "'");
+    double err = 0.0, count = 0.0;
+    for (const auto& [first, last] : runs) {
+      const StatPiece& p = memory.stats[b++];
+      const Eigen::Index mid = (first + last - 1) / 2;
+      Eigen::VectorXd y = Eigen::VectorXd::Zero(D);
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const Frame& f = r.frames[static_cast<std::size_t>(j)].at(mid);
+        y += f.A * p.mean[static_cast<std::size_t>(j)].tail(D) + f.b;
+      }
+      y /= static_cast<double>(P);
+      const Eigen::VectorXd yhat =
+          tr.mean.middleRows(first, last - first).colwise().mean().transpose();
+      err += p.count * (y - yhat).norm();
+      count += p.count;
+    }
+    total += err / count;
+  }
+  for (const auto& e : evaluate(model, new_demos, 1)) total += e.error;
+  return total / static_cast<double>(memory.demos.size() + new_demos.size());
+}
+
 // The starts of the EM over units, in both geometries: from the current model (`run` updates
-// it), from the weighted time-based init (as batch), or both with the run that ends with the
-// higher EM objective (the data's bound) kept ("best").
-template <class M, class Run, class Init>
+// it), from the weighted time-based init (as batch), or both with one run kept: "bound" the one
+// that ends with the higher EM objective (the data's bound), "best" the one with the lower
+// estimate of eq. 17 (`eq17`, eq17_estimate) — the criterion the technique is judged by, which
+// the bound does not predict when the two runs end in different optima (docs/RESULTS.md,
+// "Chained additions on more sets"). On the manifold `eq17` is nullptr (no estimate there yet)
+// and "best" is "bound".
+template <class M, class Run, class Init, class Eq17>
 std::pair<M, FitReport> from_starts(const M& model, const std::string& start, const Run& run,
-                                    const Init& init) {
+                                    const Init& init, const Eq17& eq17) {
   M cur = model;
   FitReport rep;
   if (start != "time") rep = run(cur);
   if (start != "model") {
     M alt = init();
     FitReport r2 = run(alt);
-    if (start == "time" || r2.loglik_trace.back() > rep.loglik_trace.back()) {
+    bool take = start == "time" || r2.loglik_trace.back() > rep.loglik_trace.back();
+    if constexpr (!std::is_null_pointer_v<Eq17>) {
+      if (start == "best") take = eq17(alt) < eq17(cur);
+    }
+    if (take) {
       cur = std::move(alt);
       rep = std::move(r2);
     }
@@ -201,14 +254,15 @@ detail::Outcome<M> outcome(M model, FitReport rep, const std::string& what, Eige
 }
 
 struct StatsOptions {
-  /// "best": from both starts below, the higher EM objective kept; "time": weighted time-based
-  /// init (as batch); "model": the skill's model.
+  /// "best": from both starts below, the lower estimate of eq. 17 kept (on the manifold: as
+  /// "bound"); "bound": both, the higher EM objective kept; "time": weighted time-based init (as
+  /// batch); "model": the skill's model.
   std::string start = "best";
   std::optional<double> reg;
   FitOptions em;
   void validate() const {
-    if (start != "best" && start != "time" && start != "model")
-      throw InvalidInput("stats: option start must be best, time or model");
+    if (start != "best" && start != "bound" && start != "time" && start != "model")
+      throw InvalidInput("stats: option start must be best, bound, time or model");
     if (reg && (!std::isfinite(*reg) || *reg < 0))
       throw InvalidInput("stats: option reg must be finite and >= 0");
   }
@@ -254,7 +308,8 @@ AddResult add_by_stats(const Skill& skill, const std::vector<Demonstration>& new
             [&](Model& m) { return detail::expected_em(data, weight, Sflat, fo, true, m); },
             [&] {
               return weighted_time_init(data, weight, Sflat, skill.model.components(), fo.init);
-            });
+            },
+            [&](const Model& m) { return eq17_estimate(m, skill.memory, new_demos); });
         rep.loglik = mean_log_likelihood(fresh, cur);
         rep.message = "EM over " + std::to_string(pieces) + " stored pieces + " +
                       std::to_string(fresh.N) + " new samples: " + rep.message +
@@ -375,11 +430,12 @@ RiemannianAddResult add_by_stats(const RiemannianSkill& skill,
           const auto jj = static_cast<std::size_t>(j);
           data.X[jj].rightCols(fresh.N) = fresh.X[jj];
         }
-        // The Euclidean run's starts.
+        // The Euclidean run's starts (best = bound here: no eq. 17 estimate on the manifold).
         auto [cur, rep] = from_starts(
             skill.model, options.start,
             [&](ManifoldModel& m) { return expected_em_riemannian(S, data, units, fo, m); },
-            [&] { return init_time_based(S, data, skill.model.components(), fo.init, &units); });
+            [&] { return init_time_based(S, data, skill.model.components(), fo.init, &units); },
+            nullptr);
         cur.validate("stats result");
         rep.loglik = mean_log_likelihood_riemannian(cur, new_demos);
         rep.message = "EM over " + std::to_string(units.pieces) + " stored pieces + " +
@@ -405,12 +461,14 @@ Technique stats_technique() {
   t.options = {
       {"start",
        "start",
-       "EM start: best (both below, the higher EM objective kept), time (time-based init "
-       "over the statistics, as batch) or model (the skill's)",
+       "EM start: best (both below, the run with the lower eq. 17 estimated from the stored "
+       "pieces and the new demos kept; on the manifold as bound), bound (both, the higher EM "
+       "objective kept), time (time-based init over the statistics, as batch) or model (the "
+       "skill's)",
        std::string("best"),  // StatsOptions' default: the one the tool, Python and the studio show
        -1e300,
        1e300,
-       {"best", "time", "model"}}};
+       {"best", "bound", "time", "model"}}};
   t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
     StatsOptions o;
     o.start = option_string(s, "start", o.start);
