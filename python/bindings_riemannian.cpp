@@ -397,14 +397,15 @@ void init_riemannian(py::module_& m) {
       "component's mean (EM on new_demos, y T x D each, the old component weighted by\n"
       "E_i = N pi_i; `tpgmm add --method direct` on a riemannian skill). Returns a\n"
       "RiemannianAddResult.");
-  const ModelAdditionOptions addition;  // the defaults (the optimizer's is bobyqa here)
+  const ModelAdditionOptions addition;  // the defaults (optimizer and ftol_rel: the registry's)
   m.def(
       "add_by_model_addition",
       [](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos, double f1,
-         double w0, const std::string& optimizer, std::int64_t max_evaluations, double ftol_rel,
-         double xtol_rel, std::optional<double> reg, int min_iter, int max_iter, double tol,
-         const std::string& init, double init_reg, bool close_last_bin, std::uint64_t seed,
-         int kmeans_max_iter, const py::object& progress, bool grow) {
+         double w0, const std::optional<std::string>& optimizer, std::int64_t max_evaluations,
+         const std::optional<double>& ftol_rel, double xtol_rel, std::optional<double> reg,
+         int min_iter, int max_iter, double tol, const std::string& init, double init_reg,
+         bool close_last_bin, std::uint64_t seed, int kmeans_max_iter, const py::object& progress,
+         bool grow) {
         if (!progress.is_none())
           throw InvalidInput(
               "model addition on a riemannian skill: progress is taken by "
@@ -413,24 +414,27 @@ void init_riemannian(py::module_& m) {
         s.reg = reg;
         s.em = riemannian_em(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
                              seed, kmeans_max_iter);
-        s.set("f1", f1).set("w0", w0).set("optimizer", optimizer);
-        s.set("max_evaluations", max_evaluations).set("ftol_rel", ftol_rel);
+        s.set("f1", f1).set("w0", w0).set("max_evaluations", max_evaluations);
         s.set("xtol_rel", xtol_rel).set("grow", grow);
+        // Not given: the registry's defaults on the manifold (bobyqa, ftol_rel 1e-5).
+        if (optimizer) s.set("optimizer", *optimizer);
+        if (ftol_rel) s.set("ftol_rel", *ftol_rel);
         py::gil_scoped_release nogil;
         return add(skill, new_demos, "addition", s);
       },
       py::arg("skill"), py::arg("new_demos"), py::kw_only(), py::arg("f1") = addition.f1,
-      py::arg("w0") = addition.w0, py::arg("optimizer") = "bobyqa",
+      py::arg("w0") = addition.w0, py::arg("optimizer") = py::none(),
       py::arg("max_evaluations") = std::int64_t{addition.max_evaluations},
-      py::arg("ftol_rel") = addition.ftol_rel, py::arg("xtol_rel") = addition.xtol_rel,
+      py::arg("ftol_rel") = py::none(), py::arg("xtol_rel") = addition.xtol_rel,
       py::arg("reg") = py::none(), TPGMM_EM_KEYWORDS(d), py::arg("progress") = py::none(),
       py::arg("grow") = addition.grow,
       "A RiemannianSkill: §4.2 on the manifold (`tpgmm add --method addition` on a riemannian\n"
       "skill): the new demonstrations' riemannian EM, concatenation (eq. 6), simplification by\n"
       "weighted Karcher means and transported tangent covariances (eq. 7-9), eq. 13 by the\n"
       "manifold GMR (tangent-space residuals) minimised from w0 [I; I] (eq. 12). optimizer:\n"
-      "'bobyqa' (default), 'sbplx' or 'neldermead'; 'lbfgs' and grow=True are refused (no\n"
-      "manifold gradient; grow ranks by Euclidean KL). Returns a RiemannianAddResult.");
+      "'bobyqa' (default; ftol_rel default 1e-5), 'sbplx' or 'neldermead'; 'lbfgs' and\n"
+      "grow=True are refused (no manifold gradient; grow ranks by Euclidean KL). Returns a\n"
+      "RiemannianAddResult.");
   // ---- files -----------------------------------------------------------------------------------
   m.def(
       "save_skill",

@@ -735,6 +735,15 @@ TEST(Tool, FitReproduceEvaluateAndAddWithGeometryRiemannian) {
   const RiemannianSkill added = read_riemannian_skill(temp("skill3.json"));
   EXPECT_EQ(added.memory.demos.size(), 8u);
   EXPECT_EQ(added.history.back().options.front().first, "geometry");
+  // The manifold's defaults when none is given: bobyqa, ftol_rel 1e-5.
+  for (const auto& [name, value] : added.history.back().options) {
+    if (name == "optimizer") {
+      EXPECT_EQ(std::get<std::string>(value), "bobyqa");
+    }
+    if (name == "ftol_rel") {
+      EXPECT_EQ(std::get<double>(value), 1e-5);
+    }
+  }
   r = run_cli("add " + temp("skill.json") + " " + temp("add.json") +
                   " --method addition --optimizer lbfgs -o " + temp("skill4.json"),
               "riem_add_lbfgs");

@@ -546,6 +546,11 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
 
 namespace {
 
+// Bobyqa's stopping tolerance on a riemannian skill when none is given: on the sleeve (4 + 4
+// demonstrations, K = 4) 1e-5 stops after 173 evaluations (2.5 s) with the added orientations
+// 8.16 deg off against 8.11 deg at the Euclidean default 1e-8 (1189 evaluations, 16.7 s).
+constexpr double kManifoldFtolRel = 1e-5;
+
 // Model addition on a riemannian skill (the registry's run_manifold): the same options, but the
 // manifold GMR has no gradient here (derivative-free optimisers; bobyqa when none is asked for)
 // and grow ranks candidates by Euclidean KL divergences.
@@ -573,9 +578,11 @@ RiemannianAddResult add_by_model_addition(const RiemannianSkill& skill,
       });
 }
 
-// The registry's options read into ModelAdditionOptions; `optimizer` when none is given.
-ModelAdditionOptions read_options(const AddSettings& s, Optimizer optimizer) {
+// The registry's options read into ModelAdditionOptions; `optimizer` and `ftol_rel` when none is
+// given.
+ModelAdditionOptions read_options(const AddSettings& s, Optimizer optimizer, double ftol_rel) {
   ModelAdditionOptions o;
+  o.ftol_rel = ftol_rel;
   o.f1 = detail::option_double(s, "f1", o.f1);
   o.w0 = detail::option_double(s, "w0", o.w0);
   o.optimizer = optimizer_from_string(detail::option_string(s, "optimizer", to_string(optimizer)));
@@ -615,8 +622,8 @@ Technique model_addition_technique() {
   t.summary =
       "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13); on the "
       "manifold by weighted Karcher means and bobyqa (no gradient there): the best orientation on "
-      "the added sleeve demos (5.4 deg one at a time against batch's 7.6) but 18-58 s per "
-      "addition against under 1 s (docs/ALGORITHMS.md)";
+      "sleeve demos added one at a time (5.9 deg against batch's 7.6), not on three distant ones "
+      "at once, in 1-3 s against under 0.5 s (docs/ALGORITHMS.md)";
   t.needs = MemoryNeed::Demos;
   const ModelAdditionOptions d;
   t.options = {
@@ -639,7 +646,7 @@ Technique model_addition_technique() {
        {}},
       {"ftol_rel",
        "ftol-rel",
-       "stop when eq. 13 changes by less than this (relative)",
+       "stop when eq. 13 changes by less than this (relative; on a riemannian skill default 1e-5)",
        d.ftol_rel,
        0.0,
        1e300,
@@ -661,11 +668,13 @@ Technique model_addition_technique() {
        {}},
   };
   t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
-    return add_by_model_addition(skill, demos, read_options(s, ModelAdditionOptions{}.optimizer));
+    const ModelAdditionOptions d;
+    return add_by_model_addition(skill, demos, read_options(s, d.optimizer, d.ftol_rel));
   };
   t.run_manifold = [](const RiemannianSkill& skill, const std::vector<Demonstration>& demos,
                       const AddSettings& s) {
-    return add_by_model_addition(skill, demos, read_options(s, Optimizer::Bobyqa));
+    return add_by_model_addition(skill, demos,
+                                 read_options(s, Optimizer::Bobyqa, kManifoldFtolRel));
   };
   return t;
 }

@@ -304,8 +304,10 @@ def test_model_addition_on_the_manifold_equals_the_tool(cli, skill, added, tmp_p
         assert isinstance(r.skill, tpgmm.RiemannianSkill)
         assert r.report.method == "addition" and r.report.eq13["optimizer"] == "bobyqa"
         assert r.report.eq13["after"] < r.report.eq13["before"]
-        assert r.report.eq13["evaluations"] == 121  # the start, then the budget
+        assert r.report.eq13["evaluations"] <= 121  # the start, then at most the budget
         assert r.skill.history[-1].options == tool.history[-1].options
+        opts = r.skill.history[-1].options
+        assert opts["optimizer"] == "bobyqa" and opts["ftol_rel"] == 1e-5  # the manifold's defaults
         assert np.max(np.abs(quaternion_norms(tpgmm.reproduce(r.skill, added[0].frames,
                                                               added[0].t)[0]) - 1)) <= 1e-12
     addition = next(t for t in tpgmm.techniques() if t["name"] == "addition")
