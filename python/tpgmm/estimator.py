@@ -242,9 +242,10 @@ class TaskParameterizedGMM:
         tool's ``--geometry``): the demonstrations' declared space (``Demonstration.space``,
         e.g. ``["R3", "S3"]``), predictions with unit quaternions, ``covariances_`` in the
         tangent space at each mean ((1+d) x (1+d), d = 3 per S3 part). It needs
-        ``init="time"`` and ``threads=1``; :meth:`add` takes ``"generative"`` and ``"direct"``
-        (the other techniques have no manifold version and raise InvalidInput saying so), and
-        :meth:`sample` is Euclidean only.
+        ``init="time"`` and ``threads=1``; :meth:`add` takes every registered technique (each
+        lists ``"riemannian"`` in :func:`tpgmm.techniques`' ``geometries``; model addition there
+        merges by Karcher means and optimises by bobyqa, lbfgs and grow refused), and
+        :meth:`sample` draws in the tangent space at the GMR mean.
 
     The defaults are those of :func:`tpgmm.fit` and the ``tpgmm fit`` tool, so
     ``TaskParameterizedGMM(n_components=3).fit(demos)`` is ``tpgmm.fit(demos, K=3)`` bit for bit.
