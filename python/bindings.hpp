@@ -23,6 +23,7 @@
 #include "tpgmm/fit.hpp"
 #include "tpgmm/frame.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/skill.hpp"
 
 namespace tpgmm::python {
 
@@ -66,6 +67,18 @@ py::list from_task_parameters(const TaskParameters& frames);
 FitOptions fit_options(Eigen::Index K, double reg, const std::string& init, int min_iter,
                        int max_iter, double tol, double init_reg, bool close_last_bin,
                        std::uint64_t seed, int kmeans_max_iter);
+
+/// The EM options of an addition to `skill`, in either geometry: K and reg the skill's unless reg
+/// is given (as `tpgmm add`), the rest from the keywords, checked now (fit_options), before any
+/// work, so a bad keyword is reported as such.
+template <class M>
+FitOptions em_fit_options(const BasicSkill<M>& skill, const std::optional<double>& reg,
+                          int min_iter, int max_iter, double tol, const std::string& init,
+                          double init_reg, bool close_last_bin, std::uint64_t seed,
+                          int kmeans_max_iter) {
+  return fit_options(skill.model.components(), reg.value_or(skill.fit.reg), init, min_iter,
+                     max_iter, tol, init_reg, close_last_bin, seed, kmeans_max_iter);
+}
 
 /// reproduce(): frames and t converted, `run` called without the GIL, its trajectory returned
 /// by reproduction_tuple with sigma n x n.

@@ -275,7 +275,8 @@ std::optional<TaskParameters> stacked_frames(py::handle frames, const std::strin
 
 }  // namespace
 
-TaskParameters to_task_parameters(py::handle frames, const std::string& where) {
+// Every form of frames to P tracks (to_task_parameters checks them for samples).
+static TaskParameters converted_frames(py::handle frames, const std::string& where) {
   if (auto stacked = stacked_frames(frames, where)) return std::move(*stacked);
   if (!(py::isinstance<py::list>(frames) || py::isinstance<py::tuple>(frames))) {
     throw InvalidInput(where +
@@ -288,6 +289,18 @@ TaskParameters to_task_parameters(py::handle frames, const std::string& where) {
   out.reserve(seq.size());
   for (std::size_t j = 0; j < seq.size(); ++j) {
     out.push_back(to_track(seq[j], where + " frame " + std::to_string(j + 1)));
+  }
+  return out;
+}
+
+TaskParameters to_task_parameters(py::handle frames, const std::string& where) {
+  TaskParameters out = converted_frames(frames, where);
+  // Stacked per-sample arrays with T = 0 make a track without samples: no frame at all.
+  for (std::size_t j = 0; j < out.size(); ++j) {
+    if (out[j].samples.empty()) {
+      throw InvalidInput(where + " frame " + std::to_string(j + 1) +
+                         ": has no samples (stacked per-sample arrays with T = 0)");
+    }
   }
   return out;
 }

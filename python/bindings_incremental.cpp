@@ -49,17 +49,6 @@ class ProgressBridge {
   std::unique_ptr<py::error_already_set> error_;
 };
 
-template <class M>
-FitOptions em_fit_options(const BasicSkill<M>& skill, const std::optional<double>& reg,
-                          int min_iter, int max_iter, double tol, const std::string& init,
-                          double init_reg, bool close_last_bin, std::uint64_t seed,
-                          int kmeans_max_iter) {
-  // K and reg are the skill's unless reg is given; fit_options validates the rest now, before
-  // any work, so a bad keyword is reported as such.
-  return fit_options(skill.model.components(), reg.value_or(skill.fit.reg), init, min_iter,
-                     max_iter, tol, init_reg, close_last_bin, seed, kmeans_max_iter);
-}
-
 // eq13_objective assumes targets that match the model (it is the optimiser's inner loop).
 double checked_eq13(const Model& model, const std::vector<Demonstration>& targets) {
   for (const auto& t : targets) validate_demonstration(t, model.dim(), model.frames());

@@ -114,16 +114,6 @@ double log_likelihood_manifold(const ManifoldModel& model,
   return mean_log_likelihood_riemannian(model, demos);
 }
 
-// The EM options of an addition to a riemannian skill: K and reg the skill's unless reg is given
-// (as `tpgmm add` on a riemannian skill), the rest from the keywords, checked before any work.
-FitOptions riemannian_em(const RiemannianSkill& skill, const std::optional<double>& reg,
-                         int min_iter, int max_iter, double tol, const std::string& init,
-                         double init_reg, bool close_last_bin, std::uint64_t seed,
-                         int kmeans_max_iter) {
-  return fit_options(skill.model.components(), reg.value_or(skill.fit.reg), init, min_iter,
-                     max_iter, tol, init_reg, close_last_bin, seed, kmeans_max_iter);
-}
-
 std::string skill_repr(const RiemannianSkill& s) {
   std::string space;
   for (const auto& n : s.model.space().names()) space += (space.empty() ? "'" : ", '") + n + "'";
@@ -368,8 +358,8 @@ void init_riemannian(py::module_& m) {
         GenerativeOptions o;
         o.smooth = smooth;
         o.reg = reg;
-        o.em = riemannian_em(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
-                             seed, kmeans_max_iter);
+        o.em = em_fit_options(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
+                              seed, kmeans_max_iter);
         py::gil_scoped_release nogil;
         return add_generative(skill, new_demos, o);
       },
@@ -386,8 +376,8 @@ void init_riemannian(py::module_& m) {
          double init_reg, bool close_last_bin, std::uint64_t seed, int kmeans_max_iter) {
         DirectUpdateOptions o;
         o.reg = reg;
-        o.em = riemannian_em(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
-                             seed, kmeans_max_iter);
+        o.em = em_fit_options(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
+                              seed, kmeans_max_iter);
         py::gil_scoped_release nogil;
         return add_by_direct_update(skill, new_demos, o);
       },
@@ -412,8 +402,8 @@ void init_riemannian(py::module_& m) {
               "tpgmm.add(skill, new, 'addition', progress=...)");
         AddSettings s;
         s.reg = reg;
-        s.em = riemannian_em(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
-                             seed, kmeans_max_iter);
+        s.em = em_fit_options(skill, reg, min_iter, max_iter, tol, init, init_reg, close_last_bin,
+                              seed, kmeans_max_iter);
         s.set("f1", f1).set("w0", w0).set("max_evaluations", max_evaluations);
         s.set("xtol_rel", xtol_rel).set("grow", grow);
         // Not given: the registry's defaults on the manifold (bobyqa, ftol_rel 1e-5).

@@ -11,6 +11,7 @@
 
 #include "incremental/eq13.hpp"
 #include "incremental/eq13_manifold.hpp"
+#include "riemannian/detail.hpp"
 #include "test_util.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/incremental.hpp"
@@ -986,5 +987,88 @@ TEST(Stats, RiemannianPiecesOfTheWrongShapeAreRefused) {
       one_line(e.what());
     }
     EXPECT_TRUE(tpgmm::add(old, add, "direct").skill.memory.stats.empty());
+  }
+}
+
+// The manifold EM's fixed-size kernels (tangent dimension 1 + d = 4, 6, 7: S3, R2 x S3, R3 x S3)
+// and its generic path (5: R1 x S3) against textbook formulas written here, with an odd number of
+// samples (the two-sample vector loops' scalar remainder) and weights of zero and below
+// kNegligibleWeight: the E-step's responsibilities and mean log-likelihood against
+// log pi_i + sum_j log N(Log_mu(j,i)(x_j) | 0, Sigma(j,i)) normalised per sample (1e-12 absolute
+// on h in [0, 1], 1e-12 relative on the log-likelihood: 3 x 7 x 7 Cholesky solves per sample;
+// measured ~6e-15), the weighted scatter against U diag(w) U^T (1e-13 relative to its largest
+// entry; the skipped weights contribute below 1e-30 of it).
+TEST(ManifoldKernels, EStepAndScatterEqualTheTextbookFormulas) {
+  std::mt19937_64 rng(23);
+  std::normal_distribution<double> nd;
+  for (const std::vector<std::string>& parts :
+       std::vector<std::vector<std::string>>{{"S3"}, {"R2", "S3"}, {"R3", "S3"}, {"R1", "S3"}}) {
+    const Space space = parse_space(parts, "test");
+    const manifold::StateSpace S(space);
+    const Eigen::Index K = 3, P = 2, N = 37, a = S.ambient(), d = S.tangent();
+    const std::string what = "tangent dimension " + std::to_string(d);
+    // Random states: time, positions, unit quaternions near a few orientations.
+    auto random_state = [&](const Quat& around) {
+      Eigen::VectorXd x(a);
+      for (Eigen::Index r = 0; r < a - 4; ++r) x[r] = nd(rng);
+      Quat q = around + 0.3 * Eigen::Vector4d(nd(rng), nd(rng), nd(rng), nd(rng));
+      q.normalize();
+      x.tail<4>() = q;
+      return x;
+    };
+    const Quat c0 = random_unit(rng), c1 = random_unit(rng);
+    riemannian_detail::ManifoldLocalData data;
+    data.P = P;
+    data.N = N;
+    data.X.assign(P, Eigen::MatrixXd(a, N));
+    for (Eigen::Index j = 0; j < P; ++j)
+      for (Eigen::Index n = 0; n < N; ++n) data.X[j].col(n) = random_state(n % 2 ? c0 : c1);
+    data.t = data.X[0].row(0).transpose();
+    ManifoldModel model(space, K, P);
+    model.priors() << 0.2, 0.5, 0.3;
+    for (Eigen::Index j = 0; j < P; ++j) {
+      for (Eigen::Index i = 0; i < K; ++i) {
+        model.mu(j, i) = random_state(i % 2 ? c0 : c1);
+        Eigen::MatrixXd B(d, d);
+        for (Eigen::Index r = 0; r < d; ++r)
+          for (Eigen::Index c = 0; c < d; ++c) B(r, c) = nd(rng);
+        model.sigma(j, i) = B * B.transpose() + 0.5 * Eigen::MatrixXd::Identity(d, d);
+      }
+    }
+    Eigen::MatrixXd h;
+    const double ll = riemannian_detail::responsibilities(S, data, model, h);
+    double ll_ref = 0.0;
+    Eigen::VectorXd u(d);
+    for (Eigen::Index n = 0; n < N; ++n) {
+      Eigen::VectorXd logp(K);
+      for (Eigen::Index i = 0; i < K; ++i) {
+        logp[i] = std::log(model.priors()[i]);
+        for (Eigen::Index j = 0; j < P; ++j) {
+          S.log(model.mu(j, i), data.X[j].col(n), u);
+          const Eigen::LLT<Eigen::MatrixXd> llt(model.sigma(j, i));
+          const double logdet = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
+          logp[i] += -0.5 * u.dot(llt.solve(u)) - 0.5 * logdet -
+                     0.5 * static_cast<double>(d) * std::log(2.0 * M_PI);
+        }
+      }
+      const double top = logp.maxCoeff();
+      const double lse = top + std::log((logp.array() - top).exp().sum());
+      ll_ref += lse / static_cast<double>(N);
+      for (Eigen::Index i = 0; i < K; ++i)
+        EXPECT_NEAR(h(n, i), std::exp(logp[i] - lse), 1e-12) << what << " sample " << n;
+    }
+    EXPECT_NEAR(ll, ll_ref, 1e-12 * std::abs(ll_ref)) << what;
+
+    Eigen::MatrixXd U(d, N);
+    for (Eigen::Index r = 0; r < d; ++r)
+      for (Eigen::Index n = 0; n < N; ++n) U(r, n) = nd(rng);
+    Eigen::VectorXd w = Eigen::VectorXd::Random(N).cwiseAbs();
+    w[3] = 0.0;
+    w[10] = 1e-40;  // below kNegligibleWeight of the total: left out of the sums
+    const Eigen::MatrixXd expected = U * w.asDiagonal() * U.transpose();
+    const Eigen::MatrixXd got = riemannian_detail::weighted_scatter(U, w);
+    EXPECT_LT((got - expected).cwiseAbs().maxCoeff(), 1e-13 * expected.cwiseAbs().maxCoeff())
+        << what;
+    EXPECT_EQ((got - got.transpose()).cwiseAbs().maxCoeff(), 0.0) << what << ": not symmetric";
   }
 }

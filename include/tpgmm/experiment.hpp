@@ -53,8 +53,8 @@ struct MethodResult {
 
 /// Orientation (experiments whose demonstrations declare a quaternion part: sleeve, distant): one
 /// model's pose errors on every demonstration, in one geometry. The Euclidean rows are the models
-/// of `methods` measured again; the riemannian rows are the manifold's existing skill, its
-/// generative and direct techniques and its batch re-estimate.
+/// of `methods` measured again; the riemannian rows are the manifold's existing skill, every
+/// registered technique on the manifold and its batch re-estimate.
 struct PoseResult {
   std::string method;    ///< "existing", a technique or "batch"
   std::string geometry;  ///< "euclidean" or "riemannian"

@@ -36,22 +36,26 @@ Eigen::Matrix3d rotation_matrix(
     const Quat& q);  ///< R(q) of a unit q: R(q) v = vec(q ⊗ [v,0] ⊗ q^-1)
 /// The 4 × 4 matrix L(a) with L(a) q = a ⊗ q.
 Eigen::Matrix4d left_matrix(const Quat& a);
+/// (atan(x) / x - 1) / z for z = x^2, |x| <= 0.66: Cephes' rational P4/Q5, for a double or a
+/// vector of them (the two-sample Logs of manifold.cpp: the same operations, so the same bits).
+template <class T>
+inline T atan_ratio(T z) {
+  constexpr double P0 = -8.750608600031904122785e-01, P1 = -1.615753718733365076637e+01,
+                   P2 = -7.500855792314704667340e+01, P3 = -1.228866684490136173410e+02,
+                   P4 = -6.485021904942025371773e+01, Q0 = 2.485846490142306297962e+01,
+                   Q1 = 1.650270098316988542046e+02, Q2 = 4.328810604912902668951e+02,
+                   Q3 = 4.853903996359136964868e+02, Q4 = 1.945506571482613964425e+02;
+  const T num = (((P0 * z + P1) * z + P2) * z + P3) * z + P4;
+  const T den = ((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4;
+  return num / den;
+}
 /// atan2(s, w) / s with s = sqrt(s2), for w >= 0 and s2 + w^2 = 1 (a unit quaternion's vector
 /// part squared and its scalar part): the factor of quat_log, with its limit 1/w at s = 0. Cephes'
 /// atan (rational P4/Q5 on [0, 0.66] with its two reductions), within 1.6 ulp of the exact value
 /// (measured, 4e6 angles over [0, pi/2]; glibc's atan2 / s: 1.3 ulp); below 0.66 w no square
 /// root (the common case near a mean). It replaced glibc's atan2, 31 % of the manifold EM.
 inline double log_factor(double s2, double w) {
-  constexpr double P0 = -8.750608600031904122785e-01, P1 = -1.615753718733365076637e+01,
-                   P2 = -7.500855792314704667340e+01, P3 = -1.228866684490136173410e+02,
-                   P4 = -6.485021904942025371773e+01, Q0 = 2.485846490142306297962e+01,
-                   Q1 = 1.650270098316988542046e+02, Q2 = 4.328810604912902668951e+02,
-                   Q3 = 4.853903996359136964868e+02, Q4 = 1.945506571482613964425e+02;
-  // (atan(x) / x - 1) / z for z = x^2, |x| <= 0.66.
-  auto ratio = [&](double z) {
-    return ((((P0 * z + P1) * z + P2) * z + P3) * z + P4) /
-           (((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4);
-  };
+  auto ratio = [](double z) { return atan_ratio(z); };
   auto atan_small = [&](double x) {
     const double z = x * x;
     return x + x * (z * ratio(z));

@@ -92,8 +92,9 @@ struct Eq13Of<ManifoldModel> {
   static ManifoldModel blank(const ManifoldModel& like, Eigen::Index K) {
     return ManifoldModel(like.space(), K, like.frames());
   }
-  // The reproduction checks the model it is given: a simplified model it refuses (a covariance
-  // not positive definite in rounding) is a point the optimiser must leave, as a NumericalError.
+  // The reproduction checks the model it is given: a simplified model it refuses (InvalidInput: a
+  // covariance not positive definite in rounding) is a point the optimiser must leave, so it
+  // scores HUGE_VAL (the optimiser's penalty).
   static double value(const Targets& t, const ManifoldModel& m) {
     try {
       return t(m);
@@ -546,9 +547,11 @@ AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstrat
 
 namespace {
 
-// Bobyqa's stopping tolerance on a riemannian skill when none is given: on the sleeve (4 + 4
-// demonstrations, K = 4) 1e-5 stops after 173 evaluations (2.5 s) with the added orientations
-// 8.16 deg off against 8.11 deg at the Euclidean default 1e-8 (1189 evaluations, 16.7 s).
+// Bobyqa's stopping tolerance on a riemannian skill when none is given (a constant chosen on the
+// sleeve, docs/ALGORITHMS.md model addition step 7): the added orientations' mean angle at 1e-5
+// against the Euclidean default 1e-8 is 5.92 against 5.38 deg one at a time (2 s against 18 s),
+// 8.22 against 8.24 deg all together (3.1 s against 21 s); distant all together 15.21 against
+// 12.64 deg (2.6 s against 58 s), the one row where 1e-8 pays.
 constexpr double kManifoldFtolRel = 1e-5;
 
 // Model addition on a riemannian skill (the registry's run_manifold): the same options, but the
@@ -623,7 +626,7 @@ Technique model_addition_technique() {
       "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13); on the "
       "manifold by weighted Karcher means and bobyqa (no gradient there): the best orientation on "
       "sleeve demos added one at a time (5.9 deg against batch's 7.6), not on three distant ones "
-      "at once, in 1-3 s against under 0.5 s (docs/ALGORITHMS.md)";
+      "at once, in 0.7-3 s against under 0.5 s (docs/ALGORITHMS.md)";
   t.needs = MemoryNeed::Demos;
   const ModelAdditionOptions d;
   t.options = {

@@ -46,6 +46,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -190,6 +191,10 @@ double eq17_estimate(const Model& model, const Memory& memory,
     double err = 0.0, count = 0.0;
     for (const auto& [first, last] : runs) {
       const StatPiece& p = memory.stats[b++];
+      if (p.demo != r.name || p.count != static_cast<double>(last - first)) {
+        throw InvalidInput("stats: memory.stats does not hold the " + std::to_string(runs.size()) +
+                           " pieces of demo '" + r.name + "' in order");
+      }
       const Eigen::Index mid = (first + last - 1) / 2;
       Eigen::VectorXd y = Eigen::VectorXd::Zero(D);
       for (Eigen::Index j = 0; j < P; ++j) {
@@ -226,7 +231,15 @@ std::pair<M, FitReport> from_starts(const M& model, const std::string& start, co
     FitReport r2 = run(alt);
     bool take = start == "time" || r2.loglik_trace.back() > rep.loglik_trace.back();
     if constexpr (!std::is_null_pointer_v<Eq17>) {
-      if (start == "best") take = eq17(alt) < eq17(cur);
+      // A run whose model cannot reproduce (a NumericalError) is never the one kept.
+      auto estimate = [&](const M& m) {
+        try {
+          return eq17(m);
+        } catch (const NumericalError&) {
+          return std::numeric_limits<double>::infinity();
+        }
+      };
+      if (start == "best") take = estimate(alt) < estimate(cur);
     }
     if (take) {
       cur = std::move(alt);

@@ -93,7 +93,6 @@ void StateSpace::exp(const Eigen::Ref<const Eigen::VectorXd>& m,
 namespace {
 
 using detail::load2;
-using detail::store2;
 using detail::Vec2d;
 using Vec2l = detail::Vec2l;
 
@@ -118,15 +117,8 @@ inline void quat_log2(Vec2d a0, Vec2d a1, Vec2d a2, Vec2d a3, const Quat& mc, Ve
   const Vec2d s2 = r0 * r0 + r1 * r1 + r2 * r2;
   const Vec2d ww = r3 * r3;
   // log_factor's first branch: (1 + z P(z)/Q(z)) / w with z = s2 / w^2.
-  constexpr double P0 = -8.750608600031904122785e-01, P1 = -1.615753718733365076637e+01,
-                   P2 = -7.500855792314704667340e+01, P3 = -1.228866684490136173410e+02,
-                   P4 = -6.485021904942025371773e+01, Q0 = 2.485846490142306297962e+01,
-                   Q1 = 1.650270098316988542046e+02, Q2 = 4.328810604912902668951e+02,
-                   Q3 = 4.853903996359136964868e+02, Q4 = 1.945506571482613964425e+02;
   const Vec2d z = s2 / ww;
-  const Vec2d num = (((P0 * z + P1) * z + P2) * z + P3) * z + P4;
-  const Vec2d den = ((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4;
-  Vec2d f = (1.0 + z * (num / den)) / r3;
+  Vec2d f = (1.0 + z * atan_ratio(z)) / r3;
   const Vec2l far = s2 > 0.4356 * ww;
   if (far[0] != 0 || far[1] != 0) {
     for (int k = 0; k < 2; ++k)

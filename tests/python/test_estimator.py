@@ -186,6 +186,15 @@ def test_moving_frames_in_every_per_sample_form_predict_the_products_written_out
     assert np.abs(first[0] - still).max() > 1e-3  # the frames do move it (measured ~5e-2)
 
 
+def test_as_frames_refuses_empty_tracks_without_expectations():
+    # No D, P, T given: the first frame cannot supply D when it has no samples (it must not be
+    # read: it has none).
+    with pytest.raises(tpgmm.InvalidInput, match=r"^frames frame 1: has no samples"):
+        as_frames([(np.zeros((0, 2, 2)), np.zeros((0, 2)))])
+    with pytest.raises(tpgmm.InvalidInput, match=r"^frames: needs at least one frame"):
+        as_frames([])
+
+
 def test_as_frames_returns_the_canonical_pairs(demos):
     d = demos[0]
     out = as_frames(frame_forms(d)["stacked (P, D, D), (P, D)"][0], D=2, P=2)
@@ -468,6 +477,9 @@ def bad_frames(demo):
          r"^predict frame 2: A is singular"),
         (f1, r"^predict: frames must be a list with one entry per frame or a pair of stacked "
              r"arrays"),
+        ([(np.zeros((0, 2, 2)), np.zeros((0, 2))), f2],
+         r"^predict frame 1: has no samples \(stacked per-sample arrays with T = 0\)$"),
+        ((np.zeros((0, 2, 2, 2)), np.zeros((0, 2, 2))), r"^predict frame 1: has no samples"),
     ]
 
 
