@@ -15,6 +15,7 @@
 #include "tpgmm/frame.hpp"
 #include "tpgmm/io.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/task.hpp"
 #include "tpgmm/techniques.hpp"
 
@@ -38,6 +39,9 @@ constexpr double kCoordinateLimit = 100.0;
 // A start state's positions and derivatives (workspace units per unit of the skill's time): the
 // page's are within a few units; far beyond, the controls would overflow.
 constexpr double kStateLimit = 1e6;
+// Times of a situation: a skill's time runs over a few units (0 ... 1 drawn, 2/T ... 2 the
+// sleeve's); far beyond, the time Gaussians' exponents underflow to nothing to condition on.
+constexpr double kTimeLimit = 1e6;
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -131,7 +135,10 @@ Markers markers_field(const json& body, const Task& task) {
   return markers;
 }
 
-std::vector<Frame> frames_field(const json& body, const Model& model) {
+// The situation's frames for a model of either geometry (Model, ManifoldModel: dim() is D, the
+// ambient entries of y, and frames() is P).
+template <class M>
+std::vector<Frame> frames_field(const json& body, const M& model) {
   std::vector<Frame> frames;
   if (body.contains("markers")) {
     const Task task = task_field(body);
@@ -176,23 +183,42 @@ json matrix_json(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   return rows;
 }
 
+// The K products of the frames' Gaussians (eq. 2) in the global frame, by the model's geometry:
+// Euclidean ones with their covariance over y (D x D); on the manifold the mean is a point of it
+// (D ambient entries, unit quaternions) and the covariance lives in the tangent space at that
+// mean (d x d).
+std::vector<Gaussian> global_products(const Model& model, const std::vector<Frame>& frames) {
+  return product_of_gaussians(model, frames);
+}
+std::vector<ManifoldGaussian> global_products(const ManifoldModel& model,
+                                              const std::vector<Frame>& frames) {
+  return product_riemannian(model, frames);
+}
+json space_json(const Model&) { return nullptr; }
+json space_json(const ManifoldModel& model) { return model.space().names(); }
+
 // The reproduction as /api/reproduce answers it (without "ms"): the GMR at times t for `frames`,
-// the K product Gaussians (eq. 2) in the global frame, and the frames.
-json reproduction_json(const Model& model, const std::vector<Frame>& frames,
-                       const Eigen::VectorXd& t, const Trajectory& traj) {
-  const auto products = product_of_gaussians(model, frames);
+// the K product Gaussians (eq. 2) in the global frame, the frames, and the skill's geometry and
+// space (null for a Euclidean skill), for a model of either geometry.
+template <class M>
+json reproduction_json(const M& model, const std::vector<Frame>& frames, const Eigen::VectorXd& t,
+                       const Trajectory& traj) {
+  const auto products = global_products(model, frames);
   const Eigen::Index D = model.dim();
   json sigma = json::array(), prods = json::array();
   for (const auto& s : traj.sigma) sigma.push_back(matrix_json(s));
   for (std::size_t i = 0; i < products.size(); ++i) {
     const auto& g = products[i];
+    const Eigen::Index d = g.sigma.rows() - 1;  // after time: D, or the tangent dimension
     prods.push_back({{"prior", model.priors()(static_cast<Eigen::Index>(i))},
                      {"t", g.mu(0)},
                      {"mu", vector_json(g.mu.tail(D))},
-                     {"sigma", matrix_json(g.sigma.bottomRightCorner(D, D))}});
+                     {"sigma", matrix_json(g.sigma.bottomRightCorner(d, d))}});
   }
   const TaskParameters tracks(frames.begin(), frames.end());
-  return {{"t", vector_json(t)},
+  return {{"geometry", to_string(geometry_of<M>)},
+          {"space", space_json(model)},
+          {"t", vector_json(t)},
           {"mean", matrix_json(traj.mean)},
           {"sigma", sigma},
           {"products", prods},
@@ -466,12 +492,12 @@ constexpr std::size_t kSkillsHeld = 32;
 
 struct HeldSkill {
   std::string key, text;
-  std::shared_ptr<const Skill> skill;
+  std::shared_ptr<const AnySkill> skill;  // either geometry: the file's "geometry" decides
 };
 
 class HeldSkills {
  public:
-  std::shared_ptr<const Skill> find(const std::string& key, const std::string* text) {
+  std::shared_ptr<const AnySkill> find(const std::string& key, const std::string* text) {
     const std::lock_guard<std::mutex> lock(mutex_);
     for (auto it = held_.begin(); it != held_.end(); ++it) {
       if (it->key != key || (text != nullptr && it->text != *text)) continue;
@@ -506,7 +532,7 @@ std::string skill_key_of(const std::string& text) {
 }
 
 struct SituationRequest {
-  std::shared_ptr<const Skill> skill;  // null: "skill_key" names a skill not held (410)
+  std::shared_ptr<const AnySkill> skill;  // null: "skill_key" names a skill not held (410)
   std::string skill_key;
   std::vector<Frame> frames;
   TaskParameters tracks;
@@ -522,7 +548,7 @@ void read_situation_skill(const json& body, SituationRequest& s) {
     s.skill_key = skill_key_of(text);
     s.skill = held_skills().find(s.skill_key, &text);
     if (!s.skill) {
-      s.skill = std::make_shared<const Skill>(parse_skill(text, "skill"));
+      s.skill = std::make_shared<const AnySkill>(parse_any_skill(text, "skill"));
       held_skills().hold({s.skill_key, std::move(text), s.skill});
     }
     return;
@@ -539,15 +565,46 @@ void read_situation_skill(const json& body, SituationRequest& s) {
   s.skill = held_skills().find(s.skill_key, nullptr);
 }
 
+// The time grid: "t", the situation's own times (a skill's demonstrations need not run over
+// 0 ... 1: the sleeve's run over 2/T ... 2), or "samples" uniform times 0 ... 1 (default 200).
+Eigen::VectorXd times_field(const json& body, int samples_max) {
+  const auto it = body.find("t");
+  if (it == body.end() || it->is_null()) {
+    return Eigen::VectorXd::LinSpaced(integer_field(body, "samples", 200, 2, samples_max), 0.0,
+                                      1.0);
+  }
+  if (body.contains("samples")) throw InvalidInput("request: give \"t\" or \"samples\", not both");
+  if (!it->is_array() || it->size() < 2 || it->size() > static_cast<std::size_t>(samples_max)) {
+    throw InvalidInput("request: \"t\" must be a list of 2 to " + std::to_string(samples_max) +
+                       " times, got " +
+                       (it->is_array() ? std::to_string(it->size()) + " entries" : it->dump()));
+  }
+  Eigen::VectorXd t(static_cast<Eigen::Index>(it->size()));
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    const std::string where = "t[" + std::to_string(k + 1) + "]";
+    t(k) = finite_number((*it)[static_cast<std::size_t>(k)], where);
+    if (std::abs(t(k)) > kTimeLimit) {
+      throw InvalidInput("request: " + where + " is beyond " + cli::fmt(kTimeLimit) + ", got " +
+                         cli::fmt(t(k)));
+    }
+    if (k > 0 && !(t(k) > t(k - 1))) {
+      throw InvalidInput("request: \"t\" must increase strictly: " + where + " = " +
+                         cli::fmt(t(k)) + " after " + cli::fmt(t(k - 1)));
+    }
+  }
+  return t;
+}
+
 SituationRequest situation_fields(const json& body, int samples_max) {
   SituationRequest s;
   read_situation_skill(body, s);
   if (!s.skill) return s;
-  const int T = integer_field(body, "samples", 200, 2, samples_max);
+  s.t = times_field(body, samples_max);
+  const auto T = static_cast<int>(s.t.size());
   s.smooth = integer_field(body, "smooth", 1, 1, T);
-  s.frames = frames_field(body, s.skill->model);
+  s.frames =
+      std::visit([&](const auto& skill) { return frames_field(body, skill.model); }, *s.skill);
   for (const auto& f : s.frames) s.tracks.emplace_back(f);
-  s.t = Eigen::VectorXd::LinSpaced(T, 0.0, 1.0);
   return s;
 }
 
@@ -567,8 +624,14 @@ Answer Api::reproduce(const std::string& text) const {
   if (!s.skill) return skill_not_held(s);
   ReproduceOptions o;
   o.smooth = s.smooth;
-  json j = reproduction_json(s.skill->model, s.frames, s.t,
-                             tpgmm::reproduce(s.skill->model, s.tracks, s.t, o));
+  // Either geometry, by the skill's model type: on the manifold the mean's quaternions are unit
+  // and sigma lives in the tangent space at the mean (as `tpgmm reproduce` writes them).
+  json j = std::visit(
+      [&](const auto& skill) {
+        return reproduction_json(skill.model, s.frames, s.t,
+                                 tpgmm::reproduce(skill.model, s.tracks, s.t, o));
+      },
+      *s.skill);
   j["skill_key"] = s.skill_key;
   j["ms"] = ms_since(t0);
   return {200, j.dump()};
@@ -579,6 +642,12 @@ Answer Api::control(const std::string& text) const {
   const json body = parse_body(text);
   const SituationRequest s = situation_fields(body, limits_.samples_max);
   if (!s.skill) return skill_not_held(s);
+  const auto* skill = std::get_if<Skill>(s.skill.get());
+  if (skill == nullptr) {
+    throw InvalidInput(
+        "request: play (the linear quadratic tracking controller) needs a euclidean skill; this "
+        "one is riemannian (POST /api/reproduce reproduces it)");
+  }
   const auto T = static_cast<int>(s.t.size());
   LqtOptions o;
   o.smooth = s.smooth;
@@ -598,7 +667,7 @@ Answer Api::control(const std::string& text) const {
   }
   // The plan runs from sample k0 (0-based; the default start is sample 0) in state x0.
   const int k0 = integer_field(body, "k0", 0, 0, T - 2);
-  const Eigen::Index D = s.skill->model.dim(), N = o.order * D;
+  const Eigen::Index D = skill->model.dim(), N = o.order * D;
   Eigen::VectorXd x0;
   if (const auto it = body.find("x0"); it != body.end() && !it->is_null()) {
     const std::string expected = std::to_string(D) + " (positions) or " + std::to_string(N) +
@@ -622,13 +691,13 @@ Answer Api::control(const std::string& text) const {
     throw InvalidInput("request: \"k0\" needs \"x0\", the state at sample k0");
   }
   Trajectory reproduction;
-  const LqtTargets targets = lqt_targets(s.skill->model, s.tracks, s.t, o, &reproduction);
+  const LqtTargets targets = lqt_targets(skill->model, s.tracks, s.t, o, &reproduction);
   const IntegratorChain chain = integrator_chain(D, o.order, uniform_time_step(s.t, "request"));
   const Eigen::VectorXd& x1 = x0.size() != 0 ? x0 : targets.start;
   // From sample k0 on: the whole plan's gains K_k, f_k for k >= k0 (targets_from).
   const LqtSolution plan =
       k0 == 0 ? lqt(chain, targets, o.r, x1) : lqt(chain, targets_from(targets, k0), o.r, x1);
-  json j = reproduction_json(s.skill->model, s.frames, s.t, reproduction);
+  json j = reproduction_json(skill->model, s.frames, s.t, reproduction);
   j["lqt"] = cli::lqt_json(plan, o, chain.dt);
   j["A"] = matrix_json(chain.A);
   j["B"] = matrix_json(chain.B);

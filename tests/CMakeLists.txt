@@ -95,6 +95,12 @@ if(_studio_pytest)
                    ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_task.py)
   set_tests_properties(studio_task PROPERTIES TIMEOUT 600
                        ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
+  # A riemannian skill's reproduction for the viewer, against `tpgmm reproduce` (docs/STUDIO.md).
+  add_test(NAME studio_riemannian
+           COMMAND ${TPGMM_PYTHON3} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_riemannian.py)
+  set_tests_properties(studio_riemannian PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "TPGMM_CLI=$<TARGET_FILE:tpgmm_cli>")
   # Who may talk to the studio: Host, Origin/Referer, content type, token (docs/STUDIO.md).
   add_test(NAME studio_access
            COMMAND ${TPGMM_PYTHON3} -m pytest -q -p no:cacheprovider

@@ -1,0 +1,165 @@
+"""POST /api/reproduce with a riemannian skill (docs/STUDIO.md, "The viewer"), against a running
+`tpgmm studio`: the orientation task's demonstrations made by `tpgmm generate sleeve` (3-D
+positions and unit quaternions, space R3 x S3, 3 frames), a skill fitted by `tpgmm fit --geometry
+riemannian`. Each answer is checked against `tpgmm reproduce` on the same skill and situation
+(the same library code on the same numbers: 1e-12 relative), its quaternions against the unit
+sphere (1e-12: the manifold GMR returns them normalised by construction), and against an
+invariant the tool does not check: the same translation of every frame moves the reproduced
+positions by it and leaves the orientations as they were. Then every bad input is 400 with its
+one-line message.
+
+Run: TPGMM_CLI=build/tpgmm /usr/bin/python3 -m pytest -q tests/studio/test_studio_riemannian.py
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from test_studio_api import all_close, close, files_dir, post, run_tool, server  # noqa: F401
+
+UNIT = 1e-12  # | |q| - 1 | of a reproduced quaternion
+# Translating every frame by d: the products' means and the GMR's positions move by d in exact
+# arithmetic; in doubles the sums of terms of size ~1 differ by rounding: measured 1.1e-16.
+SHIFT_TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def sleeve(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sleeve")
+    run_tool("generate", "sleeve", "-o", str(d / "demos.json"), "--group", "learn",
+             "--samples", "50")
+    run_tool("fit", str(d / "demos.json"), "-k", "3", "--geometry", "riemannian", "-o",
+             str(d / "skill.json"), "-q")
+    run_tool("fit", str(d / "demos.json"), "-k", "3", "-o", str(d / "euclidean.json"), "-q")
+    return {"dir": d, "demos": json.loads((d / "demos.json").read_text()),
+            "skill": json.loads((d / "skill.json").read_text()),
+            "euclidean": json.loads((d / "euclidean.json").read_text())}
+
+
+def situation(demo, frames=None):
+    return {"name": demo["name"], "t": demo["t"], "frames": frames or demo["frames"]}
+
+
+def tool_reproduce(sleeve, entry, name):
+    """`tpgmm reproduce` of the riemannian skill for one situation (a file without "y")."""
+    d = sleeve["dir"]
+    f = {"format": "tpgmm.demonstrations", "version": 1, "dim": 7, "frames": 3,
+         "space": ["R3", "S3"], "demos": [entry]}
+    (d / f"{name}.json").write_text(json.dumps(f))
+    run_tool("reproduce", str(d / "skill.json"), str(d / f"{name}.json"), "-o",
+             str(d / f"{name}.r.json"))
+    return json.loads((d / f"{name}.r.json").read_text())["trajectories"][0]
+
+
+def moved(frames, index, delta):
+    out = json.loads(json.dumps(frames))
+    for k in range(3):
+        out[index]["b"][k] += delta[k]
+    return out
+
+
+def unit_norms(mean):
+    return [math.sqrt(sum(v * v for v in row[3:7])) for row in mean]
+
+
+@pytest.mark.parametrize("which", ["own frames", "a frame moved"])
+def test_a_riemannian_reproduction_equals_the_tool(server, sleeve, which):
+    demo = sleeve["demos"]["demos"][1]
+    frames = demo["frames"] if which == "own frames" else moved(demo["frames"], 0,
+                                                               [0.06, -0.03, 0.04])
+    tool = tool_reproduce(sleeve, situation(demo, frames), which.replace(" ", "_"))
+    status, a = post(server, "reproduce", {"skill": sleeve["skill"], "frames": frames,
+                                           "t": demo["t"]})
+    assert status == 200, a
+    assert a["geometry"] == "riemannian" and a["space"] == ["R3", "S3"]
+    assert all_close(a["t"], tool["t"]) and len(a["mean"]) == 50
+    assert all_close(a["mean"], tool["mean"]) and all_close(a["sigma"], tool["sigma"])
+    assert len(a["sigma"][0]) == 6  # d x d in the tangent space at the mean: 3 + 3
+    assert max(abs(n - 1.0) for n in unit_norms(a["mean"])) <= UNIT
+    # the K products: priors summing to 1, means on the manifold, tangent covariances (6 x 6)
+    assert len(a["products"]) == 3
+    assert close(sum(p["prior"] for p in a["products"]), 1.0, 1e-9)
+    for p in a["products"]:
+        assert len(p["mu"]) == 7 and len(p["sigma"]) == 6
+        assert abs(math.sqrt(sum(v * v for v in p["mu"][3:])) - 1.0) <= 1e-9
+    # by the key the answer gave: bit for bit the same
+    status, b = post(server, "reproduce", {"skill_key": a["skill_key"], "frames": frames,
+                                           "t": demo["t"]})
+    assert status == 200 and {**a, "ms": 0} == {**b, "ms": 0}, b
+
+
+def test_translating_every_frame_translates_the_positions(server, sleeve):
+    # An independent check of the reproduction (not the tool's): with every frame's origin moved
+    # by d, each product's mean and the GMR's positions move by d; orientations do not change.
+    demo = sleeve["demos"]["demos"][0]
+    d = [0.11, -0.07, 0.05]
+    frames = demo["frames"]
+    for j in range(3):
+        frames = moved(frames, j, d)
+    answers = []
+    for fr in (demo["frames"], frames):
+        status, a = post(server, "reproduce", {"skill": sleeve["skill"], "frames": fr,
+                                               "t": demo["t"]})
+        assert status == 200, a
+        answers.append(a)
+    before, after = answers
+    worst_pos = max(abs(q[k] - (p[k] + d[k])) for p, q in zip(before["mean"], after["mean"])
+                    for k in range(3))
+    worst_q = max(abs(q[k] - p[k]) for p, q in zip(before["mean"], after["mean"])
+                  for k in range(3, 7))
+    assert worst_pos <= SHIFT_TOL and worst_q <= SHIFT_TOL, (worst_pos, worst_q)
+    assert all_close(before["sigma"], after["sigma"], 1e-9)
+
+
+def test_a_euclidean_skill_of_the_same_task_says_its_geometry(server, sleeve):
+    # The same route with the paper's Euclidean skill of the same demonstrations: its geometry
+    # named, no space, and its quaternions (four numbers to it) off the unit sphere.
+    demo = sleeve["demos"]["demos"][0]
+    status, a = post(server, "reproduce", {"skill": sleeve["euclidean"], "frames": demo["frames"],
+                                           "t": demo["t"]})
+    assert status == 200, a
+    assert a["geometry"] == "euclidean" and a["space"] is None
+    assert max(abs(n - 1.0) for n in unit_norms(a["mean"])) > 1e-6
+
+
+def frames_with(demo, change):
+    frames = json.loads(json.dumps(demo["frames"]))
+    change(frames)
+    return frames
+
+
+def set_b(frames, index, value):
+    frames[0]["b"][index] = value
+
+
+@pytest.mark.parametrize("change, status, words", [
+    (lambda b, d: {**b, "samples": 50}, 400, 'give "t" or "samples", not both'),
+    (lambda b, d: {**b, "t": [0.1]}, 400, '"t" must be a list of 2 to'),
+    (lambda b, d: {**b, "t": "soon"}, 400, '"t" must be a list of 2 to'),
+    (lambda b, d: {**b, "t": [0.0] * 5001}, 400, '"t" must be a list of 2 to 5000 times'),
+    (lambda b, d: {**b, "t": [0.0, 0.5, 0.5, 1.0]}, 400, '"t" must increase strictly: t[3]'),
+    (lambda b, d: {**b, "t": [0.0, "x"]}, 400, "t[2] must be a finite number"),
+    (lambda b, d: {**b, "t": [0.0, 1e7]}, 400, "t[2] is beyond"),
+    (lambda b, d: {**b, "frames": d["frames"][:2]}, 400, "2 frames do not match the skill's 3"),
+    (lambda b, d: {**b, "frames": [{"A": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "b": [0, 0, 0]}] * 3},
+     400, "does not match the skill's dim 7"),
+    (lambda b, d: {**b, "frames": frames_with(d, lambda f: set_b(f, 3, 2.0))}, 400, "unit"),
+    (lambda b, d: {k: v for k, v in b.items() if k != "frames"} | {"markers": {
+        "start": {"at": [0, 0], "angle": 0}, "object": {"at": [0.1, 0]},
+        "dustpan": {"at": [0.5, 0], "angle": 3}}}, 400, "this skill has dim 7 and 3 frames"),
+])
+def test_bad_riemannian_requests(server, sleeve, change, status, words):
+    demo = sleeve["demos"]["demos"][0]
+    body = {"skill": sleeve["skill"], "frames": demo["frames"], "t": demo["t"]}
+    got, a = post(server, "reproduce", change(body, demo))
+    assert got == status, a
+    assert words in a["error"] and "\n" not in a["error"], a
+
+
+def test_play_refuses_a_riemannian_skill(server, sleeve):
+    demo = sleeve["demos"]["demos"][0]
+    got, a = post(server, "control", {"skill": sleeve["skill"], "frames": demo["frames"],
+                                      "t": demo["t"]})
+    assert got == 400 and "needs a euclidean skill; this one is riemannian" in a["error"], a
