@@ -8,6 +8,7 @@ import { clearMessage, showError, showInfo } from './messages.js';
 import { renderAll } from './panel.js';
 import { demonstrationsFile, markersFor, markersOfDemo, state, taskOfFile } from './state.js';
 import { evaluateAll, setSkill } from './teach.js';
+import { closeViewer, forTheViewer, openInViewer, renderViewerPanel } from './viewer.js';
 
 function download(filename, object) {
   const blob = new Blob([JSON.stringify(object, null, 1) + '\n'], { type: 'application/json' });
@@ -28,19 +29,15 @@ export function downloadSkill() {
 
 // A file's content: demonstrations replace the page's, their task (the file's "task", else the
 // sweeping task for 3 frames, else P oriented frames) becomes the page's and the markers go to
-// the last one's task parameters; a skill becomes the skill (undo goes back).
+// the last one's task parameters; a skill becomes the skill (undo goes back). A file of the plane
+// taken closes the viewer (the studio's teaching state waited under it); one refused keeps it.
+function leaveTheViewer() { closeViewer(); renderViewerPanel(); }
 function openObject(obj, source) {
   if (!obj || typeof obj !== 'object') { showError(`${source}: not a JSON object`); return; }
-  // The workspace is the plane: what is not 2-D positions (the orientation task's 3-D positions
-  // and quaternions, a riemannian skill) is refused with where it can be used instead.
-  if (obj.format === 'tpgmm.skill' && obj.geometry === 'riemannian') {
-    showError(`${source}: a riemannian skill (${Array.isArray(obj.space) ? obj.space.join(' × ') : 'positions and orientations'}): the studio teaches tasks in the plane; tpgmm reproduce, evaluate, add, plot and the Python package read it`);
-    return;
-  }
-  if (obj.format === 'tpgmm.demonstrations' && obj.dim !== 2) {
-    showError(`${source}: demonstrations of dimension ${JSON.stringify(obj.dim)}${Array.isArray(obj.space) ? ` (${obj.space.join(' × ')})` : ''}: the studio teaches tasks in the plane (dimension 2); tpgmm fit and the Python package read them`);
-    return;
-  }
+  // The workspace is the plane: the orientation task's files (3-D positions and quaternions, a
+  // riemannian skill) open in the viewer (viewer.js) or are refused there with the reason; a
+  // file of the plane closes the viewer and opens in the studio.
+  if (forTheViewer(obj)) { openInViewer(obj, source); return; }
   if (obj.format === 'tpgmm.demonstrations') {
     if (!Array.isArray(obj.demos)) { showError(`${source}: no 'demos' list`); return; }
     const task = taskOfFile(obj);
@@ -50,6 +47,7 @@ function openObject(obj, source) {
       return;
     }
     if (state.demos.length && !confirm(`Replace the ${state.demos.length} demonstrations on the page by the ${obj.demos.length} of ${source}?`)) return;
+    leaveTheViewer();
     state.demos = obj.demos.slice();
     state.strokes = [];
     state.compare = null;
@@ -67,7 +65,7 @@ function openObject(obj, source) {
     const P = obj.model && Array.isArray(obj.model.mu) ? obj.model.mu.length : null;
     const D = P && Array.isArray(obj.model.mu[0]) && Array.isArray(obj.model.mu[0][0]) ? obj.model.mu[0][0].length - 1 : null;
     if (D !== null && D !== 2) {
-      showError(`${source}: a skill of dimension ${D}: the studio teaches tasks in the plane (dimension 2); tpgmm reproduce, evaluate, add and the Python package read it`);
+      showError(`${source}: a euclidean skill of dimension ${D}: the studio teaches tasks in the plane (dimension 2) and its viewer draws riemannian skills (tpgmm fit --geometry riemannian); tpgmm reproduce, evaluate, add and the Python package read it`);
       return;
     }
     if (P !== null && P !== state.task.frames.length) {
@@ -75,6 +73,7 @@ function openObject(obj, source) {
       return;
     }
     const mem = obj.memory && Array.isArray(obj.memory.demos) ? obj.memory.demos.map((d) => d.name) : [];
+    leaveTheViewer();
     setSkill(obj, { op: 'open', method: `open ${source}`, demos: mem, ms: null }, null);
     showInfo(`opened the skill ${source}`);
   } else {

@@ -24,6 +24,7 @@ function onPointerDown(e) {
   // the primary button of a mouse, a pen's tip, a finger (button 0 for each); a second finger is
   // not a second gesture
   if (!e.isPrimary || e.button !== 0 || gesture) return;
+  if (state.viewer) return;  // the viewer's own (viewer.js): nothing is drawn or moved here
   const target = e.target.closest ? e.target : null;
   const drag = target && target.dataset ? target.dataset.drag : null;
   const markerEl = target && target.closest('[data-marker]');

@@ -106,6 +106,7 @@ export const state = {
   errors: null,         // {skillId, byName: {name: error}, mean}
   compare: null,        // {baseId, newNames, entries: [{key, label, colour, skill, report, ms, error, errors, repro}]}
   play: null,           // the skill executing under the controller (play.js)
+  viewer: null,         // the viewer of poses in 3-D (viewer.js) while the page shows one
   jobs: [],             // running addition job ids (cancel)
   busy: '',
   message: null,        // {kind: 'error'|'info', text}

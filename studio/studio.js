@@ -13,6 +13,7 @@ import { playClock, playStep, startPlay, stopPlay } from './play.js';
 import { endPush, gestureActive, listenToThePointer } from './pointer.js';
 import { clone, defaults, demoStatus, playing, skillId, state, taskFixed } from './state.js';
 import { listenToTheTaskPanel } from './task.js';
+import { viewerIdle, viewerToClient } from './viewer.js';
 import { addNew, cancelJobs, compareAll, discardStroke, evaluateAll, learn, removeDemo, retryStroke,
          showDemo, undo, useComparedSkill } from './teach.js';
 
@@ -88,12 +89,21 @@ function snapshot() {
       plan: state.play.plan ? { k0: state.play.plan.k0, markers: state.play.plan.markers, x: state.play.plan.x,
         mean: state.play.plan.mean, order: state.play.plan.order, r: state.play.plan.r, ms: state.play.plan.ms } : null,
     } : null,
-    idle: state.inflight === 0 && liveIdle() && !gestureActive() && !(state.play && state.play.status === 'planning'),
+    viewer: state.viewer ? {
+      sources: state.viewer.sources, space: state.viewer.parts.name, parts: state.viewer.parts, plane: state.viewer.plane,
+      situations: state.viewer.situations.map((x) => x.name), selected: state.viewer.selected, frames: state.viewer.frames,
+      frameNames: state.viewer.frameNames, moved: state.viewer.moved, triads: state.viewer.triads, map: state.viewer.map,
+      status: state.viewer.status, demos: (state.viewer.demos || []).map((d) => d.name), skill: !!state.viewer.skill,
+      reproduction: state.viewer.reproduction ? { situation: state.viewer.reproduction.situation, frames: state.viewer.reproduction.frames,
+        t: state.viewer.reproduction.t, mean: state.viewer.reproduction.mean, geometry: state.viewer.reproduction.geometry,
+        space: state.viewer.reproduction.space, skill_key: state.viewer.reproduction.skill_key } : null,
+    } : null,
+    idle: state.inflight === 0 && liveIdle() && !gestureActive() && !(state.play && state.play.status === 'planning') && viewerIdle(),
   });
 }
 Object.defineProperty(window, 'studioState', { get: snapshot, configurable: false, enumerable: true });
 Object.defineProperty(window, 'studioView', {
-  value: Object.freeze({ worldToClient, clientToWorld, playClock, playStep }),
+  value: Object.freeze({ worldToClient, clientToWorld, playClock, playStep, viewerToClient }),
   configurable: false, enumerable: true, writable: false,
 });
 

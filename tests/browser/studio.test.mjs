@@ -16,6 +16,7 @@ import path from 'node:path';
 import assert from 'node:assert/strict';
 import { createInterface } from 'node:readline';
 import { chromium } from 'playwright-core';
+import { checkTheViewer } from './viewer.section.mjs';
 
 const TOOL = process.env.TPGMM_TOOL;
 const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
@@ -1203,24 +1204,38 @@ async function main() {
   assert.match(s3.message.text, /the skill has 3 frames, the page's task 2/);
   log(`a 3-frame skill on the reaching page: ${JSON.stringify(s3.message.text)}`);
   // the orientation task's files (3-D positions and quaternions; a riemannian skill fitted by the
-  // tool) are refused with where they can be used, and the page keeps what it had
+  // tool) open in the viewer (section 12 checks what it draws), the teaching state waiting under
+  // it; reopening the 2-D file returns to the studio with its task
   const sleeveFile = path.join(reachDir, 'sleeve.json'), sleeveSkillFile = path.join(reachDir, 'sleeve.skill.json');
   execFileSync(TOOL, ['generate', 'sleeve', '-o', sleeveFile, '--group', 'learn', '--samples', '50']);
   execFileSync(TOOL, ['fit', sleeveFile, '-k', '3', '--geometry', 'riemannian', '-o', sleeveSkillFile, '-q']);
-  for (const [file, pattern] of [[sleeveSkillFile, /a riemannian skill \(R3 × S3\): the studio teaches tasks in the plane/],
-                                 [sleeveFile, /demonstrations of dimension 7 \(R3 × S3\): the studio teaches tasks in the plane/]]) {
+  for (const file of [sleeveSkillFile, sleeveFile]) {
     await page3.setInputFiles('#open-file', [file]);
     await page3.waitForFunction((f) => ((window.studioState.message || {}).text || '').startsWith(f), path.basename(file));
+    await idle3();
     s3 = await S3();
-    assert.equal(s3.message.kind, 'error');
-    assert.match(s3.message.text, pattern);
-    assert.equal(s3.skill, null, `${path.basename(file)}: no skill taken`);
+    assert.equal(s3.message.kind, 'info', s3.message.text);
+    assert.match(s3.message.text, /opened in the viewer/);
+    assert.equal(s3.viewer.space, 'R3 × S3');
+    assert.equal(s3.skill, null, `${path.basename(file)}: no skill taken into the studio`);
     assert.equal(s3.demos.length, 5, `${path.basename(file)}: the page's demonstrations stay`);
     assert.deepEqual(s3.task, REACHING, `${path.basename(file)}: the task stays`);
+    assert.equal(await page3.locator('#card-learn').isVisible(), false, 'the viewer hides Learn');
     log(`${path.basename(file)} on the page: ${JSON.stringify(s3.message.text)}`);
   }
+  assert.deepEqual(s3.viewer.sources, { skill: 'sleeve.skill.json', demos: 'sleeve.json' });
+  await page3.setInputFiles('#open-file', [reachFile]);
+  await page3.waitForFunction(() => window.studioState.viewer === null && window.studioState.demos.length === 5);
+  await idle3();
+  s3 = await S3();
+  assert.deepEqual(s3.task, REACHING, 'the 2-D file reopened: the studio with its task');
+  assert.equal(await page3.locator('#card-learn').isVisible(), true, 'Learn is back');
+  assert.equal(await page3.locator('[data-testid=marker-target]').isVisible(), true, 'the markers are back');
   log(`reaching: saved and opened again: task ${JSON.stringify(s3.task)}, markers ${JSON.stringify(s3.markers)}`);
   activePage = page;
+
+  // ------------------------------------------------------------ 12. the viewer of the orientation task's files
+  await checkTheViewer({ page, url, tool: TOOL, dir: reachDir, shot, log, numbers });
 
   assert.deepEqual(pageErrors, [], 'no errors in the page\'s console');
   log('all checks passed');

@@ -1,0 +1,215 @@
+// The viewer: what the studio shows of the orientation task's files (3-D positions and a unit
+// quaternion, space R3 × S3; a riemannian skill, `tpgmm fit --geometry riemannian`), which the
+// workspace of the plane cannot teach. Opening such a file switches the page into view mode
+// (labelled so; teaching and adding are for the plane, the teaching state waits untouched): the
+// demonstrations and the skill's reproduction for the selected situation (the frames of one
+// demonstration, or of one the skill remembers) drawn on the plane the person chooses, the
+// orientation as triads, the frames' origins as markers. Dragging a marker moves that frame in
+// the two shown coordinates and reproduces again (POST /api/reproduce with the situation's own
+// times, the skill by its key: at most one request in flight, the latest frames winning).
+// Opening a 2-D file, or Close, returns to the studio.
+import { $ } from './dom.js';
+import { skillPost } from './live.js';
+import { clearMessage, showError, showInfo } from './messages.js';
+import { fitView, fromSvg, PLANES, poseParts } from './projection.js';
+import { clone, state } from './state.js';
+import { projected, renderViewer, triadSamples } from './viewer_drawing.js';
+
+const WORKSPACE = { x0: -1.3, x1: 1.3, y0: -0.9, y1: 0.9 };
+let teachingSubtitle = '';  // the studio's, while the viewer shows its own
+
+// Whether a file is the viewer's: a riemannian skill, or demonstrations that are not 2-D.
+export const forTheViewer = (obj) => (obj.format === 'tpgmm.skill' && obj.geometry === 'riemannian')
+  || (obj.format === 'tpgmm.demonstrations' && obj.dim !== 2);
+
+const constant = (f) => !Array.isArray(f.A[0][0]);
+const framesOfSkill = (skill) => skill.model.mu.length;
+const framesOfDemos = (demos) => (demos.length && Array.isArray(demos[0].frames) ? demos[0].frames.length : null);
+
+// Opens `obj` in the viewer, or says exactly why not (and changes nothing).
+export function openInViewer(obj, source) {
+  const v = state.viewer;
+  const skill = obj.format === 'tpgmm.skill';
+  const what = skill ? 'a riemannian skill' : `demonstrations of dimension ${JSON.stringify(obj.dim)}${Array.isArray(obj.space) ? ` (${obj.space.join(' × ')})` : ''}`;
+  const refuse = (why) => { showError(`${source}: ${what}: ${why}`); return false; };
+  const parts = poseParts(obj.space);
+  if (parts.problem) return refuse(`${parts.problem}; the studio teaches tasks in the plane, tpgmm and the Python package read it`);
+  if (skill && !(obj.model && Array.isArray(obj.model.mu) && obj.model.mu.length)) return refuse('no model.mu');
+  if (!skill && !(Array.isArray(obj.demos) && obj.demos.length)) return refuse('no \'demos\' list');
+  if (!skill && obj.dim !== parts.dim) return refuse(`its dim ${obj.dim} is not its space's ${parts.dim}`);
+  const P = skill ? framesOfSkill(obj) : framesOfDemos(obj.demos);
+  // the other file the viewer holds must be of the same task: its space and its frames
+  const other = v && (skill ? v.demos : v.skill);
+  if (other) {
+    const otherP = skill ? framesOfDemos(v.demos) : framesOfSkill(v.skill);
+    const otherName = skill ? v.sources.demos : v.sources.skill;
+    if (parts.name !== v.parts.name) return refuse(`its space ${parts.name} is not that of ${otherName} on the viewer (${v.parts.name}): close the viewer first`);
+    if (P !== otherP) return refuse(`it has ${P} frames, ${otherName} on the viewer ${otherP}: open ${skill ? 'the skill of those demonstrations' : 'the demonstrations of that skill'}, or close the viewer first`);
+  }
+  const next = v && other ? v : { sources: {}, skill: null, demos: null, plane: 'x-z', triads: 12, showDemoTriads: true,
+                                   selected: null, frames: [], moved: false, reproduction: null, status: '' };
+  next.parts = parts;
+  if (skill) { next.skill = obj; next.sources.skill = source; } else { next.demos = obj.demos; next.sources.demos = source; next.task = obj.task; }
+  if (!next.demos) next.sources.demos = null;
+  if (!next.skill) next.sources.skill = null;
+  next.frameNames = frameNames(next, P);
+  next.situations = (next.demos || next.skill.memory.demos).map((d) => ({ name: d.name, t: timesOf(d.t), frames: d.frames }));
+  if (!next.situations.some((s) => s.name === next.selected)) next.selected = next.situations[0].name;
+  next.reproduction = null;
+  state.viewer = next;
+  selectSituation(next.selected);
+  fit();
+  if (!document.body.classList.contains('viewing')) teachingSubtitle = $('subtitle').textContent;
+  document.body.classList.add('viewing');
+  $('subtitle').textContent = `viewer of ${parts.name} poses — teaching and adding are for the plane`;
+  renderViewerPanel();
+  renderViewer();
+  requestViewerReproduction();
+  showInfo(`${source}: opened in the viewer (${what})`);
+  return true;
+}
+
+// A skill's remembered times: a list, or a uniform grid stored as {t0, t1, T} (docs/FORMATS.md),
+// rebuilt as the library's reader does, t0 + (t1 - t0) k / (T - 1).
+function timesOf(t) {
+  if (Array.isArray(t)) return t;
+  return Array.from({ length: t.T }, (_, k) => (t.T === 1 ? t.t0 : t.t0 + (t.t1 - t.t0) * k / (t.T - 1)));
+}
+
+// The frames' names: the demonstrations' task when it names them all, else frame1 … frameP.
+function frameNames(v, P) {
+  const t = v.task;
+  if (t && Array.isArray(t.frames) && t.frames.length === P) return t.frames.map((f) => String(f.name));
+  return Array.from({ length: P }, (_, i) => `frame${i + 1}`);
+}
+
+export function closeViewer() {
+  if (!state.viewer) return;
+  state.viewer = null;
+  document.body.classList.remove('viewing');
+  $('subtitle').textContent = teachingSubtitle;
+  renderViewer();
+}
+
+function selectSituation(name) {
+  const v = state.viewer, s = v.situations.find((x) => x.name === name);
+  v.selected = s.name;
+  v.frames = clone(s.frames);
+  v.moved = false;
+  v.status = s.frames.every(constant) ? '' : `the frames of ${s.name} vary in time: the viewer reproduces for constant frames`;
+}
+
+// The map of the plane into the workspace: every demonstration, every situation's frame origins
+// and the reproduction drawn (while there is no demonstration to show the skill's extent).
+function fit() {
+  const v = state.viewer, pts = [];
+  for (const d of v.demos || []) for (const y of d.y) pts.push(projected(v, y));
+  for (const s of v.situations) for (const f of s.frames) pts.push(projected(v, Array.isArray(f.b[0]) ? f.b[0] : f.b));
+  if (!v.demos && v.reproduction) for (const y of v.reproduction.mean) pts.push(projected(v, y));
+  v.map = fitView(pts, WORKSPACE);
+  v.fittedWithReproduction = !v.demos && !!v.reproduction;
+}
+
+// ------------------------------------------------------------------ the reproduction
+let wanted = false, inFlight = false;
+export const viewerIdle = () => !wanted && !inFlight && !drag;
+export function requestViewerReproduction() {
+  wanted = true;
+  if (!inFlight) runReproduction();
+}
+async function runReproduction() {
+  inFlight = true;
+  while (wanted) {
+    wanted = false;
+    const v = state.viewer;
+    if (!v || !v.skill || v.status) break;
+    const s = v.situations.find((x) => x.name === v.selected);
+    const frames = clone(v.frames);
+    try {
+      const a = await skillPost('/api/reproduce', { skill: v.skill, frames, t: s.t, smooth: 1 });
+      if (state.viewer !== v) continue;
+      v.reproduction = Object.assign(a, { situation: s.name, frames });
+      if (!v.demos && !v.fittedWithReproduction) fit();
+      renderViewer();
+      renderViewerPanel();
+    } catch (e) { showError(e.message); }
+  }
+  inFlight = false;
+}
+
+// ------------------------------------------------------------------ the side panel's card
+export function renderViewerPanel() {
+  const v = state.viewer;
+  $('card-viewer').classList.toggle('hidden', !v);
+  if (!v) return;
+  $('viewer-space').textContent = v.parts.name;
+  $('viewer-plane').value = v.plane;
+  const sel = $('viewer-situation');
+  const names = v.situations.map((s) => s.name);
+  if ([...sel.options].map((o) => o.value).join() !== names.join()) {
+    sel.textContent = '';
+    for (const n of names) { const o = document.createElement('option'); o.value = n; o.textContent = n; sel.appendChild(o); }
+  }
+  sel.value = v.selected;
+  $('viewer-triads').value = String(v.triads);
+  $('viewer-demo-triads').checked = v.showDemoTriads;
+  const files = [v.sources.demos, v.sources.skill].filter(Boolean).join(' + ');
+  const r = v.reproduction;
+  $('viewer-status').textContent = v.status || [
+    `${files}: ${v.demos ? `${v.demos.length} demonstrations` : 'no demonstrations (open them to see them)'}, ${v.skill ? `a riemannian skill of ${v.skill.model.priors.length} components` : 'no skill (open a riemannian skill of these frames to see its reproduction)'}.`,
+    r ? `Reproduction for ${r.situation}'s frames${v.moved ? ' (moved)' : ''}: ${r.mean.length} samples, ${triadSamples(r.mean.length, v.triads).length} triads, ${r.ms.toFixed(2)} ms in the server.` : '',
+  ].join(' ');
+  $('viewer-reset').disabled = !v.moved;
+}
+
+function listenToTheCard() {
+  $('viewer-plane').addEventListener('change', (e) => { const v = state.viewer; if (!v || !PLANES[e.target.value]) return; v.plane = e.target.value; fit(); renderViewer(); renderViewerPanel(); });
+  $('viewer-situation').addEventListener('change', (e) => { if (!state.viewer) return; selectSituation(e.target.value); renderViewer(); renderViewerPanel(); requestViewerReproduction(); });
+  $('viewer-triads').addEventListener('change', (e) => {
+    const v = state.viewer, n = Number(e.target.value);
+    if (!v) return;
+    if (!Number.isInteger(n) || n < 2 || n > 100) { showError('triads: a whole number from 2 to 100'); renderViewerPanel(); return; }
+    v.triads = n; renderViewer(); renderViewerPanel();
+  });
+  $('viewer-demo-triads').addEventListener('change', (e) => { if (state.viewer) { state.viewer.showDemoTriads = e.target.checked; renderViewer(); } });
+  $('viewer-reset').addEventListener('click', () => { if (!state.viewer) return; selectSituation(state.viewer.selected); renderViewer(); renderViewerPanel(); requestViewerReproduction(); });
+  $('viewer-close').addEventListener('click', () => { clearMessage(); closeViewer(); renderViewerPanel(); });
+}
+
+// ------------------------------------------------------------------ dragging a frame's origin
+const svg = $('workspace');
+let drag = null;  // {j, pointerId} while a frame's marker is held
+export function viewerToClient(u, w) {
+  const v = state.viewer;
+  const [X, Y] = [v.map.xc + v.map.scale * (u - v.map.uc), v.map.yc - v.map.scale * (w - v.map.vc)];
+  const p = new DOMPoint(X, Y).matrixTransform(svg.getScreenCTM());
+  return [p.x, p.y];
+}
+function planePoint(e) {
+  const p = new DOMPoint(e.clientX, e.clientY).matrixTransform(svg.getScreenCTM().inverse());
+  return fromSvg(state.viewer.map, p.x, p.y);
+}
+function listenToThePointer() {
+  svg.addEventListener('pointerdown', (e) => {
+    const el = state.viewer && e.isPrimary && e.button === 0 && e.target.closest ? e.target.closest('[data-viewer-frame]') : null;
+    if (!el || drag || state.viewer.status) return;  // time-varying frames are not moved
+    drag = { j: Number(el.dataset.viewerFrame), pointerId: e.pointerId };
+    svg.setPointerCapture(e.pointerId);
+    e.preventDefault();
+  });
+  svg.addEventListener('pointermove', (e) => {
+    if (!drag || e.pointerId !== drag.pointerId || !state.viewer) return;
+    const v = state.viewer, [u, w] = planePoint(e), [i, k] = PLANES[v.plane], o = v.parts.position;
+    const f = v.frames[drag.j];
+    f.b[o + i] = u; f.b[o + k] = w;  // the frame moves in the two shown coordinates only
+    v.moved = true;
+    renderViewer();
+    requestViewerReproduction();
+  });
+  const end = (e) => { if (drag && e.pointerId === drag.pointerId) { drag = null; renderViewerPanel(); } };
+  svg.addEventListener('pointerup', end);
+  svg.addEventListener('pointercancel', end);
+}
+
+listenToTheCard();
+listenToThePointer();

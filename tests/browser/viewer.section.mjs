@@ -1,0 +1,193 @@
+// Section 12 of studio.test.mjs: the viewer of the orientation task's files (docs/STUDIO.md, "The
+// viewer"), on the page of the earlier sections (its teaching state must wait under the viewer
+// and come back unchanged). The sleeve demonstrations (`tpgmm generate sleeve`: 3-D positions and
+// unit quaternions, space R3 × S3, 3 frames) and a riemannian skill of them (`tpgmm fit
+// --geometry riemannian`) are opened; what is drawn is checked against the server's answer by
+// computations written here, apart from the page's: the reproduction's drawn points are the
+// answer's positions projected on the chosen plane through the view's map (x = xc + s (u - uc),
+// y = yc - s (v - vc)); each triad's three drawn axes are the rotated unit axes of the answer's
+// quaternion (R(q) written out here) projected, all of one length; the page's reproduction is a
+// direct POST /api/reproduce for the same frames and times, bit for bit. A frame's origin is
+// dragged with the mouse and the reproduction follows. Skills that cannot be viewed are refused
+// with the reason.
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import { readFileSync, writeFileSync } from 'node:fs';
+import path from 'node:path';
+
+// Tolerances (SVG user units; the workspace is 2.6 wide): the page writes coordinates rounded to
+// 1e-6, so a drawn point is within 5e-7 of the exact one in x and in y; 1e-6 allows both.
+const DRAW_TOL = 1e-6;
+// A triad's axis length is measured from its rounded end points (to about 1e-6) and scales each
+// axis's end (|R| <= 1): the end points within 4 DRAW_TOL; measured at most 1.1e-6.
+// |q| - 1 of a reproduced quaternion and of R(q)'s columns: the manifold GMR normalises by
+// construction; measured at most 1.2e-15.
+const UNIT_TOL = 1e-12;
+const PLANES = { 'x-y': [0, 1], 'x-z': [0, 2], 'y-z': [1, 2] };
+
+// R(q), q = [qx qy qz qw] (Hamilton), written out from the quaternion product q [v 0] q*.
+function rotation([x, y, z, w]) {
+  return [[w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)],
+          [2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)],
+          [2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z]];
+}
+const svgPoint = (m, u, v) => [m.xc + m.scale * (u - m.uc), m.yc - m.scale * (v - m.vc)];
+function pathPoints(d) {
+  return [...d.matchAll(/[ML](-?[0-9.e-]+),(-?[0-9.e-]+)/g)].map((x) => [Number(x[1]), Number(x[2])]);
+}
+
+export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers }) {
+  const S = () => page.evaluate(() => window.studioState);
+  const idle = () => page.waitForFunction(() => window.studioState.idle, null, { timeout: 20000 });
+  const sleeveFile = path.join(dir, 'sleeve-view.json'), skillFile = path.join(dir, 'sleeve-view.skill.json');
+  execFileSync(tool, ['generate', 'sleeve', '-o', sleeveFile, '--group', 'learn', '--samples', '60']);
+  execFileSync(tool, ['fit', sleeveFile, '-k', '4', '--geometry', 'riemannian', '-o', skillFile, '-q']);
+  const demos = JSON.parse(readFileSync(sleeveFile, 'utf8'));
+  const skill = JSON.parse(readFileSync(skillFile, 'utf8'));
+  const teaching = await S();
+  const teachingOf = (s) => ({ task: s.task, markers: s.markers, demos: s.demos.map((d) => d.name), skill: s.skill, history: s.history });
+
+  // the demonstrations alone: drawn, no reproduction yet
+  await page.setInputFiles('#open-file', [sleeveFile]);
+  await page.waitForFunction(() => window.studioState.viewer && window.studioState.viewer.demos.length === 4);
+  await idle();
+  let s = await S();
+  assert.equal(s.viewer.space, 'R3 × S3');
+  assert.deepEqual(s.viewer.parts, { position: 0, orientation: 3, dim: 7, name: 'R3 × S3' });
+  assert.equal(s.viewer.reproduction, null, 'no skill: no reproduction');
+  assert.equal(await page.locator('[data-testid^=viewer-demo-demo]').count(), 4, 'the 4 demonstrations drawn');
+  assert.equal(await page.locator('[data-testid=card-viewer]').isVisible(), true, 'the viewer card shows');
+  assert.match(await page.locator('[data-testid=viewer-note]').textContent(), /Teaching and adding are for the plane/);
+  for (const id of ['#card-learn', '#card-add', '#card-task', '#legend']) assert.equal(await page.locator(id).isVisible(), false, `${id} hidden while viewing`);
+
+  // the skill: reproduced for demo01's frames and times
+  await page.setInputFiles('#open-file', [skillFile]);
+  await page.waitForFunction(() => window.studioState.viewer && window.studioState.viewer.reproduction);
+  await idle();
+  s = await S();
+  assert.equal(s.viewer.selected, 'demo01');
+  assert.deepEqual(s.viewer.reproduction.frames, demos.demos[0].frames, 'the situation is demo01\'s frames');
+  assert.equal(s.viewer.reproduction.geometry, 'riemannian');
+
+  // what the page drew for the state it holds, against the server's answer for its frames
+  async function checkDrawn(label) {
+    const v = (await S()).viewer;
+    const situation = demos.demos.find((d) => d.name === v.selected);
+    const res = await fetch(new URL('/api/reproduce', url), { method: 'POST', headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify({ skill, frames: v.frames, t: situation.t, smooth: 1 }) });
+    const answer = await res.json();
+    assert.equal(res.status, 200, JSON.stringify(answer));
+    assert.deepEqual(v.reproduction.mean, answer.mean, `${label}: the page's reproduction is the server's for its frames`);
+    assert.deepEqual(v.reproduction.frames, v.frames, `${label}: for the frames shown`);
+    const [i, j] = PLANES[v.plane], m = v.map;
+    const drawn = pathPoints(await page.locator('[data-testid=viewer-repro]').getAttribute('d'));
+    assert.equal(drawn.length, answer.mean.length);
+    let worst = 0;
+    answer.mean.forEach((y, k) => { const e = svgPoint(m, y[i], y[j]); worst = Math.max(worst, Math.abs(e[0] - drawn[k][0]), Math.abs(e[1] - drawn[k][1])); });
+    assert.ok(worst <= DRAW_TOL, `${label}: the drawn path is the answer projected on ${v.plane} (worst ${worst})`);
+    // the triads: at round(k (T-1) / (n-1)), each axis the rotated unit axis projected
+    const T = answer.mean.length, n = v.triads;
+    const samples = [...new Set(Array.from({ length: n }, (_, k) => Math.round(k * (T - 1) / (n - 1))))];
+    const lines = await page.$$eval('[data-testid^=viewer-triad-]', (gs) => gs.map((g) => ({ k: Number(g.dataset.sample),
+      axes: [...g.querySelectorAll('line')].map((l) => ['x1', 'y1', 'x2', 'y2'].map((a) => Number(l.getAttribute(a)))) })));
+    assert.deepEqual(lines.map((x) => x.k), samples, `${label}: a triad at each of the ${samples.length} samples`);
+    let worstAxis = 0, worstUnit = 0, length = null, worstLength = 0;
+    for (const { k, axes } of lines) {
+      const y = answer.mean[k], q = y.slice(3, 7);
+      worstUnit = Math.max(worstUnit, Math.abs(Math.hypot(...q) - 1));
+      const R = rotation(q);
+      for (let c = 0; c < 3; c++) worstUnit = Math.max(worstUnit, Math.abs(Math.hypot(R[0][c], R[1][c], R[2][c]) - 1));
+      // rows i and j of R are unit: the drawn axes' squared lengths add up to 2 L^2
+      const L = Math.sqrt(axes.reduce((a, [x1, y1, x2, y2]) => a + (x2 - x1) ** 2 + (y2 - y1) ** 2, 0) / 2);
+      if (length === null) length = L;
+      worstLength = Math.max(worstLength, Math.abs(L - length));
+      const o = svgPoint(m, y[i], y[j]);
+      axes.forEach(([x1, y1, x2, y2], c) => {
+        worstAxis = Math.max(worstAxis, Math.abs(x1 - o[0]), Math.abs(y1 - o[1]),
+          Math.abs(x2 - (o[0] + length * R[i][c])), Math.abs(y2 - (o[1] - length * R[j][c])));
+      });
+    }
+    assert.ok(worstUnit <= UNIT_TOL, `${label}: unit quaternions and rotated axes (worst ${worstUnit})`);
+    assert.ok(worstLength <= 4 * DRAW_TOL, `${label}: every triad of one length (worst ${worstLength})`);
+    assert.ok(worstAxis <= 4 * DRAW_TOL, `${label}: each triad's axes are R(q)'s columns projected (worst ${worstAxis})`);
+    // the frames' origins as markers
+    const markers = await page.$$eval('[data-testid^=viewer-frame-]', (gs) => gs.map((g) => g.getAttribute('transform')));
+    assert.equal(markers.length, v.frames.length);
+    v.frames.forEach((f, k) => {
+      const e = svgPoint(m, f.b[i], f.b[j]);
+      const [X, Y] = /translate\(([^ ]+) ([^)]+)\)/.exec(markers[k]).slice(1).map(Number);
+      assert.ok(Math.abs(X - e[0]) <= DRAW_TOL && Math.abs(Y - e[1]) <= DRAW_TOL, `${label}: frame ${k + 1}'s marker at its origin`);
+    });
+    numbers[`viewer ${label}`] = { worstPath: worst, worstAxis, worstUnit, triadLength: length, triads: lines.length };
+    return answer;
+  }
+  const first = await checkDrawn('x-z');
+  await shot('14-viewer-sleeve.png');
+  await page.selectOption('[data-testid=viewer-plane]', 'x-y');
+  await page.waitForFunction(() => window.studioState.viewer.plane === 'x-y');
+  await checkDrawn('x-y');
+  await shot('14b-viewer-x-y.png');
+
+  // drag the hand frame's origin (frame 1) in the x-y plane: the frame moves in x and y, its z
+  // stays, and the reproduction follows
+  s = await S();
+  const b0 = s.viewer.frames[0].b.slice(), to = [b0[0] + 0.08, b0[1] - 0.05];
+  const from = await page.evaluate(([u, v]) => window.studioView.viewerToClient(u, v), [b0[0], b0[1]]);
+  const target = await page.evaluate(([u, v]) => window.studioView.viewerToClient(u, v), to);
+  await page.mouse.move(from[0], from[1]);
+  await page.mouse.down();
+  await page.mouse.move(target[0], target[1], { steps: 10 });
+  await page.mouse.up();
+  await page.waitForFunction(() => { const v = window.studioState.viewer; return window.studioState.idle && JSON.stringify(v.reproduction.frames) === JSON.stringify(v.frames); }, null, { timeout: 20000 });
+  s = await S();
+  const b1 = s.viewer.frames[0].b;
+  // one CSS pixel is 1 / (scale * px per SVG unit) metres: within 2 px of the pointer's target
+  const px = (await page.locator('#workspace').boundingBox()).width / 2.6;
+  const pxMetres = 1 / (s.viewer.map.scale * px);
+  assert.ok(Math.abs(b1[0] - to[0]) <= 2 * pxMetres && Math.abs(b1[1] - to[1]) <= 2 * pxMetres, `the frame moved to ${to} (is at ${b1.slice(0, 2)})`);
+  assert.deepEqual(b1.slice(2), b0.slice(2), 'its z and quaternion are as they were');
+  assert.equal(s.viewer.moved, true);
+  const after = await checkDrawn('frame moved');
+  const shift = Math.hypot(after.mean[0][0] - first.mean[0][0], after.mean[0][1] - first.mean[0][1]);
+  assert.ok(shift > 0.02, `the reproduction's start followed the hand frame (moved ${shift} m)`);
+  numbers.viewerStartMoved = shift;
+  await shot('14c-viewer-moved.png');
+
+  // another situation: demo03's frames
+  await page.selectOption('[data-testid=viewer-situation]', 'demo03');
+  await page.waitForFunction(() => window.studioState.idle && window.studioState.viewer.reproduction.situation === 'demo03');
+  await checkDrawn('demo03');
+
+  // refused with the reason, the viewer unchanged: a skill of 2 frames (the elbow frame dropped
+  // from the demonstrations), a riemannian skill of positions only (no S3 part)
+  const two = JSON.parse(JSON.stringify(demos));
+  two.frames = 2; delete two.task;
+  for (const d of two.demos) d.frames.splice(1, 1);
+  const pos = JSON.parse(JSON.stringify(demos));
+  pos.dim = 3; pos.space = ['R3'];
+  for (const d of pos.demos) { d.y = d.y.map((r) => r.slice(0, 3)); d.frames = d.frames.map((f) => ({ A: f.A.slice(0, 3).map((r) => r.slice(0, 3)), b: f.b.slice(0, 3) })); }
+  const refusals = [[two, 'two', /a riemannian skill: it has 2 frames, sleeve-view\.json on the viewer 3/],
+                    [pos, 'positions', /a riemannian skill: its space R3 has no orientation \(S3\) part/]];
+  for (const [file, name, pattern] of refusals) {
+    const demosPath = path.join(dir, `${name}.json`), skillPath = path.join(dir, `${name}.skill.json`);
+    writeFileSync(demosPath, JSON.stringify(file));
+    execFileSync(tool, ['fit', demosPath, '-k', '3', '--geometry', 'riemannian', '-o', skillPath, '-q']);
+    await page.setInputFiles('#open-file', [skillPath]);
+    await page.waitForFunction((f) => ((window.studioState.message || {}).text || '').startsWith(f), path.basename(skillPath));
+    const r = await S();
+    assert.equal(r.message.kind, 'error');
+    assert.match(r.message.text, pattern);
+    assert.deepEqual(r.viewer.sources, { demos: 'sleeve-view.json', skill: 'sleeve-view.skill.json' }, 'the viewer keeps its files');
+    log(`viewer: ${path.basename(skillPath)} refused: ${JSON.stringify(r.message.text)}`);
+  }
+
+  // Close: the studio as it was
+  await page.click('[data-testid=viewer-close]');
+  await page.waitForFunction(() => window.studioState.viewer === null);
+  await idle();
+  s = await S();
+  assert.deepEqual(teachingOf(s), teachingOf(teaching), 'the studio\'s teaching state came back unchanged');
+  assert.equal(await page.locator('#card-learn').isVisible(), true);
+  assert.equal(await page.locator('[data-testid=viewer-layer] *').count(), 0, 'nothing of the viewer drawn');
+  log(`viewer: ${JSON.stringify(Object.fromEntries(Object.entries(numbers).filter(([k]) => k.startsWith('viewer'))))}`);
+}
