@@ -1221,6 +1221,16 @@ async function main() {
     assert.equal(s3.demos.length, 5, `${path.basename(file)}: the page's demonstrations stay`);
     assert.deepEqual(s3.task, REACHING, `${path.basename(file)}: the task stays`);
     assert.equal(await page3.locator('#card-learn').isVisible(), false, 'the viewer hides Learn');
+    if (file === sleeveSkillFile) {
+      // the skill alone: its situations are its memory's demonstrations (times stored as a grid
+      // {t0, t1, T}, rebuilt as the library's reader does), reproduced for the first
+      await page3.waitForFunction(() => window.studioState.idle && window.studioState.viewer.reproduction);
+      s3 = await S3();
+      const sleeveDemos = JSON.parse(readFileSync(sleeveFile, 'utf8')).demos;
+      assert.deepEqual(s3.viewer.situations, sleeveDemos.map((d) => d.name), 'the skill\'s remembered demonstrations');
+      assert.deepEqual(s3.viewer.reproduction.t, sleeveDemos[0].t, 'reproduced at demo01\'s own times');
+      assert.deepEqual(s3.viewer.reproduction.frames, sleeveDemos[0].frames, 'for demo01\'s frames');
+    }
     log(`${path.basename(file)} on the page: ${JSON.stringify(s3.message.text)}`);
   }
   assert.deepEqual(s3.viewer.sources, { skill: 'sleeve.skill.json', demos: 'sleeve.json' });
