@@ -435,8 +435,9 @@ Command add_studio_command(CLI::App& app) {
   auto* studio = app.add_subcommand(
       "studio",
       "Serve the teaching studio: draw demonstrations with the mouse, learn, move the task "
-      "parameters, add demonstrations by each technique (docs/STUDIO.md). The page is compiled "
-      "into the tool, so any tpgmm serves it; --static DIR serves a folder instead");
+      "parameters, add demonstrations by each technique (docs/STUDIO.md); the orientation "
+      "task's files (a riemannian skill, R3 x S3 demonstrations) open in its viewer. The page is "
+      "compiled into the tool, so any tpgmm serves it; --static DIR serves a folder instead");
   studio
       ->add_option("--host", a->host,
                    "address to listen on; off loopback every request needs a token (printed "
