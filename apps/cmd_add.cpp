@@ -43,7 +43,7 @@ std::string value_text(const OptionValue& v) {
 // atomically (-o may name the input skill), one line of account.
 template <class M>
 int add_and_write(const AddArgs& a, const Technique& technique, const BasicSkill<M>& skill,
-                  const std::vector<Demonstration>& demos, const AddSettings& settings,
+                  const tpgmm::ValidatedDemonstrations& demos, const AddSettings& settings,
                   Progress& progress) {
   BasicAddResult<M> r;
   try {
@@ -93,7 +93,9 @@ int run_add(const AddArgs& a) {
   }
   const Technique& technique = find_technique(a.method);
   const tpgmm::AnySkill skill = tpgmm::read_any_skill(a.skill);
-  const auto demos = tpgmm::read_demonstrations(a.demos);
+  // Validated once here, by the reader (its messages name the file and entry); the technique's
+  // driver checks them against the skill only.
+  const auto demos = tpgmm::read_validated_demonstrations(a.demos);
   AddSettings settings;
   for (const auto& o : technique.options) {
     const auto it = a.values.find(o.flag);

@@ -72,7 +72,7 @@ void print_pose(const EvaluateArgs& a, const char* geometry,
 
 // Eq. 17 alone: the paper's table for a Euclidean skill of Euclidean demonstrations.
 void print_plain(const EvaluateArgs& a, const tpgmm::Skill& skill,
-                 const std::vector<Demonstration>& demos) {
+                 const tpgmm::ValidatedDemonstrations& demos) {
   const auto errors = tpgmm::evaluate(skill.model, demos, a.smooth);
   const double mean = tpgmm::mean_error(errors);
   if (a.format == "json") {
@@ -97,7 +97,8 @@ void print_plain(const EvaluateArgs& a, const tpgmm::Skill& skill,
 // demonstrations, is measured as a pose.
 int run_evaluate(const EvaluateArgs& a) {
   const auto any = tpgmm::read_any_skill(a.skill);
-  const auto demos = tpgmm::read_demonstrations(a.demos);
+  // Validated once here, by the reader; evaluate checks only D and P against the model.
+  const auto demos = tpgmm::read_validated_demonstrations(a.demos);
   std::visit(
       [&](const auto& skill) {
         using M = std::decay_t<decltype(skill.model)>;

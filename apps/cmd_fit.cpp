@@ -40,7 +40,7 @@ std::pair<long, long> parse_k_range(const std::string& text) {
 
 // -k auto: fit every K of the range, print the BIC table, keep the lowest BIC.
 template <class M>
-tpgmm::BasicSkill<M> select_k(const std::vector<Demonstration>& demos, const FitArgs& a,
+tpgmm::BasicSkill<M> select_k(const tpgmm::ValidatedDemonstrations& demos, const FitArgs& a,
                               const tpgmm::FitOptions& o, std::pair<long, long> range) {
   const auto [lo, hi] = range;
   const auto sel = tpgmm::select_components<M>(demos, lo, hi, o);
@@ -68,7 +68,7 @@ tpgmm::BasicSkill<M> select_k(const std::vector<Demonstration>& demos, const Fit
 // account. --geometry riemannian: the manifold EM on the file's declared space (R^D when it
 // declares none).
 template <class M>
-int fit_and_write(const FitArgs& a, const std::vector<Demonstration>& demos,
+int fit_and_write(const FitArgs& a, const tpgmm::ValidatedDemonstrations& demos,
                   const tpgmm::FitOptions& o, bool auto_k, std::pair<long, long> range,
                   Clock::time_point t0, Progress& progress) {
   tpgmm::BasicSkill<M> skill;
@@ -110,7 +110,9 @@ int run_fit(const FitArgs& a) {
   }
   const auto range =
       auto_k ? parse_k_range(a.k_range.empty() ? "1..8" : a.k_range) : std::pair<long, long>{0, 0};
-  const auto demos = tpgmm::read_demonstrations(a.demos);
+  // Validated once here, by the reader (its messages name the file and entry); the fit and every
+  // K of -k auto trust them.
+  const auto demos = tpgmm::read_validated_demonstrations(a.demos);
   tpgmm::FitOptions o;
   o.K = auto_k ? 1 : std::stol(a.K);
   o.reg = a.reg;

@@ -49,12 +49,6 @@ class ProgressBridge {
   std::unique_ptr<py::error_already_set> error_;
 };
 
-// eq13_objective assumes targets that match the model (it is the optimiser's inner loop).
-double checked_eq13(const Model& model, const std::vector<Demonstration>& targets) {
-  for (const auto& t : targets) validate_demonstration(t, model.dim(), model.frames());
-  return eq13_objective(model, targets);
-}
-
 constexpr const char* kEmKeywordsDoc =
     "min_iter, max_iter, tol, init, init_reg, close_last_bin, seed, kmeans_max_iter: the EM's\n"
     "options, as fit()'s. K is always the skill's.";
@@ -384,14 +378,14 @@ void init_incremental(py::module_& m) {
       "eq13_objective",
       [](const Model& model, const std::vector<Demonstration>& targets) {
         py::gil_scoped_release nogil;
-        return checked_eq13(model, targets);
+        return eq13_objective(model, targets);
       },
       py::arg("model"), py::arg("targets"), eq13_doc);
   m.def(
       "eq13_objective",
       [](const Skill& skill, const std::vector<Demonstration>& targets) {
         py::gil_scoped_release nogil;
-        return checked_eq13(skill.model, targets);
+        return eq13_objective(skill.model, targets);
       },
       py::arg("model"), py::arg("targets"));
 }

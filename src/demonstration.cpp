@@ -80,4 +80,38 @@ void validate_demonstrations(const std::vector<Demonstration>& demos) {
   for (const auto& d : demos) validate_demonstration(d, demos.front().dim(), d.frame_count());
 }
 
+ValidatedDemonstrations::ValidatedDemonstrations(std::vector<Demonstration> demos)
+    : demos_(std::move(demos)) {
+  validate_demonstrations(demos_);
+}
+
+ValidatedDemonstrations ValidatedDemonstrations::joined(const ValidatedDemonstrations& a,
+                                                        const ValidatedDemonstrations& b) {
+  std::vector<Demonstration> all;
+  all.reserve(a.size() + b.size());
+  all.insert(all.end(), a.begin(), a.end());
+  all.insert(all.end(), b.begin(), b.end());
+  validate_demonstration_set(all);  // each member is valid already (a's and b's proof)
+  return {std::move(all), Checked{}};
+}
+
+Eigen::Index ValidatedDemonstrations::samples() const {
+  Eigen::Index n = 0;
+  for (const auto& d : demos_) n += d.samples();
+  return n;
+}
+
+void check_dimensions(const ValidatedDemonstrations& demos, Eigen::Index dim, Eigen::Index P) {
+  // The set shares one D and P, so the first member answers for all; the messages are
+  // validate_demonstration's, whose first failing checks these would be.
+  const Demonstration& d = demos.front();
+  if (d.dim() != dim) {
+    throw InvalidInput("demo '" + d.name + "': y is " + shape_text(d.y.rows(), d.y.cols()) +
+                       ", expected " + shape_text(d.samples(), dim) + " (T x dim)");
+  }
+  if (d.frame_count() != P) {
+    throw InvalidInput("demo '" + d.name + "': has " + std::to_string(d.frame_count()) +
+                       " frames, expected " + std::to_string(P));
+  }
+}
 }  // namespace tpgmm

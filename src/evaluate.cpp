@@ -17,19 +17,35 @@ double mean_euclidean_error(const Eigen::Ref<const Eigen::MatrixXd>& reproduced,
   return (reproduced - demonstrated).rowwise().norm().mean();
 }
 
-std::vector<DemoError> evaluate(const Model& model, const std::vector<Demonstration>& demos,
-                                int smooth) {
+namespace {
+
+// Eq. 17 of each demonstration, all validated against the model by the caller.
+std::vector<DemoError> evaluate_validated(const Model& model,
+                                          const std::vector<Demonstration>& demos, int smooth) {
   std::vector<DemoError> out;
   out.reserve(demos.size());
   ReproduceOptions options;
   options.smooth = smooth;
   options.covariance = false;
   for (const auto& d : demos) {
-    validate_demonstration(d, model.dim(), model.frames());
     const Trajectory traj = reproduce(model, d.frames, d.t, options);
     out.push_back({d.name, mean_euclidean_error(traj.mean, d.y)});
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<DemoError> evaluate(const Model& model, const std::vector<Demonstration>& demos,
+                                int smooth) {
+  for (const auto& d : demos) validate_demonstration(d, model.dim(), model.frames());
+  return evaluate_validated(model, demos, smooth);
+}
+
+std::vector<DemoError> evaluate(const Model& model, const ValidatedDemonstrations& demos,
+                                int smooth) {
+  check_dimensions(demos, model.dim(), model.frames());
+  return evaluate_validated(model, demos, smooth);
 }
 
 double mean_error(const std::vector<DemoError>& errors) {

@@ -25,9 +25,10 @@ void FitOptions::validate() const {
   if (init.kmeans_max_iter < 1) throw InvalidInput("option kmeans_max_iter must be at least 1");
 }
 
-FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options) {
-  options.validate();
-  validate_demonstrations(demos);
+namespace {
+
+// The EM on a set validated by the caller (the public fit below, or ValidatedDemonstrations).
+FitResult fit_validated(const std::vector<Demonstration>& demos, const FitOptions& options) {
   const LocalData data = to_local(demos);
   if (options.K > data.N) {
     throw InvalidInput("K = " + std::to_string(options.K) +
@@ -37,6 +38,19 @@ FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options
   FitResult result = em(data, initial, options);
   result.model.validate("fit result");  // never hand back a NaN or non-SPD model
   return result;
+}
+
+}  // namespace
+
+FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options) {
+  options.validate();
+  validate_demonstrations(demos);
+  return fit_validated(demos, options);
+}
+
+FitResult fit(const ValidatedDemonstrations& demos, const FitOptions& options) {
+  options.validate();
+  return fit_validated(demos, options);
 }
 
 }  // namespace tpgmm

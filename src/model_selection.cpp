@@ -22,32 +22,33 @@ double bic(double mean_loglik, Eigen::Index samples, Eigen::Index parameters) {
 namespace {
 
 // The skill of one candidate K and the dimension its Gaussians have (1 + that is their size).
-Skill fit_candidate(const Model*, const std::vector<Demonstration>& demos, const FitOptions& o) {
+Skill fit_candidate(const Model*, const ValidatedDemonstrations& demos, const FitOptions& o) {
   return fit_skill(demos, o);
 }
-RiemannianSkill fit_candidate(const ManifoldModel*, const std::vector<Demonstration>& demos,
+RiemannianSkill fit_candidate(const ManifoldModel*, const ValidatedDemonstrations& demos,
                               const FitOptions& o) {
   return fit_riemannian_skill(demos, o);
 }
-Eigen::Index gaussian_dim(const Model*, const std::vector<Demonstration>& demos) {
+Eigen::Index gaussian_dim(const Model*, const ValidatedDemonstrations& demos) {
   return demos.front().dim();
 }
-Eigen::Index gaussian_dim(const ManifoldModel*, const std::vector<Demonstration>& demos) {
+Eigen::Index gaussian_dim(const ManifoldModel*, const ValidatedDemonstrations& demos) {
   return riemannian_detail::space_of(demos).tangent_dim();
 }
 
-}  // namespace
-
-template <class M>
-BasicKSelection<M> select_components(const std::vector<Demonstration>& demos, Eigen::Index k_min,
-                                     Eigen::Index k_max, const FitOptions& options) {
-  constexpr const M* tag = nullptr;
+void check_range(Eigen::Index k_min, Eigen::Index k_max) {
   if (k_min < 1 || k_max < k_min) {
     throw InvalidInput("K range " + std::to_string(k_min) + ".." + std::to_string(k_max) +
                        " must be A..B with 1 <= A <= B");
   }
   if (k_max - k_min > 99) throw InvalidInput("K range: at most 100 values of K");
-  validate_demonstrations(demos);
+}
+
+// Every K of a checked range on a validated set: each candidate's fit trusts the set.
+template <class M>
+BasicKSelection<M> select_validated(const ValidatedDemonstrations& demos, Eigen::Index k_min,
+                                    Eigen::Index k_max, const FitOptions& options) {
+  constexpr const M* tag = nullptr;
   Eigen::Index N = 0;
   for (const auto& d : demos) N += d.samples();
   const Eigen::Index P = demos.front().frame_count(), D = gaussian_dim(tag, demos);
@@ -86,9 +87,30 @@ BasicKSelection<M> select_components(const std::vector<Demonstration>& demos, Ei
   return out;
 }
 
+}  // namespace
+
+template <class M>
+BasicKSelection<M> select_components(const std::vector<Demonstration>& demos, Eigen::Index k_min,
+                                     Eigen::Index k_max, const FitOptions& options) {
+  check_range(k_min, k_max);
+  return select_validated<M>(ValidatedDemonstrations(demos), k_min, k_max, options);
+}
+
+template <class M>
+BasicKSelection<M> select_components(const ValidatedDemonstrations& demos, Eigen::Index k_min,
+                                     Eigen::Index k_max, const FitOptions& options) {
+  check_range(k_min, k_max);
+  return select_validated<M>(demos, k_min, k_max, options);
+}
+
 template KSelection select_components<Model>(const std::vector<Demonstration>&, Eigen::Index,
                                              Eigen::Index, const FitOptions&);
 template RiemannianKSelection select_components<ManifoldModel>(const std::vector<Demonstration>&,
+                                                               Eigen::Index, Eigen::Index,
+                                                               const FitOptions&);
+template KSelection select_components<Model>(const ValidatedDemonstrations&, Eigen::Index,
+                                             Eigen::Index, const FitOptions&);
+template RiemannianKSelection select_components<ManifoldModel>(const ValidatedDemonstrations&,
                                                                Eigen::Index, Eigen::Index,
                                                                const FitOptions&);
 

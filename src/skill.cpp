@@ -74,7 +74,11 @@ std::vector<std::pair<std::string, OptionValue>> describe(const FitOptions& o) {
           {"tol", o.tol}};
 }
 
-Skill fit_skill(const std::vector<Demonstration>& demos, const FitOptions& options) {
+namespace {
+
+// fit_skill for a raw list (fit validates it) or a ValidatedDemonstrations (fit trusts it).
+template <class Demos>
+Skill fit_skill_of(const Demos& demos, const FitOptions& options) {
   FitResult r = fit(demos, options);
   Skill s;
   s.model = std::move(r.model);
@@ -86,6 +90,15 @@ Skill fit_skill(const std::vector<Demonstration>& demos, const FitOptions& optio
   h.options = describe(options);
   s.history.push_back(std::move(h));
   return s;
+}
+
+}  // namespace
+
+Skill fit_skill(const std::vector<Demonstration>& demos, const FitOptions& options) {
+  return fit_skill_of(demos, options);
+}
+Skill fit_skill(const ValidatedDemonstrations& demos, const FitOptions& options) {
+  return fit_skill_of(demos, options);
 }
 
 namespace {

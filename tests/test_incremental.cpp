@@ -1234,5 +1234,137 @@ TEST(BatchRefit, RiemannianIsTheRiemannianFitOfAllDemonstrations) {
   EXPECT_EQ(e.skill.history.back().op, "batch");
 }
 
+// ---- validated once, at the boundary (ValidatedDemonstrations) --------------------------------
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InvalidInput& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// The checked set the tool's reader returns gives the same results, to the last bit, as the raw
+// list that the public functions validate themselves: the fit, every registered technique (the
+// driver trusts the set and checks it against the skill only), eq. 17 and eq. 13. Reference: the
+// raw-list path, whose numbers the golden and technique tests pin; tolerance 0 (exact equality),
+// since both paths run the same arithmetic on the same data.
+TEST(ValidatedOnce, CheckedSetGivesTheRawListsResultsBitForBit) {
+  const std::string path = data_path("pbdlib-tpgmm01/demos.json");
+  const auto all = read_demonstrations(path);
+  const ValidatedDemonstrations file = read_validated_demonstrations(path);
+  ASSERT_EQ(file.size(), all.size());
+  for (std::size_t m = 0; m < all.size(); ++m) {
+    EXPECT_EQ(file[m].name, all[m].name);
+    EXPECT_TRUE(file[m].t == all[m].t && file[m].y == all[m].y && file[m].frames == all[m].frames);
+  }
+  const std::vector<Demonstration> learn(all.begin(), all.begin() + 3),
+      more(all.begin() + 3, all.end());
+  const ValidatedDemonstrations learn_v(learn), more_v(more);
+  EXPECT_EQ(learn_v.samples(), detail::total_samples(learn));
+
+  const Skill raw = fit_skill(learn, k_options(3));
+  const Skill checked = fit_skill(learn_v, k_options(3));
+  EXPECT_TRUE(raw.model == checked.model);
+  EXPECT_TRUE(raw.memory == checked.memory);
+  EXPECT_EQ(raw.fit.iterations, checked.fit.iterations);
+  EXPECT_EQ(raw.fit.loglik, checked.fit.loglik);
+
+  for (const auto& method : technique_names()) {
+    const AddResult a = tpgmm::add(raw, more, method);
+    const AddResult b = tpgmm::add(raw, more_v, method);
+    EXPECT_TRUE(a.skill.model == b.skill.model) << method;
+    EXPECT_TRUE(a.skill.memory == b.skill.memory) << method;
+    EXPECT_EQ(a.report.demos_added, b.report.demos_added) << method;
+  }
+
+  const auto e_raw = evaluate(raw.model, more), e_checked = evaluate(raw.model, more_v);
+  ASSERT_EQ(e_raw.size(), e_checked.size());
+  for (std::size_t m = 0; m < e_raw.size(); ++m) EXPECT_EQ(e_raw[m].error, e_checked[m].error);
+  EXPECT_EQ(eq13_objective(raw.model, more), eq13_objective(raw.model, more_v));
+  const auto k_raw = select_components(learn, 2, 3, k_options(1));
+  const auto k_checked = select_components(learn_v, 2, 3, k_options(1));
+  EXPECT_EQ(k_raw.best_K, k_checked.best_K);
+  EXPECT_TRUE(k_raw.skill.model == k_checked.skill.model);
+}
+
+// The checked set refuses what validate_demonstrations refuses, with its message; joined sets get
+// the set-wide checks; against a model or skill, the checked set gets the messages the raw list
+// gets (the raw path validates each member against the model's D and P).
+TEST(ValidatedOnce, CheckedSetRefusesWithTheValidationMessages) {
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+  const auto same_message = [](std::vector<Demonstration> list, const std::string& expected) {
+    EXPECT_EQ(message_of([&] { validate_demonstrations(list); }), expected);
+    EXPECT_EQ(message_of([&] { ValidatedDemonstrations checked(list); }), expected);
+  };
+  same_message({}, "no demonstrations: the list is empty");
+  auto bad = all;
+  bad[1].t[4] = bad[1].t[3];
+  same_message(bad, "demo '" + all[1].name + "': time not increasing at sample 5 (" +
+                        number_text(bad[1].t[3]) + " then " + number_text(bad[1].t[3]) + ")");
+  bad = all;
+  bad[2].y(6, 1) = NAN;
+  same_message(bad, "demo '" + all[2].name + "': y[7] has a non-finite value");
+  bad = all;
+  bad[3].name = bad[0].name;
+  same_message(bad, "demo '" + all[0].name + "': name used twice");
+
+  const ValidatedDemonstrations first({all.begin(), all.begin() + 2}),
+      again({all.begin() + 1, all.begin() + 3});
+  EXPECT_EQ(message_of([&] { ValidatedDemonstrations::joined(first, again); }),
+            "demo '" + all[1].name + "': name used twice");
+  EXPECT_EQ(ValidatedDemonstrations::joined(first, ValidatedDemonstrations({all[2]})).size(), 3u);
+
+  const Skill skill = fit_skill({all.begin(), all.begin() + 3}, k_options(3));
+  Model wider(3, skill.model.frames(), skill.model.dim() + 1);
+  const std::vector<Demonstration> more(all.begin() + 3, all.end());
+  const ValidatedDemonstrations more_v(more);
+  EXPECT_EQ(message_of([&] { evaluate(wider, more_v); }),
+            message_of([&] { evaluate(wider, more); }));
+  EXPECT_NE(message_of([&] { evaluate(wider, more_v); }).find("expected"), std::string::npos);
+  EXPECT_EQ(message_of([&] { eq13_objective(wider, more_v); }),
+            message_of([&] { eq13_objective(wider, more); }));
+  // Against the skill: its names (demo 1 again) and its D, as for the raw list.
+  const std::vector<Demonstration> known(all.begin(), all.begin() + 1);
+  EXPECT_EQ(
+      message_of([&] { tpgmm::add(skill, ValidatedDemonstrations(known), "direct"); }),
+      "demo '" + all[0].name + "': name already in the skill's memory or given twice; rename it");
+  auto wide = more;
+  for (auto& d : wide) d.y.conservativeResize(Eigen::NoChange, 3);
+  for (auto& d : wide)
+    for (auto& track : d.frames)
+      for (auto& f : track.samples) {
+        f.A.conservativeResize(3, 3);
+        f.A.row(2).setZero();
+        f.A.col(2).setZero();
+        f.A(2, 2) = 1.0;
+        f.b.conservativeResize(3);
+        f.b[2] = 0.0;
+      }
+  for (auto& d : wide) d.y.col(2).setZero();
+  EXPECT_EQ(message_of([&] { tpgmm::add(skill, ValidatedDemonstrations(wide), "direct"); }),
+            message_of([&] { tpgmm::add(skill, wide, "direct"); }));
+  EXPECT_NE(message_of([&] {
+              tpgmm::add(skill, wide, "direct");
+            }).find("dim 3 does not match the skill's dim 2"),
+            std::string::npos);
+}
+
+// The one check the driver gained: new demonstrations of a Euclidean addition that declare two
+// different spaces are refused across the set (fit always refused such a set).
+TEST(ValidatedOnce, AdditionRefusesNewDemonstrationsOfDifferentSpaces) {
+  const auto all = read_demonstrations(data_path("pbdlib-tpgmm01/demos.json"));
+  const Skill skill = fit_skill({all.begin(), all.begin() + 2}, k_options(3));
+  std::vector<Demonstration> more(all.begin() + 2, all.end());
+  more[0].space = parse_space({"R2"}, "test");
+  more[1].space = parse_space({"R1", "R1"}, "test");
+  ASSERT_FALSE(more[0].space == more[1].space);
+  EXPECT_EQ(message_of([&] { validate_demonstrations(more); }),
+            "demo '" + more[1].name + "': space differs from demo '" + more[0].name + "'s");
+  EXPECT_EQ(message_of([&] { tpgmm::add(skill, more, "direct"); }),
+            message_of([&] { validate_demonstrations(more); }));
+}
+
 }  // namespace
 }  // namespace tpgmm::test

@@ -24,6 +24,9 @@ struct DemoError {
 /// and measures eq. 17 against it. The demonstrations must match the model's D and P.
 std::vector<DemoError> evaluate(const Model& model, const std::vector<Demonstration>& demos,
                                 int smooth = 1);
+/// The same for a set validated already: only its D and P are checked against the model's.
+std::vector<DemoError> evaluate(const Model& model, const ValidatedDemonstrations& demos,
+                                int smooth = 1);
 
 /// Mean of the errors (0 for an empty list).
 double mean_error(const std::vector<DemoError>& errors);

@@ -144,6 +144,8 @@ FitResult em(const LocalDataBlocks& data, const Model& initial, const FitOptions
 
 /// Validates the demonstrations, builds the local data, initialises and runs the EM.
 FitResult fit(const std::vector<Demonstration>& demos, const FitOptions& options);
+/// The same on a set validated already (not checked again): the same model bit for bit.
+FitResult fit(const ValidatedDemonstrations& demos, const FitOptions& options);
 
 /// Mean log-likelihood per sample, (1/N) sum_n log sum_i pi_i prod_j N(X_j[n] | ...).
 double mean_log_likelihood(const LocalData& data, const Model& model);

@@ -15,6 +15,29 @@
 
 namespace tpgmm {
 
+/// The new demonstrations of an addition as a technique's registry entry takes them
+/// (Technique::run): a plain list or a ValidatedDemonstrations, both converting implicitly. A
+/// plain list is validated once by the technique's driver, member by member against the skill,
+/// with the messages that name it; a ValidatedDemonstrations (what read_validated_demonstrations
+/// returns) is trusted there and checked only against the skill (D, P, names not in its memory,
+/// on the manifold its space). Either way the technique's own estimation (its fits, eq. 13,
+/// eq. 17) does not check them again. It refers to the caller's list, which must outlive the
+/// call. (The add_* functions below take the plain list; add() in techniques.hpp takes either.)
+class NewDemonstrations {
+ public:
+  NewDemonstrations(const std::vector<Demonstration>& list) noexcept  // NOLINT: implicit
+      : list_(&list) {}
+  NewDemonstrations(const ValidatedDemonstrations& set) noexcept  // NOLINT: implicit
+      : list_(&set.list()), validated_(&set) {}
+  const std::vector<Demonstration>& list() const noexcept { return *list_; }
+  /// The validated set when one was given, else nullptr (the driver validates the list).
+  const ValidatedDemonstrations* validated() const noexcept { return validated_; }
+
+ private:
+  const std::vector<Demonstration>* list_;
+  const ValidatedDemonstrations* validated_ = nullptr;
+};
+
 /// Model addition's own account: eq. 13 at w0 and at the optimum, the evaluations it took, and
 /// whether the optimiser stopped by its tolerances (false: the evaluation budget ran out; the
 /// best point found is returned).
@@ -154,5 +177,7 @@ BasicAddResult<M> batch_refit(const std::vector<Demonstration>& old_demos,
 /// Eq. 13 for a model: sum over demonstrations m of (1/T_m) sum_k ||y_m(k) - y^s_m(k)||^2, with
 /// y^s the model's reproduction for the demonstration's frames and times (no smoothing).
 double eq13_objective(const Model& model, const std::vector<Demonstration>& targets);
+/// The same for validated targets: only their D and P are checked against the model's.
+double eq13_objective(const Model& model, const ValidatedDemonstrations& targets);
 
 }  // namespace tpgmm

@@ -28,6 +28,12 @@ inline constexpr int kTrajectoriesVersion = 1;
 /// `source` names the input in messages (a path).
 std::vector<Demonstration> parse_demonstrations(const std::string& text, const std::string& source);
 std::vector<Demonstration> read_demonstrations(const std::string& path);
+/// The same, as the ValidatedDemonstrations the reader has made them: each entry and the set are
+/// checked once here (the messages name the file and the entry), and what takes the result (fit,
+/// add, evaluate) does not check them again.
+ValidatedDemonstrations parse_validated_demonstrations(const std::string& text,
+                                                       const std::string& source);
+ValidatedDemonstrations read_validated_demonstrations(const std::string& path);
 std::string demonstrations_to_json(const std::vector<Demonstration>& demos);
 void write_demonstrations(const std::string& path, const std::vector<Demonstration>& demos);
 /// Task parameters as the "frames" array of a demonstrations file (docs/FORMATS.md): per frame

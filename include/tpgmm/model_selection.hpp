@@ -48,5 +48,9 @@ using RiemannianKSelection = BasicKSelection<ManifoldModel>;
 template <class M = Model>
 BasicKSelection<M> select_components(const std::vector<Demonstration>& demos, Eigen::Index k_min,
                                      Eigen::Index k_max, const FitOptions& options);
+/// The same on a set validated already: no candidate's fit checks it again.
+template <class M = Model>
+BasicKSelection<M> select_components(const ValidatedDemonstrations& demos, Eigen::Index k_min,
+                                     Eigen::Index k_max, const FitOptions& options);
 
 }  // namespace tpgmm

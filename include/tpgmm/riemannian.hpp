@@ -88,12 +88,17 @@ struct ManifoldFitResult {
 };
 ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
                                  const FitOptions& options);
+/// The same on a set validated already (not checked again): the same model bit for bit.
+ManifoldFitResult fit_riemannian(const ValidatedDemonstrations& demos, const FitOptions& options);
 
 /// The mean log-likelihood per sample of demonstrations under a manifold model (the E-step's,
 /// which FitReport::loglik reports): (1/N) sum_n log sum_i pi_i prod_j N(Log_mu(X_j[n]) | 0,
 /// Sigma). The demonstrations must be valid, with the model's space (or none declared), D and P.
 double mean_log_likelihood_riemannian(const ManifoldModel& model,
                                       const std::vector<Demonstration>& demos);
+/// The same for a set validated already (its members are not checked again).
+double mean_log_likelihood_riemannian(const ManifoldModel& model,
+                                      const ValidatedDemonstrations& demos);
 
 /// A Gaussian on the manifold: mean (1+D ambient), covariance in its tangent space (1+d).
 struct ManifoldGaussian {
@@ -141,6 +146,9 @@ PoseError pose_error(const Space& space, const Eigen::Ref<const Eigen::MatrixXd>
 /// Reproduces every demonstration with its own frames and times and measures pose_error.
 std::vector<PoseError> evaluate_riemannian(const ManifoldModel& model,
                                            const std::vector<Demonstration>& demos, int smooth = 1);
+/// The same for a set validated already: only its D and P are checked against the model's.
+std::vector<PoseError> evaluate_riemannian(const ManifoldModel& model,
+                                           const ValidatedDemonstrations& demos, int smooth = 1);
 /// The same for a Euclidean model, measured with the demonstrations' declared space.
 std::vector<PoseError> evaluate_pose(const Model& model, const std::vector<Demonstration>& demos,
                                      int smooth = 1);
@@ -150,12 +158,19 @@ inline std::vector<PoseError> evaluate_pose(const ManifoldModel& model,
                                             int smooth = 1) {
   return evaluate_riemannian(model, demos, smooth);
 }
+inline std::vector<PoseError> evaluate_pose(const ManifoldModel& model,
+                                            const ValidatedDemonstrations& demos, int smooth = 1) {
+  return evaluate_riemannian(model, demos, smooth);
+}
 
 /// Fits a Riemannian skill (skill format version 3, "geometry": "riemannian"): the model, the
 /// memory of the demonstrations (names, times, frames, sample count, and the statistics pieces of
 /// the "stats" technique on the manifold: per run of samples and frame its count, Karcher mean and
 /// tangent covariance) and a "fit" history entry recording the geometry.
 RiemannianSkill fit_riemannian_skill(const std::vector<Demonstration>& demos,
+                                     const FitOptions& options);
+/// The same on a set validated already (fit_riemannian's overload: not checked again).
+RiemannianSkill fit_riemannian_skill(const ValidatedDemonstrations& demos,
                                      const FitOptions& options);
 void validate_skill(const RiemannianSkill& skill, const std::string& where);
 

@@ -98,6 +98,8 @@ Memory remember(const std::vector<Demonstration>& demos);
 
 /// Fits demonstrations and returns the skill with its memory and a "fit" history entry.
 Skill fit_skill(const std::vector<Demonstration>& demos, const FitOptions& options);
+/// The same on a set validated already (fit's overload: not checked again).
+Skill fit_skill(const ValidatedDemonstrations& demos, const FitOptions& options);
 
 /// The options of a fit, as recorded in history.
 std::vector<std::pair<std::string, OptionValue>> describe(const FitOptions& options);

@@ -60,10 +60,10 @@ struct Technique {
   MemoryNeed needs = MemoryNeed::Demos;
   std::vector<TechniqueOption> options;
   /// The Euclidean technique (every technique has one).
-  std::function<AddResult(const Skill&, const std::vector<Demonstration>&, const AddSettings&)> run;
+  std::function<AddResult(const Skill&, const NewDemonstrations&, const AddSettings&)> run;
   /// The technique on the manifold; empty when it has none, and then `no_manifold` says why in
   /// the technique's own words (the tool, Python and the studio show it).
-  std::function<RiemannianAddResult(const RiemannianSkill&, const std::vector<Demonstration>&,
+  std::function<RiemannianAddResult(const RiemannianSkill&, const NewDemonstrations&,
                                     const AddSettings&)>
       run_manifold;
   std::string no_manifold;
@@ -89,6 +89,12 @@ std::vector<std::string> technique_names(Geometry g);
 AddResult add(const Skill& skill, const std::vector<Demonstration>& new_demos,
               const std::string& method, const AddSettings& settings = {});
 RiemannianAddResult add(const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos,
+                        const std::string& method, const AddSettings& settings = {});
+/// The same for a set validated already (read_validated_demonstrations): the driver checks it
+/// against the skill only, and no member is validated again.
+AddResult add(const Skill& skill, const ValidatedDemonstrations& new_demos,
+              const std::string& method, const AddSettings& settings = {});
+RiemannianAddResult add(const RiemannianSkill& skill, const ValidatedDemonstrations& new_demos,
                         const std::string& method, const AddSettings& settings = {});
 
 }  // namespace tpgmm

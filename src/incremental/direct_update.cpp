@@ -15,12 +15,16 @@ void DirectUpdateOptions::validate() const {
     throw InvalidInput("direct update: option reg must be finite and >= 0");
 }
 
-AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstration>& new_demos,
-                               const DirectUpdateOptions& options) {
+namespace {
+
+// The technique in each geometry for a plain list or a validated set (NewDemonstrations); the
+// public add_by_direct_update and the registry's entry call these.
+AddResult direct_update(const Skill& skill, const NewDemonstrations& new_demos,
+                        const DirectUpdateOptions& options) {
   return detail::drive<Model>(
       skill, new_demos, "direct", "direct update", MemoryNeed::SampleCount,
       [&] { options.validate(); },
-      [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
+      [&](const Skill& skill, const ValidatedDemonstrations& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
         fo.validate();
         const Model& old = skill.model;
@@ -81,14 +85,22 @@ AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstrati
       });
 }
 
-RiemannianAddResult add_by_direct_update(const RiemannianSkill& skill,
-                                         const std::vector<Demonstration>& new_demos,
-                                         const DirectUpdateOptions& options) {
+}  // namespace
+
+AddResult add_by_direct_update(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                               const DirectUpdateOptions& options) {
+  return direct_update(skill, new_demos, options);
+}
+
+namespace {
+
+RiemannianAddResult direct_update(const RiemannianSkill& skill, const NewDemonstrations& new_demos,
+                                  const DirectUpdateOptions& options) {
   using namespace riemannian_detail;
   return detail::drive<ManifoldModel>(
       skill, new_demos, "direct", "direct update", MemoryNeed::SampleCount,
       [&] { options.validate(); },
-      [&](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos) {
+      [&](const RiemannianSkill& skill, const ValidatedDemonstrations& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
         fo.validate();
         // eq. 14-16 in the tangent spaces: the old component enters each M-step as E_i = N pi_i
@@ -151,15 +163,23 @@ RiemannianAddResult add_by_direct_update(const RiemannianSkill& skill,
       });
 }
 
+}  // namespace
+
+RiemannianAddResult add_by_direct_update(const RiemannianSkill& skill,
+                                         const std::vector<Demonstration>& new_demos,
+                                         const DirectUpdateOptions& options) {
+  return direct_update(skill, new_demos, options);
+}
+
 namespace {
 
 template <class M>
-BasicAddResult<M> run_direct(const BasicSkill<M>& skill, const std::vector<Demonstration>& demos,
+BasicAddResult<M> run_direct(const BasicSkill<M>& skill, const NewDemonstrations& demos,
                              const AddSettings& s) {
   DirectUpdateOptions o;
   o.reg = s.reg;
   o.em = s.em;
-  return add_by_direct_update(skill, demos, o);
+  return direct_update(skill, demos, o);
 }
 
 }  // namespace

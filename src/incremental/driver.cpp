@@ -4,6 +4,7 @@
 
 #include <set>
 
+#include "../demonstration_trust.hpp"
 #include "../reproduce_detail.hpp"
 #include "../riemannian/detail.hpp"
 #include "tpgmm/error.hpp"
@@ -22,14 +23,14 @@ namespace {
 
 // The model's space, which the new demonstrations must have on the manifold; the Euclidean model
 // reads every space as R^D (its demonstrations' declared spaces are checked by
-// validate_demonstration).
+// validate_demonstration, and across the set by validate_demonstration_set).
 std::string space_names(const Space& space) {
   std::string s;
   for (const auto& n : space.names()) s += (s.empty() ? "" : " x ") + n;
   return s;
 }
-void check_space(const Model&, const std::vector<Demonstration>&) {}
-void check_space(const ManifoldModel& model, const std::vector<Demonstration>& new_demos) {
+void check_space(const Model&, const ValidatedDemonstrations&) {}
+void check_space(const ManifoldModel& model, const ValidatedDemonstrations& new_demos) {
   const Space space = riemannian_detail::space_of(new_demos);
   if (space != model.space()) {
     throw InvalidInput("the new demonstrations' space (" + space_names(space) +
@@ -38,10 +39,15 @@ void check_space(const ManifoldModel& model, const std::vector<Demonstration>& n
 }
 
 // The new demonstrations must fit the skill, and the technique must find in the memory what it
-// needs.
+// needs. A plain list is validated here, each member once (after its D and P against the skill's,
+// so the message says which), then across the set; a ValidatedDemonstrations is trusted and
+// checked against the skill only. Returns the validated set: `given` itself, or `own` filled.
 template <class M>
-void check_addition(const BasicSkill<M>& skill, const std::vector<Demonstration>& new_demos,
-                    const std::string& label, MemoryNeed needs) {
+const ValidatedDemonstrations& check_addition(const BasicSkill<M>& skill,
+                                              const NewDemonstrations& given,
+                                              const std::string& label, MemoryNeed needs,
+                                              std::optional<ValidatedDemonstrations>& own) {
+  const std::vector<Demonstration>& new_demos = given.list();
   if (new_demos.empty()) {
     throw InvalidInput(label + ": nothing to add (the list of new demonstrations is empty)");
   }
@@ -58,13 +64,16 @@ void check_addition(const BasicSkill<M>& skill, const std::vector<Demonstration>
       throw InvalidInput("demo '" + d.name + "': " + std::to_string(d.frame_count()) +
                          " frames do not match the skill's " + std::to_string(P));
     }
-    validate_demonstration(d, D, P);
+    if (given.validated() == nullptr) validate_demonstration(d, D, P);
     if (!names.insert(d.name).second) {
       throw InvalidInput("demo '" + d.name +
                          "': name already in the skill's memory or given twice; rename it");
     }
   }
-  check_space(skill.model, new_demos);
+  if (given.validated() == nullptr)
+    own.emplace(DemonstrationsTrust::members_validated(new_demos));  // each member checked above
+  const ValidatedDemonstrations& checked = given.validated() ? *given.validated() : *own;
+  check_space(skill.model, checked);
   if (needs == MemoryNeed::Stats && geometry_of<M> == Geometry::Riemannian &&
       skill.memory.stats.empty() && !skill.memory.demos.empty()) {
     throw InvalidInput(label +
@@ -91,6 +100,7 @@ void check_addition(const BasicSkill<M>& skill, const std::vector<Demonstration>
                        "demonstrations (memory.demos), and this skill has none; direct update "
                        "needs only memory.sample_count");
   }
+  return checked;
 }
 
 // The memory of the new demonstrations in the model's geometry: the statistics pieces are
@@ -184,15 +194,15 @@ std::vector<Demonstration> replay(const BasicSkill<M>& skill, int smooth) {
 }
 
 template <class M>
-BasicAddResult<M> drive(
-    const BasicSkill<M>& skill, const std::vector<Demonstration>& new_demos,
-    const std::string& method, const std::string& label, MemoryNeed needs,
-    const std::function<void()>& validate_options,
-    const std::function<Outcome<M>(const BasicSkill<M>&, const std::vector<Demonstration>&)>&
-        estimate) {
+BasicAddResult<M> drive(const BasicSkill<M>& skill, const NewDemonstrations& given,
+                        const std::string& method, const std::string& label, MemoryNeed needs,
+                        const std::function<void()>& validate_options,
+                        const std::function<Outcome<M>(const BasicSkill<M>&,
+                                                       const ValidatedDemonstrations&)>& estimate) {
   const auto t0 = Clock::now();
   validate_options();
-  check_addition(skill, new_demos, label, needs);
+  std::optional<ValidatedDemonstrations> own;
+  const ValidatedDemonstrations& new_demos = check_addition(skill, given, label, needs, own);
   // Frames written per sample with equal values, detected once: the technique sees them as
   // constant frames. Copies are made only when some track changes; the new skill's memory keeps
   // the frames as they were given.
@@ -218,11 +228,14 @@ BasicAddResult<M> drive(
   std::optional<std::vector<Demonstration>> demos_c;
   for (std::size_t m = 0; m < new_demos.size(); ++m) {
     if (auto c = collapse_constant(new_demos[m].frames)) {
-      if (!demos_c) demos_c = new_demos;
+      if (!demos_c) demos_c = new_demos.list();
       (*demos_c)[m].frames = std::move(*c);
     }
   }
-  Outcome<M> o = estimate(skill_c ? *skill_c : skill, demos_c ? *demos_c : new_demos);
+  // The same frames at every sample, written once: still the validated set.
+  std::optional<ValidatedDemonstrations> collapsed;
+  if (demos_c) collapsed.emplace(DemonstrationsTrust::still_valid(std::move(*demos_c)));
+  Outcome<M> o = estimate(skill_c ? *skill_c : skill, collapsed ? *collapsed : new_demos);
   BasicAddResult<M> out;
   out.report = std::move(o.report);
   out.report.method = method;
@@ -241,14 +254,14 @@ template FitOptions em_options(const RiemannianSkill&, const FitOptions&,
 template std::vector<Demonstration> replay(const Skill&, int);
 template std::vector<Demonstration> replay(const RiemannianSkill&, int);
 template AddResult drive(
-    const Skill&, const std::vector<Demonstration>&, const std::string&, const std::string&,
-    MemoryNeed, const std::function<void()>&,
-    const std::function<Outcome<Model>(const Skill&, const std::vector<Demonstration>&)>&);
-template RiemannianAddResult drive(
-    const RiemannianSkill&, const std::vector<Demonstration>&, const std::string&,
-    const std::string&, MemoryNeed, const std::function<void()>&,
-    const std::function<Outcome<ManifoldModel>(const RiemannianSkill&,
-                                               const std::vector<Demonstration>&)>&);
+    const Skill&, const NewDemonstrations&, const std::string&, const std::string&, MemoryNeed,
+    const std::function<void()>&,
+    const std::function<Outcome<Model>(const Skill&, const ValidatedDemonstrations&)>&);
+template RiemannianAddResult drive(const RiemannianSkill&, const NewDemonstrations&,
+                                   const std::string&, const std::string&, MemoryNeed,
+                                   const std::function<void()>&,
+                                   const std::function<Outcome<ManifoldModel>(
+                                       const RiemannianSkill&, const ValidatedDemonstrations&)>&);
 
 bool option_bool(const AddSettings& s, const std::string& name, bool fallback) {
   if (s.find(name) == nullptr) return fallback;
@@ -352,13 +365,15 @@ const Technique& find_technique(const std::string& name) {
   throw InvalidInput("unknown method '" + name + "' (expected one of " + list + ")");
 }
 
-AddResult add(const Skill& skill, const std::vector<Demonstration>& new_demos,
-              const std::string& method, const AddSettings& settings) {
+namespace {
+
+AddResult add_to(const Skill& skill, const NewDemonstrations& new_demos, const std::string& method,
+                 const AddSettings& settings) {
   return find_technique(method).run(skill, new_demos, settings);
 }
 
-RiemannianAddResult add(const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos,
-                        const std::string& method, const AddSettings& settings) {
+RiemannianAddResult add_to(const RiemannianSkill& skill, const NewDemonstrations& new_demos,
+                           const std::string& method, const AddSettings& settings) {
   const Technique& t = find_technique(method);
   if (!t.supports(Geometry::Riemannian)) {
     std::string list;
@@ -368,6 +383,25 @@ RiemannianAddResult add(const RiemannianSkill& skill, const std::vector<Demonstr
                        "); geometry riemannian: " + list);
   }
   return t.run_manifold(skill, new_demos, settings);
+}
+
+}  // namespace
+
+AddResult add(const Skill& skill, const std::vector<Demonstration>& new_demos,
+              const std::string& method, const AddSettings& settings) {
+  return add_to(skill, new_demos, method, settings);
+}
+RiemannianAddResult add(const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos,
+                        const std::string& method, const AddSettings& settings) {
+  return add_to(skill, new_demos, method, settings);
+}
+AddResult add(const Skill& skill, const ValidatedDemonstrations& new_demos,
+              const std::string& method, const AddSettings& settings) {
+  return add_to(skill, new_demos, method, settings);
+}
+RiemannianAddResult add(const RiemannianSkill& skill, const ValidatedDemonstrations& new_demos,
+                        const std::string& method, const AddSettings& settings) {
+  return add_to(skill, new_demos, method, settings);
 }
 
 }  // namespace tpgmm

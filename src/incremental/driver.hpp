@@ -42,20 +42,21 @@ struct Outcome {
 };
 
 /// The driver, one for both geometries: checks the skill and the new demonstrations (names, dim,
-/// frames, on the manifold the space, and what the technique needs from memory), runs `estimate`
-/// on them with every frame track that is written per sample but constant in value made one
-/// constant frame (so the technique takes the constant path: the same numbers, without
-/// per-sample products), times the whole addition, and extends the skill's memory (the new
-/// demonstrations' names, times and frames; statistics pieces in the model's geometry) and
-/// history ("add" with the technique's options; on the manifold led by "geometry"). `method` is
-/// the registry name ("generative"), `label` the words used in messages ("model addition").
+/// frames, on the manifold the space, and what the technique needs from memory; a plain list is
+/// validated here, each member once, a ValidatedDemonstrations only against the skill), runs
+/// `estimate` on them as a ValidatedDemonstrations (so its fits and eq. 13 / eq. 17 trust them)
+/// with every frame track that is written per sample but constant in value made one constant frame
+/// (so the technique takes the constant path: the same numbers, without per-sample products), times
+/// the whole addition, and extends the skill's memory (the new demonstrations' names, times and
+/// frames; statistics pieces in the model's geometry) and history ("add" with the technique's
+/// options; on the manifold led by "geometry"). `method` is the registry name ("generative"),
+/// `label` the words used in messages ("model addition").
 template <class M>
-BasicAddResult<M> drive(
-    const BasicSkill<M>& skill, const std::vector<Demonstration>& new_demos,
-    const std::string& method, const std::string& label, MemoryNeed needs,
-    const std::function<void()>& validate_options,
-    const std::function<Outcome<M>(const BasicSkill<M>&, const std::vector<Demonstration>&)>&
-        estimate);
+BasicAddResult<M> drive(const BasicSkill<M>& skill, const NewDemonstrations& new_demos,
+                        const std::string& method, const std::string& label, MemoryNeed needs,
+                        const std::function<void()>& validate_options,
+                        const std::function<Outcome<M>(const BasicSkill<M>&,
+                                                       const ValidatedDemonstrations&)>& estimate);
 
 /// The history entry of an operation of a skill of geometry `g` (riemannian ones lead with
 /// "geometry": "riemannian").

@@ -12,6 +12,11 @@ double eq13_objective(const Model& model, const std::vector<Demonstration>& targ
   return detail::Eq13Targets(targets, model.components())(model);
 }
 
+double eq13_objective(const Model& model, const ValidatedDemonstrations& targets) {
+  check_dimensions(targets, model.dim(), model.frames());
+  return detail::Eq13Targets(targets, model.components())(model);
+}
+
 namespace detail {
 
 Eq13Gradient::Eq13Gradient(const Simplifier& simplifier, const std::vector<Demonstration>& targets)

@@ -17,10 +17,10 @@ void GenerativeOptions::validate() const {
 
 namespace {
 
-FitResult refit(const Skill&, const std::vector<Demonstration>& all, const FitOptions& fo) {
+FitResult refit(const Skill&, const ValidatedDemonstrations& all, const FitOptions& fo) {
   return fit(all, fo);
 }
-ManifoldFitResult refit(const RiemannianSkill&, const std::vector<Demonstration>& all,
+ManifoldFitResult refit(const RiemannianSkill&, const ValidatedDemonstrations& all,
                         const FitOptions& fo) {
   return fit_riemannian(all, fo);
 }
@@ -28,17 +28,18 @@ ManifoldFitResult refit(const RiemannianSkill&, const std::vector<Demonstration>
 // One estimation for both geometries: the replays are the model's GMR means (on the manifold,
 // quaternions on S^3), the refit the geometry's EM.
 template <class M>
-BasicAddResult<M> generative(const BasicSkill<M>& skill,
-                             const std::vector<Demonstration>& new_demos,
+BasicAddResult<M> generative(const BasicSkill<M>& skill, const NewDemonstrations& new_demos,
                              const GenerativeOptions& options) {
   using Skill_ = BasicSkill<M>;
   return detail::drive<M>(
       skill, new_demos, "generative", "generative", MemoryNeed::Demos, [&] { options.validate(); },
-      [&](const Skill_& skill, const std::vector<Demonstration>& new_demos) {
+      [&](const Skill_& skill, const ValidatedDemonstrations& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
-        // eq. 3: the replayed trajectories with their frames, then the new ones.
-        std::vector<Demonstration> all = detail::replay(skill, options.smooth);
-        all.insert(all.end(), new_demos.begin(), new_demos.end());
+        // eq. 3: the replayed trajectories with their frames, then the new ones. The replays are
+        // validated here (the model's output, checked once as any demonstration); the new ones
+        // are not checked again, only the union's set-wide rules (names, D, P, space).
+        const ValidatedDemonstrations all = ValidatedDemonstrations::joined(
+            ValidatedDemonstrations(detail::replay(skill, options.smooth)), new_demos);
         auto r = refit(skill, all, fo);
         detail::Outcome<M> o;
         o.report.em = r.report;
@@ -51,7 +52,7 @@ BasicAddResult<M> generative(const BasicSkill<M>& skill,
         o.options = describe(fo);
         o.options.insert(o.options.begin(), {"method", std::string("generative")});
         o.options.emplace_back("smooth", static_cast<std::int64_t>(options.smooth));
-        o.sample_count = detail::total_samples(all);
+        o.sample_count = all.samples();
         o.fit = r.report;
         o.model = std::move(r.model);
         return o;
@@ -59,13 +60,13 @@ BasicAddResult<M> generative(const BasicSkill<M>& skill,
 }
 
 template <class M>
-BasicAddResult<M> run_generative(const BasicSkill<M>& skill,
-                                 const std::vector<Demonstration>& demos, const AddSettings& s) {
+BasicAddResult<M> run_generative(const BasicSkill<M>& skill, const NewDemonstrations& demos,
+                                 const AddSettings& s) {
   GenerativeOptions o;
   o.smooth = static_cast<int>(detail::option_int(s, "smooth", o.smooth));
   o.reg = s.reg;
   o.em = s.em;
-  return add_generative(skill, demos, o);
+  return generative(skill, demos, o);
 }
 
 }  // namespace

@@ -382,17 +382,17 @@ std::vector<double> start_point(Eigen::Index K, Eigen::Index Kn,
 }
 
 // The geometry's EM and log-likelihood.
-FitResult fit_new(const Model&, const std::vector<Demonstration>& d, const FitOptions& fo) {
+FitResult fit_new(const Model&, const ValidatedDemonstrations& d, const FitOptions& fo) {
   return fit(d, fo);
 }
-ManifoldFitResult fit_new(const ManifoldModel&, const std::vector<Demonstration>& d,
+ManifoldFitResult fit_new(const ManifoldModel&, const ValidatedDemonstrations& d,
                           const FitOptions& fo) {
   return fit_riemannian(d, fo);
 }
-double loglik_of(const Model& m, const std::vector<Demonstration>& d) {
+double loglik_of(const Model& m, const ValidatedDemonstrations& d) {
   return mean_log_likelihood(to_local(d), m);
 }
-double loglik_of(const ManifoldModel& m, const std::vector<Demonstration>& d) {
+double loglik_of(const ManifoldModel& m, const ValidatedDemonstrations& d) {
   return mean_log_likelihood_riemannian(m, d);
 }
 
@@ -403,7 +403,7 @@ double loglik_of(const ManifoldModel& m, const std::vector<Demonstration>& d) {
 // gradient there (the tests' stationarity check, detail::model_addition_end_point).
 template <class M>
 detail::Outcome<M> model_addition_outcome(const BasicSkill<M>& skill,
-                                          const std::vector<Demonstration>& new_demos,
+                                          const ValidatedDemonstrations& new_demos,
                                           const ModelAdditionOptions& options, Clock::time_point t0,
                                           detail::Eq13EndPoint* end) {
   constexpr bool euclidean = std::is_same_v<M, Model>;
@@ -532,20 +532,18 @@ detail::Outcome<M> model_addition_outcome(const BasicSkill<M>& skill,
   return o;
 }
 
-}  // namespace
-
-AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
-                                const ModelAdditionOptions& options) {
+// The technique on a Euclidean skill for a plain list or a validated set (NewDemonstrations): the
+// public add_by_model_addition and the registry's entry.
+AddResult model_addition(const Skill& skill, const NewDemonstrations& new_demos,
+                         const ModelAdditionOptions& options) {
   const auto t0 = Clock::now();
   return detail::drive<Model>(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
       [&] { options.validate(); },
-      [&](const Skill& s, const std::vector<Demonstration>& d) {
+      [&](const Skill& s, const ValidatedDemonstrations& d) {
         return model_addition_outcome(s, d, options, t0, nullptr);
       });
 }
-
-namespace {
 
 // Bobyqa's stopping tolerance on a riemannian skill when none is given (a constant chosen on the
 // sleeve, docs/ALGORITHMS.md model addition step 7): the added orientations' mean angle at 1e-5
@@ -570,13 +568,13 @@ void validate_on_manifold(const ModelAdditionOptions& o) {
 }
 
 RiemannianAddResult add_by_model_addition(const RiemannianSkill& skill,
-                                          const std::vector<Demonstration>& new_demos,
+                                          const NewDemonstrations& new_demos,
                                           const ModelAdditionOptions& options) {
   const auto t0 = Clock::now();
   return detail::drive<ManifoldModel>(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
       [&] { validate_on_manifold(options); },
-      [&](const RiemannianSkill& s, const std::vector<Demonstration>& d) {
+      [&](const RiemannianSkill& s, const ValidatedDemonstrations& d) {
         return model_addition_outcome(s, d, options, t0, nullptr);
       });
 }
@@ -601,6 +599,11 @@ ModelAdditionOptions read_options(const AddSettings& s, Optimizer optimizer, dou
 
 }  // namespace
 
+AddResult add_by_model_addition(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                                const ModelAdditionOptions& options) {
+  return model_addition(skill, new_demos, options);
+}
+
 detail::Eq13EndPoint detail::model_addition_end_point(const Skill& skill,
                                                       const std::vector<Demonstration>& new_demos,
                                                       const ModelAdditionOptions& options) {
@@ -610,7 +613,7 @@ detail::Eq13EndPoint detail::model_addition_end_point(const Skill& skill,
   end.result = detail::drive<Model>(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
       [&] { options.validate(); },
-      [&](const Skill& s, const std::vector<Demonstration>& d) {
+      [&](const Skill& s, const ValidatedDemonstrations& d) {
         return model_addition_outcome(s, d, options, t0, &end);
       });
   return end;
@@ -670,11 +673,11 @@ Technique model_addition_technique() {
        1e300,
        {}},
   };
-  t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
+  t.run = [](const Skill& skill, const NewDemonstrations& demos, const AddSettings& s) {
     const ModelAdditionOptions d;
-    return add_by_model_addition(skill, demos, read_options(s, d.optimizer, d.ftol_rel));
+    return model_addition(skill, demos, read_options(s, d.optimizer, d.ftol_rel));
   };
-  t.run_manifold = [](const RiemannianSkill& skill, const std::vector<Demonstration>& demos,
+  t.run_manifold = [](const RiemannianSkill& skill, const NewDemonstrations& demos,
                       const AddSettings& s) {
     return add_by_model_addition(skill, demos,
                                  read_options(s, Optimizer::Bobyqa, kManifoldFtolRel));

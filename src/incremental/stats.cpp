@@ -175,7 +175,7 @@ Model weighted_time_init(const LocalData& data, const std::vector<double>& w,
 // eq. 17. The piece's mean position is its local mean carried to the world by each frame at the
 // run's middle sample, averaged over the frames (exact for constant frames).
 double eq17_estimate(const Model& model, const Memory& memory,
-                     const std::vector<Demonstration>& new_demos) {
+                     const ValidatedDemonstrations& new_demos) {
   const Eigen::Index P = model.frames(), D = model.dim();
   ReproduceOptions ro;
   ro.covariance = false;
@@ -281,11 +281,11 @@ struct StatsOptions {
   }
 };
 
-AddResult add_by_stats(const Skill& skill, const std::vector<Demonstration>& new_demos,
+AddResult add_by_stats(const Skill& skill, const NewDemonstrations& new_demos,
                        const StatsOptions& options) {
   return detail::drive<Model>(
       skill, new_demos, "stats", "stats", MemoryNeed::Stats, [&] { options.validate(); },
-      [&](const Skill& skill, const std::vector<Demonstration>& new_demos) {
+      [&](const Skill& skill, const ValidatedDemonstrations& new_demos) {
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
         fo.validate();
         const Eigen::Index P = skill.model.frames(), var = skill.model.dim() + 1;
@@ -400,12 +400,11 @@ FitReport expected_em_riemannian(const manifold::StateSpace& S,
   });
 }
 
-RiemannianAddResult add_by_stats(const RiemannianSkill& skill,
-                                 const std::vector<Demonstration>& new_demos,
+RiemannianAddResult add_by_stats(const RiemannianSkill& skill, const NewDemonstrations& new_demos,
                                  const StatsOptions& options) {
   return detail::drive<ManifoldModel>(
       skill, new_demos, "stats", "stats", MemoryNeed::Stats, [&] { options.validate(); },
-      [&](const RiemannianSkill& skill, const std::vector<Demonstration>& new_demos) {
+      [&](const RiemannianSkill& skill, const ValidatedDemonstrations& new_demos) {
         using namespace riemannian_detail;
         const FitOptions fo = detail::em_options(skill, options.em, options.reg);
         fo.validate();
@@ -482,14 +481,14 @@ Technique stats_technique() {
        -1e300,
        1e300,
        {"best", "bound", "time", "model"}}};
-  t.run = [](const Skill& skill, const std::vector<Demonstration>& demos, const AddSettings& s) {
+  t.run = [](const Skill& skill, const NewDemonstrations& demos, const AddSettings& s) {
     StatsOptions o;
     o.start = option_string(s, "start", o.start);
     o.reg = s.reg;
     o.em = s.em;
     return add_by_stats(skill, demos, o);
   };
-  t.run_manifold = [](const RiemannianSkill& skill, const std::vector<Demonstration>& demos,
+  t.run_manifold = [](const RiemannianSkill& skill, const NewDemonstrations& demos,
                       const AddSettings& s) {
     StatsOptions o;
     o.start = option_string(s, "start", o.start);

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "../demonstration_trust.hpp"
 #include "json.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/io.hpp"
@@ -143,6 +144,16 @@ std::vector<Demonstration> parse_demonstrations(const std::string& text,
 
 std::vector<Demonstration> read_demonstrations(const std::string& path) {
   return parse_demonstrations(read_text_file(path), path);
+}
+
+ValidatedDemonstrations parse_validated_demonstrations(const std::string& text,
+                                                       const std::string& source) {
+  // parse_entries has validated every entry and then the set (validate_demonstration_set).
+  return detail::DemonstrationsTrust::still_valid(parse_entries(text, source, false));
+}
+
+ValidatedDemonstrations read_validated_demonstrations(const std::string& path) {
+  return parse_validated_demonstrations(read_text_file(path), path);
 }
 
 std::string frames_to_json(const TaskParameters& frames) { return to_json(frames).dump(); }

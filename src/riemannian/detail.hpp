@@ -88,7 +88,11 @@ Memory remember(const Space& space, const std::vector<Demonstration>& demos);
 void check_stat_pieces(const ManifoldModel& model, const std::vector<StatPiece>& pieces,
                        const std::string& where);
 
-/// The demonstrations' space, or R^D when undeclared; checks that all share it.
+/// The demonstrations' space, or R^D when undeclared; validates them (validate_demonstrations:
+/// one declared space) and checks that the undeclared ones' quaternions have unit norm in it.
 Space space_of(const std::vector<Demonstration>& demos);
+/// The same for a validated set: only the undeclared members' quaternions are checked (the one
+/// check of the manifold that validate_demonstrations does not make).
+Space space_of(const ValidatedDemonstrations& demos);
 
 }  // namespace tpgmm::riemannian_detail

@@ -126,18 +126,28 @@ bool with_fixed_size(Eigen::Index d, F&& f) {
 
 namespace riemannian_detail {
 
-Space space_of(const std::vector<Demonstration>& demos) {
-  validate_demonstrations(demos);  // one declared space, its quaternions of unit norm
+namespace {
+
+// The space of a valid set: its one declared space (demonstrations that declare nothing take it,
+// and their quaternions too must be of unit norm), or R^D.
+Space declared_space(const std::vector<Demonstration>& demos) {
   for (const auto& d : demos) {
     if (!d.space.declared()) continue;
-    // Demonstrations that declare nothing take the declared space: their quaternions too must be
-    // of unit norm.
     for (const auto& u : demos)
       if (!u.space.declared()) check_unit_quaternions(d.space, u.y, "demo '" + u.name + "'");
     return d.space;
   }
   return Space{}.or_euclidean(demos.front().dim());
 }
+
+}  // namespace
+
+Space space_of(const std::vector<Demonstration>& demos) {
+  validate_demonstrations(demos);  // one declared space, its quaternions of unit norm
+  return declared_space(demos);
+}
+
+Space space_of(const ValidatedDemonstrations& demos) { return declared_space(demos); }
 
 ManifoldLocalData to_local(const manifold::StateSpace& S, const std::vector<Demonstration>& demos) {
   ManifoldLocalData data;
@@ -331,8 +341,11 @@ ManifoldModel riemannian_detail::init_time_based(const manifold::StateSpace& S,
   return model;
 }
 
-double mean_log_likelihood_riemannian(const ManifoldModel& model,
-                                      const std::vector<Demonstration>& demos) {
+namespace {
+
+// For a raw list (space_of validates it) or a ValidatedDemonstrations (space_of trusts it).
+template <class Demos>
+double mean_log_likelihood_of(const ManifoldModel& model, const Demos& demos) {
   model.validate("model");
   const Space space = space_of(demos);
   if (space != model.space())
@@ -347,14 +360,30 @@ double mean_log_likelihood_riemannian(const ManifoldModel& model,
   return responsibilities(S, data, model, h);
 }
 
-ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
-                                 const FitOptions& options) {
+}  // namespace
+
+double mean_log_likelihood_riemannian(const ManifoldModel& model,
+                                      const std::vector<Demonstration>& demos) {
+  return mean_log_likelihood_of(model, demos);
+}
+double mean_log_likelihood_riemannian(const ManifoldModel& model,
+                                      const ValidatedDemonstrations& demos) {
+  return mean_log_likelihood_of(model, demos);
+}
+
+namespace {
+
+void check_riemannian_options(const FitOptions& options) {
   options.validate();
   if (options.threads != 1)
     throw InvalidInput("geometry riemannian: threads must be 1 (its EM is single-threaded)");
   if (options.init.method != InitMethod::TimeBased)
     throw InvalidInput("geometry riemannian: only the time-based initialisation is available");
-  const Space space = space_of(demos);
+}
+
+// The Riemannian EM on a validated set of the given space (the two public entry points below).
+ManifoldFitResult fit_validated(const std::vector<Demonstration>& demos, const Space& space,
+                                const FitOptions& options) {
   const manifold::StateSpace S(space);
   const ManifoldLocalData data = riemannian_detail::to_local(S, demos);
   ManifoldModel model = init_time_based(S, data, options.K, options.init);
@@ -396,6 +425,19 @@ ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
   rep.message += " (riemannian)";
   model.validate("riemannian fit result");
   return {std::move(model), std::move(rep)};
+}
+
+}  // namespace
+
+ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
+                                 const FitOptions& options) {
+  check_riemannian_options(options);
+  return fit_validated(demos, space_of(demos), options);  // space_of validates them
+}
+
+ManifoldFitResult fit_riemannian(const ValidatedDemonstrations& demos, const FitOptions& options) {
+  check_riemannian_options(options);
+  return fit_validated(demos, space_of(demos), options);
 }
 
 }  // namespace tpgmm

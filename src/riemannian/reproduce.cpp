@@ -252,20 +252,36 @@ PoseError pose_error(const Space& space, const Eigen::Ref<const Eigen::MatrixXd>
   return e;
 }
 
-std::vector<PoseError> evaluate_riemannian(const ManifoldModel& model,
-                                           const std::vector<Demonstration>& demos, int smooth) {
+namespace {
+
+// The reproductions of demonstrations validated against the model by the caller.
+std::vector<PoseError> evaluate_validated(const ManifoldModel& model,
+                                          const std::vector<Demonstration>& demos, int smooth) {
   std::vector<PoseError> out;
   ReproduceOptions ro;
   ro.smooth = smooth;
   ro.covariance = false;
   for (const auto& d : demos) {
-    validate_demonstration(d, model.dim(), model.frames());
     PoseError e =
         pose_error(model.space(), reproduce_riemannian(model, d.frames, d.t, ro).mean, d.y);
     e.name = d.name;
     out.push_back(std::move(e));
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<PoseError> evaluate_riemannian(const ManifoldModel& model,
+                                           const std::vector<Demonstration>& demos, int smooth) {
+  for (const auto& d : demos) validate_demonstration(d, model.dim(), model.frames());
+  return evaluate_validated(model, demos, smooth);
+}
+
+std::vector<PoseError> evaluate_riemannian(const ManifoldModel& model,
+                                           const ValidatedDemonstrations& demos, int smooth) {
+  check_dimensions(demos, model.dim(), model.frames());
+  return evaluate_validated(model, demos, smooth);
 }
 
 std::vector<PoseError> evaluate_pose(const Model& model, const std::vector<Demonstration>& demos,

@@ -79,8 +79,12 @@ void check_stat_pieces(const ManifoldModel& model, const std::vector<StatPiece>&
 
 }  // namespace riemannian_detail
 
-RiemannianSkill fit_riemannian_skill(const std::vector<Demonstration>& demos,
-                                     const FitOptions& options) {
+namespace {
+
+// fit_riemannian_skill for a raw list (fit_riemannian validates it) or a ValidatedDemonstrations
+// (fit_riemannian trusts it).
+template <class Demos>
+RiemannianSkill fit_riemannian_skill_of(const Demos& demos, const FitOptions& options) {
   ManifoldFitResult r = fit_riemannian(demos, options);
   RiemannianSkill s;
   s.memory = riemannian_detail::remember(r.model.space(), demos);
@@ -88,6 +92,17 @@ RiemannianSkill fit_riemannian_skill(const std::vector<Demonstration>& demos,
   s.fit = std::move(r.report);
   s.history.push_back(detail::history_entry(Geometry::Riemannian, "fit", demos, describe(options)));
   return s;
+}
+
+}  // namespace
+
+RiemannianSkill fit_riemannian_skill(const std::vector<Demonstration>& demos,
+                                     const FitOptions& options) {
+  return fit_riemannian_skill_of(demos, options);
+}
+RiemannianSkill fit_riemannian_skill(const ValidatedDemonstrations& demos,
+                                     const FitOptions& options) {
+  return fit_riemannian_skill_of(demos, options);
 }
 
 }  // namespace tpgmm
