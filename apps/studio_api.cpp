@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 #include <nlohmann/json.hpp>
+#include <type_traits>
 #include <vector>
 
 #include "cli.hpp"
@@ -42,6 +43,11 @@ constexpr double kStateLimit = 1e6;
 // Times of a situation: a skill's time runs over a few units (0 ... 1 drawn, 2/T ... 2 the
 // sleeve's); far beyond, the time Gaussians' exponents underflow to nothing to condition on.
 constexpr double kTimeLimit = 1e6;
+
+// The remembered samples a skill's memory may hold in total: as many as a body of the limit
+// could list in full (each time at least "0," = 2 bytes). A compact grid {"t0", "t1", "T"} is a
+// few bytes whatever its T, and the reader expands it: 1e8 samples would be 800 MB.
+std::size_t memory_samples_max(const Limits& limits) { return limits.body_bytes / 2; }
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -141,6 +147,13 @@ template <class M>
 std::vector<Frame> frames_field(const json& body, const M& model) {
   std::vector<Frame> frames;
   if (body.contains("markers")) {
+    // Markers are the plane's task (2-D points and angles); a riemannian skill's situation is
+    // its frames, whatever its dimension.
+    if constexpr (std::is_same_v<M, ManifoldModel>) {
+      throw InvalidInput(
+          "request: markers are the plane's task; a riemannian skill takes \"frames\" (each "
+          "{A, b} of its space)");
+    }
     const Task task = task_field(body);
     if (model.dim() != 2 || model.frames() != static_cast<Eigen::Index>(task.frames.size())) {
       throw InvalidInput("request: markers are the task's (dim 2, " +
@@ -163,10 +176,20 @@ std::vector<Frame> frames_field(const json& body, const M& model) {
       throw InvalidInput("request: " + std::to_string(frames.size()) +
                          " frames do not match the skill's " + std::to_string(model.frames()));
     }
-    for (const auto& f : frames) {
+    for (std::size_t j = 0; j < frames.size(); ++j) {
+      const Frame& f = frames[j];
       if (f.b.size() != model.dim()) {
         throw InvalidInput("request: a frame of dim " + std::to_string(f.b.size()) +
                            " does not match the skill's dim " + std::to_string(model.dim()));
+      }
+      // The same bound as the markers': an origin (or a linear part, whose Euclidean block scales
+      // the skill's local means) far beyond the task's few units is a mistake, and would carry
+      // the products and the GMR past what a double holds. A quaternion part's entries (its unit
+      // b, its block L(a)) are within 1 when valid, so one bound serves every entry.
+      if (std::max(f.b.cwiseAbs().maxCoeff(), f.A.cwiseAbs().maxCoeff()) > kCoordinateLimit) {
+        throw InvalidInput("request: frames[" + std::to_string(j + 1) +
+                           "] has an entry of A or b beyond " + cli::fmt(kCoordinateLimit) +
+                           " (the coordinate limit)");
       }
     }
   }
@@ -204,6 +227,16 @@ template <class M>
 json reproduction_json(const M& model, const std::vector<Frame>& frames, const Eigen::VectorXd& t,
                        const Trajectory& traj) {
   const auto products = global_products(model, frames);
+  // Frames within the limits can still be ill-conditioned enough to overflow; an answer carrying
+  // a NaN or an infinity would be JSON's null in a 200, so it is refused instead.
+  bool finite = traj.mean.allFinite();
+  for (const auto& s : traj.sigma) finite = finite && s.allFinite();
+  for (const auto& g : products) finite = finite && g.mu.allFinite() && g.sigma.allFinite();
+  if (!finite) {
+    throw InvalidInput(
+        "request: the reproduction for these frames is not finite (a NaN or an overflow): the "
+        "frames are too far from the skill's demonstrations");
+  }
   const Eigen::Index D = model.dim();
   json sigma = json::array(), prods = json::array();
   for (const auto& s : traj.sigma) sigma.push_back(matrix_json(s));
@@ -413,6 +446,7 @@ Answer Api::info() const {
                    {{"body_bytes", limits_.body_bytes},
                     {"k_max", limits_.k_max},
                     {"samples_max", limits_.samples_max},
+                    {"memory_samples_max", memory_samples_max(limits_)},
                     {"stroke_points_max", limits_.stroke_points_max}}},
                   {"dir", has_dir_}};
   return {200, j.dump()};
@@ -540,10 +574,49 @@ struct SituationRequest {
   int smooth = 1;
 };
 
+// What a skill costs the server before the library's reader expands it: K (a riemannian
+// reproduction is ~16x the Euclidean per component and sample; K over the fit's own k_max is no
+// skill the studio made) and the samples its memory remembers. Only what is countable is
+// counted: a field of the wrong type is left to the reader, which names it.
+void check_skill_size(const json& skill, const Limits& limits) {
+  if (!skill.is_object()) return;
+  if (const auto m = skill.find("model"); m != skill.end() && m->is_object()) {
+    if (const auto p = m->find("priors");
+        p != m->end() && p->is_array() && p->size() > static_cast<std::size_t>(limits.k_max)) {
+      throw InvalidInput("skill: " + std::to_string(p->size()) +
+                         " components, more than the studio's limit of " +
+                         std::to_string(limits.k_max) + " (k_max, the fit's own)");
+    }
+  }
+  const auto mem = skill.find("memory");
+  if (mem == skill.end() || !mem->is_object()) return;
+  const auto demos = mem->find("demos");
+  if (demos == mem->end() || !demos->is_array()) return;
+  const double cap = static_cast<double>(memory_samples_max(limits));
+  double total = 0.0;
+  for (const auto& d : *demos) {
+    if (!d.is_object()) continue;
+    const auto t = d.find("t");
+    if (t == d.end()) continue;
+    if (t->is_array()) {
+      total += static_cast<double>(t->size());
+    } else if (t->is_object()) {
+      const auto T = t->find("T");
+      if (T != t->end() && T->is_number()) total += std::max(0.0, T->get<double>());
+    }
+    if (total > cap) {
+      throw InvalidInput("skill: memory.demos remember more than " +
+                         std::to_string(memory_samples_max(limits)) +
+                         " samples in total, the studio's limit (body_bytes / 2)");
+    }
+  }
+}
+
 // The skill of a body: "skill" (the skill file's object) or "skill_key" (an earlier answer's).
-void read_situation_skill(const json& body, SituationRequest& s) {
+void read_situation_skill(const json& body, SituationRequest& s, const Limits& limits) {
   const auto key = body.find("skill_key");
   if (key == body.end() || key->is_null()) {
+    check_skill_size(field(body, "skill"), limits);
     std::string text = field(body, "skill").dump();
     s.skill_key = skill_key_of(text);
     s.skill = held_skills().find(s.skill_key, &text);
@@ -573,11 +646,13 @@ Eigen::VectorXd times_field(const json& body, int samples_max) {
     return Eigen::VectorXd::LinSpaced(integer_field(body, "samples", 200, 2, samples_max), 0.0,
                                       1.0);
   }
-  if (body.contains("samples")) throw InvalidInput("request: give \"t\" or \"samples\", not both");
+  if (const auto n = body.find("samples"); n != body.end() && !n->is_null()) {
+    throw InvalidInput("request: give \"t\" or \"samples\", not both");
+  }
   if (!it->is_array() || it->size() < 2 || it->size() > static_cast<std::size_t>(samples_max)) {
-    throw InvalidInput("request: \"t\" must be a list of 2 to " + std::to_string(samples_max) +
-                       " times, got " +
-                       (it->is_array() ? std::to_string(it->size()) + " entries" : it->dump()));
+    throw InvalidInput(
+        "request: \"t\" must be a list of 2 to " + std::to_string(samples_max) + " times, got " +
+        (it->is_array() ? std::to_string(it->size()) + " entries" : it->dump().substr(0, 80)));
   }
   Eigen::VectorXd t(static_cast<Eigen::Index>(it->size()));
   for (Eigen::Index k = 0; k < t.size(); ++k) {
@@ -595,11 +670,11 @@ Eigen::VectorXd times_field(const json& body, int samples_max) {
   return t;
 }
 
-SituationRequest situation_fields(const json& body, int samples_max) {
+SituationRequest situation_fields(const json& body, const Limits& limits) {
   SituationRequest s;
-  read_situation_skill(body, s);
+  read_situation_skill(body, s, limits);
   if (!s.skill) return s;
-  s.t = times_field(body, samples_max);
+  s.t = times_field(body, limits.samples_max);
   const auto T = static_cast<int>(s.t.size());
   s.smooth = integer_field(body, "smooth", 1, 1, T);
   s.frames =
@@ -620,7 +695,7 @@ Answer skill_not_held(const SituationRequest& s) {
 
 Answer Api::reproduce(const std::string& text) const {
   const auto t0 = std::chrono::steady_clock::now();
-  const SituationRequest s = situation_fields(parse_body(text), limits_.samples_max);
+  const SituationRequest s = situation_fields(parse_body(text), limits_);
   if (!s.skill) return skill_not_held(s);
   ReproduceOptions o;
   o.smooth = s.smooth;
@@ -640,7 +715,14 @@ Answer Api::reproduce(const std::string& text) const {
 Answer Api::control(const std::string& text) const {
   const auto t0 = std::chrono::steady_clock::now();
   const json body = parse_body(text);
-  const SituationRequest s = situation_fields(body, limits_.samples_max);
+  // Play runs on the plane's uniform grid of "samples" times 0 ... 1 (the controller's A and B
+  // are for that step); a situation's own times are the viewer's, for /api/reproduce.
+  if (const auto t = body.find("t"); t != body.end() && !t->is_null()) {
+    throw InvalidInput(
+        "request: /api/control takes \"samples\", not \"t\" (a situation's own times are for "
+        "POST /api/reproduce)");
+  }
+  const SituationRequest s = situation_fields(body, limits_);
   if (!s.skill) return skill_not_held(s);
   const auto* skill = std::get_if<Skill>(s.skill.get());
   if (skill == nullptr) {

@@ -17,7 +17,7 @@ import math
 
 import pytest
 
-from test_studio_api import all_close, close, files_dir, post, run_tool, server  # noqa: F401
+from test_studio_api import all_close, close, files_dir, post, request, run_tool, server  # noqa: F401
 
 UNIT = 1e-12  # | |q| - 1 | of a reproduced quaternion
 # Translating every frame by d: the products' means and the GMR's positions move by d in exact
@@ -145,10 +145,17 @@ def set_b(frames, index, value):
     (lambda b, d: {**b, "frames": d["frames"][:2]}, 400, "2 frames do not match the skill's 3"),
     (lambda b, d: {**b, "frames": [{"A": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "b": [0, 0, 0]}] * 3},
      400, "does not match the skill's dim 7"),
-    (lambda b, d: {**b, "frames": frames_with(d, lambda f: set_b(f, 3, 2.0))}, 400, "unit"),
+    (lambda b, d: {**b, "frames": frames_with(d, lambda f: set_b(f, 3, 2.0))}, 400,
+     "must be a unit quaternion"),
+    # an origin beyond the markers' coordinate limit (100), and a Euclidean block of A beyond it
+    (lambda b, d: {**b, "frames": frames_with(d, lambda f: set_b(f, 0, 1e6))}, 400,
+     "frames[1] has an entry of A or b beyond 100 (the coordinate limit)"),
+    (lambda b, d: {**b, "frames": frames_with(d, lambda f: f[1]["A"][0].__setitem__(0, 1e6))},
+     400, "frames[2] has an entry of A or b beyond 100"),
     (lambda b, d: {k: v for k, v in b.items() if k != "frames"} | {"markers": {
         "start": {"at": [0, 0], "angle": 0}, "object": {"at": [0.1, 0]},
-        "dustpan": {"at": [0.5, 0], "angle": 3}}}, 400, "this skill has dim 7 and 3 frames"),
+        "dustpan": {"at": [0.5, 0], "angle": 3}}}, 400,
+     'markers are the plane\'s task; a riemannian skill takes "frames"'),
 ])
 def test_bad_riemannian_requests(server, sleeve, change, status, words):
     demo = sleeve["demos"]["demos"][0]
@@ -158,8 +165,63 @@ def test_bad_riemannian_requests(server, sleeve, change, status, words):
     assert words in a["error"] and "\n" not in a["error"], a
 
 
+def test_samples_null_beside_t_is_absent(server, sleeve):
+    demo = sleeve["demos"]["demos"][0]
+    status, a = post(server, "reproduce", {"skill": sleeve["skill"], "frames": demo["frames"],
+                                           "t": demo["t"], "samples": None})
+    assert status == 200 and len(a["mean"]) == len(demo["t"]), a
+
+
+def test_the_echo_of_a_bad_t_is_cut(server, sleeve):
+    # A string "t" of 100 kB is echoed by its first 80 characters only, as "skill_key" is.
+    demo = sleeve["demos"]["demos"][0]
+    got, a = post(server, "reproduce", {"skill": sleeve["skill"], "frames": demo["frames"],
+                                        "t": "x" * 100000})
+    assert got == 400 and len(a["error"]) < 200, len(a["error"])
+    assert a["error"].endswith('got "' + "x" * 79), a["error"][-100:]
+
+
+def test_a_skill_over_k_max_is_refused(server, sleeve):
+    # 51 components (the fit's k_max is 50): refused before the reader builds the model.
+    skill = json.loads(json.dumps(sleeve["skill"]))
+    skill["model"]["priors"] = [1.0 / 51] * 51
+    got, a = post(server, "reproduce", {"skill": skill, "frames": sleeve["demos"]["demos"][0][
+        "frames"], "t": sleeve["demos"]["demos"][0]["t"]})
+    assert got == 400 and "51 components, more than the studio's limit of 50" in a["error"], a
+
+
+def test_a_memory_remembering_too_many_samples_is_refused(server, sleeve):
+    # A compact grid of 1e8 samples is a few bytes; the reader would expand it to 800 MB. The cap
+    # is body_bytes / 2 (GET /api/info says it): refused with the limit named.
+    status, info = request(server, "GET", "/api/info")
+    assert status == 200, info
+    limits = info["limits"]
+    cap = limits["memory_samples_max"]
+    assert cap == limits["body_bytes"] // 2
+    demo = sleeve["demos"]["demos"][0]
+    for grid in [{"t0": 0.0, "t1": 1.0, "T": 100000000}, {"t0": 0.0, "t1": 1.0, "T": cap + 1}]:
+        skill = json.loads(json.dumps(sleeve["skill"]))
+        skill["memory"]["demos"][0]["t"] = grid
+        got, a = post(server, "reproduce", {"skill": skill, "frames": demo["frames"],
+                                            "t": demo["t"]})
+        assert got == 400 and f"remember more than {cap} samples in total" in a["error"], a
+    # two demos each under the cap but together over it
+    skill = json.loads(json.dumps(sleeve["skill"]))
+    skill["memory"]["demos"][0]["t"] = {"t0": 0.0, "t1": 1.0, "T": cap // 2 + 1}
+    skill["memory"]["demos"][1]["t"] = {"t0": 0.0, "t1": 1.0, "T": cap // 2 + 1}
+    got, a = post(server, "reproduce", {"skill": skill, "frames": demo["frames"], "t": demo["t"]})
+    assert got == 400 and "remember more than" in a["error"], a
+
+
+def test_play_refuses_t(server, sleeve):
+    # /api/control runs on the uniform grid of "samples"; "t" is refused, not ignored.
+    got, a = post(server, "control", {"skill": sleeve["euclidean"], "frames":
+                                      sleeve["demos"]["demos"][0]["frames"], "t": [0.0, 1.0]})
+    assert got == 400 and '/api/control takes "samples", not "t"' in a["error"], a
+
+
 def test_play_refuses_a_riemannian_skill(server, sleeve):
     demo = sleeve["demos"]["demos"][0]
     got, a = post(server, "control", {"skill": sleeve["skill"], "frames": demo["frames"],
-                                      "t": demo["t"]})
+                                      "samples": 50})
     assert got == 400 and "needs a euclidean skill; this one is riemannian" in a["error"], a
