@@ -6,7 +6,7 @@ import { $, button, td } from './dom.js';
 import { requestReproduction } from './live.js';
 import { clearMessage, showError, showInfo } from './messages.js';
 import { renderAll } from './panel.js';
-import { demonstrationsFile, markersFor, markersOfDemo, state, taskOfFile } from './state.js';
+import { filesToSave, markersFor, markersOfDemo, state, taskOfFile } from './state.js';
 import { evaluateAll, setSkill } from './teach.js';
 import { closeViewer, forTheViewer, openInViewer, renderViewerPanel } from './viewer.js';
 
@@ -18,13 +18,16 @@ function download(filename, object) {
   document.body.appendChild(a); a.click(); a.remove();
   setTimeout(() => URL.revokeObjectURL(url), 10000);
 }
+// Save writes what the page shows: in view mode the viewer's files (state.js, filesToSave).
 export function downloadDemos() {
-  if (!state.demos.length) { showError('no demonstrations to save'); return; }
-  download('demonstrations.json', demonstrationsFile(state.demos));
+  const f = filesToSave();
+  if (!f.demos) { showError(f.viewing ? 'no demonstrations on the viewer to save' : 'no demonstrations to save'); return; }
+  download('demonstrations.json', f.demos);
 }
 export function downloadSkill() {
-  if (!state.skill) { showError('no skill to save: learn one first'); return; }
-  download('skill.json', state.skill);
+  const f = filesToSave();
+  if (!f.skill) { showError(f.viewing ? 'no skill on the viewer to save' : 'no skill to save: learn one first'); return; }
+  download('skill.json', f.skill);
 }
 
 // A file's content: demonstrations replace the page's, their task (the file's "task", else the
@@ -83,7 +86,7 @@ function openObject(obj, source) {
 export async function openLocalFile(file) {
   let obj;
   try { obj = JSON.parse(await file.text()); } catch (e) { showError(`${file.name}: not JSON (${e.message})`); return; }
-  openObject(obj, file.name);
+  try { openObject(obj, file.name); } catch (e) { showError(`${file.name}: ${e.message}`); }
 }
 
 export async function refreshServerFiles() {
@@ -111,8 +114,9 @@ export async function refreshServerFiles() {
 // the person says so.
 export async function saveToServer(kind) {
   clearMessage();
-  const object = kind === 'skill' ? state.skill : demonstrationsFile(state.demos);
-  if (!object || (kind !== 'skill' && !state.demos.length)) { showError(`nothing to save: no ${kind === 'skill' ? 'skill' : 'demonstrations'}`); return; }
+  const f = filesToSave();
+  const object = kind === 'skill' ? f.skill : f.demos;
+  if (!object) { showError(`nothing to save: no ${kind === 'skill' ? 'skill' : 'demonstrations'}${f.viewing ? ' on the viewer' : ''}`); return; }
   const name = $('server-name').value.trim() || (kind === 'skill' ? 'skill.json' : 'demonstrations.json');
   const path = `/api/files/${encodeURIComponent(name)}`;
   try {

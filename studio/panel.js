@@ -5,7 +5,7 @@
 import { $, button, td } from './dom.js';
 import { renderDemos, renderWorkspace, statusColour } from './drawing.js';
 import { renderStatus } from './messages.js';
-import { demoStatus, newDemos, skillId, state, techniques } from './state.js';
+import { demoStatus, filesToSave, newDemos, skillId, state, techniques } from './state.js';
 import { renderTask } from './task.js';
 
 export function fmtError(e) { return e === undefined || e === null ? '—' : e.toFixed(4); }
@@ -269,13 +269,18 @@ function renderHistory() {
   u.title = state.stack.length ? 'restore the skill before this change' : 'nothing to undo';
 }
 
-function renderFiles() {
-  $('save-skill').disabled = !state.skill;
-  $('save-demos').disabled = state.demos.length === 0;
+// Save writes what is shown: in view mode the viewer's files (filesToSave), so a button is
+// disabled, with the reason as its title, when the viewer holds no file of its kind.
+export function renderFiles() {
+  const f = filesToSave();
+  const why = (has, what) => (has ? '' : f.viewing ? `the viewer holds no ${what}` : `no ${what} yet`);
   const dir = !!(state.info && state.info.dir);
   $('server-files').classList.toggle('hidden', !dir);
-  $('server-save-skill').disabled = !state.skill;
-  $('server-save-demos').disabled = state.demos.length === 0;
+  for (const [id, has, what] of [['save-skill', !!f.skill, 'skill'], ['server-save-skill', !!f.skill, 'skill'],
+                                 ['save-demos', !!f.demos, 'demonstrations'], ['server-save-demos', !!f.demos, 'demonstrations']]) {
+    $(id).disabled = !has;
+    $(id).title = why(has, what);
+  }
 }
 
 export function renderAll() {

@@ -36,6 +36,13 @@ export function rotationOf(q) {
           [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]];
 }
 
+// The workspace's box in SVG user units (the teaching workspace's world, y up): what the view
+// fits into and the grid spans.
+export const WORKSPACE = Object.freeze({ x0: -1.3, x1: 1.3, y0: -0.9, y1: 0.9 });
+
+// A frame's origin b: a constant frame's b, or a time-varying frame's first sample.
+export const frameOrigin = (f) => (Array.isArray(f.b[0]) ? f.b[0] : f.b);
+
 // A map from the plane's coordinates (u, v) to the SVG's user units (X right, Y down) that shows
 // every point of `points` ([u, v] pairs) inside `box` ({x0, x1, y0, y1}, y up as the workspace's
 // world) with a margin, one scale for both axes so that angles and lengths are true.

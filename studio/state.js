@@ -135,6 +135,15 @@ export function smoothValue() {
   return Number.isInteger(v) && v >= 1 ? v : defaults().smooth;
 }
 
+// What the Files card's Save buttons write: in view mode the viewed files as they were opened (the
+// teaching state waits hidden under the viewer and is not what the person sees), else the
+// studio's skill and demonstrations. Either may be null: nothing of that kind to save.
+export function filesToSave() {
+  const v = state.viewer;
+  if (v) return { skill: v.skill, demos: v.demosFile, viewing: true };
+  return { skill: state.skill, demos: state.demos.length ? demonstrationsFile(state.demos) : null, viewing: false };
+}
+
 export function demonstrationsFile(list) {
   const first = list[0];
   return {

@@ -45,7 +45,11 @@ $('server-refresh').addEventListener('click', refreshServerFiles);
 $('server-save-skill').addEventListener('click', () => saveToServer('skill'));
 $('server-save-demos').addEventListener('click', () => saveToServer('demos'));
 document.addEventListener('keydown', (e) => {
-  if ((e.ctrlKey || e.metaKey) && e.key === 'z' && !/^(INPUT|SELECT|TEXTAREA)$/.test(document.activeElement.tagName)) { e.preventDefault(); undo(); }
+  if ((e.ctrlKey || e.metaKey) && e.key === 'z' && !/^(INPUT|SELECT|TEXTAREA)$/.test(document.activeElement.tagName)) {
+    // undo is the teaching state's, hidden under the viewer: not while viewing
+    if (state.viewer) return;
+    e.preventDefault(); undo();
+  }
 });
 // The side panel's rows (panel.js) name their action and what it applies to.
 const rowActions = { 'show-demo': showDemo, 'remove-demo': removeDemo, 'retry-stroke': retryStroke,

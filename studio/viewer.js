@@ -11,11 +11,12 @@
 import { $ } from './dom.js';
 import { skillPost } from './live.js';
 import { clearMessage, showError, showInfo } from './messages.js';
-import { fitView, fromSvg, PLANES, poseParts } from './projection.js';
+import { renderFiles } from './panel.js';
+import { stopPlay } from './play.js';
+import { fitView, frameOrigin, fromSvg, PLANES, poseParts, toSvg, WORKSPACE } from './projection.js';
 import { clone, state } from './state.js';
 import { projected, renderViewer, triadSamples } from './viewer_drawing.js';
 
-const WORKSPACE = { x0: -1.3, x1: 1.3, y0: -0.9, y1: 0.9 };
 let teachingSubtitle = '';  // the studio's, while the viewer shows its own
 
 // Whether a file is the viewer's: a riemannian skill, or demonstrations that are not 2-D.
@@ -26,53 +27,95 @@ const constant = (f) => !Array.isArray(f.A[0][0]);
 const framesOfSkill = (skill) => skill.model.mu.length;
 const framesOfDemos = (demos) => (demos.length && Array.isArray(demos[0].frames) ? demos[0].frames.length : null);
 
-// Opens `obj` in the viewer, or says exactly why not (and changes nothing).
+// Opens `obj` in the viewer, or says exactly why not (and changes nothing: the viewer's state is
+// built as a new object, checked, and only then becomes state.viewer; any exception on the way —
+// a malformed file the checks below did not foresee — is the refusal's reason).
 export function openInViewer(obj, source) {
-  const v = state.viewer;
   const skill = obj.format === 'tpgmm.skill';
   const what = skill ? 'a riemannian skill' : `demonstrations of dimension ${JSON.stringify(obj.dim)}${Array.isArray(obj.space) ? ` (${obj.space.join(' × ')})` : ''}`;
   const refuse = (why) => { showError(`${source}: ${what}: ${why}`); return false; };
-  const parts = poseParts(obj.space);
-  if (parts.problem) return refuse(`${parts.problem}; the studio teaches tasks in the plane, tpgmm and the Python package read it`);
-  if (skill && !(obj.model && Array.isArray(obj.model.mu) && obj.model.mu.length)) return refuse('no model.mu');
-  if (!skill && !(Array.isArray(obj.demos) && obj.demos.length)) return refuse('no \'demos\' list');
-  if (!skill && obj.dim !== parts.dim) return refuse(`its dim ${obj.dim} is not its space's ${parts.dim}`);
-  const P = skill ? framesOfSkill(obj) : framesOfDemos(obj.demos);
-  // the other file the viewer holds must be of the same task: its space and its frames
-  const other = v && (skill ? v.demos : v.skill);
-  if (other) {
-    const otherP = skill ? framesOfDemos(v.demos) : framesOfSkill(v.skill);
-    const otherName = skill ? v.sources.demos : v.sources.skill;
-    if (parts.name !== v.parts.name) return refuse(`its space ${parts.name} is not that of ${otherName} on the viewer (${v.parts.name}): close the viewer first`);
-    if (P !== otherP) return refuse(`it has ${P} frames, ${otherName} on the viewer ${otherP}: open ${skill ? 'the skill of those demonstrations' : 'the demonstrations of that skill'}, or close the viewer first`);
+  let next;
+  try {
+    next = viewerWith(obj, source, skill);
+  } catch (e) {
+    return refuse(e.message);
   }
-  const next = v && other ? v : { sources: {}, skill: null, demos: null, plane: 'x-z', triads: 12, showDemoTriads: true,
-                                   selected: null, frames: [], moved: false, reproduction: null, status: '' };
-  next.parts = parts;
-  if (skill) { next.skill = obj; next.sources.skill = source; } else { next.demos = obj.demos; next.sources.demos = source; next.task = obj.task; }
-  if (!next.demos) next.sources.demos = null;
-  if (!next.skill) next.sources.skill = null;
-  next.frameNames = frameNames(next, P);
-  next.situations = (next.demos || next.skill.memory.demos).map((d) => ({ name: d.name, t: timesOf(d.t), frames: d.frames }));
-  if (!next.situations.some((s) => s.name === next.selected)) next.selected = next.situations[0].name;
-  next.reproduction = null;
+  if (typeof next === 'string') return refuse(next);
+  stopPlay();  // a play of the teaching skill would go on under the viewer
+  generation++;
   state.viewer = next;
-  selectSituation(next.selected);
   fit();
   if (!document.body.classList.contains('viewing')) teachingSubtitle = $('subtitle').textContent;
   document.body.classList.add('viewing');
-  $('subtitle').textContent = `viewer of ${parts.name} poses — teaching and adding are for the plane`;
+  $('subtitle').textContent = `viewer of ${next.parts.name} poses — teaching and adding are for the plane`;
   renderViewerPanel();
+  renderFiles();
   renderViewer();
   requestViewerReproduction();
   showInfo(`${source}: opened in the viewer (${what})`);
   return true;
 }
 
+// One situation's times and frames, checked: the viewer reproduces for them and draws their origins.
+function checkedSituation(d, i, P, dim) {
+  const name = d && typeof d.name === 'string' ? d.name : `demonstration ${i + 1}`;
+  if (!d || typeof d !== 'object') throw new Error(`${name} is not an object`);
+  const t = timesOf(d.t);
+  if (!t) throw new Error(`${name} has no times "t" (a list, or {t0, t1, T})`);
+  if (!Array.isArray(d.frames) || d.frames.length !== P) throw new Error(`${name} has ${Array.isArray(d.frames) ? d.frames.length : 'no'} frames, not ${P}`);
+  for (const f of d.frames) {
+    if (!f || !Array.isArray(f.A) || !Array.isArray(f.b) || !f.b.length) throw new Error(`${name}: a frame without A and b`);
+    const b = frameOrigin(f);
+    if (!Array.isArray(b) || b.length !== dim || !b.every(Number.isFinite)) throw new Error(`${name}: a frame's b is not ${dim} finite numbers`);
+  }
+  return { name, t, frames: d.frames };
+}
+
+// The viewer's state with `obj` opened (a new object; the current viewer is not touched), or the
+// reason it cannot be.
+function viewerWith(obj, source, skill) {
+  const v = state.viewer;
+  const parts = poseParts(obj.space);
+  if (parts.problem) return `${parts.problem}; the studio teaches tasks in the plane, tpgmm and the Python package read it`;
+  if (skill && !(obj.model && Array.isArray(obj.model.mu) && obj.model.mu.length)) return 'no model.mu';
+  if (skill && !(obj.model && Array.isArray(obj.model.priors))) return 'no model.priors';
+  if (!skill && !(Array.isArray(obj.demos) && obj.demos.length)) return 'no \'demos\' list';
+  if (!skill && obj.dim !== parts.dim) return `its dim ${obj.dim} is not its space's ${parts.dim}`;
+  const P = skill ? framesOfSkill(obj) : framesOfDemos(obj.demos);
+  // the other file the viewer holds must be of the same task: its space and its frames
+  const other = v && (skill ? v.demos : v.skill);
+  if (other) {
+    const otherP = skill ? framesOfDemos(v.demos) : framesOfSkill(v.skill);
+    const otherName = skill ? v.sources.demos : v.sources.skill;
+    if (parts.name !== v.parts.name) return `its space ${parts.name} is not that of ${otherName} on the viewer (${v.parts.name}): close the viewer first`;
+    if (P !== otherP) return `it has ${P} frames, ${otherName} on the viewer ${otherP}: open ${skill ? 'the skill of those demonstrations' : 'the demonstrations of that skill'}, or close the viewer first`;
+  }
+  const kept = v && other ? v : null;  // the other file stays; everything else starts afresh
+  const next = { sources: { demos: null, skill: null }, skill: null, demos: null, demosFile: null, task: null,
+                 plane: kept ? kept.plane : 'x-z', triads: kept ? kept.triads : 12, showDemoTriads: kept ? kept.showDemoTriads : true,
+                 selected: kept ? kept.selected : null, frames: [], moved: false, reproduction: null, status: '' };
+  if (kept && skill) Object.assign(next, { demos: kept.demos, demosFile: kept.demosFile, task: kept.task, sources: { demos: kept.sources.demos, skill: null } });
+  if (kept && !skill) Object.assign(next, { skill: kept.skill, sources: { demos: null, skill: kept.sources.skill } });
+  next.parts = parts;
+  if (skill) { next.skill = obj; next.sources.skill = source; } else { next.demos = obj.demos; next.demosFile = obj; next.sources.demos = source; next.task = obj.task; }
+  next.frameNames = frameNames(next, P);
+  for (const d of next.demos || []) {
+    if (!d || !Array.isArray(d.y) || !d.y.every((y) => Array.isArray(y) && y.length === parts.dim)) return `${d && d.name ? d.name : 'a demonstration'}'s samples y are not rows of ${parts.dim}`;
+  }
+  const remembered = next.demos || (next.skill.memory && next.skill.memory.demos);
+  if (!Array.isArray(remembered) || !remembered.length) return 'the skill\'s memory holds no demonstrations (memory.demos) to take a situation from: open its demonstrations';
+  next.situations = remembered.map((d, i) => checkedSituation(d, i, P, parts.dim));
+  if (!next.situations.some((s) => s.name === next.selected)) next.selected = next.situations[0].name;
+  selectSituationOf(next, next.selected);
+  return next;
+}
+
 // A skill's remembered times: a list, or a uniform grid stored as {t0, t1, T} (docs/FORMATS.md),
-// rebuilt as the library's reader does, t0 + (t1 - t0) k / (T - 1).
+// rebuilt as the library's reader does, t0 + (t1 - t0) k / (T - 1); null when it is neither (or
+// a grid beyond the server's samples_max, which /api/reproduce would refuse anyway).
 function timesOf(t) {
-  if (Array.isArray(t)) return t;
+  if (Array.isArray(t)) return t.length >= 2 && t.every(Number.isFinite) ? t : null;
+  if (!t || !Number.isInteger(t.T) || t.T < 2 || t.T > 100000 || !Number.isFinite(t.t0) || !Number.isFinite(t.t1)) return null;
   return Array.from({ length: t.T }, (_, k) => (t.T === 1 ? t.t0 : t.t0 + (t.t1 - t.t0) * k / (t.T - 1)));
 }
 
@@ -88,11 +131,16 @@ export function closeViewer() {
   state.viewer = null;
   document.body.classList.remove('viewing');
   $('subtitle').textContent = teachingSubtitle;
+  renderFiles();
   renderViewer();
 }
 
 function selectSituation(name) {
-  const v = state.viewer, s = v.situations.find((x) => x.name === name);
+  generation++;  // an answer in flight for the situation before is not drawn for this one
+  selectSituationOf(state.viewer, name);
+}
+function selectSituationOf(v, name) {
+  const s = v.situations.find((x) => x.name === name);
   v.selected = s.name;
   v.frames = clone(s.frames);
   v.moved = false;
@@ -104,7 +152,7 @@ function selectSituation(name) {
 function fit() {
   const v = state.viewer, pts = [];
   for (const d of v.demos || []) for (const y of d.y) pts.push(projected(v, y));
-  for (const s of v.situations) for (const f of s.frames) pts.push(projected(v, Array.isArray(f.b[0]) ? f.b[0] : f.b));
+  for (const s of v.situations) for (const f of s.frames) pts.push(projected(v, frameOrigin(f)));
   if (!v.demos && v.reproduction) for (const y of v.reproduction.mean) pts.push(projected(v, y));
   v.map = fitView(pts, WORKSPACE);
   v.fittedWithReproduction = !v.demos && !!v.reproduction;
@@ -112,6 +160,9 @@ function fit() {
 
 // ------------------------------------------------------------------ the reproduction
 let wanted = false, inFlight = false;
+// Counts the openings and the situations chosen: an answer that comes back after either is for
+// what the viewer showed before, and is not drawn (the loop asks again for what it shows now).
+let generation = 0;
 export const viewerIdle = () => !wanted && !inFlight && !drag;
 export function requestViewerReproduction() {
   wanted = true;
@@ -124,15 +175,15 @@ async function runReproduction() {
     const v = state.viewer;
     if (!v || !v.skill || v.status) break;
     const s = v.situations.find((x) => x.name === v.selected);
-    const frames = clone(v.frames);
+    const frames = clone(v.frames), asked = generation;
     try {
       const a = await skillPost('/api/reproduce', { skill: v.skill, frames, t: s.t, smooth: 1 });
-      if (state.viewer !== v) continue;
+      if (state.viewer !== v || asked !== generation) continue;
       v.reproduction = Object.assign(a, { situation: s.name, frames });
       if (!v.demos && !v.fittedWithReproduction) fit();
       renderViewer();
       renderViewerPanel();
-    } catch (e) { showError(e.message); }
+    } catch (e) { if (state.viewer === v && asked === generation) showError(e.message); }
   }
   inFlight = false;
 }
@@ -180,8 +231,7 @@ function listenToTheCard() {
 const svg = $('workspace');
 let drag = null;  // {j, pointerId} while a frame's marker is held
 export function viewerToClient(u, w) {
-  const v = state.viewer;
-  const [X, Y] = [v.map.xc + v.map.scale * (u - v.map.uc), v.map.yc - v.map.scale * (w - v.map.vc)];
+  const [X, Y] = toSvg(state.viewer.map, u, w);
   const p = new DOMPoint(X, Y).matrixTransform(svg.getScreenCTM());
   return [p.x, p.y];
 }

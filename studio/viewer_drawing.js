@@ -6,7 +6,7 @@
 // teaching workspace's world group), through the map of projection.js.
 import { $ } from './dom.js';
 import { MARKER_FILLS } from './drawing.js';
-import { gridStep, planeAxes, PLANES, rotationOf, toSvg } from './projection.js';
+import { frameOrigin, fromSvg, gridStep, planeAxes, PLANES, rotationOf, toSvg, WORKSPACE } from './projection.js';
 import { state } from './state.js';
 
 const SVGNS = 'http://www.w3.org/2000/svg';
@@ -49,23 +49,37 @@ function triads(v, g, rows, cls, testid) {
   }
 }
 
+// The grid lines at multiples of one step that fall in [lo, hi]: by an integer index, at most
+// GRID_LINES_MAX (gridStep gives about 6; for coordinates so large that lo + step rounds back to
+// lo, a loop adding the step would never end).
+const GRID_LINES_MAX = 50;
+function gridLines(lo, hi, step) {
+  const first = Math.ceil(lo / step), out = [];
+  if (!Number.isFinite(first)) return out;
+  for (let n = 0; n < GRID_LINES_MAX; n++) {
+    const u = (first + n) * step;
+    if (!(u <= hi)) break;
+    if (out.length && u === out.at(-1)) break;  // beyond a double's resolution here
+    out.push(u);
+  }
+  return out;
+}
+
 function grid(v, g) {
-  const box = { X0: -1.3, X1: 1.3, Y0: -0.9, Y1: 0.9 };
-  const m = v.map;
-  const u0 = m.uc + (box.X0 - m.xc) / m.scale, u1 = m.uc + (box.X1 - m.xc) / m.scale;
-  const va = m.vc - (box.Y1 - m.yc) / m.scale, vb = m.vc - (box.Y0 - m.yc) / m.scale;
+  const box = WORKSPACE, m = v.map;
+  const [u0, vb] = fromSvg(m, box.x0, box.y0), [u1, va] = fromSvg(m, box.x1, box.y1);
   const step = gridStep(Math.max(u1 - u0, vb - va));
   const digits = Math.max(0, -Math.floor(Math.log10(step)));
   const [nu, nv] = planeAxes(v.plane);
-  for (let u = Math.ceil(u0 / step) * step; u <= u1; u += step) {
+  for (const u of gridLines(u0, u1, step)) {
     const [X] = toSvg(m, u, 0);
-    el('line', { x1: P(X), y1: box.Y0, x2: P(X), y2: box.Y1, class: 'viewer-grid' }, g);
-    el('text', { x: P(X + 0.008), y: box.Y1 - 0.012, class: 'viewer-grid-label' }, g).textContent = `${nu} ${u.toFixed(digits)}`;
+    el('line', { x1: P(X), y1: box.y0, x2: P(X), y2: box.y1, class: 'viewer-grid' }, g);
+    el('text', { x: P(X + 0.008), y: box.y1 - 0.012, class: 'viewer-grid-label' }, g).textContent = `${nu} ${u.toFixed(digits)}`;
   }
-  for (let w = Math.ceil(va / step) * step; w <= vb; w += step) {
+  for (const w of gridLines(va, vb, step)) {
     const [, Y] = toSvg(m, 0, w);
-    el('line', { x1: box.X0, y1: P(Y), x2: box.X1, y2: P(Y), class: 'viewer-grid' }, g);
-    el('text', { x: box.X0 + 0.01, y: P(Y - 0.01), class: 'viewer-grid-label' }, g).textContent = `${nv} ${w.toFixed(digits)}`;
+    el('line', { x1: box.x0, y1: P(Y), x2: box.x1, y2: P(Y), class: 'viewer-grid' }, g);
+    el('text', { x: box.x0 + 0.01, y: P(Y - 0.01), class: 'viewer-grid-label' }, g).textContent = `${nv} ${w.toFixed(digits)}`;
   }
 }
 
@@ -90,8 +104,7 @@ export function renderViewer() {
   }
   const markers = el('g', { class: 'viewer-frames' }, g);
   v.frames.forEach((f, j) => {
-    const b = Array.isArray(f.b[0]) ? f.b[0] : f.b;
-    const [X, Y] = svgOf(v, b);
+    const [X, Y] = svgOf(v, frameOrigin(f));
     const m = el('g', { class: 'viewer-frame', 'data-testid': `viewer-frame-${j + 1}`, 'data-viewer-frame': j,
                         transform: `translate(${P(X)} ${P(Y)})` }, markers);
     el('circle', { r: 0.026, fill: MARKER_FILLS[j % MARKER_FILLS.length], class: 'viewer-frame-body', 'data-viewer-frame': j }, m);

@@ -24,6 +24,9 @@ const DRAW_TOL = 1e-6;
 // construction; measured at most 1.2e-15.
 const UNIT_TOL = 1e-12;
 const PLANES = { 'x-y': [0, 1], 'x-z': [0, 2], 'y-z': [1, 2] };
+// The workspace's viewBox (index.html: -1.3 -0.9 2.6 1.8): every drawn point must lie in it, or
+// the view's fit is broken (the checks above hold for any map, one that shows nothing included).
+const inView = ([X, Y]) => X >= -1.3 && X <= 1.3 && Y >= -0.9 && Y <= 0.9;
 
 // R(q), q = [qx qy qz qw] (Hamilton), written out from the quaternion product q [v 0] q*.
 function rotation([x, y, z, w]) {
@@ -85,6 +88,9 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
     let worst = 0;
     answer.mean.forEach((y, k) => { const e = svgPoint(m, y[i], y[j]); worst = Math.max(worst, Math.abs(e[0] - drawn[k][0]), Math.abs(e[1] - drawn[k][1])); });
     assert.ok(worst <= DRAW_TOL, `${label}: the drawn path is the answer projected on ${v.plane} (worst ${worst})`);
+    const demoPaths = await page.$$eval('[data-testid^=viewer-demo-demo]', (ps) => ps.map((p) => p.getAttribute('d')));
+    const outside = [...drawn, ...demoPaths.flatMap(pathPoints)].filter((p) => !inView(p));
+    assert.equal(outside.length, 0, `${label}: every drawn point inside the view box (outside: ${JSON.stringify(outside.slice(0, 3))})`);
     // the triads: at round(k (T-1) / (n-1)), each axis the rotated unit axis projected
     const T = answer.mean.length, n = v.triads;
     const samples = [...new Set(Array.from({ length: n }, (_, k) => Math.round(k * (T - 1) / (n - 1))))];
@@ -117,6 +123,7 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
       const e = svgPoint(m, f.b[i], f.b[j]);
       const [X, Y] = /translate\(([^ ]+) ([^)]+)\)/.exec(markers[k]).slice(1).map(Number);
       assert.ok(Math.abs(X - e[0]) <= DRAW_TOL && Math.abs(Y - e[1]) <= DRAW_TOL, `${label}: frame ${k + 1}'s marker at its origin`);
+      assert.ok(inView([X, Y]), `${label}: frame ${k + 1}'s marker inside the view box (${X}, ${Y})`);
     });
     numbers[`viewer ${label}`] = { worstPath: worst, worstAxis, worstUnit, triadLength: length, triads: lines.length };
     return answer;
@@ -180,6 +187,44 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
     assert.deepEqual(r.viewer.sources, { demos: 'sleeve-view.json', skill: 'sleeve-view.skill.json' }, 'the viewer keeps its files');
     log(`viewer: ${path.basename(skillPath)} refused: ${JSON.stringify(r.message.text)}`);
   }
+
+  // malformed demonstrations (one without frames, one without times) are refused with the
+  // reason, the viewer as it was
+  const noFrames = JSON.parse(JSON.stringify(demos));
+  delete noFrames.demos[1].frames;
+  const noTimes = JSON.parse(JSON.stringify(demos));
+  delete noTimes.demos[0].t;
+  const before = (await S()).viewer;
+  for (const [file, name, pattern] of [[noFrames, 'no-frames.json', /demo02 has no frames, not 3/],
+                                       [noTimes, 'no-times.json', /demo01 has no times "t"/]]) {
+    const p = path.join(dir, name);
+    writeFileSync(p, JSON.stringify(file));
+    await page.setInputFiles('#open-file', [p]);
+    await page.waitForFunction((f) => ((window.studioState.message || {}).text || '').startsWith(f), name);
+    const r = await S();
+    assert.equal(r.message.kind, 'error');
+    assert.match(r.message.text, pattern);
+    assert.deepEqual(r.viewer, before, `${name} refused: the viewer unchanged`);
+    log(`viewer: ${name} refused: ${JSON.stringify(r.message.text)}`);
+  }
+
+  // in view mode Save writes the viewed files, and Ctrl+Z (the teaching skill's undo) does nothing
+  const [skillDownload] = await Promise.all([page.waitForEvent('download'), page.click('#save-skill')]);
+  const savedSkill = path.join(dir, 'viewer-saved.skill.json');
+  await skillDownload.saveAs(savedSkill);
+  // compared as JSON text: the page writes with JSON.stringify, which writes the file's -0 as 0
+  const sameJson = (a, b) => JSON.stringify(a) === JSON.stringify(b);
+  assert.ok(sameJson(JSON.parse(readFileSync(savedSkill, 'utf8')), skill), 'Save skill while viewing saves the viewed skill');
+  const [demosDownload] = await Promise.all([page.waitForEvent('download'), page.click('#save-demos')]);
+  const savedDemos = path.join(dir, 'viewer-saved.json');
+  await demosDownload.saveAs(savedDemos);
+  assert.ok(sameJson(JSON.parse(readFileSync(savedDemos, 'utf8')), demos), 'Save demonstrations while viewing saves the viewed ones');
+  await page.locator('#workspace').focus().catch(() => {});
+  await page.keyboard.press('Control+z');
+  s = await S();
+  assert.equal(s.undoDepth, teaching.undoDepth, 'Ctrl+Z while viewing undoes nothing');
+  assert.deepEqual(s.skill, teaching.skill, 'the teaching skill as it was');
+  log(`viewer: Ctrl+Z with the teaching state's undo depth ${teaching.undoDepth}: unchanged`);
 
   // Close: the studio as it was
   await page.click('[data-testid=viewer-close]');
