@@ -906,12 +906,12 @@ TEST(Stats, RiemannianPiecesAdditionWithinRatioOfBatchAndRoundTrip) {
       add.size(), learn.size(), sp, bp, sp / bp, sa, ba, sa / ba);
   EXPECT_LT(sp / bp, 1.05);
   EXPECT_LT(sa / ba, 1.05);
-  // "best" keeps, of the time start and the model start, the run with the higher EM objective
+  // "bound" keeps, of the time start and the model start, the run with the higher EM objective
   // (here the model start's: position ratio 1.196, angle 0.972, measured).
-  const RiemannianAddResult best = tpgmm::add(s, add, "stats", stats_settings("best"));
+  const RiemannianAddResult bound = tpgmm::add(s, add, "stats", stats_settings("bound"));
   const RiemannianAddResult from_model = tpgmm::add(s, add, "stats", stats_settings("model"));
-  EXPECT_GE(best.report.em.loglik_trace.back(), r.report.em.loglik_trace.back());
-  EXPECT_EQ(best.report.em.loglik_trace.back(),
+  EXPECT_GE(bound.report.em.loglik_trace.back(), r.report.em.loglik_trace.back());
+  EXPECT_EQ(bound.report.em.loglik_trace.back(),
             std::max(r.report.em.loglik_trace.back(), from_model.report.em.loglik_trace.back()));
   for (const auto& e : evaluate_riemannian(r.skill.model, all, 1))
     EXPECT_LT(e.norm_deviation, 1e-12) << e.name;
@@ -927,6 +927,122 @@ TEST(Stats, RiemannianPiecesAdditionWithinRatioOfBatchAndRoundTrip) {
   const auto again = tpgmm::add(back, {once_more}, "stats");
   EXPECT_EQ(again.skill.memory.stats.size(),
             r.skill.memory.stats.size() + static_cast<std::size_t>(kStatPieces));
+}
+
+namespace {
+
+// |Log_a(b)| between two states [t; y] with the time of b set to a's: on R^3 the distance, on S^3
+// the half rotation angle.
+double state_distance(const manifold::StateSpace& S, const Eigen::VectorXd& a, Eigen::VectorXd b) {
+  b[0] = a[0];
+  Eigen::VectorXd u(S.tangent());
+  S.log(a, b, u);
+  return u.norm();
+}
+
+// Bit for bit the same model (ManifoldModel has no operator==).
+bool same(const ManifoldModel& a, const ManifoldModel& b) {
+  if (a.components() != b.components() || a.frames() != b.frames() || a.priors() != b.priors())
+    return false;
+  for (Eigen::Index j = 0; j < a.frames(); ++j) {
+    for (Eigen::Index i = 0; i < a.components(); ++i) {
+      if (a.mu(j, i) != b.mu(j, i) || a.sigma(j, i) != b.sigma(j, i)) return false;
+    }
+  }
+  return true;
+}
+
+// The Karcher mean of the states [t; y] of samples first .. first + n - 1.
+Eigen::VectorXd karcher_of(const manifold::StateSpace& S, const Eigen::VectorXd& t,
+                           const Eigen::MatrixXd& y, Eigen::Index first, Eigen::Index n) {
+  Eigen::MatrixXd X(S.ambient(), n);
+  X.row(0) = t.segment(first, n).transpose();
+  X.bottomRows(S.ambient() - 1) = y.middleRows(first, n).transpose();
+  Eigen::VectorXd m = X.col(n / 2);
+  manifold::karcher_mean(S, X, Eigen::VectorXd::Ones(n), m);
+  return m;
+}
+
+// The reference for stats' "best" start on the manifold, written from the demonstrations
+// themselves (not from the stored pieces and the frames): per earlier demonstration and run of
+// samples (stat_runs), the distance between the Karcher mean of its states in the world and that
+// of the reproduction over the run, weighted by the run's length; per added demonstration the
+// mean distance over its samples; averaged over demonstrations. For constant frames (the
+// sleeve's) it equals the library's estimate up to the Karcher means' convergence: the frames act
+// on R^3 affinely and on S^3 by left multiplication, an isometry, and Karcher means commute with
+// both.
+double riemannian_eq17_from_runs(const ManifoldModel& model, const std::vector<Demonstration>& old,
+                                 const std::vector<Demonstration>& added) {
+  const manifold::StateSpace S(model.space());
+  ReproduceOptions ro;
+  ro.covariance = false;
+  double total = 0.0;
+  for (const auto& d : old) {
+    const Eigen::MatrixXd yhat = reproduce_riemannian(model, d.frames, d.t, ro).mean;
+    double err = 0.0;
+    for (const auto& [first, last] : stat_runs(d.t.size())) {
+      const Eigen::Index n = last - first;
+      err += static_cast<double>(n) * state_distance(S, karcher_of(S, d.t, yhat, first, n),
+                                                     karcher_of(S, d.t, d.y, first, n));
+    }
+    total += err / static_cast<double>(d.t.size());
+  }
+  for (const auto& d : added) {
+    const Eigen::MatrixXd yhat = reproduce_riemannian(model, d.frames, d.t, ro).mean;
+    double err = 0.0;
+    for (Eigen::Index n = 0; n < d.samples(); ++n)
+      err += state_distance(S, karcher_of(S, d.t, yhat, n, 1), karcher_of(S, d.t, d.y, n, 1));
+    total += err / static_cast<double>(d.samples());
+  }
+  return total / static_cast<double>(old.size() + added.size());
+}
+
+}  // namespace
+
+// stats' default start on the manifold ("best") keeps, of the time start and the model start, the
+// run with the lower estimate of eq. 17 on the manifold, as the Euclidean one does: over chains of
+// sleeve additions one at a time (K = 3, 4) it equals one of the single-start runs bit for bit,
+// the one with the lower reference estimate above wherever the two estimates differ by more than
+// 1e-6 relative (the Karcher means converge to 1e-12; the choice is not asserted on ties); the
+// default is "best"; and best and bound differ at least once (else the test could not tell them
+// apart).
+TEST(Stats, RiemannianBestStartKeepsTheLowerEq17Estimate) {
+  const auto& all = sleeve().demos;
+  int differ = 0, decided = 0;
+  for (const Eigen::Index K : {3, 4}) {
+    std::vector<Demonstration> old(all.begin(), all.begin() + 3);
+    RiemannianSkill skill = fit_riemannian_skill(old, options(K));
+    for (std::size_t m = 3; m < 7; ++m) {
+      const std::vector<Demonstration> added = {all[m]};
+      auto run = [&](const std::string& start) {
+        AddSettings st;
+        st.em = options(K);
+        st.set("start", start);
+        return tpgmm::add(skill, added, "stats", st).skill.model;
+      };
+      const ManifoldModel time = run("time"), model = run("model"), best = run("best"),
+                          bound = run("bound");
+      const double e_time = riemannian_eq17_from_runs(time, old, added);
+      const double e_model = riemannian_eq17_from_runs(model, old, added);
+      const std::string where = "K " + std::to_string(K) + " step " + std::to_string(m - 2);
+      EXPECT_TRUE(same(best, time) || same(best, model)) << where;
+      if (std::abs(e_time - e_model) > 1e-6 * std::max(e_time, e_model)) {
+        EXPECT_TRUE(same(best, e_time < e_model ? time : model)) << where;
+        ++decided;
+      }
+      EXPECT_TRUE(same(bound, time) || same(bound, model)) << where;
+      if (!same(best, bound)) ++differ;
+      old.push_back(all[m]);
+      AddSettings st;
+      st.em = options(K);
+      skill = tpgmm::add(skill, added, "stats", st).skill;  // the default start
+      EXPECT_TRUE(same(skill.model, best)) << where;
+    }
+  }
+  std::printf("riemannian stats start: best and bound differ in %d of 8 additions, %d decided\n",
+              differ, decided);
+  EXPECT_GT(decided, 4);
+  EXPECT_GT(differ, 0) << "best and bound never differed: the test cannot tell them apart";
 }
 
 // A riemannian skill's memory.stats of the wrong shape is refused in one line: by the reader (a

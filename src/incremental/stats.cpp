@@ -48,7 +48,6 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include <type_traits>
 #include <utility>
 
 #include "../em_loop.hpp"
@@ -167,6 +166,26 @@ Model weighted_time_init(const LocalData& data, const std::vector<double>& w,
   return m;
 }
 
+// The pieces of remembered demonstration r with their runs of samples (stat_runs): consecutive in
+// memory.stats, in the order of its runs; anything else is refused (the estimate would compare a
+// piece with another run's reproduction).
+template <class F>
+void for_each_piece(const Memory& memory, const RememberedDemo& r, const F& f) {
+  const auto runs = stat_runs(r.t.size());
+  std::size_t b = 0;
+  while (b < memory.stats.size() && memory.stats[b].demo != r.name) ++b;
+  if (b + runs.size() > memory.stats.size())
+    throw InvalidInput("stats: memory.stats lacks the pieces of demo '" + r.name + "'");
+  for (const auto& [first, last] : runs) {
+    const StatPiece& p = memory.stats[b++];
+    if (p.demo != r.name || p.count != static_cast<double>(last - first)) {
+      throw InvalidInput("stats: memory.stats does not hold the " + std::to_string(runs.size()) +
+                         " pieces of demo '" + r.name + "' in order");
+    }
+    f(first, last, p);
+  }
+}
+
 // Eq. 17 (the mean over demonstrations of the mean distance between reproduction and
 // demonstration, no smoothing) estimated from what the skill keeps and the new demonstrations:
 // a remembered demonstration contributes, per stored piece (its run of samples, stat_runs), the
@@ -182,19 +201,8 @@ double eq17_estimate(const Model& model, const Memory& memory,
   double total = 0.0;
   for (const auto& r : memory.demos) {
     const Trajectory tr = reproduce(model, r.frames, r.t, ro);
-    const auto runs = stat_runs(r.t.size());
-    // A demonstration's pieces are consecutive in memory.stats, in the order of its runs.
-    std::size_t b = 0;
-    while (b < memory.stats.size() && memory.stats[b].demo != r.name) ++b;
-    if (b + runs.size() > memory.stats.size())
-      throw InvalidInput("stats: memory.stats lacks the pieces of demo '" + r.name + "'");
     double err = 0.0, count = 0.0;
-    for (const auto& [first, last] : runs) {
-      const StatPiece& p = memory.stats[b++];
-      if (p.demo != r.name || p.count != static_cast<double>(last - first)) {
-        throw InvalidInput("stats: memory.stats does not hold the " + std::to_string(runs.size()) +
-                           " pieces of demo '" + r.name + "' in order");
-      }
+    for_each_piece(memory, r, [&](Eigen::Index first, Eigen::Index last, const StatPiece& p) {
       const Eigen::Index mid = (first + last - 1) / 2;
       Eigen::VectorXd y = Eigen::VectorXd::Zero(D);
       for (Eigen::Index j = 0; j < P; ++j) {
@@ -206,10 +214,74 @@ double eq17_estimate(const Model& model, const Memory& memory,
           tr.mean.middleRows(first, last - first).colwise().mean().transpose();
       err += p.count * (y - yhat).norm();
       count += p.count;
-    }
+    });
     total += err / count;
   }
   for (const auto& e : evaluate(model, new_demos, 1)) total += e.error;
+  return total / static_cast<double>(memory.demos.size() + new_demos.size());
+}
+
+// The same estimate on the manifold, each quantity the manifold's: a piece's state in the world
+// is the Karcher mean over the frames of its local (Karcher) mean carried by each frame at the
+// run's middle sample (to_global); the reproduction's over the piece is the Karcher mean of its
+// reproduced states; the distance between two states is |Log_a(b)| (on the Euclidean parts their
+// distance, on S^3 the half rotation angle — the metric the manifold EM measures its data with);
+// a new demonstration contributes the mean over its samples of that distance between reproduction
+// and demonstration (eq. 17 on the manifold). Time is set equal on both sides: a piece's mean time
+// is the mean of its samples' times in every frame, as the reproduction's.
+double eq17_estimate(const ManifoldModel& model, const Memory& memory,
+                     const ValidatedDemonstrations& new_demos) {
+  const manifold::StateSpace S(model.space());
+  const Eigen::Index P = model.frames(), A = S.ambient();
+  ReproduceOptions ro;
+  ro.covariance = false;
+  Eigen::VectorXd u(S.tangent());
+  const auto distance = [&](const Eigen::VectorXd& from, Eigen::VectorXd to) {
+    to[0] = from[0];
+    S.log(from, to, u);
+    return u.norm();
+  };
+  // The states [t; y] of samples first .. first + n - 1 as columns.
+  const auto states = [&](const Eigen::VectorXd& t, const Eigen::MatrixXd& y, Eigen::Index first,
+                          Eigen::Index n) {
+    Eigen::MatrixXd X(A, n);
+    X.row(0) = t.segment(first, n).transpose();
+    X.bottomRows(A - 1) = y.middleRows(first, n).transpose();
+    return X;
+  };
+  double total = 0.0;
+  Eigen::MatrixXd world(A, P);
+  const Eigen::VectorXd frame_weights = Eigen::VectorXd::Ones(P);
+  for (const auto& r : memory.demos) {
+    const Trajectory tr = reproduce_riemannian(model, r.frames, r.t, ro);
+    double err = 0.0, count = 0.0;
+    for_each_piece(memory, r, [&](Eigen::Index first, Eigen::Index last, const StatPiece& p) {
+      const Eigen::Index mid = (first + last - 1) / 2, n = last - first;
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const auto jj = static_cast<std::size_t>(j);
+        world.col(j) = to_global(
+            S, manifold_frame(S, r.frames[jj].at(mid), "stats: frame " + std::to_string(j + 1)),
+            p.mean[jj]);
+      }
+      Eigen::VectorXd y = world.col(0);
+      manifold::karcher_mean(S, world, frame_weights, y);
+      const Eigen::MatrixXd X = states(r.t, tr.mean, first, n);
+      Eigen::VectorXd yhat = X.col(n / 2);
+      manifold::karcher_mean(S, X, Eigen::VectorXd::Ones(n), yhat);
+      err += p.count * distance(yhat, y);
+      count += p.count;
+    });
+    total += err / count;
+  }
+  for (const auto& d : new_demos) {
+    const Eigen::Index T = d.samples();
+    const Eigen::MatrixXd X = states(d.t, d.y, 0, T),
+                          Xhat = states(d.t, reproduce_riemannian(model, d.frames, d.t, ro).mean, 0,
+                                        T);
+    double err = 0.0;
+    for (Eigen::Index n = 0; n < T; ++n) err += distance(Xhat.col(n), X.col(n));
+    total += err / static_cast<double>(T);
+  }
   return total / static_cast<double>(memory.demos.size() + new_demos.size());
 }
 
@@ -218,8 +290,7 @@ double eq17_estimate(const Model& model, const Memory& memory,
 // that ends with the higher EM objective (the data's bound), "best" the one with the lower
 // estimate of eq. 17 (`eq17`, eq17_estimate) — the criterion the technique is judged by, which
 // the bound does not predict when the two runs end in different optima (docs/RESULTS.md,
-// "Chained additions on more sets"). On the manifold `eq17` is nullptr (no estimate there yet)
-// and "best" is "bound".
+// "Chained additions on more sets"); in both geometries eq17_estimate.
 template <class M, class Run, class Init, class Eq17>
 std::pair<M, FitReport> from_starts(const M& model, const std::string& start, const Run& run,
                                     const Init& init, const Eq17& eq17) {
@@ -230,17 +301,15 @@ std::pair<M, FitReport> from_starts(const M& model, const std::string& start, co
     M alt = init();
     FitReport r2 = run(alt);
     bool take = start == "time" || r2.loglik_trace.back() > rep.loglik_trace.back();
-    if constexpr (!std::is_null_pointer_v<Eq17>) {
-      // A run whose model cannot reproduce (a NumericalError) is never the one kept.
-      auto estimate = [&](const M& m) {
-        try {
-          return eq17(m);
-        } catch (const NumericalError&) {
-          return std::numeric_limits<double>::infinity();
-        }
-      };
-      if (start == "best") take = estimate(alt) < estimate(cur);
-    }
+    // A run whose model cannot reproduce (a NumericalError) is never the one kept.
+    auto estimate = [&](const M& m) {
+      try {
+        return eq17(m);
+      } catch (const NumericalError&) {
+        return std::numeric_limits<double>::infinity();
+      }
+    };
+    if (start == "best") take = estimate(alt) < estimate(cur);
     if (take) {
       cur = std::move(alt);
       rep = std::move(r2);
@@ -267,9 +336,9 @@ detail::Outcome<M> outcome(M model, FitReport rep, const std::string& what, Eige
 }
 
 struct StatsOptions {
-  /// "best": from both starts below, the lower estimate of eq. 17 kept (on the manifold: as
-  /// "bound"); "bound": both, the higher EM objective kept; "time": weighted time-based init (as
-  /// batch); "model": the skill's model.
+  /// "best": from both starts below, the lower estimate of eq. 17 kept (eq17_estimate, in
+  /// either geometry); "bound": both, the higher EM objective kept; "time": weighted time-based
+  /// init (as batch); "model": the skill's model.
   std::string start = "best";
   std::optional<double> reg;
   FitOptions em;
@@ -442,12 +511,12 @@ RiemannianAddResult add_by_stats(const RiemannianSkill& skill, const NewDemonstr
           const auto jj = static_cast<std::size_t>(j);
           data.X[jj].rightCols(fresh.N) = fresh.X[jj];
         }
-        // The Euclidean run's starts (best = bound here: no eq. 17 estimate on the manifold).
+        // The Euclidean run's starts, and the manifold's estimate of eq. 17.
         auto [cur, rep] = from_starts(
             skill.model, options.start,
             [&](ManifoldModel& m) { return expected_em_riemannian(S, data, units, fo, m); },
             [&] { return init_time_based(S, data, skill.model.components(), fo.init, &units); },
-            nullptr);
+            [&](const ManifoldModel& m) { return eq17_estimate(m, skill.memory, new_demos); });
         cur.validate("stats result");
         rep.loglik = mean_log_likelihood_riemannian(cur, new_demos);
         rep.message = "EM over " + std::to_string(units.pieces) + " stored pieces + " +
@@ -474,7 +543,7 @@ Technique stats_technique() {
       {"start",
        "start",
        "EM start: best (both below, the run with the lower eq. 17 estimated from the stored "
-       "pieces and the new demos kept; on the manifold as bound), bound (both, the higher EM "
+       "pieces and the new demos kept), bound (both, the higher EM "
        "objective kept), time (time-based init over the statistics, as batch) or model (the "
        "skill's)",
        std::string("best"),  // StatsOptions' default: the one the tool, Python and the studio show
