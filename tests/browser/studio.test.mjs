@@ -55,6 +55,19 @@ const TOOL_TOL = 1e-9;
 //   that stroke, its error and the digest changed (c0c36e9f7884f34d), the first four and every
 //   number before section 4 did not (measured against the page before play: the same to the last
 //   digit); two runs, one with the CPU throttled 4x, gave the same numbers, play's included.
+// - EVENT_TIME_TOL: a sent point's time (whole ms from the press) from its event's timestamp
+//   k STROKE_DT. Equal in every run measured but one: in the ASan stage's section 11, beside the
+//   Python tests, one event of a stroke came as 155 ms for 156 (the others exact), so Chromium
+//   can move an event's reported time by a millisecond under load; a page that took times from
+//   anything but its events would be off by many (a 12 ms step; a loaded machine delivers events
+//   tens of ms late). Points off by 1 ms are counted and printed (eventTimesOff).
+const EVENT_TIME_TOL = 1;
+let eventTimesOff = 0;
+function checkEventTime(t, k, what) {
+  const d = Math.abs(t - k * STROKE_DT);
+  assert.ok(Number.isInteger(t) && d <= EVENT_TIME_TOL, `${what} at its event's time: ${t}, expected ${k * STROKE_DT} (±${EVENT_TIME_TOL} ms)`);
+  if (d) eventTimesOff += 1;
+}
 const ERR_LEARNED = 0.0316;  // eq. 17 of each learned demonstration: measured 0.0174 ... 0.0252
 // the reproduction's first sample from the start marker, its nearest from the object marker, its
 // last from the dustpan marker; measured: new situation 0.0202, 0.0122, 0.0636; object dragged
@@ -448,7 +461,7 @@ async function main() {
     assert.equal(sent.length, drawn.length, `${demo.name}: one stroke point per mouse event`);
     let offset = 0;
     sent.forEach((q, k) => {
-      assert.equal(q[0], k * STROKE_DT, `${demo.name}: point ${k + 1} at its event's time`);
+      checkEventTime(q[0], k, `${demo.name}: point ${k + 1}`);
       offset = Math.max(offset, dist([q[1], q[2]], drawn[k]));
     });
     assert.ok(offset < POS_TOL, `${demo.name}: the sent points are the drawn ones (max offset ${offset})`);
@@ -982,7 +995,7 @@ async function main() {
     const sent = sent3.get(name).stroke;
     assert.equal(sent.length, drawn.length, `${name}: one stroke point per event`);
     let offset = 0;
-    sent.forEach((q, k) => { assert.equal(q[0], k * STROKE_DT, `${name}: point ${k + 1} at its event's time`); offset = Math.max(offset, dist([q[1], q[2]], drawn[k])); });
+    sent.forEach((q, k) => { checkEventTime(q[0], k, `${name}: point ${k + 1}`); offset = Math.max(offset, dist([q[1], q[2]], drawn[k])); });
     assert.ok(offset < POS_TOL, `${name}: the sent points are the drawn ones (max offset ${offset})`);
     return sent;
   };
@@ -1285,6 +1298,7 @@ try {
 } finally {
   // a digest of every stroke the page sent (times and positions): equal digests, equal strokes
   numbers.handleRetries = handleRetries;
+  numbers.eventTimesOff = eventTimesOff;  // points 1 ms from their event's time (EVENT_TIME_TOL)
   numbers.strokes = createHash('sha256').update(JSON.stringify([...sentStrokes.values()].map((b) => b.stroke))).digest('hex').slice(0, 16);
   // and section 11's (the touch stroke and the reaching strokes)
   numbers.taskStrokes = createHash('sha256').update(JSON.stringify([...taskStrokes.values()].map((b) => b.stroke))).digest('hex').slice(0, 16);

@@ -659,12 +659,16 @@ except KeyboardInterrupt:
         assert child.stdout.readline().strip() == "start"
         time.sleep(1.5)
         child.send_signal(signal.SIGINT)
-        out, _ = child.communicate(timeout=30)
+        out, _ = child.communicate(timeout=120)
     finally:
         child.kill()
         child.wait()
     assert out.startswith("interrupted"), out
-    assert float(out.split()[1]) < 10.0
+    # Measured 1.5-2.0 s on an idle machine (Release and the ASan module), 18.6 s in the ASan
+    # stage beside the browser test (the 2 cores starved). Without the check the addition runs on
+    # (more than 120 s in Release: ftol and xtol 0, 1e9 evaluations), so 60 s still tells the two
+    # apart on a loaded machine.
+    assert float(out.split()[1]) < 60.0
 
 
 def test_model_addition_grow_keeps_the_bic_choice_and_records_it(tpgmr01_split):
