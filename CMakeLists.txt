@@ -16,10 +16,16 @@ option(TPGMM_BUILD_PYTHON "Build the pybind11 module for /usr/bin/python3" ON)
 option(TPGMM_WERROR "Treat warnings as errors on the project's own targets" ON)
 set(TPGMM_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 option(TPGMM_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang; see scripts/fuzz.sh)" OFF)
+# The libFuzzer targets in a sanitizer tree that keeps its own flags (scripts/test.sh's ASan tree:
+# the CI's smoke of the seeds): only the readers' sources (src/io, src/import) and the targets
+# get the fuzzer's coverage, not the whole project (coverage everywhere made the ASan tests ~2.5x
+# slower: ModelAdditionGrow 99 s -> 356 s).
+option(TPGMM_FUZZ_TARGETS "Build the libFuzzer targets without project-wide coverage (clang)" OFF)
+if((TPGMM_FUZZ OR TPGMM_FUZZ_TARGETS) AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "TPGMM_FUZZ and TPGMM_FUZZ_TARGETS need clang (libFuzzer): configure with "
+                      "-DCMAKE_CXX_COMPILER=clang++")
+endif()
 if(TPGMM_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "TPGMM_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
-  endif()
   # Every project target gets coverage instrumentation for the fuzzer, plus ASan and UBSan.
   if(NOT TPGMM_SANITIZE)
     set(TPGMM_SANITIZE address,undefined)
@@ -105,6 +111,12 @@ add_library(tpgmm
   src/riemannian/reproduce.cpp
   src/riemannian/skill.cpp
 )
+if(TPGMM_FUZZ_TARGETS AND NOT TPGMM_FUZZ)
+  file(GLOB _tpgmm_reader_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/import/*.cpp)
+  set_source_files_properties(${_tpgmm_reader_sources} PROPERTIES
+                              COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+endif()
 add_library(tpgmm::tpgmm ALIAS tpgmm)
 target_include_directories(tpgmm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -131,9 +143,10 @@ set_target_properties(tpgmm_experiments PROPERTIES EXPORT_NAME experiments
                       VERSION ${PROJECT_VERSION})
 tpgmm_warnings(tpgmm_experiments)
 
-# The tool: one source per subcommand (apps/cmd_*.cpp); fuzz/ compiles the same list in process.
+# The tool: one source per subcommand (apps/cmd_*.cpp), compiled once as an object library that
+# the tool and, in a fuzz build, the in-process fuzz targets (fuzz/) link; main.cpp apart (the
+# fuzz target compiles it again with main renamed).
 set(TPGMM_CLI_SOURCES
-  apps/main.cpp
   apps/cli.cpp
   apps/cmd_fit.cpp
   apps/cmd_add.cpp
@@ -163,11 +176,16 @@ add_library(tpgmm_studio_page STATIC ${TPGMM_STUDIO_PAGE})
 target_include_directories(tpgmm_studio_page PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/apps)
 target_compile_features(tpgmm_studio_page PUBLIC cxx_std_20)
 tpgmm_warnings(tpgmm_studio_page)
-add_executable(tpgmm_cli ${TPGMM_CLI_SOURCES})
+add_library(tpgmm_cli_objects OBJECT ${TPGMM_CLI_SOURCES})
+target_link_libraries(tpgmm_cli_objects PUBLIC tpgmm_experiments tpgmm tpgmm_studio_page
+                      CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
+                      Threads::Threads)
+target_include_directories(tpgmm_cli_objects PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps)
+target_compile_definitions(tpgmm_cli_objects PUBLIC TPGMM_VERSION="${PROJECT_VERSION}")
+tpgmm_warnings(tpgmm_cli_objects)
+add_executable(tpgmm_cli ${CMAKE_CURRENT_SOURCE_DIR}/apps/main.cpp)
 set_target_properties(tpgmm_cli PROPERTIES OUTPUT_NAME tpgmm)
-target_link_libraries(tpgmm_cli PRIVATE tpgmm_experiments tpgmm tpgmm_studio_page CLI11::CLI11
-                      nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads)
-target_compile_definitions(tpgmm_cli PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(tpgmm_cli PRIVATE tpgmm_cli_objects)
 # The source tree, the last place the tool looks for experiments/ and data/ (find_resource in
 # apps/cli.cpp), so that a build directory anywhere finds the figure scripts. On apps/cli.cpp
 # alone: changing it recompiles one file.
@@ -211,7 +229,6 @@ endif()
 if(TPGMM_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
-if(TPGMM_FUZZ)
+if(TPGMM_FUZZ OR TPGMM_FUZZ_TARGETS)
   add_subdirectory(fuzz)
-  target_link_libraries(fuzz_cli PRIVATE tpgmm_studio_page)  # the tool's sources, in process
 endif()

@@ -9,6 +9,9 @@ function(tpgmm_fuzzer name)
   target_link_libraries(${name} PRIVATE tpgmm)
   tpgmm_warnings(${name})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  if(NOT TPGMM_FUZZ)  # TPGMM_FUZZ_TARGETS: the target's own code gets the coverage too
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
 endfunction()
 
 tpgmm_fuzzer(fuzz_demonstrations fuzz_demonstrations.cpp)
@@ -21,20 +24,15 @@ tpgmm_fuzzer(fuzz_frames fuzz_frames.cpp)
 target_link_libraries(fuzz_frames PRIVATE nlohmann_json::nlohmann_json)
 
 # The studio's handlers (apps/studio_api.cpp and the helpers it uses from apps/cli.cpp), without
-# the HTTP server.
-tpgmm_fuzzer(fuzz_studio fuzz_studio.cpp ${CMAKE_SOURCE_DIR}/apps/studio_api.cpp
-             ${CMAKE_SOURCE_DIR}/apps/cli.cpp)
-target_include_directories(fuzz_studio PRIVATE ${CMAKE_SOURCE_DIR}/apps)
-target_compile_definitions(fuzz_studio PRIVATE TPGMM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(fuzz_studio PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+# the HTTP server: the tool's own objects (tpgmm_cli_objects, compiled once for the tool and these).
+tpgmm_fuzzer(fuzz_studio fuzz_studio.cpp)
+target_link_libraries(fuzz_studio PRIVATE tpgmm_cli_objects)
 
-# The tool's own source, with its main renamed so the fuzz target can call it in process.
-add_library(tpgmm_cli_fuzz OBJECT ${TPGMM_CLI_SOURCES})
-target_compile_definitions(tpgmm_cli_fuzz PRIVATE main=tpgmm_cli_main
-                           TPGMM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(tpgmm_cli_fuzz PRIVATE tpgmm CLI11::CLI11 nlohmann_json::nlohmann_json
-                      PkgConfig::HTTPLIB Threads::Threads)
-tpgmm_warnings(tpgmm_cli_fuzz)
-tpgmm_fuzzer(fuzz_cli fuzz_cli.cpp $<TARGET_OBJECTS:tpgmm_cli_fuzz>)
-target_link_libraries(fuzz_cli PRIVATE tpgmm_experiments CLI11::CLI11 PkgConfig::HTTPLIB
-                      Threads::Threads)
+# The tool in process: its objects and apps/main.cpp compiled again with main renamed, so the fuzz
+# target can call it.
+add_library(tpgmm_cli_main_fuzz OBJECT ${CMAKE_SOURCE_DIR}/apps/main.cpp)
+target_compile_definitions(tpgmm_cli_main_fuzz PRIVATE main=tpgmm_cli_main)
+target_link_libraries(tpgmm_cli_main_fuzz PRIVATE tpgmm_cli_objects)
+tpgmm_warnings(tpgmm_cli_main_fuzz)
+tpgmm_fuzzer(fuzz_cli fuzz_cli.cpp $<TARGET_OBJECTS:tpgmm_cli_main_fuzz>)
+target_link_libraries(fuzz_cli PRIVATE tpgmm_cli_objects)

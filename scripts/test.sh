@@ -4,8 +4,9 @@
 #   1. release  build/       Release, everything (library, tool, tests, Python, benchmarks), ctest
 #   2. asan     build-asan/  AddressSanitizer + UndefinedBehaviorSanitizer (fatal), -O2 with line
 #                            tables only, no benchmarks; every GoogleTest suite and the Python
-#                            tests, ctest. With clang the same tree carries the fuzzer's coverage
-#                            (TPGMM_FUZZ=ON: fuzzer-no-link) and builds the libFuzzer targets too
+#                            tests, ctest. With clang the same tree builds the libFuzzer
+#                            targets too (TPGMM_FUZZ_TARGETS=ON: the fuzzer's coverage on the
+#                            readers' sources and the targets only)
 #   3. tsan     build-tsan/  ThreadSanitizer: test_threads (concurrent reproduction) and the studio's
 #                            server (tests/studio: concurrent requests, cancel, signals)
 #   4. fuzz     every libFuzzer target run 30 s, two at a time (scripts/fuzz_smoke.sh): the ones
@@ -15,7 +16,9 @@
 # g++ and its UBSan checks more, e.g. float-to-int overflow); SAN_CXX=g++ uses GCC instead. Stage
 # 4 always uses clang++ (libFuzzer).
 # Why one ASan tree for the tests and the fuzzers: the library compiled once under ASan + UBSan
-# instead of twice (the separate fuzz build took ~15 of the ~85 minutes). Why line tables only
+# instead of twice (the separate fuzz build took ~15 of the ~85 minutes); the coverage only where
+# the fuzzers look (the readers), since coverage everywhere made the ASan tests ~2.5x slower. The
+# coverage-guided campaigns of the whole project are scripts/fuzz.sh's build-fuzz/ (TPGMM_FUZZ). Why line tables only
 # (-gline-tables-only, GCC -g1): a sanitizer report needs file:line in its stack, not variables,
 # and the full -g cost ~16 % of the sanitized compile (stats.cpp: 36 s -> 30 s).
 # Usage: bash scripts/test.sh
@@ -61,7 +64,7 @@ stage_asan() {
   # The Python module too: its tests run as ctest python_pytest_asan under the preloaded ASan
   # runtime (python/CMakeLists.txt).
   cmake -S . -B build-asan -G Ninja -DCMAKE_CXX_COMPILER="$SAN_CXX" -DTPGMM_SANITIZE=address,undefined \
-    -DTPGMM_FUZZ="$SAN_FUZZ" -DTPGMM_BUILD_PYTHON=ON -DTPGMM_BUILD_BENCHMARKS=OFF \
+    -DTPGMM_FUZZ_TARGETS="$SAN_FUZZ" -DTPGMM_BUILD_PYTHON=ON -DTPGMM_BUILD_BENCHMARKS=OFF \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$SAN_FLAGS" \
     -DTPGMM_REQUIRE_BROWSER_TESTS=ON
   cmake --build build-asan -j "$JOBS"
