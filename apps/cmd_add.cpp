@@ -154,8 +154,10 @@ Command add_add_command(CLI::App& app) {
         a->flags[o.flag] = add->add_flag("--" + o.flag, description);
         continue;
       }
-      auto* opt = add->add_option("--" + o.flag, a->values[o.flag], help[o.flag])
-                      ->default_str(value_text(o.default_value));
+      std::string shown = value_text(o.default_value);
+      if (o.riemannian_default) shown += ", riemannian " + value_text(*o.riemannian_default);
+      auto* opt =
+          add->add_option("--" + o.flag, a->values[o.flag], help[o.flag])->default_str(shown);
       if (!o.choices.empty()) {
         opt->check(one_of(o.choices));
       } else if (std::holds_alternative<std::int64_t>(o.default_value)) {

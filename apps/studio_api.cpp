@@ -11,6 +11,7 @@
 #include "cli.hpp"
 #include "control_args.hpp"
 #include "tpgmm/control.hpp"
+#include "tpgmm/demonstration.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
 #include "tpgmm/frame.hpp"
@@ -265,13 +266,16 @@ json option_value_json(const OptionValue& v) {
 json technique_json(const Technique& t) {
   json options = json::array();
   for (const auto& o : t.options) {
-    options.push_back({{"name", o.name},
-                       {"flag", o.flag},
-                       {"help", o.help},
-                       {"default", option_value_json(o.default_value)},
-                       {"min", o.min},
-                       {"max", o.max},
-                       {"choices", o.choices}});
+    options.push_back(
+        {{"name", o.name},
+         {"flag", o.flag},
+         {"help", o.help},
+         {"default", option_value_json(o.default_value)},
+         {"riemannian_default",
+          o.riemannian_default ? option_value_json(*o.riemannian_default) : json(nullptr)},
+         {"min", o.min},
+         {"max", o.max},
+         {"choices", o.choices}});
   }
   return {{"name", t.name},
           {"section", t.section},
@@ -662,11 +666,9 @@ Eigen::VectorXd times_field(const json& body, int samples_max) {
       throw InvalidInput("request: " + where + " is beyond " + cli::fmt(kTimeLimit) + ", got " +
                          cli::fmt(t(k)));
     }
-    if (k > 0 && !(t(k) > t(k - 1))) {
-      throw InvalidInput("request: \"t\" must increase strictly: " + where + " = " +
-                         cli::fmt(t(k)) + " after " + cli::fmt(t(k - 1)));
-    }
   }
+  // The library's own check of a time axis (strictly increasing), trusted inward from here.
+  validate_time_axis(t, "request: \"t\"");
   return t;
 }
 

@@ -330,6 +330,10 @@ void init_incremental(py::module_& m) {
             d["name"] = o.name;
             d["help"] = o.help;
             std::visit([&](const auto& v) { d["default"] = v; }, o.default_value);
+            if (o.riemannian_default) {
+              std::visit([&](const auto& v) { d["riemannian_default"] = v; },
+                         *o.riemannian_default);
+            }
             if (!o.choices.empty()) d["choices"] = o.choices;
             options.append(d);
           }

@@ -948,6 +948,14 @@ TEST(ModelAdditionGrow, TheGrownSkillIsWrittenReproducedEvaluatedAndAddedTo) {
     EXPECT_EQ(r.skill.model.components(), K) << name;
     expect_valid_model(r.skill.model);
     EXPECT_EQ(r.skill.memory.demos.size(), 9u) << name;
+    // No option given: each one the history records is its declared Euclidean default.
+    for (const auto& [key, value] : r.skill.history.back().options) {
+      for (const auto& o : find_technique(name).options) {
+        if (o.name == key) {
+          EXPECT_TRUE(value == o.default_for(Geometry::Euclidean)) << name << " " << key;
+        }
+      }
+    }
   }
   AddSettings s;
   s.set("grow", true);

@@ -391,6 +391,19 @@ TEST(Incremental, EveryTechniqueKeepsUnitQuaternionsAndImprovesTheAdded) {
     // The history entry leads with the geometry, as the fit's.
     ASSERT_FALSE(r.skill.history.back().options.empty());
     EXPECT_EQ(r.skill.history.back().options.front().first, "geometry");
+    // Every declared option not given was used at its declared riemannian default (model
+    // addition's bobyqa and 1e-5 are declared so, not only told in the help).
+    int defaults_seen = 0;
+    for (const auto& [name, value] : r.skill.history.back().options) {
+      for (const auto& o : find_technique(method).options) {
+        if (o.name != name || settings.find(name) != nullptr) continue;
+        EXPECT_TRUE(value == o.default_for(Geometry::Riemannian)) << method << " " << name;
+        ++defaults_seen;
+      }
+    }
+    if (method == "addition") {
+      EXPECT_GE(defaults_seen, 5);
+    }
     EXPECT_EQ(r.skill.memory.demos.size(), 8u);
     const auto errs = evaluate_riemannian(r.skill.model, sleeve().demos, 1);
     for (const auto& e : errs) EXPECT_LT(e.norm_deviation, 1e-12) << method << " " << e.name;

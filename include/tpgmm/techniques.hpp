@@ -27,7 +27,9 @@ const char* to_string(MemoryNeed need);
 
 /// One option of a technique: `name` is Python's keyword and the history's key, `flag` the tool's
 /// long option (without "--"), the default's type is the option's type. Numbers are checked to
-/// lie in [min, max]; a string option with `choices` must be one of them.
+/// lie in [min, max]; a string option with `choices` must be one of them. `riemannian_default`,
+/// when set, is the default on a riemannian skill where it differs from `default_value` (model
+/// addition's optimizer and tolerance): the tool's help, Python and the studio read it here.
 struct TechniqueOption {
   std::string name;
   std::string flag;
@@ -35,6 +37,12 @@ struct TechniqueOption {
   OptionValue default_value;
   double min = -1e300, max = 1e300;
   std::vector<std::string> choices;
+  std::optional<OptionValue> riemannian_default;
+
+  /// The value used on a skill of geometry `g` when the option is not given.
+  const OptionValue& default_for(Geometry g) const {
+    return g == Geometry::Riemannian && riemannian_default ? *riemannian_default : default_value;
+  }
 };
 
 /// What every technique takes: the EM options and regularisation they share, a progress hook

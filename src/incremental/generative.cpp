@@ -96,6 +96,7 @@ Technique generative_technique() {
                 std::int64_t{2},
                 1,
                 1e9,
+                {},
                 {}}};
   t.run = run_generative<Model>;
   t.run_manifold = run_generative<ManifoldModel>;

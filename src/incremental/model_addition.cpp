@@ -551,6 +551,8 @@ AddResult model_addition(const Skill& skill, const NewDemonstrations& new_demos,
 // 8.22 against 8.24 deg all together (3.1 s against 21 s); distant all together 15.21 against
 // 12.64 deg (2.6 s against 58 s), the one row where 1e-8 pays.
 constexpr double kManifoldFtolRel = 1e-5;
+// Derivative-free on the manifold: the manifold GMR has no gradient of eq. 13 here.
+constexpr Optimizer kManifoldOptimizer = Optimizer::Bobyqa;
 
 // Model addition on a riemannian skill (the registry's run_manifold): the same options, but the
 // manifold GMR has no gradient here (derivative-free optimisers; bobyqa when none is asked for)
@@ -633,36 +635,47 @@ Technique model_addition_technique() {
   t.needs = MemoryNeed::Demos;
   const ModelAdditionOptions d;
   t.options = {
-      {"f1", "f1", "weight of the existing model in the concatenation (eq. 6)", d.f1, 0.0, 1.0, {}},
-      {"w0", "w0", "initial mixing matrix w0 [I; I] (eq. 12)", d.w0, 0.0, 1.0, {}},
+      {"f1",
+       "f1",
+       "weight of the existing model in the concatenation (eq. 6)",
+       d.f1,
+       0.0,
+       1.0,
+       {},
+       {}},
+      {"w0", "w0", "initial mixing matrix w0 [I; I] (eq. 12)", d.w0, 0.0, 1.0, {}, {}},
       {"optimizer",
        "optimizer",
-       "lbfgs (exact gradient, default), bobyqa, sbplx or neldermead (the paper's); on a "
-       "riemannian skill bobyqa is the default and lbfgs is refused (no manifold gradient)",
+       "lbfgs (exact gradient), bobyqa, sbplx or neldermead (the paper's); on a riemannian skill "
+       "lbfgs is refused (no manifold gradient of eq. 13)",
        std::string(to_string(d.optimizer)),
        -1e300,
        1e300,
-       {"neldermead", "sbplx", "bobyqa", "lbfgs"}},
+       {"neldermead", "sbplx", "bobyqa", "lbfgs"},
+       std::string(to_string(kManifoldOptimizer))},
       {"max_evaluations",
        "max-evals",
        "evaluation budget of eq. 13",
        static_cast<std::int64_t>(d.max_evaluations),
        1,
        1e15,
+       {},
        {}},
       {"ftol_rel",
        "ftol-rel",
-       "stop when eq. 13 changes by less than this (relative; on a riemannian skill default 1e-5)",
+       "stop when eq. 13 changes by less than this (relative)",
        d.ftol_rel,
        0.0,
        1e300,
-       {}},
+       {},
+       kManifoldFtolRel},
       {"xtol_rel",
        "xtol-rel",
        "stop when w changes by less than this (relative)",
        d.xtol_rel,
        0.0,
        1e300,
+       {},
        {}},
       {"grow",
        "grow",
@@ -671,6 +684,7 @@ Technique model_addition_technique() {
        d.grow,
        -1e300,
        1e300,
+       {},
        {}},
   };
   t.run = [](const Skill& skill, const NewDemonstrations& demos, const AddSettings& s) {
@@ -680,7 +694,7 @@ Technique model_addition_technique() {
   t.run_manifold = [](const RiemannianSkill& skill, const NewDemonstrations& demos,
                       const AddSettings& s) {
     return add_by_model_addition(skill, demos,
-                                 read_options(s, Optimizer::Bobyqa, kManifoldFtolRel));
+                                 read_options(s, kManifoldOptimizer, kManifoldFtolRel));
   };
   return t;
 }

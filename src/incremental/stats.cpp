@@ -549,7 +549,8 @@ Technique stats_technique() {
        std::string("best"),  // StatsOptions' default: the one the tool, Python and the studio show
        -1e300,
        1e300,
-       {"best", "bound", "time", "model"}}};
+       {"best", "bound", "time", "model"},
+       {}}};
   t.run = [](const Skill& skill, const NewDemonstrations& demos, const AddSettings& s) {
     StatsOptions o;
     o.start = option_string(s, "start", o.start);

@@ -304,6 +304,17 @@ std::vector<HistoryEntry> parse_history(const json& root, const std::string& sou
   return history;
 }
 
+// A Euclidean skill from its parsed file, whose header was checked.
+Skill euclidean_skill_from_root(const json& root, const std::string& source) {
+  Skill s;
+  s.model = parse_model(field(root, "model", source), source + ": model");
+  s.fit = parse_fit(field(root, "fit", source), source + ": fit");
+  s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source, s.model.dim() + 1);
+  s.history = parse_history(root, source);
+  validate_skill(s, source);
+  return s;
+}
+
 }  // namespace
 
 Skill parse_skill(const std::string& text, const std::string& source) {
@@ -314,13 +325,7 @@ Skill parse_skill(const std::string& text, const std::string& source) {
                      "): tpgmm reproduce, evaluate and add read it (read_riemannian_skill); this "
                      "reads Euclidean skills only");
   }
-  Skill s;
-  s.model = parse_model(field(root, "model", source), source + ": model");
-  s.fit = parse_fit(field(root, "fit", source), source + ": fit");
-  s.memory = parse_memory(root, s.model.dim(), s.model.frames(), source, s.model.dim() + 1);
-  s.history = parse_history(root, source);
-  validate_skill(s, source);
-  return s;
+  return euclidean_skill_from_root(root, source);
 }
 
 Skill read_skill(const std::string& path) { return parse_skill(read_text_file(path), path); }
@@ -403,11 +408,8 @@ ManifoldModel parse_manifold_model(const json& j, const Space& space, const std:
   return fill_model(m, std::move(a), where);
 }
 
-}  // namespace
-
-Geometry skill_geometry(const std::string& text, const std::string& source) {
-  const json root = parse_json(text, source);
-  check_header(root, "tpgmm.skill", kSkillVersion, source);
+// The geometry a parsed skill file declares (none: Euclidean).
+Geometry root_geometry(const json& root, const std::string& source) {
   const auto g = root.find("geometry");
   if (g == root.end()) return Geometry::Euclidean;
   if (!g->is_string()) fail(source + ": geometry", "expected a string");
@@ -418,11 +420,8 @@ Geometry skill_geometry(const std::string& text, const std::string& source) {
   }
 }
 
-RiemannianSkill parse_riemannian_skill(const std::string& text, const std::string& source) {
-  const json root = parse_json(text, source);
-  check_header(root, "tpgmm.skill", kSkillVersion, source);
-  if (skill_geometry(text, source) != Geometry::Riemannian)
-    fail(source, "not a riemannian skill (no \"geometry\": \"riemannian\")");
+// A riemannian skill from its parsed file, whose header and geometry were checked.
+RiemannianSkill riemannian_skill_from_root(const json& root, const std::string& source) {
   const json& sp = array(field(root, "space", source), source + ": space");
   std::vector<std::string> names;
   for (const auto& n : sp) {
@@ -438,6 +437,22 @@ RiemannianSkill parse_riemannian_skill(const std::string& text, const std::strin
   s.history = parse_history(root, source);
   validate_skill(s, source);
   return s;
+}
+
+}  // namespace
+
+Geometry skill_geometry(const std::string& text, const std::string& source) {
+  const json root = parse_json(text, source);
+  check_header(root, "tpgmm.skill", kSkillVersion, source);
+  return root_geometry(root, source);
+}
+
+RiemannianSkill parse_riemannian_skill(const std::string& text, const std::string& source) {
+  const json root = parse_json(text, source);
+  check_header(root, "tpgmm.skill", kSkillVersion, source);
+  if (root_geometry(root, source) != Geometry::Riemannian)
+    fail(source, "not a riemannian skill (no \"geometry\": \"riemannian\")");
+  return riemannian_skill_from_root(root, source);
 }
 
 RiemannianSkill read_riemannian_skill(const std::string& path) {
@@ -468,10 +483,13 @@ void write_skill(const std::string& path, const RiemannianSkill& skill) {
   write_riemannian_skill(path, skill);
 }
 
+// One parse of the text whatever its geometry (the studio reads every skill it is sent so).
 AnySkill parse_any_skill(const std::string& text, const std::string& source) {
-  if (skill_geometry(text, source) == Geometry::Riemannian)
-    return parse_riemannian_skill(text, source);
-  return parse_skill(text, source);
+  const json root = parse_json(text, source);
+  check_header(root, "tpgmm.skill", kSkillVersion, source);
+  if (root_geometry(root, source) == Geometry::Riemannian)
+    return riemannian_skill_from_root(root, source);
+  return euclidean_skill_from_root(root, source);
 }
 
 AnySkill read_any_skill(const std::string& path) {

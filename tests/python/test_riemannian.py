@@ -312,6 +312,12 @@ def test_model_addition_on_the_manifold_equals_the_tool(cli, skill, added, tmp_p
                                                               added[0].t)[0]) - 1)) <= 1e-12
     addition = next(t for t in tpgmm.techniques() if t["name"] == "addition")
     assert "riemannian" in addition["geometries"]
+    # The registry declares the manifold's defaults that the run used (and the Euclidean ones).
+    declared = {o["name"]: o for o in addition["options"]}
+    assert declared["optimizer"]["riemannian_default"] == opts["optimizer"]
+    assert declared["ftol_rel"]["riemannian_default"] == opts["ftol_rel"]
+    assert declared["optimizer"]["default"] == "lbfgs" and declared["ftol_rel"]["default"] == 1e-8
+    assert "riemannian_default" not in declared["f1"]
     with pytest.raises(tpgmm.InvalidInput, match="optimizer lbfgs needs eq. 13's gradient"):
         tpgmm.add_by_model_addition(skill, added, optimizer="lbfgs")
     with pytest.raises(tpgmm.InvalidInput, match="grow is Euclidean only"):

@@ -139,7 +139,7 @@ def set_b(frames, index, value):
     (lambda b, d: {**b, "t": [0.1]}, 400, '"t" must be a list of 2 to'),
     (lambda b, d: {**b, "t": "soon"}, 400, '"t" must be a list of 2 to'),
     (lambda b, d: {**b, "t": [0.0] * 5001}, 400, '"t" must be a list of 2 to 5000 times'),
-    (lambda b, d: {**b, "t": [0.0, 0.5, 0.5, 1.0]}, 400, '"t" must increase strictly: t[3]'),
+    (lambda b, d: {**b, "t": [0.0, 0.5, 0.5, 1.0]}, 400, '"t": time not increasing at sample 3 (0.5 then 0.5)'),
     (lambda b, d: {**b, "t": [0.0, "x"]}, 400, "t[2] must be a finite number"),
     (lambda b, d: {**b, "t": [0.0, 1e7]}, 400, "t[2] is beyond"),
     (lambda b, d: {**b, "frames": d["frames"][:2]}, 400, "2 frames do not match the skill's 3"),
