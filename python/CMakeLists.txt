@@ -11,11 +11,10 @@
 # Sanitizer builds: the module carries the sanitizer, and /usr/bin/python3 (not instrumented)
 # loads it only with the sanitizer's runtime preloaded. With AddressSanitizer (+ UBSan) the module
 # is built and its tests run as the ctest python_pytest_asan below, under LD_PRELOAD of the
-# compiler's shared ASan runtime (the fuzzer's coverage of a TPGMM_FUZZ build too: that runtime
-# carries the coverage callbacks); other sanitizers (thread, memory) do not build it.
+# compiler's shared ASan runtime; other sanitizers (thread, the fuzz build) do not build it.
 set(TPGMM_ASAN_RUNTIME "")
 if(TPGMM_SANITIZE)
-  if(NOT TPGMM_SANITIZE MATCHES "address" OR TPGMM_SANITIZE MATCHES "thread|memory")
+  if(NOT TPGMM_SANITIZE MATCHES "address" OR TPGMM_SANITIZE MATCHES "thread|fuzzer|memory")
     message(WARNING "TPGMM_SANITIZE=${TPGMM_SANITIZE}: the Python module is built under "
                     "AddressSanitizer only, not here (configure with -DTPGMM_BUILD_PYTHON=OFF to "
                     "silence this)")

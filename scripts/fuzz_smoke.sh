@@ -10,7 +10,7 @@
 # Usage: bash scripts/fuzz_smoke.sh [SECONDS]
 # Environment: BUILD (default build-fuzz), JOBS (build jobs and fuzzers at a time, default 2),
 #              NO_BUILD=1 (run the targets already built in $BUILD, e.g. scripts/test.sh's ASan
-#              tree configured with TPGMM_FUZZ=ON, without configuring or building).
+#              tree configured with TPGMM_FUZZ_TARGETS=ON, without configuring or building).
 # Cost on 2 cores: the build (~10 min from scratch, seconds when up to date) plus 8 x SECONDS / 2.
 set -euo pipefail
 cd "$(dirname "$0")/.."

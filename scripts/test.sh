@@ -18,9 +18,10 @@
 # Why one ASan tree for the tests and the fuzzers: the library compiled once under ASan + UBSan
 # instead of twice (the separate fuzz build took ~15 of the ~85 minutes); the coverage only where
 # the fuzzers look (the readers), since coverage everywhere made the ASan tests ~2.5x slower. The
-# coverage-guided campaigns of the whole project are scripts/fuzz.sh's build-fuzz/ (TPGMM_FUZZ). Why line tables only
-# (-gline-tables-only, GCC -g1): a sanitizer report needs file:line in its stack, not variables,
-# and the full -g cost ~16 % of the sanitized compile (stats.cpp: 36 s -> 30 s).
+# coverage-guided campaigns of the whole project are scripts/fuzz.sh's build-fuzz/ (TPGMM_FUZZ).
+# Why line tables only (-gline-tables-only, GCC -g1): a sanitizer report needs file:line in its
+# stack, not variables, and the full -g cost ~16 % of the sanitized compile (stats.cpp: 36 s ->
+# 30 s).
 # Usage: bash scripts/test.sh
 # Environment: BUILD (stage 1's directory, default build), JOBS (default: the number of cores),
 #              STAGES (default "release asan tsan fuzz"), SAN_CXX (default clang++).
