@@ -422,9 +422,9 @@ void init_riemannian(py::module_& m) {
       "skill): the new demonstrations' riemannian EM, concatenation (eq. 6), simplification by\n"
       "weighted Karcher means and transported tangent covariances (eq. 7-9), eq. 13 by the\n"
       "manifold GMR (tangent-space residuals) minimised from w0 [I; I] (eq. 12). optimizer:\n"
-      "'bobyqa' (default; ftol_rel default 1e-5), 'sbplx' or 'neldermead'; 'lbfgs' and\n"
-      "grow=True are refused (no manifold gradient; grow ranks by Euclidean KL). Returns a\n"
-      "RiemannianAddResult.");
+      "'bobyqa' (default; ftol_rel default 1e-5), 'sbplx', 'neldermead' or 'lbfgs' (its\n"
+      "gradient by forward differences: a lower eq. 13, several times bobyqa's time); grow=True\n"
+      "is refused (it ranks by Euclidean KL). Returns a RiemannianAddResult.");
   // ---- files -----------------------------------------------------------------------------------
   m.def(
       "save_skill",

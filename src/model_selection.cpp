@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "riemannian/detail.hpp"
 #include "tpgmm/error.hpp"
@@ -21,20 +22,25 @@ double bic(double mean_loglik, Eigen::Index samples, Eigen::Index parameters) {
 
 namespace {
 
-// The skill of one candidate K and the dimension its Gaussians have (1 + that is their size).
-Skill fit_candidate(const Model*, const ValidatedDemonstrations& demos, const FitOptions& o) {
-  return fit_skill(demos, o);
-}
-RiemannianSkill fit_candidate(const ManifoldModel*, const ValidatedDemonstrations& demos,
-                              const FitOptions& o) {
-  return fit_riemannian_skill(demos, o);
-}
-Eigen::Index gaussian_dim(const Model*, const ValidatedDemonstrations& demos) {
-  return demos.front().dim();
-}
-Eigen::Index gaussian_dim(const ManifoldModel*, const ValidatedDemonstrations& demos) {
-  return riemannian_detail::space_of(demos).tangent_dim();
-}
+// The candidates' fits of one geometry on a validated set and the dimension their Gaussians have
+// (1 + that is their size). On the manifold the set's space is taken once (space_of checks the
+// undeclared members' quaternions, O(N)), not again by each K's fit.
+struct EuclideanCandidates {
+  const ValidatedDemonstrations& demos;
+  Eigen::Index gaussian_dim() const { return demos.dim(); }
+  Skill fit(const FitOptions& o) const { return fit_skill(demos, o); }
+};
+struct ManifoldCandidates {
+  const ValidatedDemonstrations& demos;
+  Space space = riemannian_detail::space_of(demos);
+  Eigen::Index gaussian_dim() const { return space.tangent_dim(); }
+  RiemannianSkill fit(const FitOptions& o) const {
+    return riemannian_detail::fit_skill_in_space(demos, space, o);
+  }
+};
+template <class M>
+using CandidatesOf =
+    std::conditional_t<std::is_same_v<M, Model>, EuclideanCandidates, ManifoldCandidates>;
 
 void check_range(Eigen::Index k_min, Eigen::Index k_max) {
   if (k_min < 1 || k_max < k_min) {
@@ -48,10 +54,8 @@ void check_range(Eigen::Index k_min, Eigen::Index k_max) {
 template <class M>
 BasicKSelection<M> select_validated(const ValidatedDemonstrations& demos, Eigen::Index k_min,
                                     Eigen::Index k_max, const FitOptions& options) {
-  constexpr const M* tag = nullptr;
-  Eigen::Index N = 0;
-  for (const auto& d : demos) N += d.samples();
-  const Eigen::Index P = demos.front().frame_count(), D = gaussian_dim(tag, demos);
+  const CandidatesOf<M> candidates{demos};
+  const Eigen::Index N = demos.samples(), P = demos.frame_count(), D = candidates.gaussian_dim();
 
   BasicKSelection<M> out;
   double best = std::numeric_limits<double>::infinity();
@@ -63,7 +67,7 @@ BasicKSelection<M> select_validated(const ValidatedDemonstrations& demos, Eigen:
     FitOptions o = options;
     o.K = K;
     try {
-      BasicSkill<M> s = fit_candidate(tag, demos, o);
+      BasicSkill<M> s = candidates.fit(o);
       c.loglik = s.fit.loglik;
       c.iterations = s.fit.iterations;
       c.bic = bic(c.loglik, N, c.parameters);

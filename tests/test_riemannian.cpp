@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <random>
 
 #include "incremental/eq13.hpp"
@@ -601,12 +602,60 @@ TEST(ModelAddition, BadOptionsOnARiemannianSkillAreOneLineErrors) {
       EXPECT_EQ(m.find('\n'), std::string::npos) << m;
     }
   };
-  refused("optimizer", std::string("lbfgs"), "optimizer lbfgs needs eq. 13's gradient");
   refused("optimizer", std::string("newton"), "unknown optimizer 'newton'");
   refused("grow", true, "grow is Euclidean only");
   refused("f1", 1.5, "option f1 must be in (0, 1)");
   refused("w0", 0.0, "option w0 must be in (0, 1]");
   refused("max_evaluations", std::int64_t{0}, "max_evaluations must be at least 1");
+}
+
+TEST(ModelAddition, LbfgsByForwardDifferencesReachesTheExactGradientsObjective) {
+  // lbfgs on the manifold takes eq. 13's gradient by forward differences. On an all-Euclidean
+  // space the manifold eq. 13 is the Euclidean one (test above), so from the same skill and new
+  // demonstrations the manifold run must end where the Euclidean lbfgs with the exact reverse-mode
+  // gradient ends, both at ftol_rel 1e-8. The objective is pinned (a flat optimum, not w) to 1e-4
+  // relative: measured 1.3e-11 here; on 200 samples and K = 4 the two stop 7.9e-4 apart (the
+  // forward differences' ~1e-7 relative error sends L-BFGS to another end point of the flat
+  // optimum, 0.08 % lower), so the bound holds for this problem, not for every one. On the sleeve
+  // (quaternions) a short run lowers eq. 13 within its budget of evaluations (not of gradients),
+  // records lbfgs and keeps the reproduction's quaternions of unit norm.
+  TaskOptions small;
+  small.samples = 50;  // 50 samples and K = 3 (18 weights): ~1 s here, where 200 and 4 took 60 s
+  const TaskSet set = make_task("sweeping", small);
+  const auto learn = set.select(set.learn);
+  const auto add = set.select({set.add.front()});
+  const Skill es = fit_skill(learn, options(3));
+  const RiemannianSkill ms = fit_riemannian_skill(learn, options(3));
+  AddSettings settings;
+  settings.em = options(3);
+  settings.set("optimizer", std::string("lbfgs")).set("ftol_rel", 1e-8);
+  const AddResult e = tpgmm::add(es, add, "addition", settings);
+  const RiemannianAddResult m = tpgmm::add(ms, add, "addition", settings);
+  ASSERT_TRUE(e.report.eq13.has_value() && m.report.eq13.has_value());
+  EXPECT_EQ(m.report.eq13->optimizer, "lbfgs");
+  EXPECT_NEAR(m.report.eq13->before, e.report.eq13->before, 1e-9 * e.report.eq13->before);
+  EXPECT_LT(m.report.eq13->after, 0.9 * m.report.eq13->before);
+  EXPECT_NEAR(m.report.eq13->after, e.report.eq13->after, 1e-4 * e.report.eq13->after)
+      << std::setprecision(12) << m.report.eq13->after << " " << e.report.eq13->after;
+
+  const auto sl = sleeve().select(sleeve().learn);
+  const RiemannianSkill s = fit_riemannian_skill(sl, options(4));
+  const auto sa = sleeve().select({sleeve().add.front()});
+  settings.em = options(4);
+  settings.set("max_evaluations", std::int64_t{100});
+  const RiemannianAddResult r = tpgmm::add(s, sa, "addition", settings);
+  EXPECT_EQ(r.report.eq13->optimizer, "lbfgs");
+  EXPECT_LT(r.report.eq13->after, r.report.eq13->before);
+  // The budget counts eq. 13's evaluations, 33 a gradient here: the start, then at most 100.
+  EXPECT_LE(r.report.eq13->evaluations, 101);
+  EXPECT_GE(r.report.eq13->evaluations, 34);
+  for (const auto& [name, value] : r.skill.history.back().options)
+    if (name == "optimizer") {
+      EXPECT_EQ(std::get<std::string>(value), "lbfgs");
+    }
+  const Eigen::MatrixXd y = reproduce_riemannian(r.skill.model, sa[0].frames, sa[0].t).mean;
+  for (Eigen::Index k = 0; k < y.rows(); ++k)
+    EXPECT_NEAR(y.row(k).tail<4>().norm(), 1.0, 1e-12) << k;
 }
 
 TEST(Incremental, DirectUpdateOnEuclideanSpaceIsEq14To16) {
@@ -738,7 +787,7 @@ TEST(Tool, FitReproduceEvaluateAndAddWithGeometryRiemannian) {
               "riem_add");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(read_riemannian_skill(temp("skill2.json")).memory.demos.size(), 8u);
-  // Model addition on the manifold, listed for the geometry; lbfgs refused in one line.
+  // Model addition on the manifold, listed for the geometry.
   r = run_cli("add --list-methods --geometry riemannian", "riem_list");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("addition\n"), std::string::npos) << r.out;
@@ -758,11 +807,21 @@ TEST(Tool, FitReproduceEvaluateAndAddWithGeometryRiemannian) {
       EXPECT_EQ(std::get<double>(value), 1e-5);
     }
   }
+  // lbfgs by forward differences on the manifold; grow refused in one line.
   r = run_cli("add " + temp("skill.json") + " " + temp("add.json") +
-                  " --method addition --optimizer lbfgs -o " + temp("skill4.json"),
+                  " --method addition --optimizer lbfgs --max-evals 70 -o " + temp("skill4.json"),
               "riem_add_lbfgs");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const auto& [name, value] :
+       read_riemannian_skill(temp("skill4.json")).history.back().options)
+    if (name == "optimizer") {
+      EXPECT_EQ(std::get<std::string>(value), "lbfgs");
+    }
+  r = run_cli("add " + temp("skill.json") + " " + temp("add.json") +
+                  " --method addition --grow -o " + temp("skill5.json"),
+              "riem_add_grow");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("optimizer lbfgs needs eq. 13's gradient"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("grow is Euclidean only"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
 

@@ -180,7 +180,8 @@ double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
   }
   const double f = st->eval(x, n);
   if (grad != nullptr) {
-    // Forward differences, step scaled to the variable (w in [0, 1]).
+    // Forward differences, step scaled to the variable (w in [0, 1]): lbfgs on the manifold,
+    // whose GMR (a Gauss-Newton fixed point on iterated products) has no derived gradient.
     std::vector<double> xp(x, x + n);
     for (unsigned k = 0; k < n; ++k) {
       const double h = 1e-7 * std::max(1.0, std::abs(x[k]));
@@ -286,7 +287,11 @@ Simplified<M> simplify_by_eq13(const BasicSkill<M>& skill, const M& added,
   opt.set_lower_bounds(std::vector<double>(n, 0.0));
   opt.set_upper_bounds(std::vector<double>(n, 1.0));
   opt.set_min_objective(nlopt_objective<M>, &st);
-  opt.set_maxeval(options.max_evaluations);
+  // lbfgs without an exact gradient (the manifold) spends n + 1 evaluations of eq. 13 a gradient
+  // (nlopt_objective's forward differences), and NLopt counts gradients: the budget stays ours.
+  const bool differences = options.optimizer == Optimizer::Lbfgs && st.gradient == nullptr;
+  opt.set_maxeval(differences ? std::max(1, options.max_evaluations / static_cast<int>(n + 1))
+                              : options.max_evaluations);
   opt.set_ftol_rel(options.ftol_rel);
   opt.set_xtol_rel(options.xtol_rel);
   if (options.optimizer != Optimizer::Lbfgs) opt.set_initial_step(std::vector<double>(n, 0.1));
@@ -398,7 +403,7 @@ double loglik_of(const ManifoldModel& m, const ValidatedDemonstrations& d) {
 
 // The technique's estimation (the driver does the rest), in both geometries: on the manifold
 // the new demonstrations' model is the Riemannian EM's, the simplification ManifoldSimplifier's
-// and eq. 13 the manifold GMR's (derivative-free optimisers only; no grow). With `end`
+// and eq. 13 the manifold GMR's (lbfgs by forward differences; no grow). With `end`
 // (Euclidean), also the end point of the K-component simplification: w, eq. 13 and its exact
 // gradient there (the tests' stationarity check, detail::model_addition_end_point).
 template <class M>
@@ -551,18 +556,16 @@ AddResult model_addition(const Skill& skill, const NewDemonstrations& new_demos,
 // 8.22 against 8.24 deg all together (3.1 s against 21 s); distant all together 15.21 against
 // 12.64 deg (2.6 s against 58 s), the one row where 1e-8 pays.
 constexpr double kManifoldFtolRel = 1e-5;
-// Derivative-free on the manifold: the manifold GMR has no gradient of eq. 13 here.
+// Bobyqa by default on the manifold: eq. 13's exact gradient is not derived there, and lbfgs by
+// forward differences (n + 1 evaluations a gradient, n = 32 on the sleeve) ends 6-15 % lower
+// on eq. 13 but takes 7-14x longer than bobyqa at 1e-5 (docs/ALGORITHMS.md step 7).
 constexpr Optimizer kManifoldOptimizer = Optimizer::Bobyqa;
 
-// Model addition on a riemannian skill (the registry's run_manifold): the same options, but the
-// manifold GMR has no gradient here (derivative-free optimisers; bobyqa when none is asked for)
-// and grow ranks candidates by Euclidean KL divergences.
+// Model addition on a riemannian skill (the registry's run_manifold): the same options, but
+// lbfgs's gradient is forward differences (nlopt_objective) and grow, which ranks candidates by
+// Euclidean KL divergences, is refused.
 void validate_on_manifold(const ModelAdditionOptions& o) {
   o.validate();
-  if (o.optimizer == Optimizer::Lbfgs)
-    throw InvalidInput(
-        "model addition on a riemannian skill: optimizer lbfgs needs eq. 13's gradient, which "
-        "the manifold GMR does not provide; use bobyqa (the default there), sbplx or neldermead");
   if (o.grow)
     throw InvalidInput(
         "model addition on a riemannian skill: grow is Euclidean only (it ranks the new "
@@ -629,7 +632,7 @@ Technique model_addition_technique() {
   t.section = "§4.2";
   t.summary =
       "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13); on the "
-      "manifold by weighted Karcher means and bobyqa (no gradient there): the best orientation on "
+      "manifold by weighted Karcher means and bobyqa: the best orientation on "
       "sleeve demos added one at a time (5.9 deg against batch's 7.6), not on three distant ones "
       "at once, in 0.7-3 s against under 0.5 s (docs/ALGORITHMS.md)";
   t.needs = MemoryNeed::Demos;
@@ -647,7 +650,7 @@ Technique model_addition_technique() {
       {"optimizer",
        "optimizer",
        "lbfgs (exact gradient), bobyqa, sbplx or neldermead (the paper's); on a riemannian skill "
-       "lbfgs is refused (no manifold gradient of eq. 13)",
+       "lbfgs's gradient is forward differences (a lower eq. 13 than bobyqa, 7-14x its time)",
        std::string(to_string(d.optimizer)),
        -1e300,
        1e300,

@@ -95,4 +95,11 @@ Space space_of(const std::vector<Demonstration>& demos);
 /// check of the manifold that validate_demonstrations does not make).
 Space space_of(const ValidatedDemonstrations& demos);
 
+/// fit_riemannian and fit_riemannian_skill of a validated set whose space the caller has already
+/// taken from space_of: -k auto's candidates share one check of the set, not one per K.
+ManifoldFitResult fit_in_space(const ValidatedDemonstrations& demos, const Space& space,
+                               const FitOptions& options);
+RiemannianSkill fit_skill_in_space(const ValidatedDemonstrations& demos, const Space& space,
+                                   const FitOptions& options);
+
 }  // namespace tpgmm::riemannian_detail

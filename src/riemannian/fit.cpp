@@ -436,8 +436,13 @@ ManifoldFitResult fit_riemannian(const std::vector<Demonstration>& demos,
 }
 
 ManifoldFitResult fit_riemannian(const ValidatedDemonstrations& demos, const FitOptions& options) {
+  return riemannian_detail::fit_in_space(demos, space_of(demos), options);
+}
+
+ManifoldFitResult riemannian_detail::fit_in_space(const ValidatedDemonstrations& demos,
+                                                  const Space& space, const FitOptions& options) {
   check_riemannian_options(options);
-  return fit_validated(demos, space_of(demos), options);
+  return fit_validated(demos, space, options);
 }
 
 }  // namespace tpgmm

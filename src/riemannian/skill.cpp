@@ -81,11 +81,9 @@ void check_stat_pieces(const ManifoldModel& model, const std::vector<StatPiece>&
 
 namespace {
 
-// fit_riemannian_skill for a raw list (fit_riemannian validates it) or a ValidatedDemonstrations
-// (fit_riemannian trusts it).
+// The skill of a fit of `demos`: its model, the memory and the history's first entry.
 template <class Demos>
-RiemannianSkill fit_riemannian_skill_of(const Demos& demos, const FitOptions& options) {
-  ManifoldFitResult r = fit_riemannian(demos, options);
+RiemannianSkill skill_of_fit(const Demos& demos, ManifoldFitResult r, const FitOptions& options) {
   RiemannianSkill s;
   s.memory = riemannian_detail::remember(r.model.space(), demos);
   s.model = std::move(r.model);
@@ -96,13 +94,19 @@ RiemannianSkill fit_riemannian_skill_of(const Demos& demos, const FitOptions& op
 
 }  // namespace
 
+// A raw list: fit_riemannian validates it; a ValidatedDemonstrations: trusted, its space checked.
 RiemannianSkill fit_riemannian_skill(const std::vector<Demonstration>& demos,
                                      const FitOptions& options) {
-  return fit_riemannian_skill_of(demos, options);
+  return skill_of_fit(demos, fit_riemannian(demos, options), options);
 }
 RiemannianSkill fit_riemannian_skill(const ValidatedDemonstrations& demos,
                                      const FitOptions& options) {
-  return fit_riemannian_skill_of(demos, options);
+  return skill_of_fit(demos, fit_riemannian(demos, options), options);
+}
+RiemannianSkill riemannian_detail::fit_skill_in_space(const ValidatedDemonstrations& demos,
+                                                      const Space& space,
+                                                      const FitOptions& options) {
+  return skill_of_fit(demos, fit_in_space(demos, space, options), options);
 }
 
 }  // namespace tpgmm

@@ -318,8 +318,10 @@ def test_model_addition_on_the_manifold_equals_the_tool(cli, skill, added, tmp_p
     assert declared["ftol_rel"]["riemannian_default"] == opts["ftol_rel"]
     assert declared["optimizer"]["default"] == "lbfgs" and declared["ftol_rel"]["default"] == 1e-8
     assert "riemannian_default" not in declared["f1"]
-    with pytest.raises(tpgmm.InvalidInput, match="optimizer lbfgs needs eq. 13's gradient"):
-        tpgmm.add_by_model_addition(skill, added, optimizer="lbfgs")
+    # lbfgs on the manifold: its gradient by forward differences (the C++ tests pin where it ends).
+    c = tpgmm.add_by_model_addition(skill, added, optimizer="lbfgs", max_evaluations=70)
+    assert c.report.eq13["optimizer"] == "lbfgs" and c.skill.history[-1].options["optimizer"] == "lbfgs"
+    assert c.report.eq13["after"] < c.report.eq13["before"]
     with pytest.raises(tpgmm.InvalidInput, match="grow is Euclidean only"):
         tpgmm.add(skill, added, "addition", grow=True)
 
@@ -351,8 +353,8 @@ def test_estimator_riemannian(skill, learn, added, sleeve):
     assert est.error(learn) == tpgmm.mean_error(tpgmm.evaluate(skill, learn))
     V = 7  # 1 + d
     assert est.n_parameters() == (K - 1) + K * 3 * (V + V * (V + 1) // 2)
-    with pytest.raises(tpgmm.InvalidInput, match="optimizer lbfgs"):
-        est.add(added, "addition", optimizer="lbfgs")
+    with pytest.raises(tpgmm.InvalidInput, match="grow is Euclidean only"):
+        est.add(added, "addition", grow=True)
     est.add(added, "direct")
     assert isinstance(est.last_add_report_, tpgmm.AddReport)
     assert est.last_add_report_.method == "direct"
