@@ -2,6 +2,8 @@
 // demonstrations (`tpgmm generate sleeve`, seed 1, T = 200, dim 7 = position + quaternion,
 // 3 frames), K = 4, the tool's defaults otherwise. Fixed iteration counts compare the cost of one
 // iteration; the converged fits compare `tpgmm fit` (87 euclidean, 99 riemannian iterations).
+// Model addition on the manifold (demo05 added to the skill of demo01-04, K = 4, the registry's
+// defaults there: bobyqa, ftol_rel 1e-5) times eq. 13 on the manifold GMR, its inner loop.
 // Run:
 //   build/bench/bench_riemannian --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 
@@ -10,6 +12,7 @@
 #include "tpgmm/fit.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/tasks.hpp"
+#include "tpgmm/techniques.hpp"
 
 namespace {
 
@@ -54,12 +57,36 @@ void BM_Sleeve_Euclidean(benchmark::State& state) {
 void BM_Sleeve_Riemannian(benchmark::State& state) {
   run(state, [](const auto& d, const auto& o) { return tpgmm::fit_riemannian(d, o); });
 }
+// One model addition on the manifold: the new demonstration's riemannian EM, the concatenation
+// and eq. 13 minimised by bobyqa (~390 evaluations of the manifold GMR on 5 targets x 200
+// samples); per_evaluation is the addition's time over its evaluations.
+void BM_Sleeve_RiemannianModelAddition(benchmark::State& state) {
+  const tpgmm::TaskSet set = tpgmm::make_sleeve();
+  tpgmm::FitOptions o;
+  o.K = 4;
+  const tpgmm::RiemannianSkill skill = tpgmm::fit_riemannian_skill(set.select(set.learn), o);
+  const auto added = set.select({set.add.front()});
+  tpgmm::AddSettings settings;
+  settings.em = o;
+  int evaluations = 0;
+  for (auto _ : state) {
+    const tpgmm::RiemannianAddResult r = tpgmm::add(skill, added, "addition", settings);
+    evaluations = r.report.eq13 ? r.report.eq13->evaluations : 0;
+    benchmark::DoNotOptimize(r.skill.model.priors().data());
+  }
+  state.counters["eq13_evaluations"] = evaluations;
+  state.counters["per_evaluation"] = benchmark::Counter(
+      static_cast<double>(evaluations),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
 BENCHMARK(BM_Sleeve_Euclidean)->Arg(0)->Arg(20)->ArgName("max_iter")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sleeve_Riemannian)
     ->Arg(0)
     ->Arg(20)
     ->ArgName("max_iter")
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sleeve_RiemannianModelAddition)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -558,7 +558,7 @@ AddResult model_addition(const Skill& skill, const NewDemonstrations& new_demos,
 constexpr double kManifoldFtolRel = 1e-5;
 // Bobyqa by default on the manifold: eq. 13's exact gradient is not derived there, and lbfgs by
 // forward differences (n + 1 evaluations a gradient, n = 32 on the sleeve) ends 6-15 % lower
-// on eq. 13 but takes 7-14x longer than bobyqa at 1e-5 (docs/ALGORITHMS.md step 7).
+// on eq. 13 but takes 7-17x longer than bobyqa at 1e-5 (docs/ALGORITHMS.md step 7).
 constexpr Optimizer kManifoldOptimizer = Optimizer::Bobyqa;
 
 // Model addition on a riemannian skill (the registry's run_manifold): the same options, but
@@ -634,7 +634,7 @@ Technique model_addition_technique() {
       "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13); on the "
       "manifold by weighted Karcher means and bobyqa: the best orientation on "
       "sleeve demos added one at a time (5.9 deg against batch's 7.6), not on three distant ones "
-      "at once, in 0.7-3 s against under 0.5 s (docs/ALGORITHMS.md)";
+      "at once, in 0.5-2.4 s against under 0.3 s (docs/ALGORITHMS.md)";
   t.needs = MemoryNeed::Demos;
   const ModelAdditionOptions d;
   t.options = {
@@ -650,7 +650,7 @@ Technique model_addition_technique() {
       {"optimizer",
        "optimizer",
        "lbfgs (exact gradient), bobyqa, sbplx or neldermead (the paper's); on a riemannian skill "
-       "lbfgs's gradient is forward differences (a lower eq. 13 than bobyqa, 7-14x its time)",
+       "lbfgs's gradient is forward differences (a lower eq. 13 than bobyqa, 7-17x its time)",
        std::string(to_string(d.optimizer)),
        -1e300,
        1e300,

@@ -87,6 +87,13 @@ class ManifoldGmr {
     inv_var_t_.resize(K);
     gain_.resize(d, K);
     cond_.resize(static_cast<std::size_t>(K));
+    h_.resize(K);
+    x_.resize(S.ambient());
+    next_.resize(S.ambient());
+    u_.resize(d + 1);
+    moved_.resize(d);
+    step_.resize(d + 1);
+    delta_.resize(d, K);
     // The conditioning of each component on time, in the tangent coordinates of its mean.
     for (Eigen::Index i = 0; i < K; ++i)
       detail::gmr::condition_on_time(comps[static_cast<std::size_t>(i)].sigma, priors[i], i,
@@ -94,42 +101,43 @@ class ManifoldGmr {
                                      cond_[static_cast<std::size_t>(i)]);
   }
 
-  // Mean (ambient y, D) and covariance (tangent, d × d) at time t.
+  // Mean (ambient y, D) and covariance (tangent, d × d) at time t. Nothing is allocated per call
+  // (the scratch below is the instance's; one instance serves one reproduction's loop): this is
+  // the inner loop of eq. 13 on the manifold (~3.4 Gauss-Newton steps of K components a sample).
   void at(double t, Eigen::Ref<Eigen::VectorXd> mean, Eigen::MatrixXd* sigma) const {
     const Eigen::Index K = priors_.size(), d = S_.tangent() - 1, A = S_.ambient();
-    Eigen::VectorXd h(K);
     for (Eigen::Index i = 0; i < K; ++i)
-      h[i] = detail::gmr::log_weight(log_norm_[i], inv_var_t_[i],
-                                     t - comps_[static_cast<std::size_t>(i)].mu[0]);
-    const Eigen::Index best = detail::gmr::normalise_log_weights(h);
-    Eigen::VectorXd x = comps_[static_cast<std::size_t>(best)].mu, next(A), u(d + 1);
-    x[0] = t;
-    Eigen::MatrixXd delta(d, K);
-    std::vector<Eigen::MatrixXd> T(static_cast<std::size_t>(K));
-    Eigen::VectorXd step(d + 1);
+      h_[i] = detail::gmr::log_weight(log_norm_[i], inv_var_t_[i],
+                                      t - comps_[static_cast<std::size_t>(i)].mu[0]);
+    const Eigen::Index best = detail::gmr::normalise_log_weights(h_);
+    x_ = comps_[static_cast<std::size_t>(best)].mu;
+    x_[0] = t;
     for (int it = 0; it < kMaxSteps; ++it) {
       // Each component's conditional mean, linearised in the tangent space at the estimate x:
       // Log_x(mu_i) + transported gain_i (t - mu_t,i).
       for (Eigen::Index i = 0; i < K; ++i) {
         const auto& g = comps_[static_cast<std::size_t>(i)];
-        S_.log(x, g.mu, u);
-        T[static_cast<std::size_t>(i)] = S_.transport(g.mu, x).bottomRightCorner(d, d);
-        delta.col(i) = detail::gmr::conditional_mean(
-            u.tail(d), T[static_cast<std::size_t>(i)] * gain_.col(i), t - g.mu[0]);
+        S_.log(x_, g.mu, u_);
+        transport_spatial(g.mu, x_, gain_.col(i), moved_);
+        delta_.col(i) = detail::gmr::conditional_mean(u_.tail(d), moved_, t - g.mu[0]);
       }
-      step.setZero();
-      step.tail(d) = delta * h;
-      if (step.norm() < kStepTol || it == kMaxSteps - 1) break;
-      S_.exp(x, step, next);
-      x = next;
+      step_[0] = 0.0;
+      step_.tail(d).noalias() = delta_ * h_;
+      if (step_.norm() < kStepTol || it == kMaxSteps - 1) break;
+      S_.exp(x_, step_, next_);
+      x_.swap(next_);
     }
-    mean = x.tail(A - 1);
+    mean = x_.tail(A - 1);
     if (sigma != nullptr) {
       // The mixture of the conditionals in the tangent space at the mean, each component's
       // conditional covariance transported there.
+      std::vector<Eigen::MatrixXd> T(static_cast<std::size_t>(K));
+      for (Eigen::Index i = 0; i < K; ++i)
+        T[static_cast<std::size_t>(i)] =
+            S_.transport(comps_[static_cast<std::size_t>(i)].mu, x_).bottomRightCorner(d, d);
       Eigen::VectorXd m(d), dm(d);
       detail::gmr::mixture_moments(
-          h, delta,
+          h_, delta_,
           [&](Eigen::Index i) -> Eigen::MatrixXd {
             const auto& Ti = T[static_cast<std::size_t>(i)];
             return Ti * cond_[static_cast<std::size_t>(i)] * Ti.transpose();
@@ -145,6 +153,24 @@ class ManifoldGmr {
   Eigen::VectorXd log_norm_, inv_var_t_;
   Eigen::MatrixXd gain_;
   std::vector<Eigen::MatrixXd> cond_;
+  // at()'s scratch: the weights, the estimate and its next value, a Log, a transported gain, the
+  // step and the components' linearised conditional means (d × K).
+  mutable Eigen::VectorXd h_, x_, next_, u_, moved_, step_;
+  mutable Eigen::MatrixXd delta_;
+
+  // T v, T = S.transport(from, to) without its time row and column and v of size d: the
+  // transport is the identity but on the quaternion parts, where it is a rotation (T is not
+  // formed: the Euclidean entries are v's, each quaternion part's 3 entries R(from, to) v there).
+  void transport_spatial(const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                         const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::VectorXd& out) const {
+    out = v;
+    for (const auto& q : S_.quaternion_parts()) {
+      const Eigen::Matrix3d R =
+          manifold::transport(from.segment<4>(q.ambient), to.segment<4>(q.ambient));
+      const Eigen::Index o = q.tangent - 1;
+      out.segment<3>(o) = R.col(0) * v[o] + R.col(1) * v[o + 1] + R.col(2) * v[o + 2];
+    }
+  }
 };
 
 // The moving average of a reproduction on the manifold: Euclidean columns as moving_average does;
