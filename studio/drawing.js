@@ -53,13 +53,19 @@ export function clampToWorld(x, y) {
   return [Math.min(WORLD.x1, Math.max(WORLD.x0, x)), Math.min(WORLD.y1, Math.max(WORLD.y0, y))];
 }
 
-// 1-sigma ellipse of a 2x2 covariance, made by `make(name, attrs)` (el into a layer, or a pool's put)
-function ellipse(make, mu, S, cls, extra) {
+// The 1-sigma ellipse of a 2x2 covariance: its semi-axes (the square roots of the eigenvalues,
+// rx the larger) and the rotation of rx's axis in degrees (also the viewer's, viewer_drawing.js).
+export function ellipseShape(S) {
   const a = S[0][0], b = S[0][1], c = S[1][1];
   const m = (a + c) / 2, d = Math.sqrt(((a - c) / 2) ** 2 + b * b);
   const l1 = Math.max(m + d, 0), l2 = Math.max(m - d, 0);
-  const deg = (0.5 * Math.atan2(2 * b, a - c)) * 180 / Math.PI;
-  return make('ellipse', Object.assign({ cx: P(mu[0]), cy: P(mu[1]), rx: P(Math.sqrt(l1)), ry: P(Math.sqrt(l2)),
+  return { rx: Math.sqrt(l1), ry: Math.sqrt(l2), deg: (0.5 * Math.atan2(2 * b, a - c)) * 180 / Math.PI };
+}
+
+// 1-sigma ellipse of a 2x2 covariance, made by `make(name, attrs)` (el into a layer, or a pool's put)
+function ellipse(make, mu, S, cls, extra) {
+  const { rx, ry, deg } = ellipseShape(S);
+  return make('ellipse', Object.assign({ cx: P(mu[0]), cy: P(mu[1]), rx: P(rx), ry: P(ry),
     transform: `rotate(${deg.toFixed(3)} ${P(mu[0])} ${P(mu[1])})`, class: cls }, extra || {}));
 }
 

@@ -26,6 +26,14 @@ export function poseParts(space) {
   return { position, orientation, dim: offset, name };
 }
 
+// A reproduction's covariance (in the tangent space at its mean, d × d: the positions' three
+// entries and the orientation's three, in the space's order) on the plane in SVG units: the two
+// shown positions' 2 × 2 block through the map's Jacobian diag(s, -s) (y points down there).
+export function planeCovariance(parts, plane, map, S) {
+  const o = parts.position < parts.orientation ? 0 : 3, [i, j] = PLANES[plane], s2 = map.scale * map.scale;
+  return [[s2 * S[o + i][o + i], -s2 * S[o + i][o + j]], [-s2 * S[o + j][o + i], s2 * S[o + j][o + j]]];
+}
+
 // R(q) for q = [qx qy qz qw], normalised (R v = q ⊗ [v, 0] ⊗ q⁻¹): its columns are the rotated
 // x, y and z axes.
 export function rotationOf(q) {

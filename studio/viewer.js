@@ -93,6 +93,7 @@ function viewerWith(obj, source, skill) {
   const kept = v && other ? v : null;  // the other file stays; everything else starts afresh
   const next = { sources: { demos: null, skill: null }, skill: null, demos: null, demosFile: null, task: null,
                  plane: kept ? kept.plane : 'x-z', triads: kept ? kept.triads : 12, showDemoTriads: kept ? kept.showDemoTriads : true,
+                 showEllipses: kept ? kept.showEllipses : true,
                  selected: kept ? kept.selected : null, frames: [], moved: false, reproduction: null, status: '' };
   if (kept && skill) Object.assign(next, { demos: kept.demos, demosFile: kept.demosFile, task: kept.task, sources: { demos: kept.sources.demos, skill: null } });
   if (kept && !skill) Object.assign(next, { skill: kept.skill, sources: { demos: null, skill: kept.sources.skill } });
@@ -204,6 +205,7 @@ export function renderViewerPanel() {
   sel.value = v.selected;
   $('viewer-triads').value = String(v.triads);
   $('viewer-demo-triads').checked = v.showDemoTriads;
+  $('viewer-ellipses').checked = v.showEllipses;
   const files = [v.sources.demos, v.sources.skill].filter(Boolean).join(' + ');
   const r = v.reproduction;
   $('viewer-status').textContent = v.status || [
@@ -223,6 +225,7 @@ function listenToTheCard() {
     v.triads = n; renderViewer(); renderViewerPanel();
   });
   $('viewer-demo-triads').addEventListener('change', (e) => { if (state.viewer) { state.viewer.showDemoTriads = e.target.checked; renderViewer(); } });
+  $('viewer-ellipses').addEventListener('change', (e) => { if (state.viewer) { state.viewer.showEllipses = e.target.checked; renderViewer(); } });
   $('viewer-reset').addEventListener('click', () => { if (!state.viewer) return; selectSituation(state.viewer.selected); renderViewer(); renderViewerPanel(); requestViewerReproduction(); });
   $('viewer-close').addEventListener('click', () => { clearMessage(); closeViewer(); renderViewerPanel(); });
 }

@@ -1,12 +1,12 @@
 // The viewer's workspace (viewer.js): poses of 3-D positions and an orientation drawn on the chosen
 // plane — a grid in the file's units, the demonstrations, the reproduction for the selected
-// situation, the orientation as small triads (the rotation's x, y, z axes: red, green, blue,
+// situation with the positions' 1-sigma covariance ellipses, the orientation as small triads (the rotation's x, y, z axes: red, green, blue,
 // projected) at regular samples along the reproduction and the selected demonstration, and the
 // frames' origins as markers that can be dragged. Drawn in the SVG's user units (not in the
 // teaching workspace's world group), through the map of projection.js.
 import { $ } from './dom.js';
-import { MARKER_FILLS } from './drawing.js';
-import { frameOrigin, fromSvg, gridStep, planeAxes, PLANES, rotationOf, toSvg, WORKSPACE } from './projection.js';
+import { ellipseShape, MARKER_FILLS } from './drawing.js';
+import { frameOrigin, fromSvg, gridStep, planeAxes, planeCovariance, PLANES, rotationOf, toSvg, WORKSPACE } from './projection.js';
 import { state } from './state.js';
 
 const SVGNS = 'http://www.w3.org/2000/svg';
@@ -98,6 +98,15 @@ export function renderViewer() {
   const r = v.reproduction;
   const selectedDemo = (v.demos || []).find((d) => d.name === v.selected);
   if (selectedDemo && v.showDemoTriads) triads(v, el('g', { class: 'viewer-demo-triads' }, g), selectedDemo.y, 'demo', 'viewer-demo-triad');
+  if (r && v.showEllipses && Array.isArray(r.sigma)) {
+    // the positions' 1-sigma ellipse on the plane at each triad's sample, under the path
+    const ge = el('g', { class: 'viewer-ellipses' }, g);
+    for (const k of triadSamples(r.mean.length, v.triads)) {
+      const [X, Y] = svgOf(v, r.mean[k]).map(P), e = ellipseShape(planeCovariance(v.parts, v.plane, v.map, r.sigma[k]));
+      el('ellipse', { cx: X, cy: Y, rx: P(e.rx), ry: P(e.ry), transform: `rotate(${e.deg.toFixed(3)} ${X} ${Y})`,
+                      class: 'viewer-ellipse', 'data-testid': `viewer-ellipse-${k}`, 'data-sample': k }, ge);
+    }
+  }
   if (r) {
     el('path', { d: pathD(v, r.mean), class: 'viewer-repro', 'data-testid': 'viewer-repro' }, g);
     triads(v, el('g', { class: 'viewer-repro-triads' }, g), r.mean, 'repro', 'viewer-triad');

@@ -23,6 +23,10 @@ const DRAW_TOL = 1e-6;
 // |q| - 1 of a reproduced quaternion and of R(q)'s columns: the manifold GMR normalises by
 // construction; measured at most 1.2e-15.
 const UNIT_TOL = 1e-12;
+// An ellipse's covariance rebuilt from its drawn rx, ry (written to 1e-6: off by 5e-7 at most)
+// and rotation (to 1e-3 degrees: 5e-4 at most): an entry moves by at most 2 · 5e-7 (rx + ry) for
+// the radii and (π / 180) · 5e-4 · |rx² - ry²| for the rotation; covTol is twice their sum.
+const covTol = (rx, ry) => 2 * (DRAW_TOL * (rx + ry) + (Math.PI / 180) * 5e-4 * Math.abs(rx * rx - ry * ry));
 const PLANES = { 'x-y': [0, 1], 'x-z': [0, 2], 'y-z': [1, 2] };
 // The workspace's viewBox (index.html: -1.3 -0.9 2.6 1.8): every drawn point must lie in it, or
 // the view's fit is broken (the checks above hold for any map, one that shows nothing included).
@@ -116,6 +120,31 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
     assert.ok(worstUnit <= UNIT_TOL, `${label}: unit quaternions and rotated axes (worst ${worstUnit})`);
     assert.ok(worstLength <= 4 * DRAW_TOL, `${label}: every triad of one length (worst ${worstLength})`);
     assert.ok(worstAxis <= 4 * DRAW_TOL, `${label}: each triad's axes are R(q)'s columns projected (worst ${worstAxis})`);
+    // the position covariance: at each triad's sample a 1-sigma ellipse of the answer's sigma
+    // (tangent at the mean, [positions; rotation]) restricted to the plane's two positions and
+    // mapped by diag(s, -s), against the drawn rx, ry and rotation rebuilt as R diag(rx², ry²) Rᵀ
+    assert.deepEqual(v.reproduction.sigma, answer.sigma, `${label}: the page holds the server's covariances`);
+    let worstCov = 0;
+    if (v.showEllipses) {
+      const drawnEllipses = await page.$$eval('[data-testid^=viewer-ellipse-]', (es) => es.map((e) => ({ k: Number(e.dataset.sample),
+        cx: Number(e.getAttribute('cx')), cy: Number(e.getAttribute('cy')), rx: Number(e.getAttribute('rx')), ry: Number(e.getAttribute('ry')),
+        deg: Number(/rotate\(([^ ]+) /.exec(e.getAttribute('transform'))[1]) })));
+      assert.deepEqual(drawnEllipses.map((e) => e.k), samples, `${label}: an ellipse at each triad's sample`);
+      for (const e of drawnEllipses) {
+        const S = answer.sigma[e.k], s2 = m.scale ** 2;
+        const want = [[s2 * S[i][i], -s2 * S[i][j]], [-s2 * S[i][j], s2 * S[j][j]]];
+        const th = e.deg * Math.PI / 180, c = Math.cos(th), sn = Math.sin(th);
+        const got = [[c * c * e.rx ** 2 + sn * sn * e.ry ** 2, c * sn * (e.rx ** 2 - e.ry ** 2)],
+                     [c * sn * (e.rx ** 2 - e.ry ** 2), sn * sn * e.rx ** 2 + c * c * e.ry ** 2]];
+        const tol = covTol(e.rx, e.ry);
+        for (let a = 0; a < 2; a++) for (let b = 0; b < 2; b++) worstCov = Math.max(worstCov, Math.abs(got[a][b] - want[a][b]) / tol);
+        const o = svgPoint(m, answer.mean[e.k][i], answer.mean[e.k][j]);
+        assert.ok(Math.abs(e.cx - o[0]) <= DRAW_TOL && Math.abs(e.cy - o[1]) <= DRAW_TOL, `${label}: ellipse ${e.k} centred on the mean`);
+      }
+      assert.ok(worstCov <= 1, `${label}: each ellipse is the answer's position covariance on the plane (worst ${worstCov} of its rounding bound)`);
+    } else {
+      assert.equal(await page.locator('[data-testid^=viewer-ellipse-]').count(), 0, `${label}: no ellipse when covariance is off`);
+    }
     // the frames' origins as markers
     const markers = await page.$$eval('[data-testid^=viewer-frame-]', (gs) => gs.map((g) => g.getAttribute('transform')));
     assert.equal(markers.length, v.frames.length);
@@ -125,7 +154,7 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
       assert.ok(Math.abs(X - e[0]) <= DRAW_TOL && Math.abs(Y - e[1]) <= DRAW_TOL, `${label}: frame ${k + 1}'s marker at its origin`);
       assert.ok(inView([X, Y]), `${label}: frame ${k + 1}'s marker inside the view box (${X}, ${Y})`);
     });
-    numbers[`viewer ${label}`] = { worstPath: worst, worstAxis, worstUnit, triadLength: length, triads: lines.length };
+    numbers[`viewer ${label}`] = { worstPath: worst, worstAxis, worstUnit, worstCov, triadLength: length, triads: lines.length };
     return answer;
   }
   const first = await checkDrawn('x-z');
@@ -134,6 +163,12 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
   await page.waitForFunction(() => window.studioState.viewer.plane === 'x-y');
   await checkDrawn('x-y');
   await shot('14b-viewer-x-y.png');
+  // the covariance off and on again
+  await page.uncheck('[data-testid=viewer-ellipses]');
+  await page.waitForFunction(() => window.studioState.viewer.showEllipses === false);
+  await checkDrawn('x-y, covariance off');
+  await page.check('[data-testid=viewer-ellipses]');
+  await page.waitForFunction(() => window.studioState.viewer.showEllipses === true);
 
   // drag the hand frame's origin (frame 1) in the x-y plane: the frame moves in x and y, its z
   // stays, and the reproduction follows
