@@ -613,10 +613,12 @@ TEST(ModelAddition, LbfgsByForwardDifferencesReachesTheExactGradientsObjective) 
   // lbfgs on the manifold takes eq. 13's gradient by forward differences. On an all-Euclidean
   // space the manifold eq. 13 is the Euclidean one (test above), so from the same skill and new
   // demonstrations the manifold run must end where the Euclidean lbfgs with the exact reverse-mode
-  // gradient ends, both at ftol_rel 1e-8. The objective is pinned (a flat optimum, not w) to 1e-4
-  // relative: measured 1.3e-11 here; on 200 samples and K = 4 the two stop 7.9e-4 apart (the
-  // forward differences' ~1e-7 relative error sends L-BFGS to another end point of the flat
-  // optimum, 0.08 % lower), so the bound holds for this problem, not for every one. On the sleeve
+  // gradient ends, both at ftol_rel 1e-8. The objective is pinned (a flat optimum, not w) to 1e-2
+  // relative: measured 1.3e-11 here with GCC, but on 200 samples and K = 4 the two stop 7.9e-4
+  // apart (the differences' ~1e-7 error sends L-BFGS to another end point of the flat optimum),
+  // and another compiler's rounding may do that here; 1e-2 still tells reaching the optimum from
+  // stopping short: from 0.01189 at the start, bobyqa ends 5.6 % above it (ftol 1e-8) and 9.7 %
+  // (1e-5), Nelder-Mead's 20 000 evaluations at it (the tool on the same problem). On the sleeve
   // (quaternions) a short run lowers eq. 13 within its budget of evaluations (not of gradients),
   // records lbfgs and keeps the reproduction's quaternions of unit norm.
   TaskOptions small;
@@ -635,7 +637,7 @@ TEST(ModelAddition, LbfgsByForwardDifferencesReachesTheExactGradientsObjective) 
   EXPECT_EQ(m.report.eq13->optimizer, "lbfgs");
   EXPECT_NEAR(m.report.eq13->before, e.report.eq13->before, 1e-9 * e.report.eq13->before);
   EXPECT_LT(m.report.eq13->after, 0.9 * m.report.eq13->before);
-  EXPECT_NEAR(m.report.eq13->after, e.report.eq13->after, 1e-4 * e.report.eq13->after)
+  EXPECT_NEAR(m.report.eq13->after, e.report.eq13->after, 1e-2 * e.report.eq13->after)
       << std::setprecision(12) << m.report.eq13->after << " " << e.report.eq13->after;
 
   const auto sl = sleeve().select(sleeve().learn);
