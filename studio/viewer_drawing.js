@@ -1,8 +1,9 @@
 // The viewer's workspace (viewer.js): poses of 3-D positions and an orientation drawn on the chosen
 // plane — a grid in the file's units, the demonstrations, the reproduction for the selected
-// situation with the positions' 1-sigma covariance ellipses, the orientation as small triads (the rotation's x, y, z axes: red, green, blue,
-// projected) at regular samples along the reproduction and the selected demonstration, and the
-// frames' origins as markers that can be dragged. Drawn in the SVG's user units (not in the
+// situation, the orientation as small triads (the rotation's x, y, z axes: red, green, blue,
+// projected) at regular samples along the reproduction and the selected demonstration, the
+// reproduction's position covariance as 1-sigma ellipses at the triads' samples, and the frames'
+// origins as markers that can be dragged. Drawn in the SVG's user units (not in the
 // teaching workspace's world group), through the map of projection.js.
 import { $ } from './dom.js';
 import { ellipseShape, MARKER_FILLS } from './drawing.js';

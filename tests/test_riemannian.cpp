@@ -814,8 +814,8 @@ TEST(Tool, FitReproduceEvaluateAndAddWithGeometryRiemannian) {
                   " --method addition --optimizer lbfgs --max-evals 70 -o " + temp("skill4.json"),
               "riem_add_lbfgs");
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const auto& [name, value] :
-       read_riemannian_skill(temp("skill4.json")).history.back().options)
+  const RiemannianSkill by_lbfgs = read_riemannian_skill(temp("skill4.json"));
+  for (const auto& [name, value] : by_lbfgs.history.back().options)
     if (name == "optimizer") {
       EXPECT_EQ(std::get<std::string>(value), "lbfgs");
     }
