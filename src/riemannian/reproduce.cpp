@@ -102,9 +102,10 @@ class ManifoldGmr {
   }
 
   // Mean (ambient y, D) and covariance (tangent, d × d) at time t. Nothing is allocated per call
-  // (the scratch below is the instance's; one instance serves one reproduction's loop): this is
-  // the inner loop of eq. 13 on the manifold (~3.4 Gauss-Newton steps of K components a sample).
-  void at(double t, Eigen::Ref<Eigen::VectorXd> mean, Eigen::MatrixXd* sigma) const {
+  // (the scratch below is the instance's, so at() is not const: one instance serves one
+  // reproduction's loop): the inner loop of eq. 13 on the manifold (~3.4 Gauss-Newton steps of K
+  // components a sample).
+  void at(double t, Eigen::Ref<Eigen::VectorXd> mean, Eigen::MatrixXd* sigma) {
     const Eigen::Index K = priors_.size(), d = S_.tangent() - 1, A = S_.ambient();
     for (Eigen::Index i = 0; i < K; ++i)
       h_[i] = detail::gmr::log_weight(log_norm_[i], inv_var_t_[i],
@@ -155,8 +156,8 @@ class ManifoldGmr {
   std::vector<Eigen::MatrixXd> cond_;
   // at()'s scratch: the weights, the estimate and its next value, a Log, a transported gain, the
   // step and the components' linearised conditional means (d × K).
-  mutable Eigen::VectorXd h_, x_, next_, u_, moved_, step_;
-  mutable Eigen::MatrixXd delta_;
+  Eigen::VectorXd h_, x_, next_, u_, moved_, step_;
+  Eigen::MatrixXd delta_;
 
   // T v, T = S.transport(from, to) without its time row and column and v of size d: the
   // transport is the identity but on the quaternion parts, where it is a rotation (T is not
