@@ -90,6 +90,7 @@ add_library(tpgmm
   src/incremental/driver.cpp
   src/incremental/generative.cpp
   src/incremental/eq13.cpp
+  src/incremental/eq13_manifold.cpp
   src/incremental/model_addition.cpp
   src/incremental/direct_update.cpp
   src/incremental/stats.cpp
@@ -108,6 +109,7 @@ add_library(tpgmm
   src/riemannian/manifold.cpp
   src/riemannian/model.cpp
   src/riemannian/fit.cpp
+  src/riemannian/gmr.cpp
   src/riemannian/reproduce.cpp
   src/riemannian/skill.cpp
 )

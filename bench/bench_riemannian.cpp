@@ -3,11 +3,14 @@
 // 3 frames), K = 4, the tool's defaults otherwise. Fixed iteration counts compare the cost of one
 // iteration; the converged fits compare `tpgmm fit` (87 euclidean, 99 riemannian iterations).
 // Model addition on the manifold (demo05 added to the skill of demo01-04, K = 4, the registry's
-// defaults there: bobyqa, ftol_rel 1e-5) times eq. 13 on the manifold GMR, its inner loop.
+// defaults there: lbfgs, ftol_rel 1e-5; and bobyqa at the same tolerance) times eq. 13 on the
+// manifold GMR, its inner loop: per_evaluation is a value and gradient (lbfgs) or a value.
 // Run:
 //   build/bench/bench_riemannian --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 
 #include <benchmark/benchmark.h>
+
+#include <string>
 
 #include "tpgmm/fit.hpp"
 #include "tpgmm/riemannian.hpp"
@@ -58,8 +61,9 @@ void BM_Sleeve_Riemannian(benchmark::State& state) {
   run(state, [](const auto& d, const auto& o) { return tpgmm::fit_riemannian(d, o); });
 }
 // One model addition on the manifold: the new demonstration's riemannian EM, the concatenation
-// and eq. 13 minimised by bobyqa (~390 evaluations of the manifold GMR on 5 targets x 200
-// samples); per_evaluation is the addition's time over its evaluations.
+// and eq. 13 minimised by range(0) = 0: lbfgs (~310 values and gradients of eq. 13 on the manifold
+// GMR, 5 targets x 200 samples) or 1: bobyqa (~390 values); per_evaluation is the addition's time
+// over its evaluations.
 void BM_Sleeve_RiemannianModelAddition(benchmark::State& state) {
   const tpgmm::TaskSet set = tpgmm::make_sleeve();
   tpgmm::FitOptions o;
@@ -68,6 +72,7 @@ void BM_Sleeve_RiemannianModelAddition(benchmark::State& state) {
   const auto added = set.select({set.add.front()});
   tpgmm::AddSettings settings;
   settings.em = o;
+  settings.set("optimizer", std::string(state.range(0) == 0 ? "lbfgs" : "bobyqa"));
   int evaluations = 0;
   for (auto _ : state) {
     const tpgmm::RiemannianAddResult r = tpgmm::add(skill, added, "addition", settings);
@@ -86,7 +91,11 @@ BENCHMARK(BM_Sleeve_Riemannian)
     ->Arg(20)
     ->ArgName("max_iter")
     ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Sleeve_RiemannianModelAddition)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sleeve_RiemannianModelAddition)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("bobyqa")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

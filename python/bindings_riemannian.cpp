@@ -406,7 +406,7 @@ void init_riemannian(py::module_& m) {
                               seed, kmeans_max_iter);
         s.set("f1", f1).set("w0", w0).set("max_evaluations", max_evaluations);
         s.set("xtol_rel", xtol_rel).set("grow", grow);
-        // Not given: the registry's defaults on the manifold (bobyqa, ftol_rel 1e-5).
+        // Not given: the registry's defaults on the manifold (lbfgs, ftol_rel 1e-5).
         if (optimizer) s.set("optimizer", *optimizer);
         if (ftol_rel) s.set("ftol_rel", *ftol_rel);
         py::gil_scoped_release nogil;
@@ -422,9 +422,10 @@ void init_riemannian(py::module_& m) {
       "skill): the new demonstrations' riemannian EM, concatenation (eq. 6), simplification by\n"
       "weighted Karcher means and transported tangent covariances (eq. 7-9), eq. 13 by the\n"
       "manifold GMR (tangent-space residuals) minimised from w0 [I; I] (eq. 12). optimizer:\n"
-      "'bobyqa' (default; ftol_rel default 1e-5), 'sbplx', 'neldermead' or 'lbfgs' (its\n"
-      "gradient by forward differences: a lower eq. 13, several times bobyqa's time); grow=True\n"
-      "is refused (it ranks by Euclidean KL). Returns a RiemannianAddResult.");
+      "'lbfgs' (default, with eq. 13's gradient through the manifold GMR; ftol_rel default 1e-5),\n"
+      "'bobyqa', 'sbplx' or 'neldermead'; grow=True keeps K' in K..2K by BIC (KL divergences\n"
+      "and BIC in the tangent spaces).\n"
+      "Returns a RiemannianAddResult.");
   // ---- files -----------------------------------------------------------------------------------
   m.def(
       "save_skill",

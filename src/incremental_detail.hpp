@@ -6,6 +6,7 @@
 
 #include "tpgmm/demonstration.hpp"
 #include "tpgmm/incremental.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/skill.hpp"
 
 namespace tpgmm::detail {
@@ -14,6 +15,11 @@ namespace tpgmm::detail {
 /// eq. 13 gradient with respect to the mixing matrix w, at a seeded random w in [0.05, 0.95].
 double eq13_gradient_error(const Skill& skill, const std::vector<Demonstration>& new_demos,
                            std::uint64_t seed);
+
+/// The same on a riemannian skill: ManifoldEq13Gradient against central differences of its value
+/// (which is checked to be ManifoldEq13Targets', the value the optimisers see, to 1e-12).
+double eq13_gradient_error(const RiemannianSkill& skill,
+                           const std::vector<Demonstration>& new_demos, std::uint64_t seed);
 
 /// Model addition's end point, for the tests' stationarity check: the run of
 /// add_by_model_addition (the same driver and steps, so `result` is bit for bit its result; grow is

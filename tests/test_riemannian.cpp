@@ -10,13 +10,16 @@
 #include <iomanip>
 #include <random>
 
+#include "incremental/driver.hpp"
 #include "incremental/eq13.hpp"
 #include "incremental/eq13_manifold.hpp"
+#include "incremental_detail.hpp"
 #include "riemannian/detail.hpp"
 #include "test_util.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/incremental.hpp"
 #include "tpgmm/io.hpp"
+#include "tpgmm/model_selection.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/tasks.hpp"
 #include "tpgmm/techniques.hpp"
@@ -108,6 +111,37 @@ TEST(Quaternion, TransportIsAnIsometryAlongTheGeodesic) {
     EXPECT_LT((T * manifold::log_at(a, b) + manifold::log_at(b, a)).norm(), 1e-12);
     // Back and forth is the identity.
     EXPECT_LT((manifold::transport(b, a) * T - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  }
+}
+
+TEST(Quaternion, LeftJacobiansAreTheDerivativesOfExpAndLog) {
+  // J_l(u) and its inverse against central differences (step 1e-6, error O(h^2) ~ 1e-12, round-off
+  // ~1e-10: pinned 1e-8) of their definitions exp(u + h e) = exp(J_l(u) h e) ⊗ exp(u) and
+  // log(exp(h e) ⊗ exp(u)) = u + J_l^-1(u) h e, at rotations up to 0.9 pi (|u| < pi/2) and near
+  // the identity (the series branches); and J_l(u) J_l^-1(u) = I.
+  std::mt19937_64 rng(17);
+  for (double scale : {1e-9, 1e-3, 0.2, 0.8, 1.5}) {
+    for (int k = 0; k < 20; ++k) {
+      const Eigen::Vector3d e = random_vec(rng, 1.0);
+      Eigen::Vector3d u = random_vec(rng, scale);
+      if (u.norm() > 1.41) u *= 1.41 / u.norm();  // 0.9 pi / 2: inside Log's range
+      const double h = 1e-6;
+      const Quat q = manifold::quat_exp(u);
+      const Eigen::Vector3d dexp = (manifold::log_at(q, manifold::quat_exp(u + h * e)) -
+                                    manifold::log_at(q, manifold::quat_exp(u - h * e))) /
+                                   (2 * h);
+      EXPECT_LT((dexp - manifold::left_jacobian(u) * e).norm(), 1e-8) << scale;
+      const Eigen::Vector3d dlog =
+          (manifold::quat_log(manifold::quat_mul(manifold::quat_exp(h * e), q)) -
+           manifold::quat_log(manifold::quat_mul(manifold::quat_exp(-h * e), q))) /
+          (2 * h);
+      EXPECT_LT((dlog - manifold::left_jacobian_inverse(u) * e).norm(), 1e-8) << scale;
+      EXPECT_LT((manifold::left_jacobian(u) * manifold::left_jacobian_inverse(u) -
+                 Eigen::Matrix3d::Identity())
+                    .norm(),
+                1e-12)
+          << scale;
+    }
   }
 }
 
@@ -393,7 +427,7 @@ TEST(Incremental, EveryTechniqueKeepsUnitQuaternionsAndImprovesTheAdded) {
     ASSERT_FALSE(r.skill.history.back().options.empty());
     EXPECT_EQ(r.skill.history.back().options.front().first, "geometry");
     // Every declared option not given was used at its declared riemannian default (model
-    // addition's bobyqa and 1e-5 are declared so, not only told in the help).
+    // addition's ftol_rel 1e-5 is declared so, not only told in the help).
     int defaults_seen = 0;
     for (const auto& [name, value] : r.skill.history.back().options) {
       for (const auto& o : find_technique(method).options) {
@@ -501,6 +535,8 @@ TEST(ModelAddition, OnAnAllEuclideanSpaceIsTheEuclideanSimplificationAndEq13) {
   std::vector<Demonstration> targets = learn;
   targets.insert(targets.end(), add.begin(), add.end());
   const detail::ManifoldEq13Targets eq13(targets, m1.space());
+  const detail::Eq13Gradient egrad(es, targets);
+  const detail::ManifoldEq13Gradient mgrad(ms, targets);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0.02, 1.0);
   for (int trial = 0; trial < 5; ++trial) {
@@ -519,6 +555,40 @@ TEST(ModelAddition, OnAnAllEuclideanSpaceIsTheEuclideanSimplificationAndEq13) {
     }
     const double fe = eq13_objective(eo, targets), fm = eq13(mo);
     EXPECT_NEAR(fm, fe, 1e-10 * fe) << trial;
+    // The gradients: the manifold's (GMR adjoint, merged products by central differences of step
+    // 1e-5) is the exact reverse mode's: measured 4e-12 to 2.5e-11 apart (entries up to 0.13);
+    // pinned 1e-6 of the largest entry (the differences' truncation at 1e-5 is O(1e-10)).
+    std::vector<double> ge(w.size()), gm(w.size());
+    double f1 = 0.0, f2 = 0.0;
+    ASSERT_TRUE(egrad(w.data(), eo, f1, ge.data()));
+    ASSERT_TRUE(mgrad(w.data(), mo, f2, gm.data()));
+    EXPECT_EQ(f2, fm);  // the gradient's value is the value's, bit for bit
+    double worst = 0.0, largest = 0.0;
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      worst = std::max(worst, std::abs(gm[k] - ge[k]));
+      largest = std::max(largest, std::abs(ge[k]));
+    }
+    std::printf("all-Euclidean eq. 13 gradient, trial %d: manifold - exact %.3g of %.3g\n", trial,
+                worst, largest);
+    EXPECT_LT(worst, 1e-6 * largest) << trial;
+  }
+}
+
+TEST(ModelAddition, ManifoldEq13GradientMatchesFiniteDifferences) {
+  // ManifoldEq13Gradient on the sleeve (R3 x S3, 2 frames, K = 4: 32 weights) against central
+  // differences of eq. 13's value (step 1e-6, error O(h^2) plus the value's round-off over h,
+  // ~1e-10): measured 2.5e-11 to 1.1e-10 relative (max(1, |fd|)); pinned 1e-7, a thousand times
+  // the worst (another compiler's rounding) and still far below a wrong term's size (the
+  // gradient's entries are 1e-3 to 1e-1).
+  const auto sl = sleeve().select(sleeve().learn);
+  const RiemannianSkill s = fit_riemannian_skill(sl, options(4));
+  for (const std::uint64_t seed : {1u, 2u}) {
+    for (std::size_t a : {std::size_t{0}, sleeve().add.size() - 1}) {
+      const double e = detail::eq13_gradient_error(s, sleeve().select({sleeve().add[a]}), seed);
+      std::printf("manifold eq. 13 gradient, sleeve, added %zu, seed %u: max error %.3g\n", a,
+                  static_cast<unsigned>(seed), e);
+      EXPECT_LT(e, 1e-7);
+    }
   }
 }
 
@@ -603,24 +673,22 @@ TEST(ModelAddition, BadOptionsOnARiemannianSkillAreOneLineErrors) {
     }
   };
   refused("optimizer", std::string("newton"), "unknown optimizer 'newton'");
-  refused("grow", true, "grow is Euclidean only");
   refused("f1", 1.5, "option f1 must be in (0, 1)");
   refused("w0", 0.0, "option w0 must be in (0, 1]");
   refused("max_evaluations", std::int64_t{0}, "max_evaluations must be at least 1");
 }
 
-TEST(ModelAddition, LbfgsByForwardDifferencesReachesTheExactGradientsObjective) {
-  // lbfgs on the manifold takes eq. 13's gradient by forward differences. On an all-Euclidean
-  // space the manifold eq. 13 is the Euclidean one (test above), so from the same skill and new
+TEST(ModelAddition, LbfgsOnTheManifoldReachesTheEuclideanExactGradientsObjective) {
+  // lbfgs on the manifold takes ManifoldEq13Gradient. On an all-Euclidean space the manifold eq. 13
+  // and its gradient are the Euclidean ones (tests above), so from the same skill and new
   // demonstrations the manifold run must end where the Euclidean lbfgs with the exact reverse-mode
-  // gradient ends, both at ftol_rel 1e-8. The objective is pinned (a flat optimum, not w) to 1e-2
-  // relative: measured 1.3e-11 here with GCC, but on 200 samples and K = 4 the two stop 7.9e-4
-  // apart (the differences' ~1e-7 error sends L-BFGS to another end point of the flat optimum),
-  // and another compiler's rounding may do that here; 1e-2 still tells reaching the optimum from
-  // stopping short: from 0.01189 at the start, bobyqa ends 5.6 % above it (ftol 1e-8) and 9.7 %
-  // (1e-5), Nelder-Mead's 20 000 evaluations at it (the tool on the same problem). On the sleeve
-  // (quaternions) a short run lowers eq. 13 within its budget of evaluations (not of gradients),
-  // records lbfgs and keeps the reproduction's quaternions of unit norm.
+  // gradient ends, both at ftol_rel 1e-8. The objective is pinned (a flat optimum, not w) to 1e-6
+  // relative: measured below; the gradients differ by ~1e-10 relative, which can end L-BFGS's line
+  // search elsewhere on the flat optimum under another compiler's rounding, but far less than the
+  // 5.6 % (ftol 1e-8) and 9.7 % (1e-5) above it where bobyqa ends on this problem. On the sleeve
+  // (quaternions): lbfgs ends lower on eq. 13 than bobyqa, each at the manifold's default ftol_rel
+  // 1e-5 (measured 0.005662 against 0.006638 adding demo05), within its budget of evaluations
+  // (each gradient one), records lbfgs and keeps the reproduction's quaternions of unit norm.
   TaskOptions small;
   small.samples = 50;  // 50 samples and K = 3 (18 weights): ~1 s here, where 200 and 4 took 60 s
   const TaskSet set = make_task("sweeping", small);
@@ -637,24 +705,95 @@ TEST(ModelAddition, LbfgsByForwardDifferencesReachesTheExactGradientsObjective) 
   EXPECT_EQ(m.report.eq13->optimizer, "lbfgs");
   EXPECT_NEAR(m.report.eq13->before, e.report.eq13->before, 1e-9 * e.report.eq13->before);
   EXPECT_LT(m.report.eq13->after, 0.9 * m.report.eq13->before);
-  EXPECT_NEAR(m.report.eq13->after, e.report.eq13->after, 1e-2 * e.report.eq13->after)
-      << std::setprecision(12) << m.report.eq13->after << " " << e.report.eq13->after;
+  std::printf("all-Euclidean lbfgs: manifold %.12g, Euclidean %.12g\n", m.report.eq13->after,
+              e.report.eq13->after);
+  EXPECT_NEAR(m.report.eq13->after, e.report.eq13->after, 1e-6 * e.report.eq13->after);
 
   const auto sl = sleeve().select(sleeve().learn);
   const RiemannianSkill s = fit_riemannian_skill(sl, options(4));
   const auto sa = sleeve().select({sleeve().add.front()});
-  settings.em = options(4);
-  settings.set("max_evaluations", std::int64_t{100});
-  const RiemannianAddResult r = tpgmm::add(s, sa, "addition", settings);
+  AddSettings by_default;
+  by_default.em = options(4);
+  const RiemannianAddResult r = tpgmm::add(s, sa, "addition", by_default);
+  AddSettings by_bobyqa = by_default;
+  by_bobyqa.set("optimizer", std::string("bobyqa"));
+  const RiemannianAddResult rb = tpgmm::add(s, sa, "addition", by_bobyqa);
   EXPECT_EQ(r.report.eq13->optimizer, "lbfgs");
-  EXPECT_LT(r.report.eq13->after, r.report.eq13->before);
-  // The budget counts eq. 13's evaluations, 33 a gradient here: the start, then at most 100.
-  EXPECT_LE(r.report.eq13->evaluations, 101);
-  EXPECT_GE(r.report.eq13->evaluations, 34);
+  EXPECT_EQ(rb.report.eq13->optimizer, "bobyqa");
+  std::printf("sleeve, demo05 added: lbfgs %.6g in %d, bobyqa %.6g in %d evaluations\n",
+              r.report.eq13->after, r.report.eq13->evaluations, rb.report.eq13->after,
+              rb.report.eq13->evaluations);
+  EXPECT_LT(r.report.eq13->after, rb.report.eq13->after);
+  EXPECT_LE(r.report.eq13->evaluations, ModelAdditionOptions{}.max_evaluations + 1);
   for (const auto& [name, value] : r.skill.history.back().options)
     if (name == "optimizer") {
       EXPECT_EQ(std::get<std::string>(value), "lbfgs");
     }
+  settings.set("max_evaluations", std::int64_t{20});
+  settings.em = options(4);
+  const RiemannianAddResult short_run = tpgmm::add(s, sa, "addition", settings);
+  EXPECT_LE(short_run.report.eq13->evaluations, 21);  // the start, then the budget
+  const Eigen::MatrixXd y = reproduce_riemannian(r.skill.model, sa[0].frames, sa[0].t).mean;
+  for (Eigen::Index k = 0; k < y.rows(); ++k)
+    EXPECT_NEAR(y.row(k).tail<4>().norm(), 1.0, 1e-12) << k;
+}
+
+TEST(ModelAddition, GrowOnTheManifoldKeepsTheLowestBicOfKToTwoK) {
+  // --grow on the manifold ranks the new components by KL divergences in the tangent space at the
+  // existing means and scores K' = K..2K by BIC with the manifold log-likelihood of the replayed +
+  // new data and 1 + d tangent dimensions per Gaussian (as -k auto). On the sleeve with demo09
+  // (distant task parameters) added: the candidates are K..2K; each BIC is -2 N loglik + p ln N
+  // with p = parameter_count(K', 3, 6) (1e-12 relative); K_after is the lowest BIC's K' (ties the
+  // smaller); the skill has K_after components, its log-likelihood on that data is the chosen
+  // candidate's (1e-12: the same function on the same data), the history records K_before and
+  // K_after, and every reproduced quaternion has unit norm. (The candidates' end points are not
+  // compared with the Euclidean grow's on an all-Euclidean space: eq. 13's two implementations
+  // differ by ~1e-10, and on the K' > K problems that sends lbfgs and bobyqa to other end points
+  // of their flat optima, measured 1.7e-6 to 0.11 relative apart in log-likelihood.)
+  const auto sl = sleeve().select(sleeve().learn);
+  const RiemannianSkill s = fit_riemannian_skill(sl, options(4));
+  const auto sa = sleeve().select({sleeve().add.back()});
+  AddSettings settings;
+  settings.em = options(4);
+  settings.set("grow", true).set("max_evaluations", std::int64_t{60});
+  const RiemannianAddResult r = tpgmm::add(s, sa, "addition", settings);
+  ASSERT_TRUE(r.report.grow.has_value());
+  const GrowReport& g = *r.report.grow;
+  std::vector<Demonstration> data = detail::replay(s, 1);
+  data.insert(data.end(), sa.begin(), sa.end());
+  Eigen::Index N = 0;
+  for (const auto& d : data) N += d.samples();
+  EXPECT_EQ(g.samples, N);
+  EXPECT_EQ(g.K_before, 4);
+  ASSERT_EQ(g.candidates.size(), 5u);
+  double lowest = HUGE_VAL;
+  Eigen::Index chosen = -1;
+  for (std::size_t c = 0; c < g.candidates.size(); ++c) {
+    const KCandidate& k = g.candidates[c];
+    ASSERT_TRUE(k.failed.empty()) << k.failed;
+    EXPECT_EQ(k.K, 4 + static_cast<Eigen::Index>(c));
+    EXPECT_EQ(k.parameters, parameter_count(k.K, 3, 6));
+    const double bic = -2.0 * static_cast<double>(N) * k.loglik +
+                       static_cast<double>(k.parameters) * std::log(static_cast<double>(N));
+    EXPECT_NEAR(k.bic, bic, 1e-12 * std::abs(bic)) << c;
+    std::printf("grow on the manifold: K' = %ld, loglik %.6f, BIC %.2f, %d evaluations\n",
+                static_cast<long>(k.K), k.loglik, k.bic, k.iterations);
+    if (k.bic < lowest) {
+      lowest = k.bic;
+      chosen = k.K;
+    }
+  }
+  EXPECT_EQ(g.K_after, chosen);
+  EXPECT_EQ(r.skill.model.components(), chosen);
+  const double ll = mean_log_likelihood_riemannian(r.skill.model, data);
+  EXPECT_NEAR(ll, g.candidates[static_cast<std::size_t>(chosen - 4)].loglik, 1e-12 * std::abs(ll));
+  std::int64_t before = 0, after = 0;
+  for (const auto& [name, value] : r.skill.history.back().options) {
+    if (name == "K_before") before = std::get<std::int64_t>(value);
+    if (name == "K_after") after = std::get<std::int64_t>(value);
+  }
+  EXPECT_EQ(before, 4);
+  EXPECT_EQ(after, chosen);
   const Eigen::MatrixXd y = reproduce_riemannian(r.skill.model, sa[0].frames, sa[0].t).mean;
   for (Eigen::Index k = 0; k < y.rows(); ++k)
     EXPECT_NEAR(y.row(k).tail<4>().norm(), 1.0, 1e-12) << k;
@@ -800,31 +939,38 @@ TEST(Tool, FitReproduceEvaluateAndAddWithGeometryRiemannian) {
   const RiemannianSkill added = read_riemannian_skill(temp("skill3.json"));
   EXPECT_EQ(added.memory.demos.size(), 8u);
   EXPECT_EQ(added.history.back().options.front().first, "geometry");
-  // The manifold's defaults when none is given: bobyqa, ftol_rel 1e-5.
+  // The manifold's defaults when none is given: lbfgs (as on a Euclidean skill), ftol_rel 1e-5.
   for (const auto& [name, value] : added.history.back().options) {
     if (name == "optimizer") {
-      EXPECT_EQ(std::get<std::string>(value), "bobyqa");
+      EXPECT_EQ(std::get<std::string>(value), "lbfgs");
     }
     if (name == "ftol_rel") {
       EXPECT_EQ(std::get<double>(value), 1e-5);
     }
   }
-  // lbfgs by forward differences on the manifold; grow refused in one line.
+  // A derivative-free optimiser on the manifold.
   r = run_cli("add " + temp("skill.json") + " " + temp("add.json") +
-                  " --method addition --optimizer lbfgs --max-evals 70 -o " + temp("skill4.json"),
-              "riem_add_lbfgs");
+                  " --method addition --optimizer bobyqa --max-evals 70 -o " + temp("skill4.json"),
+              "riem_add_bobyqa");
   ASSERT_EQ(r.code, 0) << r.err;
-  const RiemannianSkill by_lbfgs = read_riemannian_skill(temp("skill4.json"));
-  for (const auto& [name, value] : by_lbfgs.history.back().options)
+  const RiemannianSkill by_bobyqa = read_riemannian_skill(temp("skill4.json"));
+  for (const auto& [name, value] : by_bobyqa.history.back().options)
     if (name == "optimizer") {
-      EXPECT_EQ(std::get<std::string>(value), "lbfgs");
+      EXPECT_EQ(std::get<std::string>(value), "bobyqa");
     }
+  // --grow on the manifold: the history records the K it chose among K..2K.
   r = run_cli("add " + temp("skill.json") + " " + temp("add.json") +
-                  " --method addition --grow -o " + temp("skill5.json"),
+                  " --method addition --grow --max-evals 60 -o " + temp("skill5.json"),
               "riem_add_grow");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("grow is Euclidean only"), std::string::npos) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
+  const RiemannianSkill grown = read_riemannian_skill(temp("skill5.json"));
+  bool recorded = false;
+  for (const auto& [name, value] : grown.history.back().options)
+    if (name == "K_after") {
+      recorded = true;
+      EXPECT_EQ(std::get<std::int64_t>(value), grown.model.components());
+    }
+  EXPECT_TRUE(recorded);
 }
 
 TEST(Tool, NonUnitQuaternionIsAnErrorNamingDemoSampleAndNorm) {

@@ -87,6 +87,17 @@ inline Eigen::Vector3d log_at(const Quat& m, const Quat& q) {
 inline Quat exp_at(const Quat& m, const Eigen::Vector3d& u) { return quat_mul(quat_exp(u), m); }
 /// Parallel transport of tangent coordinates from T_from to T_to along their geodesic.
 Eigen::Matrix3d transport(const Quat& from, const Quat& to);
+/// [v]x, the cross-product matrix: [v]x w = v x w.
+Eigen::Matrix3d cross_matrix(const Eigen::Vector3d& v);
+/// S^3's left Jacobian: exp(u + du) = exp(J_l(u) du) ⊗ exp(u) to first order. exp(u) is the
+/// rotation by 2|u| about u, so this is SO(3)'s left Jacobian at phi = 2u:
+/// I + (1 - cos|phi|) / |phi|^2 [phi]x + (|phi| - sin|phi|) / |phi|^3 [phi]x^2.
+Eigen::Matrix3d left_jacobian(const Eigen::Vector3d& u);
+/// Its inverse, I - [phi]x / 2 + (1 / |phi|^2 - (1 + cos|phi|) / (2 |phi| sin|phi|)) [phi]x^2 at
+/// phi = 2u: log(exp(e) ⊗ exp(u)) = u + J_l(u)^-1 e to first order. So Log_m(q) moves by
+/// J_l^-1(Log_m(q)) e when q moves to Exp_q(e), and by -J_l^-1(-Log_m(q)) e when m moves to
+/// Exp_m(e). Valid for |u| < pi/2 (a rotation of less than pi), where Log's sign choice puts it.
+Eigen::Matrix3d left_jacobian_inverse(const Eigen::Vector3d& u);
 /// The geodesic angle in degrees between the rotations of two quaternions (normalised first):
 /// 2 arccos |q̂ . p̂|.
 double rotation_angle_deg(const Quat& q, const Quat& p);

@@ -23,7 +23,7 @@ the tangent space at its mean, d = 3 per S3 part (d = 6 for R3 x S3); a reproduc
 ``mean`` (T x D, unit quaternions) and ``sigma`` (T x d x d, tangent at the mean).
 :func:`reproduce`, :func:`evaluate`, :func:`evaluate_pose`, :func:`add_generative`,
 :func:`add_by_direct_update`, :func:`add_by_model_addition` (on the manifold by Karcher means and
-bobyqa; grow refused), :func:`load_skill` and :func:`save_skill` take either kind of
+lbfgs with eq. 13's gradient through the manifold GMR), :func:`load_skill` and :func:`save_skill` take either kind of
 skill.
 
 The paper's tasks: :func:`make_sweeping`, :func:`make_grid`, :func:`make_sleeve` (or

@@ -244,7 +244,7 @@ class TaskParameterizedGMM:
         tangent space at each mean ((1+d) x (1+d), d = 3 per S3 part). It needs
         ``init="time"`` and ``threads=1``; :meth:`add` takes every registered technique (each
         lists ``"riemannian"`` in :func:`tpgmm.techniques`' ``geometries``; model addition there
-        merges by Karcher means and optimises by bobyqa, grow refused), and
+        merges by Karcher means and optimises by lbfgs), and
         :meth:`sample` draws in the tangent space at the GMR mean.
 
     The defaults are those of :func:`tpgmm.fit` and the ``tpgmm fit`` tool, so

@@ -87,8 +87,9 @@ std::string pose_markdown(const ExperimentResult& r) {
       << "Position: eq. 17 over x, y, z. Angle: the geodesic angle between the reproduced and the "
          "demonstrated rotation, 2 arccos |q̂ . q| in degrees (a Euclidean reproduction is "
          "normalised first). |q| - 1: the largest deviation of a reproduced quaternion's norm from "
-         "1, before any normalisation. Riemannian model addition optimises eq. 13 by bobyqa "
-         "(no manifold gradient), hence its time.\n\n"
+         "1, before any normalisation. Riemannian model addition optimises eq. 13 by lbfgs "
+         "with its gradient through the manifold GMR (three reproductions' work a gradient), hence "
+         "its time.\n\n"
       << "| scenario | method | geometry | position, learned | position, added | angle, learned | "
          "angle, added | max angle | max abs(abs(q) - 1) | time (s) |\n"
       << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";

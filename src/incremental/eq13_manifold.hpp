@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "../riemannian/detail.hpp"
+#include "../riemannian/gmr.hpp"
 #include "tpgmm/demonstration.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/riemannian.hpp"
@@ -45,6 +46,7 @@ class ManifoldSimplifier {
   }
 
   Eigen::Index rows() const { return K12_; }
+  Eigen::Index frames() const { return P_; }
   Eigen::Index cols() const { return K_; }
   const Space& space() const { return space_; }
   const Eigen::VectorXd& beta() const { return beta_; }
@@ -125,6 +127,37 @@ class ManifoldEq13Targets {
  private:
   manifold::StateSpace S_;
   const std::vector<Demonstration>* targets_;
+};
+
+// Eq. 13 on the manifold and its gradient with respect to the mixing matrix w, in reverse mode
+// through the manifold GMR (ManifoldGmr::mean_adjoint: the implicit-function adjoint of its
+// Gauss-Newton fixed point at every sample) to the K products of every target's frames, then to w
+// by central differences of the product of each merged component (eq. 8-9, the Karcher means and
+// the products' fixed points: a few small solves per weight, not a reproduction), and exactly
+// through the priors (eq. 7). The value is ManifoldEq13Targets' to the last bit (the same
+// products and GMR in the same order). On an all-Euclidean space it is Eq13Gradient's gradient
+// (to the differences' ~1e-9).
+class ManifoldEq13Gradient {
+ public:
+  ManifoldEq13Gradient(const ManifoldSimplifier& simplifier,
+                       const std::vector<Demonstration>& targets);
+  /// Eq. 13 at w into f and, when grad is not null, its gradient (K12 × K, column-major). False
+  /// (f and grad unset) where the value is not defined: a column of w without weight, a simplified
+  /// model the reproduction refuses, or a product's covariance not positive definite.
+  bool operator()(const double* w, ManifoldModel& model, double& f, double* grad) const;
+
+ private:
+  // One set of frames of a target (one for constant frames, one per sample otherwise), its K
+  // products at the current w and what the GMR's samples sent back to them.
+  struct Slot {
+    std::vector<ManifoldFrame> frames;
+    std::vector<ManifoldGaussian> comps;
+    riemannian_detail::GmrAdjoint adjoint;
+  };
+  const ManifoldSimplifier& s_;
+  manifold::StateSpace S_;
+  const std::vector<Demonstration>* targets_;
+  mutable std::vector<std::vector<Slot>> slots_;  // per target
 };
 
 }  // namespace tpgmm::detail

@@ -65,14 +65,17 @@ Optimizer optimizer_from_string(const std::string& name) {
 
 namespace {
 
-// What eq. 13 is made of in each geometry: the simplification (eq. 7-9) and the objective over
-// the targets. The exact gradient (Eq13Gradient) exists for the Euclidean model only.
+// What eq. 13 is made of in each geometry: the simplification (eq. 7-9), the objective over
+// the targets and its gradient with respect to the mixing matrix (reverse mode: Eq13Gradient
+// exactly; ManifoldEq13Gradient through the manifold GMR's adjoint and the merged products'
+// central differences).
 template <class M>
 struct Eq13Of;
 template <>
 struct Eq13Of<Model> {
   using Simplifier = detail::Simplifier;
   using Targets = Eq13Targets;
+  using Gradient = Eq13Gradient;
   static Targets targets(const std::vector<Demonstration>& t, const Model&, Eigen::Index K) {
     return Targets(t, K);
   }
@@ -85,6 +88,7 @@ template <>
 struct Eq13Of<ManifoldModel> {
   using Simplifier = detail::ManifoldSimplifier;
   using Targets = detail::ManifoldEq13Targets;
+  using Gradient = detail::ManifoldEq13Gradient;
   static Targets targets(const std::vector<Demonstration>& t, const ManifoldModel& like,
                          Eigen::Index) {
     return Targets(t, like.space());
@@ -108,7 +112,7 @@ template <class M>
 struct ObjectiveState {
   const typename Eq13Of<M>::Simplifier* simplifier;
   const typename Eq13Of<M>::Targets* targets;
-  const Eq13Gradient* gradient;  // exact gradient (constant and time-varying frames; Euclidean)
+  const typename Eq13Of<M>::Gradient* gradient;  // lbfgs's (constant and time-varying frames)
   M work;
   std::vector<double> best_x;
   double best = HUGE_VAL;
@@ -162,36 +166,18 @@ struct ObjectiveState {
 template <class M>
 double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
   auto* st = static_cast<ObjectiveState<M>*>(data);
-  if constexpr (std::is_same_v<M, Model>) {
-    if (grad != nullptr && st->gradient != nullptr) {
-      double f = st->penalty;
-      ++st->evaluations;
-      if (!(*st->gradient)(x, st->work, f, grad) || !std::isfinite(f)) {
-        f = st->penalty;
-        for (unsigned k = 0; k < n; ++k) grad[k] = 0.0;
-      }
-      if (f < st->best) {
-        st->best = f;
-        st->best_x.assign(x, x + n);
-      }
-      st->report();
-      return f;
-    }
+  if (grad == nullptr) return st->eval(x, n);
+  double f = st->penalty;
+  ++st->evaluations;
+  if (!(*st->gradient)(x, st->work, f, grad) || !std::isfinite(f)) {
+    f = st->penalty;
+    for (unsigned k = 0; k < n; ++k) grad[k] = 0.0;
   }
-  const double f = st->eval(x, n);
-  if (grad != nullptr) {
-    // Forward differences, step scaled to the variable (w in [0, 1]): lbfgs on the manifold,
-    // whose GMR (a Gauss-Newton fixed point on iterated products) has no derived gradient.
-    std::vector<double> xp(x, x + n);
-    for (unsigned k = 0; k < n; ++k) {
-      const double h = 1e-7 * std::max(1.0, std::abs(x[k]));
-      const double keep = xp[k];
-      xp[k] = keep + h <= 1.0 ? keep + h : keep - h;
-      const double step = xp[k] - keep;
-      grad[k] = (st->eval(xp.data(), n) - f) / step;
-      xp[k] = keep;
-    }
+  if (f < st->best) {
+    st->best = f;
+    st->best_x.assign(x, x + n);
   }
+  st->report();
   return f;
 }
 
@@ -211,23 +197,38 @@ nlopt::algorithm nlopt_algorithm(Optimizer o) {
 
 }  // namespace
 
-double detail::eq13_gradient_error(const Skill& skill, const std::vector<Demonstration>& new_demos,
-                                   std::uint64_t seed) {
+namespace {
+
+FitResult fit_of(const Model&, const std::vector<Demonstration>& d, const FitOptions& fo) {
+  return fit(d, fo);
+}
+ManifoldFitResult fit_of(const ManifoldModel&, const std::vector<Demonstration>& d,
+                         const FitOptions& fo) {
+  return fit_riemannian(d, fo);
+}
+
+template <class M>
+double gradient_error(const BasicSkill<M>& skill, const std::vector<Demonstration>& new_demos,
+                      std::uint64_t seed) {
+  using Of = Eq13Of<M>;
   FitOptions fo;
   fo.K = skill.model.components();
   fo.reg = skill.fit.reg;
-  const FitResult added = fit(new_demos, fo);
+  const auto added = fit_of(skill.model, new_demos, fo);
   std::vector<Demonstration> targets = detail::replay(skill, 1);
   targets.insert(targets.end(), new_demos.begin(), new_demos.end());
-  const Simplifier simplifier(skill.model, added.model, 0.5);
-  const Eq13Gradient gradient(simplifier, targets);
+  const typename Of::Simplifier simplifier(skill.model, added.model, 0.5);
+  const typename Of::Gradient gradient(simplifier, targets);
+  const typename Of::Targets value = Of::targets(targets, skill.model, fo.K);
   const auto n = static_cast<std::size_t>(simplifier.rows() * simplifier.cols());
   std::mt19937_64 rng(seed);
-  std::vector<double> w(n), grad(n), none;
+  std::vector<double> w(n), grad(n);
   for (auto& v : w) v = 0.05 + 0.9 * static_cast<double>(rng() >> 11) * 0x1.0p-53;
-  Model work(skill.model.components(), skill.model.frames(), skill.model.dim());
+  M work = Of::blank(skill.model, fo.K);
   double f = 0.0;
   if (!gradient(w.data(), work, f, grad.data())) throw NumericalError("gradient check: invalid w");
+  if (!(std::abs(f - Of::value(value, work)) <= 1e-12 * std::abs(f)))
+    throw NumericalError("gradient check: the gradient's eq. 13 is not the value's");
   double worst = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     const double h = 1e-6, keep = w[k];
@@ -241,6 +242,19 @@ double detail::eq13_gradient_error(const Skill& skill, const std::vector<Demonst
     worst = std::max(worst, std::abs(grad[k] - fd) / std::max(1.0, std::abs(fd)));
   }
   return worst;
+}
+
+}  // namespace
+
+double detail::eq13_gradient_error(const Skill& skill, const std::vector<Demonstration>& new_demos,
+                                   std::uint64_t seed) {
+  return gradient_error(skill, new_demos, seed);
+}
+
+double detail::eq13_gradient_error(const RiemannianSkill& skill,
+                                   const std::vector<Demonstration>& new_demos,
+                                   std::uint64_t seed) {
+  return gradient_error(skill, new_demos, seed);
 }
 
 namespace {
@@ -264,11 +278,10 @@ Simplified<M> simplify_by_eq13(const BasicSkill<M>& skill, const M& added,
   const typename Of::Simplifier simplifier(skill.model, added, options.f1, Kout);
   const auto n = static_cast<std::size_t>(simplifier.rows() * simplifier.cols());
   const typename Of::Targets eq13 = Of::targets(targets, skill.model, Kout);
-  std::optional<Eq13Gradient> gradient;
-  if constexpr (std::is_same_v<M, Model>) gradient.emplace(simplifier, targets);
+  const typename Of::Gradient gradient(simplifier, targets);
   ObjectiveState<M> st{&simplifier,
                        &eq13,
-                       gradient ? &*gradient : nullptr,
+                       &gradient,
                        Of::blank(skill.model, Kout),
                        {},
                        HUGE_VAL,
@@ -287,11 +300,7 @@ Simplified<M> simplify_by_eq13(const BasicSkill<M>& skill, const M& added,
   opt.set_lower_bounds(std::vector<double>(n, 0.0));
   opt.set_upper_bounds(std::vector<double>(n, 1.0));
   opt.set_min_objective(nlopt_objective<M>, &st);
-  // lbfgs without an exact gradient (the manifold) spends n + 1 evaluations of eq. 13 a gradient
-  // (nlopt_objective's forward differences), and NLopt counts gradients: the budget stays ours.
-  const bool differences = options.optimizer == Optimizer::Lbfgs && st.gradient == nullptr;
-  opt.set_maxeval(differences ? std::max(1, options.max_evaluations / static_cast<int>(n + 1))
-                              : options.max_evaluations);
+  opt.set_maxeval(options.max_evaluations);
   opt.set_ftol_rel(options.ftol_rel);
   opt.set_xtol_rel(options.xtol_rel);
   if (options.optimizer != Optimizer::Lbfgs) opt.set_initial_step(std::vector<double>(n, 0.1));
@@ -343,10 +352,29 @@ double kl_divergence(const Eigen::VectorXd& m0, const Eigen::MatrixXd& S0,
   return 0.5 * (l1.solve(S0).trace() + dm.dot(l1.solve(dm)) - d + logdet1 - logdet0);
 }
 
+// The divergence --grow ranks by between component i of `a` and component k of `b` in frame j:
+// KL of the two Gaussians. On the manifold both are taken in the tangent space at b's mean: a's
+// mean as Log_{mu_b}(mu_a), its covariance transported there (on Euclidean parts this is the
+// Euclidean KL exactly).
+double component_divergence(const Model& a, Eigen::Index i, const Model& b, Eigen::Index k,
+                            Eigen::Index j) {
+  return kl_divergence(a.mu(j, i), a.sigma(j, i), b.mu(j, k), b.sigma(j, k));
+}
+double component_divergence(const ManifoldModel& a, Eigen::Index i, const ManifoldModel& b,
+                            Eigen::Index k, Eigen::Index j) {
+  const manifold::StateSpace S(a.space());
+  Eigen::VectorXd u(S.tangent());
+  S.log(b.mu(j, k), a.mu(j, i), u);
+  const Eigen::MatrixXd C =
+      riemannian_detail::transported(S, a.mu(j, i), b.mu(j, k), a.sigma(j, i));
+  return kl_divergence(u, C, Eigen::VectorXd::Zero(S.tangent()), b.sigma(j, k));
+}
+
 // The new components in the order --grow keeps them: farthest first from every existing
 // component, the distance of new component i to existing component k being the KL divergence of
 // their products over the frames (the sum of the per-frame divergences); ties keep the index order.
-std::vector<Eigen::Index> novelty_order(const Model& existing, const Model& added) {
+template <class M>
+std::vector<Eigen::Index> novelty_order(const M& existing, const M& added) {
   const Eigen::Index K = existing.components(), Kn = added.components();
   std::vector<double> novelty(static_cast<std::size_t>(Kn));
   for (Eigen::Index i = 0; i < Kn; ++i) {
@@ -354,8 +382,7 @@ std::vector<Eigen::Index> novelty_order(const Model& existing, const Model& adde
     for (Eigen::Index k = 0; k < K; ++k) {
       double d = 0.0;
       for (Eigen::Index j = 0; j < existing.frames(); ++j)
-        d += kl_divergence(added.mu(j, i), added.sigma(j, i), existing.mu(j, k),
-                           existing.sigma(j, k));
+        d += component_divergence(added, i, existing, k, j);
       nearest = std::min(nearest, d);
     }
     novelty[static_cast<std::size_t>(i)] = nearest;
@@ -400,10 +427,22 @@ double loglik_of(const Model& m, const ValidatedDemonstrations& d) {
 double loglik_of(const ManifoldModel& m, const ValidatedDemonstrations& d) {
   return mean_log_likelihood_riemannian(m, d);
 }
+// --grow's BIC over the replayed + new data, and the dimension parameter_count counts (1 + that
+// per Gaussian): D, or the manifold's tangent d.
+double grow_loglik(const Model& m, const std::vector<Demonstration>& d) {
+  return mean_log_likelihood(to_local(d), m);
+}
+double grow_loglik(const ManifoldModel& m, const std::vector<Demonstration>& d) {
+  return mean_log_likelihood_riemannian(m, d);
+}
+Eigen::Index gaussian_dim(const Model& m) { return m.dim(); }
+Eigen::Index gaussian_dim(const ManifoldModel& m) {
+  return manifold::StateSpace(m.space()).tangent() - 1;
+}
 
 // The technique's estimation (the driver does the rest), in both geometries: on the manifold
 // the new demonstrations' model is the Riemannian EM's, the simplification ManifoldSimplifier's
-// and eq. 13 the manifold GMR's (lbfgs by forward differences; no grow). With `end`
+// and eq. 13 the manifold GMR's with ManifoldEq13Gradient (no grow). With `end`
 // (Euclidean), also the end point of the K-component simplification: w, eq. 13 and its exact
 // gradient there (the tests' stationarity check, detail::model_addition_end_point).
 template <class M>
@@ -438,51 +477,50 @@ detail::Outcome<M> model_addition_outcome(const BasicSkill<M>& skill,
     }
   }
 
-  // --grow: K' = K .. K + K_new, the lowest BIC on the replayed + new data.
+  // --grow: K' = K .. K + K_new, the lowest BIC on the replayed + new data (on the manifold its
+  // log-likelihood and 1 + d tangent dimensions per Gaussian, as -k auto counts them).
   std::optional<GrowReport> grow;
-  if constexpr (euclidean) {
-    if (options.grow) {
-      GrowReport g;
-      g.K_before = K;
-      const LocalData data = to_local(targets);
-      g.samples = data.N;
-      const Eigen::Index Kn = added.model.components(), P = skill.model.frames(),
-                         D = skill.model.dim();
-      auto candidate = [&](const Simplified<M>& s) {
-        KCandidate c;
-        c.K = s.model.components();
-        c.parameters = parameter_count(c.K, P, D);
-        c.loglik = mean_log_likelihood(data, s.model);
-        c.bic = tpgmm::bic(c.loglik, data.N, c.parameters);
-        c.iterations = s.eq.evaluations;
-        return c;
-      };
-      g.candidates.push_back(candidate(best));
-      double lowest = g.candidates.back().bic;
-      g.K_after = K;
-      const std::vector<Eigen::Index> order = novelty_order(skill.model, added.model);
-      for (Eigen::Index m = 1; m <= Kn; ++m) {
-        const std::vector<Eigen::Index> kept(order.begin(), order.begin() + m);
-        try {
-          Simplified<M> s = simplify_by_eq13(skill, added.model, targets, K + m,
-                                             start_point(K, Kn, kept, options.w0), options, t0);
-          KCandidate c = candidate(s);
-          if (std::isfinite(c.bic) && c.bic < lowest) {  // ties keep the smaller K'
-            lowest = c.bic;
-            g.K_after = K + m;
-            best = std::move(s);
-          }
-          g.candidates.push_back(std::move(c));
-        } catch (const NumericalError& e) {
-          KCandidate c;
-          c.K = K + m;
-          c.parameters = parameter_count(c.K, P, D);
-          c.failed = e.what();
-          g.candidates.push_back(std::move(c));
+  if (options.grow) {
+    GrowReport g;
+    g.K_before = K;
+    const Eigen::Index N = detail::total_samples(targets);
+    g.samples = N;
+    const Eigen::Index Kn = added.model.components(), P = skill.model.frames(),
+                       D = gaussian_dim(skill.model);
+    auto candidate = [&](const Simplified<M>& s) {
+      KCandidate c;
+      c.K = s.model.components();
+      c.parameters = parameter_count(c.K, P, D);
+      c.loglik = grow_loglik(s.model, targets);
+      c.bic = tpgmm::bic(c.loglik, N, c.parameters);
+      c.iterations = s.eq.evaluations;
+      return c;
+    };
+    g.candidates.push_back(candidate(best));
+    double lowest = g.candidates.back().bic;
+    g.K_after = K;
+    const std::vector<Eigen::Index> order = novelty_order(skill.model, added.model);
+    for (Eigen::Index m = 1; m <= Kn; ++m) {
+      const std::vector<Eigen::Index> kept(order.begin(), order.begin() + m);
+      try {
+        Simplified<M> s = simplify_by_eq13(skill, added.model, targets, K + m,
+                                           start_point(K, Kn, kept, options.w0), options, t0);
+        KCandidate c = candidate(s);
+        if (std::isfinite(c.bic) && c.bic < lowest) {  // ties keep the smaller K'
+          lowest = c.bic;
+          g.K_after = K + m;
+          best = std::move(s);
         }
+        g.candidates.push_back(std::move(c));
+      } catch (const NumericalError& e) {
+        KCandidate c;
+        c.K = K + m;
+        c.parameters = parameter_count(c.K, P, D);
+        c.failed = e.what();
+        g.candidates.push_back(std::move(c));
       }
-      grow = std::move(g);
     }
+    grow = std::move(g);
   }
   M result = std::move(best.model);
   const Eq13Report& eq = best.eq;
@@ -550,35 +588,19 @@ AddResult model_addition(const Skill& skill, const NewDemonstrations& new_demos,
       });
 }
 
-// Bobyqa's stopping tolerance on a riemannian skill when none is given (a constant chosen on the
-// sleeve, docs/ALGORITHMS.md model addition step 7): the added orientations' mean angle at 1e-5
-// against the Euclidean default 1e-8 is 5.92 against 5.38 deg one at a time (2 s against 18 s),
-// 8.22 against 8.24 deg all together (3.1 s against 21 s); distant all together 15.21 against
-// 12.64 deg (2.6 s against 58 s), the one row where 1e-8 pays.
+// The stopping tolerance on a riemannian skill when none is given (measured on the sleeve with
+// lbfgs, docs/ALGORITHMS.md model addition step 7): 1e-8, the Euclidean default, takes 1.0-3.9x
+// the time of 1e-5 (2.8 / 2.7 s adding demo05, 8.5 / 2.2 s demo05-08 together) for an eq. 13 the
+// same on the single additions and 4-15 % lower on the joint ones, with the added orientations'
+// mean angle 7.41 against 8.10 deg (demo05-08) but 13.22 against 12.98 deg (demo09-11).
 constexpr double kManifoldFtolRel = 1e-5;
-// Bobyqa by default on the manifold: eq. 13's exact gradient is not derived there, and lbfgs by
-// forward differences (n + 1 evaluations a gradient, n = 32 on the sleeve) ends 6-15 % lower
-// on eq. 13 but takes 7-17x longer than bobyqa at 1e-5 (docs/ALGORITHMS.md step 7).
-constexpr Optimizer kManifoldOptimizer = Optimizer::Bobyqa;
-
-// Model addition on a riemannian skill (the registry's run_manifold): the same options, but
-// lbfgs's gradient is forward differences (nlopt_objective) and grow, which ranks candidates by
-// Euclidean KL divergences, is refused.
-void validate_on_manifold(const ModelAdditionOptions& o) {
-  o.validate();
-  if (o.grow)
-    throw InvalidInput(
-        "model addition on a riemannian skill: grow is Euclidean only (it ranks the new "
-        "components by KL divergences of Euclidean Gaussians)");
-}
-
 RiemannianAddResult add_by_model_addition(const RiemannianSkill& skill,
                                           const NewDemonstrations& new_demos,
                                           const ModelAdditionOptions& options) {
   const auto t0 = Clock::now();
   return detail::drive<ManifoldModel>(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
-      [&] { validate_on_manifold(options); },
+      [&] { options.validate(); },
       [&](const RiemannianSkill& s, const ValidatedDemonstrations& d) {
         return model_addition_outcome(s, d, options, t0, nullptr);
       });
@@ -632,9 +654,10 @@ Technique model_addition_technique() {
   t.section = "§4.2";
   t.summary =
       "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13); on the "
-      "manifold by weighted Karcher means and bobyqa: the best orientation on "
-      "sleeve demos added one at a time (5.9 deg against batch's 7.6), not on three distant ones "
-      "at once, in 0.5-2.4 s against under 0.3 s (docs/ALGORITHMS.md)";
+      "manifold by weighted Karcher means and eq. 13's gradient through the manifold GMR: the best "
+      "orientation of the riemannian techniques on every sleeve and distant row but one (sleeve "
+      "demos one at a time 4.97 deg against batch's 7.63), in 1.8-2.6 s against under 0.3 s "
+      "(docs/RESULTS.md)";
   t.needs = MemoryNeed::Demos;
   const ModelAdditionOptions d;
   t.options = {
@@ -649,13 +672,13 @@ Technique model_addition_technique() {
       {"w0", "w0", "initial mixing matrix w0 [I; I] (eq. 12)", d.w0, 0.0, 1.0, {}, {}},
       {"optimizer",
        "optimizer",
-       "lbfgs (exact gradient), bobyqa, sbplx or neldermead (the paper's); on a riemannian skill "
-       "lbfgs's gradient is forward differences (a lower eq. 13 than bobyqa, 7-17x its time)",
+       "lbfgs (eq. 13's gradient: exact reverse mode; on a riemannian skill through the manifold "
+       "GMR's adjoint), bobyqa, sbplx or neldermead (the paper's)",
        std::string(to_string(d.optimizer)),
        -1e300,
        1e300,
        {"neldermead", "sbplx", "bobyqa", "lbfgs"},
-       std::string(to_string(kManifoldOptimizer))},
+       {}},
       {"max_evaluations",
        "max-evals",
        "evaluation budget of eq. 13",
@@ -683,7 +706,8 @@ Technique model_addition_technique() {
       {"grow",
        "grow",
        "keep some of the new demonstrations' components: K' = K..2K, the lowest BIC on the "
-       "replayed + new data (recorded in the history as K_before, K_after)",
+       "replayed + new data (recorded in the history as K_before, K_after; on a riemannian skill "
+       "KL divergences and BIC in the tangent spaces)",
        d.grow,
        -1e300,
        1e300,
@@ -696,8 +720,8 @@ Technique model_addition_technique() {
   };
   t.run_manifold = [](const RiemannianSkill& skill, const NewDemonstrations& demos,
                       const AddSettings& s) {
-    return add_by_model_addition(skill, demos,
-                                 read_options(s, kManifoldOptimizer, kManifoldFtolRel));
+    return add_by_model_addition(
+        skill, demos, read_options(s, ModelAdditionOptions{}.optimizer, kManifoldFtolRel));
   };
   return t;
 }

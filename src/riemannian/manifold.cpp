@@ -44,6 +44,34 @@ Eigen::Matrix3d transport(const Quat& from, const Quat& to) {
   return rotation_matrix(quat_exp(0.5 * log_at(from, to)));
 }
 
+Eigen::Matrix3d cross_matrix(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0;
+  return m;
+}
+
+Eigen::Matrix3d left_jacobian(const Eigen::Vector3d& u) {
+  const Eigen::Vector3d phi = 2.0 * u;
+  const double t2 = phi.squaredNorm(), t = std::sqrt(t2);
+  const Eigen::Matrix3d W = cross_matrix(phi);
+  // 1 - cos t as 2 sin^2(t / 2) (no cancellation); t - sin t and c below by their series below
+  // 1e-2 (the next terms below 1e-18 relative there; above it the cancellation costs < 1e-11).
+  const double s = std::sin(0.5 * t);
+  const double a = t < 1e-8 ? 0.5 : 2.0 * s * s / t2;
+  const double b =
+      t < 1e-2 ? 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0 : (t - std::sin(t)) / (t2 * t);
+  return Eigen::Matrix3d::Identity() + a * W + b * W * W;
+}
+
+Eigen::Matrix3d left_jacobian_inverse(const Eigen::Vector3d& u) {
+  const Eigen::Vector3d phi = 2.0 * u;
+  const double t2 = phi.squaredNorm(), t = std::sqrt(t2);
+  const Eigen::Matrix3d W = cross_matrix(phi);
+  const double c = t < 1e-2 ? 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+                            : 1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
+  return Eigen::Matrix3d::Identity() - 0.5 * W + c * W * W;
+}
+
 double rotation_angle_deg(const Quat& q, const Quat& p) {
   const double c = std::min(1.0, std::abs(q.normalized().dot(p.normalized())));
   return 2.0 * std::acos(c) * 180.0 / std::numbers::pi;

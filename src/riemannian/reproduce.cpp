@@ -6,173 +6,36 @@
 #include <numbers>
 #include <optional>
 
-#include "../gmr_kernel.hpp"
 #include "detail.hpp"
+#include "gmr.hpp"
 #include "tpgmm/error.hpp"
 #include "tpgmm/evaluate.hpp"
 
 namespace tpgmm {
 
-namespace {
-
-constexpr int kMaxSteps = 30;       // Gauss-Newton steps of the product and of GMR
-constexpr double kStepTol = 1e-12;  // stop when the tangent step's norm is below this
-
-}  // namespace
-
 std::vector<ManifoldGaussian> product_riemannian(const ManifoldModel& model,
                                                  const std::vector<Frame>& frames) {
   const manifold::StateSpace S(model.space());
-  const Eigen::Index K = model.components(), P = model.frames(), d = S.tangent();
+  const Eigen::Index K = model.components(), P = model.frames();
   if (static_cast<Eigen::Index>(frames.size()) != P)
     throw InvalidInput("product: " + std::to_string(frames.size()) + " frames for a model of " +
                        std::to_string(P));
-  std::vector<ManifoldFrame> mf;
-  for (Eigen::Index j = 0; j < P; ++j)
-    mf.push_back(
-        manifold_frame(S, frames[static_cast<std::size_t>(j)], "frame " + std::to_string(j + 1)));
-  std::vector<ManifoldGaussian> out(static_cast<std::size_t>(K));
-  std::vector<Eigen::VectorXd> mu_g(static_cast<std::size_t>(P));
-  std::vector<Eigen::MatrixXd> sigma_g(static_cast<std::size_t>(P));
-  Eigen::VectorXd u(d), eta(d), step(d), next(S.ambient());
-  Eigen::MatrixXd lambda(d, d), Tj(d, d), Sj(d, d);
+  const std::vector<ManifoldFrame> mf = riemannian_detail::manifold_frames(S, frames);
+  std::vector<ManifoldGaussian> out;
+  out.reserve(static_cast<std::size_t>(K));
+  std::vector<Eigen::VectorXd> mu(static_cast<std::size_t>(P));
+  std::vector<Eigen::MatrixXd> sigma(static_cast<std::size_t>(P));
   for (Eigen::Index i = 0; i < K; ++i) {
     for (Eigen::Index j = 0; j < P; ++j) {
-      const auto& f = mf[static_cast<std::size_t>(j)];
-      mu_g[static_cast<std::size_t>(j)] = to_global(S, f, model.mu(j, i));
-      sigma_g[static_cast<std::size_t>(j)] = f.J * model.sigma(j, i) * f.J.transpose();
+      mu[static_cast<std::size_t>(j)] = model.mu(j, i);
+      sigma[static_cast<std::size_t>(j)] = model.sigma(j, i);
     }
-    // Precision-weighted mean in the tangent space at the current estimate, each frame's
-    // Gaussian transported there (Zeestraten et al. 2017); one step is exact on Euclidean parts.
-    Eigen::VectorXd mu = mu_g[0];
-    for (int it = 0; it < kMaxSteps; ++it) {
-      lambda.setZero();
-      eta.setZero();
-      for (Eigen::Index j = 0; j < P; ++j) {
-        const auto jj = static_cast<std::size_t>(j);
-        Tj = S.transport(mu_g[jj], mu);
-        Sj = Tj * sigma_g[jj] * Tj.transpose();
-        const Eigen::LLT<Eigen::MatrixXd> llt(Sj);
-        if (llt.info() != Eigen::Success)
-          throw NumericalError("product: a frame's covariance is not positive definite");
-        const Eigen::MatrixXd prec = llt.solve(Eigen::MatrixXd::Identity(d, d));
-        S.log(mu, mu_g[jj], u);
-        lambda += prec;
-        eta += prec * u;
-      }
-      const Eigen::LLT<Eigen::MatrixXd> lt(lambda);
-      step = lt.solve(eta);
-      S.exp(mu, step, next);
-      mu = next;
-      if (step.norm() < kStepTol || it == kMaxSteps - 1) {
-        Eigen::MatrixXd sigma = lt.solve(Eigen::MatrixXd::Identity(d, d));
-        out[static_cast<std::size_t>(i)] = {mu, 0.5 * (sigma + sigma.transpose())};
-        break;
-      }
-    }
+    out.push_back(riemannian_detail::product_component(S, mf, mu, sigma));
   }
   return out;
 }
 
 namespace {
-
-// GMR on time over K global manifold Gaussians, with per-component quantities computed once.
-class ManifoldGmr {
- public:
-  ManifoldGmr(const manifold::StateSpace& S, const Eigen::VectorXd& priors,
-              const std::vector<ManifoldGaussian>& comps)
-      : S_(S), priors_(priors), comps_(comps) {
-    const Eigen::Index K = priors.size(), d = S.tangent() - 1;
-    log_norm_.resize(K);
-    inv_var_t_.resize(K);
-    gain_.resize(d, K);
-    cond_.resize(static_cast<std::size_t>(K));
-    h_.resize(K);
-    x_.resize(S.ambient());
-    next_.resize(S.ambient());
-    u_.resize(d + 1);
-    moved_.resize(d);
-    step_.resize(d + 1);
-    delta_.resize(d, K);
-    // The conditioning of each component on time, in the tangent coordinates of its mean.
-    for (Eigen::Index i = 0; i < K; ++i)
-      detail::gmr::condition_on_time(comps[static_cast<std::size_t>(i)].sigma, priors[i], i,
-                                     log_norm_, inv_var_t_, gain_,
-                                     cond_[static_cast<std::size_t>(i)]);
-  }
-
-  // Mean (ambient y, D) and covariance (tangent, d × d) at time t. Nothing is allocated per call
-  // (the scratch below is the instance's, so at() is not const: one instance serves one
-  // reproduction's loop): the inner loop of eq. 13 on the manifold (~3.4 Gauss-Newton steps of K
-  // components a sample).
-  void at(double t, Eigen::Ref<Eigen::VectorXd> mean, Eigen::MatrixXd* sigma) {
-    const Eigen::Index K = priors_.size(), d = S_.tangent() - 1, A = S_.ambient();
-    for (Eigen::Index i = 0; i < K; ++i)
-      h_[i] = detail::gmr::log_weight(log_norm_[i], inv_var_t_[i],
-                                      t - comps_[static_cast<std::size_t>(i)].mu[0]);
-    const Eigen::Index best = detail::gmr::normalise_log_weights(h_);
-    x_ = comps_[static_cast<std::size_t>(best)].mu;
-    x_[0] = t;
-    for (int it = 0; it < kMaxSteps; ++it) {
-      // Each component's conditional mean, linearised in the tangent space at the estimate x:
-      // Log_x(mu_i) + transported gain_i (t - mu_t,i).
-      for (Eigen::Index i = 0; i < K; ++i) {
-        const auto& g = comps_[static_cast<std::size_t>(i)];
-        S_.log(x_, g.mu, u_);
-        transport_spatial(g.mu, x_, gain_.col(i), moved_);
-        delta_.col(i) = detail::gmr::conditional_mean(u_.tail(d), moved_, t - g.mu[0]);
-      }
-      step_[0] = 0.0;
-      step_.tail(d).noalias() = delta_ * h_;
-      if (step_.norm() < kStepTol || it == kMaxSteps - 1) break;
-      S_.exp(x_, step_, next_);
-      x_.swap(next_);
-    }
-    mean = x_.tail(A - 1);
-    if (sigma != nullptr) {
-      // The mixture of the conditionals in the tangent space at the mean, each component's
-      // conditional covariance transported there.
-      std::vector<Eigen::MatrixXd> T(static_cast<std::size_t>(K));
-      for (Eigen::Index i = 0; i < K; ++i)
-        T[static_cast<std::size_t>(i)] =
-            S_.transport(comps_[static_cast<std::size_t>(i)].mu, x_).bottomRightCorner(d, d);
-      Eigen::VectorXd m(d), dm(d);
-      detail::gmr::mixture_moments(
-          h_, delta_,
-          [&](Eigen::Index i) -> Eigen::MatrixXd {
-            const auto& Ti = T[static_cast<std::size_t>(i)];
-            return Ti * cond_[static_cast<std::size_t>(i)] * Ti.transpose();
-          },
-          m, sigma, dm);
-    }
-  }
-
- private:
-  const manifold::StateSpace& S_;
-  const Eigen::VectorXd& priors_;
-  const std::vector<ManifoldGaussian>& comps_;
-  Eigen::VectorXd log_norm_, inv_var_t_;
-  Eigen::MatrixXd gain_;
-  std::vector<Eigen::MatrixXd> cond_;
-  // at()'s scratch: the weights, the estimate and its next value, a Log, a transported gain, the
-  // step and the components' linearised conditional means (d × K).
-  Eigen::VectorXd h_, x_, next_, u_, moved_, step_;
-  Eigen::MatrixXd delta_;
-
-  // T v, T = S.transport(from, to) without its time row and column and v of size d: the
-  // transport is the identity but on the quaternion parts, where it is a rotation (T is not
-  // formed: the Euclidean entries are v's, each quaternion part's 3 entries R(from, to) v there).
-  void transport_spatial(const Eigen::VectorXd& from, const Eigen::VectorXd& to,
-                         const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::VectorXd& out) const {
-    out = v;
-    for (const auto& q : S_.quaternion_parts()) {
-      const Eigen::Matrix3d R =
-          manifold::transport(from.segment<4>(q.ambient), to.segment<4>(q.ambient));
-      const Eigen::Index o = q.tangent - 1;
-      out.segment<3>(o) = R.col(0) * v[o] + R.col(1) * v[o + 1] + R.col(2) * v[o + 2];
-    }
-  }
-};
 
 // The moving average of a reproduction on the manifold: Euclidean columns as moving_average does;
 // on each quaternion part the window's quaternions aligned to the current one's hemisphere,
@@ -219,7 +82,7 @@ Trajectory reproduce_riemannian(const ManifoldModel& model, const TaskParameters
   };
   // Constant frames: the K products once; otherwise per sample.
   std::vector<ManifoldGaussian> comps = product_riemannian(model, frames_at(0));
-  std::optional<ManifoldGmr> gmr;
+  std::optional<riemannian_detail::ManifoldGmr> gmr;
   gmr.emplace(S, model.priors(), comps);
   Eigen::VectorXd row(D);
   Eigen::MatrixXd sigma;

@@ -287,8 +287,8 @@ def test_generative_equals_the_tool(cli, skill, added, tmp_path):
 def test_model_addition_on_the_manifold_equals_the_tool(cli, skill, added, tmp_path):
     # The binding and the registry's add are one computation (bit for bit); the tool runs it with
     # the same settings (its history entry is the same). The tool's model is not compared: the
-    # module is built with LTO, and rounding-level differences send bobyqa on another path
-    # (measured: eq. 13 after 120 evaluations 0.052586 here, 0.052617 by the tool).
+    # module is built with LTO, and rounding-level differences send the optimiser on another path
+    # (measured with bobyqa: eq. 13 after 120 evaluations 0.052586 here, 0.052617 by the tool).
     skill_path, new_path = tmp_path / "s.json", tmp_path / "new.json"
     tpgmm.save_skill(skill_path, skill)
     tpgmm.save_demonstrations(new_path, added)
@@ -302,28 +302,33 @@ def test_model_addition_on_the_manifold_equals_the_tool(cli, skill, added, tmp_p
         assert np.array_equal(getattr(a.skill.model, field), getattr(b.skill.model, field))
     for r in (a, b):
         assert isinstance(r.skill, tpgmm.RiemannianSkill)
-        assert r.report.method == "addition" and r.report.eq13["optimizer"] == "bobyqa"
+        assert r.report.method == "addition" and r.report.eq13["optimizer"] == "lbfgs"
         assert r.report.eq13["after"] < r.report.eq13["before"]
         assert r.report.eq13["evaluations"] <= 121  # the start, then at most the budget
         assert r.skill.history[-1].options == tool.history[-1].options
         opts = r.skill.history[-1].options
-        assert opts["optimizer"] == "bobyqa" and opts["ftol_rel"] == 1e-5  # the manifold's defaults
+        assert opts["optimizer"] == "lbfgs" and opts["ftol_rel"] == 1e-5  # the manifold's defaults
         assert np.max(np.abs(quaternion_norms(tpgmm.reproduce(r.skill, added[0].frames,
                                                               added[0].t)[0]) - 1)) <= 1e-12
     addition = next(t for t in tpgmm.techniques() if t["name"] == "addition")
     assert "riemannian" in addition["geometries"]
     # The registry declares the manifold's defaults that the run used (and the Euclidean ones).
     declared = {o["name"]: o for o in addition["options"]}
-    assert declared["optimizer"]["riemannian_default"] == opts["optimizer"]
+    assert "riemannian_default" not in declared["optimizer"]  # lbfgs in both geometries
+    assert declared["optimizer"]["default"] == opts["optimizer"]
     assert declared["ftol_rel"]["riemannian_default"] == opts["ftol_rel"]
     assert declared["optimizer"]["default"] == "lbfgs" and declared["ftol_rel"]["default"] == 1e-8
     assert "riemannian_default" not in declared["f1"]
-    # lbfgs on the manifold: its gradient by forward differences (the C++ tests pin where it ends).
-    c = tpgmm.add_by_model_addition(skill, added, optimizer="lbfgs", max_evaluations=70)
-    assert c.report.eq13["optimizer"] == "lbfgs" and c.skill.history[-1].options["optimizer"] == "lbfgs"
+    # A derivative-free optimiser on the manifold (the C++ tests pin where lbfgs ends against it).
+    c = tpgmm.add_by_model_addition(skill, added, optimizer="bobyqa", max_evaluations=70)
+    assert c.report.eq13["optimizer"] == "bobyqa" and c.skill.history[-1].options["optimizer"] == "bobyqa"
     assert c.report.eq13["after"] < c.report.eq13["before"]
-    with pytest.raises(tpgmm.InvalidInput, match="grow is Euclidean only"):
-        tpgmm.add(skill, added, "addition", grow=True)
+    # grow on the manifold: K' among K..2K by BIC, recorded in the history.
+    g = tpgmm.add(skill, added, "addition", grow=True, max_evaluations=30)
+    assert g.report.grow is not None and g.report.grow["K_before"] == skill.model.K
+    assert g.skill.model.K == g.report.grow["K_after"] == g.skill.history[-1].options["K_after"]
+    assert [c["K"] for c in g.report.grow["candidates"]] == list(range(skill.model.K,
+                                                                       2 * skill.model.K + 1))
 
 
 # ---- the estimator -----------------------------------------------------------------------------
@@ -353,8 +358,6 @@ def test_estimator_riemannian(skill, learn, added, sleeve):
     assert est.error(learn) == tpgmm.mean_error(tpgmm.evaluate(skill, learn))
     V = 7  # 1 + d
     assert est.n_parameters() == (K - 1) + K * 3 * (V + V * (V + 1) // 2)
-    with pytest.raises(tpgmm.InvalidInput, match="grow is Euclidean only"):
-        est.add(added, "addition", grow=True)
     est.add(added, "direct")
     assert isinstance(est.last_add_report_, tpgmm.AddReport)
     assert est.last_add_report_.method == "direct"

@@ -167,8 +167,8 @@ def test_info_lists_the_registry(server):
     assert status == 200
     names = run_tool("add", "--list-methods").split()
     assert [t["name"] for t in info["techniques"]] == names
-    # Each option's defaults per geometry, as the tool's help shows them ("[lbfgs, riemannian
-    # bobyqa]"): the same declaration.
+    # Each option's defaults per geometry, as the tool's help shows them ("[1e-08, riemannian
+    # 1e-05]"): the same declaration.
     help_text = run_tool("add", "--help")
     for t in info["techniques"]:
         for o in t["options"]:
@@ -176,7 +176,7 @@ def test_info_lists_the_registry(server):
                 assert f"riemannian {o['riemannian_default']}" in help_text, (t["name"], o)
     addition = next(t for t in info["techniques"] if t["name"] == "addition")
     assert {o["name"]: o["riemannian_default"] for o in addition["options"]
-            if o["riemannian_default"] is not None} == {"optimizer": "bobyqa", "ftol_rel": 1e-5}
+            if o["riemannian_default"] is not None} == {"ftol_rel": 1e-5}
     assert info["defaults"]["k"] == 4 and info["dir"] is True
     assert info["limits"]["body_bytes"] == 8 * 1024 * 1024
 
