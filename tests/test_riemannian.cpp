@@ -592,6 +592,47 @@ TEST(ModelAddition, ManifoldEq13GradientMatchesFiniteDifferences) {
   }
 }
 
+TEST(ModelAddition, ManifoldEq13GradientWithMovingFramesMatchesFiniteDifferences) {
+  // With time-varying frames every sample of a target has its own products (one slot per sample
+  // in ManifoldEq13Gradient). The sleeve (every fourth sample: 50 a demonstration, for time) with
+  // its second frame's origin moving 0.1 along x and turning 0.2 rad about z over each
+  // demonstration (learned and added alike): the gradient against central differences as above,
+  // measured 2.1e-11, pinned 1e-7.
+  auto moving = [](std::vector<Demonstration> demos) {
+    for (auto& d : demos) {
+      const Eigen::Index T = d.samples() / 4;
+      Eigen::VectorXd t(T);
+      Eigen::MatrixXd y(T, d.dim());
+      for (Eigen::Index k = 0; k < T; ++k) {
+        t[k] = d.t[4 * k];
+        y.row(k) = d.y.row(4 * k);
+      }
+      d.t = t;
+      d.y = y;
+      const Frame f = d.frames[1].at(0);
+      std::vector<Frame> track;
+      for (Eigen::Index k = 0; k < d.samples(); ++k) {
+        const double a = static_cast<double>(k) / static_cast<double>(d.samples() - 1);
+        Frame g = f;
+        g.b[0] += 0.1 * a;
+        const Quat turn(0.0, 0.0, std::sin(0.1 * a), std::cos(0.1 * a));
+        g.b.tail<4>() = manifold::quat_mul(turn, f.b.tail<4>());
+        g.A.topLeftCorner(3, 3) = rotation_of(turn) * f.A.topLeftCorner(3, 3);
+        track.push_back(g);
+      }
+      d.frames[1] = FrameTrack(track);
+    }
+    return demos;
+  };
+  const auto sl = moving(sleeve().select(sleeve().learn));
+  const RiemannianSkill s = fit_riemannian_skill(sl, options(4));
+  ASSERT_FALSE(s.memory.demos[0].frames[1].is_constant());
+  const double e =
+      detail::eq13_gradient_error(s, moving(sleeve().select({sleeve().add.front()})), 1);
+  std::printf("manifold eq. 13 gradient, sleeve with a moving frame: max error %.3g\n", e);
+  EXPECT_LT(e, 1e-7);
+}
+
 TEST(ModelAddition, WithoutTheNewComponentsOrWithTheSameDemonstrationsIsTheExistingModel) {
   const auto learn = sleeve().select(sleeve().learn);
   const RiemannianSkill s = fit_riemannian_skill(learn, options(4));
