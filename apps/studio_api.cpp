@@ -143,10 +143,11 @@ Markers markers_field(const json& body, const Task& task) {
 }
 
 // The situation's frames for a model of either geometry (Model, ManifoldModel: dim() is D, the
-// ambient entries of y, and frames() is P).
+// ambient entries of y, and frames() is P), each track constant or with one frame per time of the
+// request's T (as a demonstrations file writes them: {A, b} or {A: [T x D x D], b: [T x D]}).
 template <class M>
-std::vector<Frame> frames_field(const json& body, const M& model) {
-  std::vector<Frame> frames;
+TaskParameters frames_field(const json& body, const M& model, Eigen::Index T) {
+  TaskParameters tracks;
   if (body.contains("markers")) {
     // Markers are the plane's task (2-D points and angles); a riemannian skill's situation is
     // its frames, whatever its dimension.
@@ -162,39 +163,41 @@ std::vector<Frame> frames_field(const json& body, const M& model) {
                          std::to_string(model.dim()) + " and " + std::to_string(model.frames()) +
                          " frames: give the task it was taught with, or \"frames\"");
     }
-    frames = task_frames(task, markers_field(body, task), "request: markers");
-  } else {
-    // A list of frames, read by the library's frames reader (shapes and conditioning checked).
-    const auto parsed =
-        parse_frames_file(json{{"frames", field(body, "frames")}}.dump(), "request");
-    for (const auto& track : parsed.front().second) {
-      if (track.samples.size() != 1) {
-        throw InvalidInput("request: each of \"frames\" must be one constant frame {A, b}");
-      }
-      frames.push_back(track.samples.front());
+    for (auto& f : task_frames(task, markers_field(body, task), "request: markers"))
+      tracks.emplace_back(std::move(f));
+    return tracks;
+  }
+  // A list of frame tracks, read by the library's frames reader (shapes and conditioning checked).
+  tracks =
+      parse_frames_file(json{{"frames", field(body, "frames")}}.dump(), "request").front().second;
+  if (static_cast<Eigen::Index>(tracks.size()) != model.frames()) {
+    throw InvalidInput("request: " + std::to_string(tracks.size()) +
+                       " frames do not match the skill's " + std::to_string(model.frames()));
+  }
+  for (std::size_t j = 0; j < tracks.size(); ++j) {
+    const std::string where = "request: frames[" + std::to_string(j + 1) + "]";
+    const auto n = static_cast<Eigen::Index>(tracks[j].samples.size());
+    if (n != 1 && n != T) {
+      throw InvalidInput(where + " has " + std::to_string(n) +
+                         " frames: give one constant frame {A, b} or one per time (" +
+                         std::to_string(T) + ")");
     }
-    if (static_cast<Eigen::Index>(frames.size()) != model.frames()) {
-      throw InvalidInput("request: " + std::to_string(frames.size()) +
-                         " frames do not match the skill's " + std::to_string(model.frames()));
-    }
-    for (std::size_t j = 0; j < frames.size(); ++j) {
-      const Frame& f = frames[j];
+    for (const Frame& f : tracks[j].samples) {
       if (f.b.size() != model.dim()) {
-        throw InvalidInput("request: a frame of dim " + std::to_string(f.b.size()) +
-                           " does not match the skill's dim " + std::to_string(model.dim()));
+        throw InvalidInput(where + " is of dim " + std::to_string(f.b.size()) +
+                           ", not the skill's dim " + std::to_string(model.dim()));
       }
       // The same bound as the markers': an origin (or a linear part, whose Euclidean block scales
       // the skill's local means) far beyond the task's few units is a mistake, and would carry
       // the products and the GMR past what a double holds. A quaternion part's entries (its unit
       // b, its block L(a)) are within 1 when valid, so one bound serves every entry.
       if (std::max(f.b.cwiseAbs().maxCoeff(), f.A.cwiseAbs().maxCoeff()) > kCoordinateLimit) {
-        throw InvalidInput("request: frames[" + std::to_string(j + 1) +
-                           "] has an entry of A or b beyond " + cli::fmt(kCoordinateLimit) +
+        throw InvalidInput(where + " has an entry of A or b beyond " + cli::fmt(kCoordinateLimit) +
                            " (the coordinate limit)");
       }
     }
   }
-  return frames;
+  return tracks;
 }
 
 json vector_json(const Eigen::Ref<const Eigen::VectorXd>& v) {
@@ -221,13 +224,16 @@ std::vector<ManifoldGaussian> global_products(const ManifoldModel& model,
 json space_json(const Model&) { return nullptr; }
 json space_json(const ManifoldModel& model) { return model.space().names(); }
 
-// The reproduction as /api/reproduce answers it (without "ms"): the GMR at times t for `frames`,
-// the K product Gaussians (eq. 2) in the global frame, the frames, and the skill's geometry and
-// space (null for a Euclidean skill), for a model of either geometry.
+// The reproduction as /api/reproduce answers it (without "ms"): the GMR at times t for the frame
+// tracks, the K product Gaussians (eq. 2) in the global frame (for time-varying frames those of
+// the first time), the tracks, and the skill's geometry and space (null for a Euclidean skill),
+// for a model of either geometry.
 template <class M>
-json reproduction_json(const M& model, const std::vector<Frame>& frames, const Eigen::VectorXd& t,
+json reproduction_json(const M& model, const TaskParameters& tracks, const Eigen::VectorXd& t,
                        const Trajectory& traj) {
-  const auto products = global_products(model, frames);
+  std::vector<Frame> first;
+  for (const auto& track : tracks) first.push_back(track.at(0));
+  const auto products = global_products(model, first);
   // Frames within the limits can still be ill-conditioned enough to overflow; an answer carrying
   // a NaN or an infinity would be JSON's null in a 200, so it is refused instead.
   bool finite = traj.mean.allFinite();
@@ -249,7 +255,6 @@ json reproduction_json(const M& model, const std::vector<Frame>& frames, const E
                      {"mu", vector_json(g.mu.tail(D))},
                      {"sigma", matrix_json(g.sigma.bottomRightCorner(d, d))}});
   }
-  const TaskParameters tracks(frames.begin(), frames.end());
   return {{"geometry", to_string(geometry_of<M>)},
           {"space", space_json(model)},
           {"t", vector_json(t)},
@@ -572,8 +577,7 @@ std::string skill_key_of(const std::string& text) {
 struct SituationRequest {
   std::shared_ptr<const AnySkill> skill;  // null: "skill_key" names a skill not held (410)
   std::string skill_key;
-  std::vector<Frame> frames;
-  TaskParameters tracks;
+  TaskParameters tracks;  // each constant or one frame per time of t
   Eigen::VectorXd t;
   int smooth = 1;
 };
@@ -679,9 +683,8 @@ SituationRequest situation_fields(const json& body, const Limits& limits) {
   s.t = times_field(body, limits.samples_max);
   const auto T = static_cast<int>(s.t.size());
   s.smooth = integer_field(body, "smooth", 1, 1, T);
-  s.frames =
-      std::visit([&](const auto& skill) { return frames_field(body, skill.model); }, *s.skill);
-  for (const auto& f : s.frames) s.tracks.emplace_back(f);
+  s.tracks = std::visit(
+      [&](const auto& skill) { return frames_field(body, skill.model, s.t.size()); }, *s.skill);
   return s;
 }
 
@@ -705,7 +708,7 @@ Answer Api::reproduce(const std::string& text) const {
   // and sigma lives in the tangent space at the mean (as `tpgmm reproduce` writes them).
   json j = std::visit(
       [&](const auto& skill) {
-        return reproduction_json(skill.model, s.frames, s.t,
+        return reproduction_json(skill.model, s.tracks, s.t,
                                  tpgmm::reproduce(skill.model, s.tracks, s.t, o));
       },
       *s.skill);
@@ -781,7 +784,7 @@ Answer Api::control(const std::string& text) const {
   // From sample k0 on: the whole plan's gains K_k, f_k for k >= k0 (targets_from).
   const LqtSolution plan =
       k0 == 0 ? lqt(chain, targets, o.r, x1) : lqt(chain, targets_from(targets, k0), o.r, x1);
-  json j = reproduction_json(skill->model, s.frames, s.t, reproduction);
+  json j = reproduction_json(skill->model, s.tracks, s.t, reproduction);
   j["lqt"] = cli::lqt_json(plan, o, chain.dt);
   j["A"] = matrix_json(chain.A);
   j["B"] = matrix_json(chain.B);

@@ -50,6 +50,8 @@ export const WORKSPACE = Object.freeze({ x0: -1.3, x1: 1.3, y0: -0.9, y1: 0.9 })
 
 // A frame's origin b: a constant frame's b, or a time-varying frame's first sample.
 export const frameOrigin = (f) => (Array.isArray(f.b[0]) ? f.b[0] : f.b);
+// Every origin of a frame: one for a constant frame, one per time for a frame moving in time.
+export const frameOrigins = (f) => (Array.isArray(f.b[0]) ? f.b : [f.b]);
 
 // A map from the plane's coordinates (u, v) to the SVG's user units (X right, Y down) that shows
 // every point of `points` ([u, v] pairs) inside `box` ({x0, x1, y0, y1}, y up as the workspace's

@@ -97,7 +97,7 @@ function snapshot() {
       sources: state.viewer.sources, space: state.viewer.parts.name, parts: state.viewer.parts, plane: state.viewer.plane,
       situations: state.viewer.situations.map((x) => x.name), selected: state.viewer.selected, frames: state.viewer.frames,
       frameNames: state.viewer.frameNames, moved: state.viewer.moved, triads: state.viewer.triads, showEllipses: state.viewer.showEllipses, map: state.viewer.map,
-      status: state.viewer.status, demos: (state.viewer.demos || []).map((d) => d.name), skill: !!state.viewer.skill,
+      demos: (state.viewer.demos || []).map((d) => d.name), skill: !!state.viewer.skill,
       reproduction: state.viewer.reproduction ? { situation: state.viewer.reproduction.situation, frames: state.viewer.reproduction.frames,
         t: state.viewer.reproduction.t, mean: state.viewer.reproduction.mean, sigma: state.viewer.reproduction.sigma, geometry: state.viewer.reproduction.geometry,
         space: state.viewer.reproduction.space, skill_key: state.viewer.reproduction.skill_key } : null,

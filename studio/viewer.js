@@ -6,14 +6,15 @@
 // demonstration, or of one the skill remembers) drawn on the plane the person chooses, the
 // orientation as triads, the frames' origins as markers. Dragging a marker moves that frame in
 // the two shown coordinates and reproduces again (POST /api/reproduce with the situation's own
-// times, the skill by its key: at most one request in flight, the latest frames winning).
+// times, the skill by its key: at most one request in flight, the latest frames winning). A frame
+// that moves in time is sent as its track, drawn as the dashed path of its origin, and not dragged.
 // Opening a 2-D file, or Close, returns to the studio.
 import { $ } from './dom.js';
 import { skillPost } from './live.js';
 import { clearMessage, showError, showInfo } from './messages.js';
 import { renderFiles } from './panel.js';
 import { stopPlay } from './play.js';
-import { fitView, frameOrigin, fromSvg, PLANES, poseParts, toSvg, WORKSPACE } from './projection.js';
+import { fitView, frameOrigin, frameOrigins, fromSvg, PLANES, poseParts, toSvg, WORKSPACE } from './projection.js';
 import { clone, state } from './state.js';
 import { projected, renderViewer, triadSamples } from './viewer_drawing.js';
 
@@ -94,7 +95,7 @@ function viewerWith(obj, source, skill) {
   const next = { sources: { demos: null, skill: null }, skill: null, demos: null, demosFile: null, task: null,
                  plane: kept ? kept.plane : 'x-z', triads: kept ? kept.triads : 12, showDemoTriads: kept ? kept.showDemoTriads : true,
                  showEllipses: kept ? kept.showEllipses : true,
-                 selected: kept ? kept.selected : null, frames: [], moved: false, reproduction: null, status: '' };
+                 selected: kept ? kept.selected : null, frames: [], moved: false, reproduction: null };
   if (kept && skill) Object.assign(next, { demos: kept.demos, demosFile: kept.demosFile, task: kept.task, sources: { demos: kept.sources.demos, skill: null } });
   if (kept && !skill) Object.assign(next, { skill: kept.skill, sources: { demos: null, skill: kept.sources.skill } });
   next.parts = parts;
@@ -145,7 +146,6 @@ function selectSituationOf(v, name) {
   v.selected = s.name;
   v.frames = clone(s.frames);
   v.moved = false;
-  v.status = s.frames.every(constant) ? '' : `the frames of ${s.name} vary in time: the viewer reproduces for constant frames`;
 }
 
 // The map of the plane into the workspace: every demonstration, every situation's frame origins
@@ -153,7 +153,7 @@ function selectSituationOf(v, name) {
 function fit() {
   const v = state.viewer, pts = [];
   for (const d of v.demos || []) for (const y of d.y) pts.push(projected(v, y));
-  for (const s of v.situations) for (const f of s.frames) pts.push(projected(v, frameOrigin(f)));
+  for (const s of v.situations) for (const f of s.frames) for (const b of frameOrigins(f)) pts.push(projected(v, b));
   if (!v.demos && v.reproduction) for (const y of v.reproduction.mean) pts.push(projected(v, y));
   v.map = fitView(pts, WORKSPACE);
   v.fittedWithReproduction = !v.demos && !!v.reproduction;
@@ -174,7 +174,7 @@ async function runReproduction() {
   while (wanted) {
     wanted = false;
     const v = state.viewer;
-    if (!v || !v.skill || v.status) break;
+    if (!v || !v.skill) break;
     const s = v.situations.find((x) => x.name === v.selected);
     const frames = clone(v.frames), asked = generation;
     try {
@@ -208,10 +208,12 @@ export function renderViewerPanel() {
   $('viewer-ellipses').checked = v.showEllipses;
   const files = [v.sources.demos, v.sources.skill].filter(Boolean).join(' + ');
   const r = v.reproduction;
-  $('viewer-status').textContent = v.status || [
+  const moving = v.frameNames.filter((_, j) => !constant(v.frames[j]));
+  $('viewer-status').textContent = [
     `${files}: ${v.demos ? `${v.demos.length} demonstrations` : 'no demonstrations (open them to see them)'}, ${v.skill ? `a riemannian skill of ${v.skill.model.priors.length} components` : 'no skill (open a riemannian skill of these frames to see its reproduction)'}.`,
     r ? `Reproduction for ${r.situation}'s frames${v.moved ? ' (moved)' : ''}: ${r.mean.length} samples, ${triadSamples(r.mean.length, v.triads).length} triads, ${r.ms.toFixed(2)} ms in the server.` : '',
-  ].join(' ');
+    moving.length ? `${moving.join(' and ')} ${moving.length > 1 ? 'move' : 'moves'} in time (the dashed path; the marker at the first time): reproduced with ${moving.length > 1 ? 'their' : 'its'} motion, not dragged.` : '',
+  ].filter(Boolean).join(' ');
   $('viewer-reset').disabled = !v.moved;
 }
 
@@ -245,8 +247,10 @@ function planePoint(e) {
 function listenToThePointer() {
   svg.addEventListener('pointerdown', (e) => {
     const el = state.viewer && e.isPrimary && e.button === 0 && e.target.closest ? e.target.closest('[data-viewer-frame]') : null;
-    if (!el || drag || state.viewer.status) return;  // time-varying frames are not moved
-    drag = { j: Number(el.dataset.viewerFrame), pointerId: e.pointerId };
+    if (!el || drag) return;
+    const j = Number(el.dataset.viewerFrame);
+    if (!constant(state.viewer.frames[j])) return;  // a frame moving in time keeps its motion
+    drag = { j, pointerId: e.pointerId };
     svg.setPointerCapture(e.pointerId);
     e.preventDefault();
   });

@@ -114,11 +114,14 @@ export function renderViewer() {
   }
   const markers = el('g', { class: 'viewer-frames' }, g);
   v.frames.forEach((f, j) => {
+    const moving = Array.isArray(f.b[0]);
+    if (moving) el('path', { d: pathD(v, f.b), class: 'viewer-frame-path', 'data-testid': `viewer-moving-frame-${j + 1}` }, markers);
     const [X, Y] = svgOf(v, frameOrigin(f));
-    const m = el('g', { class: 'viewer-frame', 'data-testid': `viewer-frame-${j + 1}`, 'data-viewer-frame': j,
+    const m = el('g', { class: `viewer-frame${moving ? ' moving' : ''}`, 'data-testid': `viewer-frame-${j + 1}`, 'data-viewer-frame': j,
                         transform: `translate(${P(X)} ${P(Y)})` }, markers);
     el('circle', { r: 0.026, fill: MARKER_FILLS[j % MARKER_FILLS.length], class: 'viewer-frame-body', 'data-viewer-frame': j }, m);
-    el('title', {}, m).textContent = `${v.frameNames[j]}: the frame's origin; drag it to move the frame in ${planeAxes(v.plane).join(' and ')}`;
+    el('title', {}, m).textContent = moving ? `${v.frameNames[j]}: the frame's origin at the first time; it moves in time along the dashed path, so it is not dragged`
+      : `${v.frameNames[j]}: the frame's origin; drag it to move the frame in ${planeAxes(v.plane).join(' and ')}`;
     el('text', { x: 0.034, y: -0.03, class: 'viewer-frame-label' }, m).textContent = v.frameNames[j];
   });
 }

@@ -149,7 +149,8 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
     const markers = await page.$$eval('[data-testid^=viewer-frame-]', (gs) => gs.map((g) => g.getAttribute('transform')));
     assert.equal(markers.length, v.frames.length);
     v.frames.forEach((f, k) => {
-      const e = svgPoint(m, f.b[i], f.b[j]);
+      const b = Array.isArray(f.b[0]) ? f.b[0] : f.b;  // a frame moving in time: its first origin
+      const e = svgPoint(m, b[i], b[j]);
       const [X, Y] = /translate\(([^ ]+) ([^)]+)\)/.exec(markers[k]).slice(1).map(Number);
       assert.ok(Math.abs(X - e[0]) <= DRAW_TOL && Math.abs(Y - e[1]) <= DRAW_TOL, `${label}: frame ${k + 1}'s marker at its origin`);
       assert.ok(inView([X, Y]), `${label}: frame ${k + 1}'s marker inside the view box (${X}, ${Y})`);
@@ -260,6 +261,51 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
   assert.equal(s.undoDepth, teaching.undoDepth, 'Ctrl+Z while viewing undoes nothing');
   assert.deepEqual(s.skill, teaching.skill, 'the teaching skill as it was');
   log(`viewer: Ctrl+Z with the teaching state's undo depth ${teaching.undoDepth}: unchanged`);
+
+  // a situation whose frame moves in time: demo02's elbow frame (frame 2) as one frame per time,
+  // its origin moving 0.1 along x over the demonstration. Reproduced with that motion (checkDrawn:
+  // the page's reproduction is the server's for the track, bit for bit), its origin's path drawn
+  // through every time's origin, the marker at the first; it cannot be dragged (pointer events on
+  // its marker change nothing), and the panel says so.
+  const movingDemos = JSON.parse(JSON.stringify(demos));
+  const md = movingDemos.demos[1], f2 = md.frames[1], T2 = md.t.length;
+  md.frames[1] = { A: Array.from({ length: T2 }, () => f2.A),
+                   b: Array.from({ length: T2 }, (_, k) => f2.b.map((x, c) => (c === 0 ? x + 0.1 * k / (T2 - 1) : x))) };
+  const movingFile = path.join(dir, 'sleeve-moving.json');
+  writeFileSync(movingFile, JSON.stringify(movingDemos));
+  await page.setInputFiles('#open-file', [movingFile]);
+  await page.waitForFunction(() => window.studioState.viewer && window.studioState.viewer.sources.demos === 'sleeve-moving.json');
+  await page.selectOption('[data-testid=viewer-situation]', md.name);
+  await page.waitForFunction((n) => window.studioState.idle && window.studioState.viewer.reproduction &&
+    window.studioState.viewer.reproduction.situation === n, md.name, { timeout: 20000 });
+  const moving = await checkDrawn('a frame moving in time');
+  s = await S();
+  assert.deepEqual(s.viewer.frames[1], md.frames[1], 'the track is the file\'s');
+  const [mi, mj] = PLANES[s.viewer.plane];
+  const track = pathPoints(await page.locator('[data-testid=viewer-moving-frame-2]').getAttribute('d'));
+  assert.equal(track.length, T2, 'the moving origin\'s path has a point per time');
+  let worstTrack = 0;
+  md.frames[1].b.forEach((b, k) => { const e = svgPoint(s.viewer.map, b[mi], b[mj]); worstTrack = Math.max(worstTrack, Math.abs(e[0] - track[k][0]), Math.abs(e[1] - track[k][1])); });
+  assert.ok(worstTrack <= DRAW_TOL, `the path is the track's origins projected (worst ${worstTrack})`);
+  assert.equal(await page.locator('[data-testid=viewer-moving-frame-1], [data-testid=viewer-moving-frame-3]').count(), 0, 'constant frames have no path');
+  // the motion matters: the reproduction for demo02's constant frames differs
+  const still = await (await fetch(new URL('/api/reproduce', url), { method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ skill, frames: demos.demos[1].frames, t: demos.demos[1].t, smooth: 1 }) })).json();
+  const apart = Math.max(...moving.mean.map((y, k) => Math.abs(y[0] - still.mean[k][0])));
+  assert.ok(apart > 0.01, `reproduced with the motion: x differs from the constant frames' by up to ${apart}`);
+  assert.match(await page.locator('[data-testid=viewer-status]').textContent(), /moves in time/);
+  const framesBefore = JSON.stringify(s.viewer.frames);
+  const marker = page.locator('[data-testid=viewer-frame-2] .viewer-frame-body');
+  await marker.dispatchEvent('pointerdown', { isPrimary: true, button: 0, pointerId: 7, clientX: 10, clientY: 10 });
+  await marker.dispatchEvent('pointermove', { isPrimary: true, pointerId: 7, clientX: 60, clientY: 40 });
+  await marker.dispatchEvent('pointerup', { isPrimary: true, pointerId: 7, clientX: 60, clientY: 40 });
+  await idle();
+  s = await S();
+  assert.equal(JSON.stringify(s.viewer.frames), framesBefore, 'a frame moving in time is not dragged');
+  assert.equal(s.viewer.moved, false);
+  numbers.viewerMovingFrame = { worstTrack, apart };
+  await shot('14d-viewer-moving-frame.png');
+  log(`viewer: ${md.name} with its elbow frame moving in time: path worst ${worstTrack}, x apart from the constant frames' up to ${apart}`);
 
   // Close: the studio as it was
   await page.click('[data-testid=viewer-close]');

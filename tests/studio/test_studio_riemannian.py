@@ -60,15 +60,26 @@ def moved(frames, index, delta):
     return out
 
 
+def moving(frames, index, delta):
+    """Frame `index` as a track of one frame per time, its origin moving by `delta` over it."""
+    out = json.loads(json.dumps(frames))
+    f, T = out[index], 50
+    out[index] = {"A": [f["A"]] * T,
+                  "b": [[v + (delta[k] * n / (T - 1) if k < 3 else 0.0) for k, v in enumerate(f["b"])]
+                        for n in range(T)]}
+    return out
+
+
 def unit_norms(mean):
     return [math.sqrt(sum(v * v for v in row[3:7])) for row in mean]
 
 
-@pytest.mark.parametrize("which", ["own frames", "a frame moved"])
+@pytest.mark.parametrize("which", ["own frames", "a frame moved", "a frame moving in time"])
 def test_a_riemannian_reproduction_equals_the_tool(server, sleeve, which):
     demo = sleeve["demos"]["demos"][1]
-    frames = demo["frames"] if which == "own frames" else moved(demo["frames"], 0,
-                                                               [0.06, -0.03, 0.04])
+    frames = {"own frames": demo["frames"],
+              "a frame moved": moved(demo["frames"], 0, [0.06, -0.03, 0.04]),
+              "a frame moving in time": moving(demo["frames"], 1, [0.12, -0.05, 0.03])}[which]
     tool = tool_reproduce(sleeve, situation(demo, frames), which.replace(" ", "_"))
     status, a = post(server, "reproduce", {"skill": sleeve["skill"], "frames": frames,
                                            "t": demo["t"]})
@@ -143,8 +154,11 @@ def set_b(frames, index, value):
     (lambda b, d: {**b, "t": [0.0, "x"]}, 400, "t[2] must be a finite number"),
     (lambda b, d: {**b, "t": [0.0, 1e7]}, 400, "t[2] is beyond"),
     (lambda b, d: {**b, "frames": d["frames"][:2]}, 400, "2 frames do not match the skill's 3"),
+    (lambda b, d: {**b, "frames": [{"A": [d["frames"][0]["A"]] * 3,
+                                    "b": [d["frames"][0]["b"]] * 3}] + d["frames"][1:]}, 400,
+     "frames[1] has 3 frames: give one constant frame {A, b} or one per time (50)"),
     (lambda b, d: {**b, "frames": [{"A": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "b": [0, 0, 0]}] * 3},
-     400, "does not match the skill's dim 7"),
+     400, "frames[1] is of dim 3, not the skill's dim 7"),
     (lambda b, d: {**b, "frames": frames_with(d, lambda f: set_b(f, 3, 2.0))}, 400,
      "must be a unit quaternion"),
     # an origin beyond the markers' coordinate limit (100), and a Euclidean block of A beyond it
