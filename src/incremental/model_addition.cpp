@@ -442,7 +442,7 @@ Eigen::Index gaussian_dim(const ManifoldModel& m) {
 
 // The technique's estimation (the driver does the rest), in both geometries: on the manifold
 // the new demonstrations' model is the Riemannian EM's, the simplification ManifoldSimplifier's
-// and eq. 13 the manifold GMR's with ManifoldEq13Gradient (no grow). With `end`
+// and eq. 13 the manifold GMR's with ManifoldEq13Gradient. With `end`
 // (Euclidean), also the end point of the K-component simplification: w, eq. 13 and its exact
 // gradient there (the tests' stationarity check, detail::model_addition_end_point).
 template <class M>
