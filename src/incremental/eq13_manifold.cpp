@@ -92,9 +92,33 @@ bool ManifoldEq13Gradient::operator()(const double* w, ManifoldModel& model, dou
   for (Eigen::Index l = 0; l < K; ++l)
     for (Eigen::Index i = 0; i < K12; ++i) G(i, l) = beta[i] * (dprior[l] - dot) / pisum;
 
-  // Eq. 8-9 and the products: component l of every slot, for w(i, l) moved by +-h (central
-  // differences; forward ones within h of the bound 0, where a negative weight would leave the
-  // Karcher mean), contracted with the slot's adjoint of its product l.
+  // The products (eq. 2 on the manifold) in reverse: each slot's product l sends its adjoint to
+  // the local Gaussians of component l (summed over the slots).
+  std::vector<std::vector<Eigen::VectorXd>> lmu(uK, std::vector<Eigen::VectorXd>(uP));
+  std::vector<std::vector<Eigen::MatrixXd>> lsigma(uK, std::vector<Eigen::MatrixXd>(uP));
+  try {
+    for (Eigen::Index l = 0; l < K; ++l) {
+      const auto ul = static_cast<std::size_t>(l);
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        mu[uj] = model.mu(j, l);
+        sigma[uj] = model.sigma(j, l);
+        lmu[ul][uj] = Eigen::VectorXd::Zero(S_.tangent());
+        lsigma[ul][uj] = Eigen::MatrixXd::Zero(S_.tangent(), S_.tangent());
+      }
+      for (const auto& slots : slots_)
+        for (const Slot& slot : slots)
+          riemannian_detail::product_adjoint(S_, slot.frames, mu, sigma, slot.comps[ul],
+                                             slot.adjoint.mu[ul], slot.adjoint.sigma[ul], lmu[ul],
+                                             lsigma[ul]);
+    }
+  } catch (const NumericalError&) {
+    return false;
+  }
+
+  // Eq. 8-9 (the Karcher means and the merged covariances): component l's local Gaussians for
+  // w(i, l) moved by +-h (central differences; forward ones within h of the bound 0, where a
+  // negative weight would leave the Karcher mean), contracted with their adjoints.
   Eigen::VectorXd al(K12), v(S_.tangent());
   auto moved = [&](Eigen::Index i, Eigen::Index l, double wil, std::vector<Eigen::VectorXd>& mu_l,
                    std::vector<Eigen::MatrixXd>& sigma_l) {
@@ -115,28 +139,18 @@ bool ManifoldEq13Gradient::operator()(const double* w, ManifoldModel& model, dou
       moved(i, l, wil + h, mu_p, sigma_p);
       if (central) moved(i, l, wil - h, mu_m, sigma_m);
       double sum = 0.0;
-      try {
-        for (auto& slots : slots_)
-          for (Slot& slot : slots) {
-            const ManifoldGaussian& base = slot.comps[ul];
-            const ManifoldGaussian plus =
-                riemannian_detail::product_component(S_, slot.frames, mu_p, sigma_p);
-            S_.log(base.mu, plus.mu, u);
-            Eigen::MatrixXd dsigma = plus.sigma;
-            if (central) {
-              const ManifoldGaussian minus =
-                  riemannian_detail::product_component(S_, slot.frames, mu_m, sigma_m);
-              S_.log(base.mu, minus.mu, v);
-              u -= v;
-              dsigma -= minus.sigma;
-            } else {
-              dsigma -= base.sigma;
-            }
-            sum += slot.adjoint.mu[ul].dot(u) +
-                   (slot.adjoint.sigma[ul].array() * dsigma.array()).sum();
-          }
-      } catch (const NumericalError&) {
-        return false;  // a moved product not positive definite: w at the edge of the domain
+      for (Eigen::Index j = 0; j < P; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        S_.log(model.mu(j, l), mu_p[uj], u);
+        Eigen::MatrixXd dsigma = sigma_p[uj];
+        if (central) {
+          S_.log(model.mu(j, l), mu_m[uj], v);
+          u -= v;
+          dsigma -= sigma_m[uj];
+        } else {
+          dsigma -= model.sigma(j, l);
+        }
+        sum += lmu[ul][uj].dot(u) + (lsigma[ul][uj].array() * dsigma.array()).sum();
       }
       G(i, l) += sum / (central ? 2.0 * h : h);
     }

@@ -129,14 +129,15 @@ class ManifoldEq13Targets {
   const std::vector<Demonstration>* targets_;
 };
 
-// Eq. 13 on the manifold and its gradient with respect to the mixing matrix w, in reverse mode
+// Eq. 13 on the manifold and its gradient with respect to the mixing matrix w, in reverse mode:
 // through the manifold GMR (ManifoldGmr::mean_adjoint: the implicit-function adjoint of its
-// Gauss-Newton fixed point at every sample) to the K products of every target's frames, then to w
-// by central differences of the product of each merged component (eq. 8-9, the Karcher means and
-// the products' fixed points: a few small solves per weight, not a reproduction), and exactly
-// through the priors (eq. 7). The value is ManifoldEq13Targets' to the last bit (the same
-// products and GMR in the same order). On an all-Euclidean space it is Eq13Gradient's gradient
-// (to the differences' ~1e-9).
+// Gauss-Newton fixed point at every sample) to the K products of every target's frames, through
+// the products (product_adjoint: the adjoint of their fixed point) to the merged components' local
+// Gaussians, exactly through the priors (eq. 7), and to w through eq. 8-9 (the weighted Karcher
+// means and merged covariances) by central differences of each merge (two merges of K1 + K2
+// Gaussians per weight and frame, no product and no reproduction). The value is
+// ManifoldEq13Targets' to the last bit (the same products and GMR in the same order). On an
+// all-Euclidean space it is Eq13Gradient's gradient (to the differences' ~1e-11).
 class ManifoldEq13Gradient {
  public:
   ManifoldEq13Gradient(const ManifoldSimplifier& simplifier,

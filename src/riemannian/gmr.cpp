@@ -63,6 +63,83 @@ ManifoldGaussian product_component(const manifold::StateSpace& S,
   }
 }
 
+void product_adjoint(const manifold::StateSpace& S, const std::vector<ManifoldFrame>& frames,
+                     const std::vector<Eigen::VectorXd>& mu,
+                     const std::vector<Eigen::MatrixXd>& sigma, const ManifoldGaussian& product,
+                     const Eigen::VectorXd& product_mu_bar,
+                     const Eigen::MatrixXd& product_sigma_bar, std::vector<Eigen::VectorXd>& mu_bar,
+                     std::vector<Eigen::MatrixXd>& sigma_bar) {
+  using manifold::cross_matrix;
+  using manifold::left_jacobian;
+  using manifold::left_jacobian_inverse;
+  const Eigen::Index n = S.tangent();
+  const std::size_t P = frames.size();
+  const auto& quats = S.quaternion_parts();
+  const Eigen::VectorXd& x = product.mu;
+  // The covariance is (sum_j Lambda_j)^-1, symmetrised: its gradient sends Lbar to the sum.
+  const Eigen::MatrixXd sbar = 0.5 * (product_sigma_bar + product_sigma_bar.transpose());
+  const Eigen::MatrixXd Lbar = -product.sigma * sbar * product.sigma;
+  Eigen::VectorXd xbar = product_mu_bar;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);  // dG/dx
+  std::vector<Eigen::VectorXd> m(P), u(P), Lu(P), mbar(P, Eigen::VectorXd::Zero(n));
+  std::vector<Eigen::MatrixXd> T(P), L(P), dGdm(P);
+  for (std::size_t j = 0; j < P; ++j) {
+    m[j] = to_global(S, frames[j], mu[j]);
+    const Eigen::MatrixXd C = frames[j].J * sigma[j] * frames[j].J.transpose();
+    T[j] = S.transport(m[j], x);
+    const Eigen::MatrixXd TC = T[j] * C * T[j].transpose();
+    const Eigen::LLT<Eigen::MatrixXd> llt(TC);
+    if (llt.info() != Eigen::Success)
+      throw NumericalError("product: a frame's covariance is not positive definite");
+    L[j] = llt.solve(Eigen::MatrixXd::Identity(n, n));
+    u[j].resize(n);
+    S.log(x, m[j], u[j]);
+    Lu[j] = L[j] * u[j];
+    // Log_x(m_j): -I and I on Euclidean parts; -J_l^-1(-u) and J_l^-1(u) on a quaternion part.
+    Eigen::MatrixXd dudx = -Eigen::MatrixXd::Identity(n, n), dudm = Eigen::MatrixXd::Identity(n, n);
+    for (const auto& q : quats) {
+      const Eigen::Vector3d uq = u[j].segment<3>(q.tangent);
+      dudx.block<3, 3>(q.tangent, q.tangent) = -left_jacobian_inverse(-uq);
+      dudm.block<3, 3>(q.tangent, q.tangent) = left_jacobian_inverse(uq);
+    }
+    A += L[j] * dudx;
+    dGdm[j] = L[j] * dudm;
+    // Per quaternion part, T_j's block turns by omega = J_l(v/2) dv (v = Log_{m_j}(x) = -u_j
+    // there): dT_j = [omega]x T_j, so dLambda_j = [omega]x Lambda_j - Lambda_j [omega]x and
+    // Lambda_j u_j moves by dLu omega; omega = Dx dx + Dm dm_j.
+    for (const auto& q : quats) {
+      const Eigen::Vector3d uq = u[j].segment<3>(q.tangent), v = -uq;
+      Eigen::MatrixXd dLu = L[j].middleCols<3>(q.tangent) * cross_matrix(uq);
+      dLu.middleRows<3>(q.tangent) -= cross_matrix(Lu[j].segment<3>(q.tangent));
+      const Eigen::Matrix3d Jh = left_jacobian(0.5 * v);
+      const Eigen::Matrix3d Dx = Jh * left_jacobian_inverse(v),
+                            Dm = -Jh * left_jacobian_inverse(-v);
+      A.middleCols<3>(q.tangent) += dLu * Dx;
+      dGdm[j].middleCols<3>(q.tangent) += dLu * Dm;
+      // The covariance's gradient through omega: <Lbar, E_a Lambda_j - Lambda_j E_a>.
+      Eigen::Vector3d g;
+      for (int a = 0; a < 3; ++a) {
+        Eigen::MatrixXd E = Eigen::MatrixXd::Zero(n, n);
+        E.block<3, 3>(q.tangent, q.tangent) = cross_matrix(Eigen::Vector3d::Unit(a));
+        g[a] = (Lbar.array() * (E * L[j] - L[j] * E).array()).sum();
+      }
+      xbar.segment<3>(q.tangent) += Dx.transpose() * g;
+      mbar[j].segment<3>(q.tangent) += Dm.transpose() * g;
+    }
+  }
+  const Eigen::VectorXd lambda = -A.transpose().partialPivLu().solve(xbar);
+  for (std::size_t j = 0; j < P; ++j) {
+    mbar[j] += dGdm[j].transpose() * lambda;
+    // Lambda_j = T_j C_j^-1 T_j^T moves by -Lambda_j T_j dC T_j^T Lambda_j: from G (lambda^T
+    // dLambda_j u_j) and from the covariance (<Lbar, dLambda_j>).
+    const Eigen::MatrixXd Cbar =
+        -T[j].transpose() * (L[j] * lambda * Lu[j].transpose() + L[j] * Lbar * L[j]) * T[j];
+    // To the local Gaussian: m_j = frame_j(mu_j) moves by J_j e, C_j = J_j sigma_j J_j^T.
+    mu_bar[j] += frames[j].J.transpose() * mbar[j];
+    sigma_bar[j] += frames[j].J.transpose() * Cbar * frames[j].J;
+  }
+}
+
 void GmrAdjoint::reset(Eigen::Index K, Eigen::Index tangent) {
   mu.assign(static_cast<std::size_t>(K), Eigen::VectorXd::Zero(tangent));
   sigma.assign(static_cast<std::size_t>(K), Eigen::MatrixXd::Zero(tangent, tangent));

@@ -28,6 +28,22 @@ ManifoldGaussian product_component(const manifold::StateSpace& S,
                                    const std::vector<Eigen::VectorXd>& mu,
                                    const std::vector<Eigen::MatrixXd>& sigma);
 
+/// The adjoint of product_component: given the gradients of a loss with respect to the product's
+/// mean (tangent, 1 + d, the mean perturbed as Exp_x(e)) and to its covariance's entries, adds
+/// the gradients with respect to the local Gaussians' means (tangent at mu[j]) and covariances'
+/// entries to mu_bar[j] and sigma_bar[j]. The mean x is the zero of G(x) = sum_j Lambda_j(x)
+/// Log_x(m_j) (m_j = frame_j(mu[j]), Lambda_j = (T_j C_j T_j^T)^-1, C_j = J_j sigma[j] J_j^T, T_j
+/// the transport from m_j to x) and the covariance (sum_j Lambda_j(x))^-1: by the implicit
+/// function theorem, lambda = -(dG/dx)^-T (the mean's gradient plus what the covariance sends to
+/// x through the transports), then (dG/dm_j)^T lambda and (dG/dC_j)^T lambda with the
+/// covariance's own terms. On Euclidean parts T_j = I and this is eq. 2's reverse mode.
+void product_adjoint(const manifold::StateSpace& S, const std::vector<ManifoldFrame>& frames,
+                     const std::vector<Eigen::VectorXd>& mu,
+                     const std::vector<Eigen::MatrixXd>& sigma, const ManifoldGaussian& product,
+                     const Eigen::VectorXd& product_mu_bar,
+                     const Eigen::MatrixXd& product_sigma_bar, std::vector<Eigen::VectorXd>& mu_bar,
+                     std::vector<Eigen::MatrixXd>& sigma_bar);
+
 /// What a loss's gradient at GMR's means sends back to the K global Gaussians: per component the
 /// gradient with respect to its mean (tangent, 1 + d, time first: the mean perturbed as
 /// Exp_mu(e)), to its covariance's entries ((1+d) × (1+d); only the time column is read by GMR, so
