@@ -728,7 +728,7 @@ TEST(ModelAddition, LbfgsOnTheManifoldReachesTheEuclideanExactGradientsObjective
   // search elsewhere on the flat optimum under another compiler's rounding, but far less than the
   // 5.6 % (ftol 1e-8) and 9.7 % (1e-5) above it where bobyqa ends on this problem. On the sleeve
   // (quaternions): lbfgs ends lower on eq. 13 than bobyqa, each at the manifold's default ftol_rel
-  // 1e-5 (measured 0.005662 against 0.006638 adding demo05), within its budget of evaluations
+  // 1e-5 (measured 0.005670 against 0.006638 adding demo05), within its budget of evaluations
   // (each gradient one), records lbfgs and keeps the reproduction's quaternions of unit norm.
   TaskOptions small;
   small.samples = 50;  // 50 samples and K = 3 (18 weights): ~1 s here, where 200 and 4 took 60 s

@@ -589,10 +589,10 @@ AddResult model_addition(const Skill& skill, const NewDemonstrations& new_demos,
 }
 
 // The stopping tolerance on a riemannian skill when none is given (measured on the sleeve with
-// lbfgs, docs/ALGORITHMS.md model addition step 7): 1e-8, the Euclidean default, takes 1.0-3.9x
-// the time of 1e-5 (2.8 / 2.7 s adding demo05, 8.5 / 2.2 s demo05-08 together) for an eq. 13 the
-// same on the single additions and 4-15 % lower on the joint ones, with the added orientations'
-// mean angle 7.41 against 8.10 deg (demo05-08) but 13.22 against 12.98 deg (demo09-11).
+// lbfgs, docs/ALGORITHMS.md model addition step 7): 1e-8, the Euclidean default, takes 1.2-3.3x
+// the time of 1e-5 (3.9 / 3.0 s adding demo05, 3.9 / 1.2 s demo09-11 together) for an eq. 13
+// 0-7 % lower, with the added orientations' mean angle 8.00 against 8.13 deg (demo05-08) but
+// 13.37 against 12.32 deg (demo09-11).
 constexpr double kManifoldFtolRel = 1e-5;
 RiemannianAddResult add_by_model_addition(const RiemannianSkill& skill,
                                           const NewDemonstrations& new_demos,
@@ -654,10 +654,10 @@ Technique model_addition_technique() {
   t.section = "§4.2";
   t.summary =
       "fit the new demos, concatenate, simplify by optimising the mixing matrix (eq. 6-13); on the "
-      "manifold by weighted Karcher means and eq. 13's gradient through the manifold GMR: the best "
-      "orientation of the riemannian techniques on every sleeve and distant row but one (sleeve "
-      "demos one at a time 4.97 deg against batch's 7.63), in 1.8-2.6 s against under 0.3 s "
-      "(docs/RESULTS.md)";
+      "manifold by weighted Karcher means and eq. 13's gradient through the manifold GMR: the "
+      "smallest largest orientation error of the riemannian techniques on every sleeve and distant "
+      "row and the best mean on two of four (sleeve demos one at a time 5.03 deg against batch's "
+      "7.63), in 1.1-1.7 s against under 0.3 s (docs/RESULTS.md)";
   t.needs = MemoryNeed::Demos;
   const ModelAdditionOptions d;
   t.options = {
