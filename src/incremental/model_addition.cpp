@@ -575,15 +575,16 @@ detail::Outcome<M> model_addition_outcome(const BasicSkill<M>& skill,
   return o;
 }
 
-// The technique on a Euclidean skill for a plain list or a validated set (NewDemonstrations): the
-// public add_by_model_addition and the registry's entry.
-AddResult model_addition(const Skill& skill, const NewDemonstrations& new_demos,
-                         const ModelAdditionOptions& options) {
+// The technique for a plain list or a validated set (NewDemonstrations), in either geometry: the
+// public add_by_model_addition and the registry's entries.
+template <class M>
+BasicAddResult<M> model_addition(const BasicSkill<M>& skill, const NewDemonstrations& new_demos,
+                                 const ModelAdditionOptions& options) {
   const auto t0 = Clock::now();
-  return detail::drive<Model>(
+  return detail::drive<M>(
       skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
       [&] { options.validate(); },
-      [&](const Skill& s, const ValidatedDemonstrations& d) {
+      [&](const BasicSkill<M>& s, const ValidatedDemonstrations& d) {
         return model_addition_outcome(s, d, options, t0, nullptr);
       });
 }
@@ -594,17 +595,6 @@ AddResult model_addition(const Skill& skill, const NewDemonstrations& new_demos,
 // 0-7 % lower, with the added orientations' mean angle 8.00 against 8.13 deg (demo05-08) but
 // 13.37 against 12.32 deg (demo09-11).
 constexpr double kManifoldFtolRel = 1e-5;
-RiemannianAddResult add_by_model_addition(const RiemannianSkill& skill,
-                                          const NewDemonstrations& new_demos,
-                                          const ModelAdditionOptions& options) {
-  const auto t0 = Clock::now();
-  return detail::drive<ManifoldModel>(
-      skill, new_demos, "addition", "model addition", MemoryNeed::Demos,
-      [&] { options.validate(); },
-      [&](const RiemannianSkill& s, const ValidatedDemonstrations& d) {
-        return model_addition_outcome(s, d, options, t0, nullptr);
-      });
-}
 
 // The registry's options read into ModelAdditionOptions; `optimizer` and `ftol_rel` when none is
 // given.
@@ -720,8 +710,8 @@ Technique model_addition_technique() {
   };
   t.run_manifold = [](const RiemannianSkill& skill, const NewDemonstrations& demos,
                       const AddSettings& s) {
-    return add_by_model_addition(
-        skill, demos, read_options(s, ModelAdditionOptions{}.optimizer, kManifoldFtolRel));
+    return model_addition(skill, demos,
+                          read_options(s, ModelAdditionOptions{}.optimizer, kManifoldFtolRel));
   };
   return t;
 }
