@@ -78,6 +78,7 @@ add_library(tpgmm
   src/control/targets.cpp
   src/control/controller.cpp
   src/control/simulate.cpp
+  src/control/manifold_lqt.cpp
   src/evaluate.cpp
   src/skill.cpp
   src/model_selection.cpp

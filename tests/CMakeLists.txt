@@ -47,11 +47,12 @@ target_include_directories(test_riemannian PRIVATE ${PROJECT_SOURCE_DIR}/src)  #
 tpgmm_test(test_plot)  # tpgmm plot --json: the numbers drawn are the library's
 tpgmm_test(test_import)
 target_link_libraries(test_import PRIVATE ZLIB::ZLIB)  # writes deflate members of .npz files
+tpgmm_test(test_manifold_control NO_CLI)  # linear quadratic tracking on the manifold (riemannian skills)
 tpgmm_test(test_control)  # linear quadratic tracking, the controller, pbdlib demo_TPMPC01, the tool
 tpgmm_test(test_experiment_control)  # the control experiment: push, moving object, its files
 # The tests that generate the paper's tasks or run its experiments (tpgmm_experiments).
 foreach(name test_incremental test_tasks test_progress test_riemannian test_import
-        test_experiment_control)
+        test_experiment_control test_manifold_control)
   target_link_libraries(${name} PRIVATE tpgmm_experiments)
 endforeach()
 

@@ -15,6 +15,7 @@
 #include "tpgmm/frame.hpp"
 #include "tpgmm/model.hpp"
 #include "tpgmm/reproduce.hpp"
+#include "tpgmm/riemannian.hpp"
 
 namespace tpgmm {
 
@@ -207,6 +208,83 @@ void frames_at(const TaskParameters& frames, const std::vector<FrameMotion>& mot
 /// of range, and for frames the controller rejects.
 Eigen::MatrixXd simulate(Controller& controller, const TaskParameters& frames,
                          const Eigen::Ref<const Eigen::VectorXd>& x1,
+                         const std::vector<Push>& pushes = {},
+                         const std::vector<FrameMotion>& motions = {});
+
+// ---- On the manifold: a riemannian skill as a controller ----
+//
+// The integrator chain acts in tangent spaces (docs/ALGORITHMS.md "Linear quadratic tracking on
+// the manifold"). A state of order n is the pose y (D ambient entries, quaternion parts unit) and
+// its n - 1 derivatives, tangent vectors at y (d entries each): [y; y'; y''][: D + (n-1) d]. The
+// plant is the geodesic integrator: in the tangent space at y the chain's step x' = A [0; y'; y'']
+// + B u, then y <- Exp_y(x'[position]) and the derivatives transported from y to the new pose. At
+// every sample k the controller solves the tracking problem from k to T again in the tangent space
+// at the current pose y_k (as pbdlib's demo_Riemannian_S2_batchLQR01 recomputes it online): the
+// targets are the GMR's means as Log_{y_k}(yhat_j) and its precisions transported from yhat_j to
+// y_k, and it applies the first control of that plan. On Euclidean parts Log, Exp and the transport
+// are y - m, m + u and the identity, so there this is the Euclidean controller exactly (the problem
+// is the same shifted by a constant, and the law from k of a fixed-horizon problem is the
+// whole-grid plan's).
+
+/// A run of the manifold controller. In `law`, x (T × nd) is the state at sample k written in the
+/// tangent space at y_k: [-Log_{y_k}(yhat_k); y'_k; y''_k][: nd], so its position block is the
+/// tracking error (y_k - yhat_k on Euclidean parts); u ((T-1) × d) is the control applied at y_k; K
+/// and f are the law solved at k, u_k = -K_k x_k + f_k, in the same tangent space.
+struct ManifoldLqtSolution {
+  Eigen::MatrixXd pose;   ///< T × D: the poses y_k (quaternion parts of unit norm)
+  Eigen::MatrixXd state;  ///< T × (D + (n-1) d): [y_k; y'_k; ...] as the plant holds it
+  LqtSolution law;
+};
+
+/// The gmr targets only: `components` is refused (InvalidInput) on the manifold.
+/// `start` (D + (n-1) d; empty = [yhat_1; 0]) is checked: finite, quaternion parts of unit norm
+/// within 1e-6 (then normalised). `reproduction`, if not null, receives the GMR the targets come
+/// from. NumericalError if a GMR covariance is not positive definite.
+ManifoldLqtSolution lqt(const ManifoldModel& model, const TaskParameters& frames,
+                        const Eigen::Ref<const Eigen::VectorXd>& t, const LqtOptions& options,
+                        const Eigen::VectorXd& start = {}, Trajectory* reproduction = nullptr);
+
+/// The online form: u = step(t, state, frames) at each control tick, the law of lqt() above at the
+/// state given, with the GMR of the frames last seen (recomputed over the samples left when they
+/// change, from smooth - 1 samples earlier as Controller does).
+class ManifoldController {
+ public:
+  ManifoldController(ManifoldModel model, Eigen::VectorXd t, LqtOptions options = {});
+  ~ManifoldController();
+  ManifoldController(ManifoldController&&) noexcept;
+  ManifoldController& operator=(ManifoldController&&) noexcept;
+  /// The control (d, a tangent vector at the state's pose) for time t (the grid sample as
+  /// Controller::step) in `state` (D + (n-1) d) under `frames` (P constant frames). Zero after
+  /// the last control sample. InvalidInput for a state of the wrong size, not finite or with a
+  /// quaternion part not of unit norm (1e-6), t not finite, bad frames.
+  const Eigen::VectorXd& step(double t, const Eigen::Ref<const Eigen::VectorXd>& state,
+                              const std::vector<Frame>& frames);
+  /// The law solved at the last step's sample (row k of x, u, f and K's block k filled).
+  const LqtSolution& law() const;
+  const IntegratorChain& chain() const;  ///< over the tangent dimension d
+  const Eigen::VectorXd& times() const;
+  const ManifoldModel& model() const;
+  std::size_t replans() const;  ///< how many times the GMR was computed (the first included)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> p_;
+};
+
+/// The plant's step: from `state` (D + (n-1) d) with control u (d, tangent at the pose) on
+/// `chain` (tangent dimension d), the next state, as above.
+Eigen::VectorXd manifold_step(const Space& space, const IntegratorChain& chain,
+                              const Eigen::Ref<const Eigen::VectorXd>& state,
+                              const Eigen::Ref<const Eigen::VectorXd>& u);
+
+/// Runs `controller` in closed loop on the geodesic integrator from `start` (D + (n-1) d): at each
+/// sample the pushes due move the pose, y <- Exp_y(dy) with dy a tangent vector at y (d entries:
+/// on a quaternion part u of Log's convention, a rotation by 2|u| about u), then
+/// state_{k+1} = manifold_step(state_k, controller.step(t_k, state_k, frames_at(k))). A frame
+/// motion moves Euclidean parts of an origin only (its entries on quaternion parts must be 0).
+/// Returns the states visited (T × (D + (n-1) d)). Without pushes or motions the run is lqt()'s.
+Eigen::MatrixXd simulate(ManifoldController& controller, const TaskParameters& frames,
+                         const Eigen::Ref<const Eigen::VectorXd>& start,
                          const std::vector<Push>& pushes = {},
                          const std::vector<FrameMotion>& motions = {});
 
