@@ -277,7 +277,10 @@ json orientation_json(const Trajectory& traj, const Placement& p) {
 // situation, from a trajectories file: the entry named like the situation, its planned states
 // (lqt.x) and, if there, the executed ones, position blocks only (what is drawn). Every shape is
 // checked against the reproduction it is drawn over (same T, D, time samples).
-json executed_json(const std::string& path, const Chosen& s, Eigen::Index D) {
+// A riemannian skill's entry (tangent_dim d > 0) is drawn from its poses: lqt.pose [T][D] and
+// executed [T][D + (order - 1) d] (the pose first).
+json executed_json(const std::string& path, const Chosen& s, Eigen::Index D,
+                   Eigen::Index tangent_dim = 0) {
   const std::string where = "plot: --executed '" + path + "'";
   json root;
   try {
@@ -312,9 +315,16 @@ json executed_json(const std::string& path, const Chosen& s, Eigen::Index D) {
   const int order = order_j.is_number_integer() ? order_j.get<int>() : 0;
   if (order < 1 || order > 3) throw InvalidInput(where + ": lqt.order must be 1, 2 or 3");
   const json target = lqt.value("target", json("gmr"));
-  const Eigen::Index T = s.t.size(), nD = order * D;
-  // Rows [T][nD] of finite numbers, returned as their position block [T][D].
-  auto positions = [&](const json& rows, const std::string& field) {
+  const bool riemannian = tangent_dim > 0;
+  if (riemannian != (lqt.value("geometry", json("euclidean")) == "riemannian")) {
+    throw InvalidInput(where + ": entry '" + s.name + "' is a " +
+                       (riemannian ? "euclidean" : "riemannian") + " skill's run; the skill is " +
+                       (riemannian ? "riemannian" : "euclidean"));
+  }
+  const Eigen::Index T = s.t.size();
+  // Rows [T][width] of finite numbers, returned as their first D entries [T][D] (the position
+  // block; on the manifold the pose).
+  auto positions = [&](const json& rows, const std::string& field, Eigen::Index nD) {
     if (!rows.is_array() || static_cast<Eigen::Index>(rows.size()) != T) {
       throw InvalidInput(where + ": " + field + " must have " + std::to_string(T) +
                          " rows (the time samples of '" + s.name + "')");
@@ -322,9 +332,12 @@ json executed_json(const std::string& path, const Chosen& s, Eigen::Index D) {
     json out = json::array();
     for (const auto& row : rows) {
       if (!row.is_array() || static_cast<Eigen::Index>(row.size()) != nD) {
-        throw InvalidInput(where + ": " + field + " rows must have " + std::to_string(nD) +
-                           " numbers (order " + std::to_string(order) + " x dim " +
-                           std::to_string(D) + ")");
+        throw InvalidInput(
+            where + ": " + field + " rows must have " + std::to_string(nD) + " numbers (" +
+            (riemannian
+                 ? "the pose's " + std::to_string(D) + (nD > D ? " and its derivatives'" : "")
+                 : "order " + std::to_string(order) + " x dim " + std::to_string(D)) +
+            ")");
       }
       json p = json::array();
       for (Eigen::Index c = 0; c < nD; ++c) {
@@ -354,9 +367,11 @@ json executed_json(const std::string& path, const Chosen& s, Eigen::Index D) {
   json out = {{"file", path},
               {"order", order},
               {"target", target.is_string() ? target : json("gmr")},
-              {"planned", positions(lqt.value("x", json()), "lqt.x")}};
-  out["executed"] =
-      entry->contains("executed") ? positions((*entry)["executed"], "executed") : json(nullptr);
+              {"planned", riemannian ? positions(lqt.value("pose", json()), "lqt.pose", D)
+                                     : positions(lqt.value("x", json()), "lqt.x", order * D)}};
+  const Eigen::Index state = riemannian ? D + (order - 1) * tangent_dim : order * D;
+  out["executed"] = entry->contains("executed") ? positions((*entry)["executed"], "executed", state)
+                                                : json(nullptr);
   return out;
 }
 
@@ -419,15 +434,10 @@ json plot_data(const BasicSkill<M>& skill, const std::vector<Demonstration>& dem
         {"sigma", std::move(sig)}}},
       {"orientation", std::move(orientation)},
       {"demos", std::move(ds)}};
-  if constexpr (riemannian) {
-    if (!a.executed.empty()) {
-      throw InvalidInput("plot: --executed needs a euclidean skill (" + a.skill +
-                         " is riemannian; tpgmm simulate runs euclidean skills only)");
-    }
-    out["controller"] = nullptr;
-  } else {
-    out["controller"] = a.executed.empty() ? json(nullptr) : executed_json(a.executed, s, m.dim());
-  }
+  Eigen::Index tangent_dim = 0;
+  if constexpr (riemannian) tangent_dim = m.space().tangent_dim();
+  out["controller"] =
+      a.executed.empty() ? json(nullptr) : executed_json(a.executed, s, m.dim(), tangent_dim);
   return out;
 }
 

@@ -57,10 +57,17 @@ int reproduce_all(const ReproArgs& a, const M& model, const char* label, Reprodu
 }
 
 // --controller lqt: per situation the GMR (mean, sigma) and the tracking controller over it, the
-// trajectory entry's "lqt" (DESIGN.md, docs/FORMATS.md).
-int run_reproduce_lqt(const ReproArgs& a, const tpgmm::Skill& skill) {
+// trajectory entry's "lqt" (DESIGN.md, docs/FORMATS.md). Either geometry: on the manifold the
+// chain acts in the tangent space at the pose (control.hpp, "On the manifold").
+template <class SkillT>
+int run_reproduce_lqt(const ReproArgs& a, const SkillT& skill) {
   const tpgmm::LqtOptions o = lqt_options(a.lqt, a.smooth);
-  const Eigen::VectorXd x0 = start_state(a.lqt.x0, skill.model.dim(), o.order);
+  Eigen::VectorXd x0;
+  if constexpr (std::is_same_v<SkillT, tpgmm::Skill>) {
+    x0 = start_state(a.lqt.x0, skill.model.dim(), o.order);
+  } else {
+    x0 = manifold_start_state(a.lqt.x0, skill.model.space(), o.order);
+  }
   std::vector<std::string> names;
   std::vector<tpgmm::Trajectory> trajs;
   std::vector<nlohmann::json> entries;
@@ -94,13 +101,7 @@ int run_reproduce(const ReproArgs& a) {
   }
   const tpgmm::AnySkill any = tpgmm::parse_any_skill(text, a.skill);
   if (lqt) {
-    const auto* skill = std::get_if<tpgmm::Skill>(&any);
-    if (skill == nullptr) {
-      throw tpgmm::InvalidInput(a.skill +
-                                ": --controller lqt needs a euclidean skill (this one is "
-                                "riemannian)");
-    }
-    return run_reproduce_lqt(a, *skill);
+    return std::visit([&](const auto& skill) { return run_reproduce_lqt(a, skill); }, any);
   }
   // Either geometry: on the manifold the mean has unit quaternions and sigma lives in the
   // tangent space at the mean.

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <type_traits>
+#include <variant>
 
 #include "cli.hpp"
 #include "control_args.hpp"
@@ -28,19 +30,20 @@ std::pair<std::string, std::string> split_colon(const std::string& s, const std:
   return {s.substr(0, c), s.substr(c + 1)};
 }
 
-Eigen::VectorXd offsets(const std::string& text, Eigen::Index D, const std::string& what) {
+Eigen::VectorXd offsets(const std::string& text, Eigen::Index D, const std::string& what,
+                        const char* size_name = "dim") {
   const auto v = parse_numbers(text, what);
   if (static_cast<Eigen::Index>(v.size()) != D) {
-    throw InvalidInput(what + ": " + std::to_string(v.size()) + " offsets, the skill has dim " +
-                       std::to_string(D));
+    throw InvalidInput(what + ": " + std::to_string(v.size()) + " offsets, the skill has " +
+                       size_name + " " + std::to_string(D));
   }
   return Eigen::Map<const Eigen::VectorXd>(v.data(), D);
 }
 
 // --push T:DY1,...,DYD: add DY to the position at the first sample with t >= T.
-Push parse_push(const std::string& s, Eigen::Index D) {
+Push parse_push(const std::string& s, Eigen::Index D, const char* size_name) {
   const auto [t, dy] = split_colon(s, "--push");
-  return {parse_number(t, "--push time"), offsets(dy, D, "--push")};
+  return {parse_number(t, "--push time"), offsets(dy, D, "--push", size_name)};
 }
 
 // --moving J:T:DB1,...,DBD: from the first sample with t >= T on, frame J's origin b moves by DB
@@ -56,18 +59,27 @@ FrameMotion parse_move(const std::string& s, Eigen::Index D, Eigen::Index P) {
   return {static_cast<std::size_t>(jf) - 1, t0, t0, offsets(db, D, "--moving")};
 }
 
-int run_simulate(const SimArgs& a) {
-  const std::string text = read_text_file(a.skill);
-  if (skill_geometry(text, a.skill) == Geometry::Riemannian) {
-    throw InvalidInput(a.skill + ": simulate needs a euclidean skill (this one is riemannian)");
-  }
-  const Skill skill = parse_skill(text, a.skill);
-  const Model& model = skill.model;
+// The closed loop per situation for either geometry: Controller on the integrator chain, or
+// ManifoldController on the geodesic integrator (a push is then a tangent vector at the pose, d
+// values, and a move shifts Euclidean parts of an origin only).
+template <class SkillT>
+int simulate_skill(const SimArgs& a, const SkillT& skill) {
+  constexpr bool euclidean = std::is_same_v<SkillT, Skill>;
+  const auto& model = skill.model;
   const Eigen::Index D = model.dim();
   const LqtOptions o = lqt_options(a.lqt, a.smooth);
-  const Eigen::VectorXd x0 = start_state(a.lqt.x0, D, o.order);
+  Eigen::VectorXd x0;
+  Eigen::Index push_dim = D;
+  if constexpr (euclidean) {
+    x0 = start_state(a.lqt.x0, D, o.order);
+  } else {
+    x0 = manifold_start_state(a.lqt.x0, model.space(), o.order);
+    push_dim = model.space().tangent_dim();
+  }
   std::vector<Push> pushes;
-  for (const auto& p : a.pushes) pushes.push_back(parse_push(p, D));
+  for (const auto& p : a.pushes) {
+    pushes.push_back(parse_push(p, push_dim, euclidean ? "dim" : "tangent dim"));
+  }
   std::vector<FrameMotion> moves;
   for (const auto& m : a.moves) moves.push_back(parse_move(m, D, model.frames()));
 
@@ -92,13 +104,19 @@ int run_simulate(const SimArgs& a) {
         }
       }
       Trajectory rep;
-      const LqtSolution plan = lqt(model, d.frames, d.t, o, x0, &rep);
-      Controller ctl(model, d.t, o);
-      const Eigen::MatrixXd executed =
-          simulate(ctl, d.frames, x0.size() ? x0 : Eigen::VectorXd(plan.x.row(0).transpose()),
-                   pushes, moves);
-      nlohmann::json e = lqt_json(plan, o, ctl.chain().dt);
-      entries.push_back({{"lqt", std::move(e)}, {"executed", rows_json(executed)}});
+      const auto plan = lqt(model, d.frames, d.t, o, x0, &rep);
+      Eigen::MatrixXd executed;
+      if constexpr (euclidean) {
+        Controller ctl(model, d.t, o);
+        executed =
+            simulate(ctl, d.frames, x0.size() ? x0 : Eigen::VectorXd(plan.x.row(0).transpose()),
+                     pushes, moves);
+      } else {
+        ManifoldController ctl(model, d.t, o);
+        executed = simulate(ctl, d.frames, plan.state.row(0).transpose(), pushes, moves);
+      }
+      entries.push_back(
+          {{"lqt", lqt_json(plan, o, d.t[1] - d.t[0])}, {"executed", rows_json(executed)}});
       names.push_back(d.name);
       trajs.push_back(std::move(rep));
     } catch (const InvalidInput& e) {
@@ -111,8 +129,14 @@ int run_simulate(const SimArgs& a) {
     root["trajectories"][k]["executed"] = std::move(entries[k]["executed"]);
   }
   write_file_atomic(a.out, root.dump(1) + "\n");
-  std::cout << "simulate: " << names.size() << " closed-loop runs -> " << a.out << "\n";
+  std::cout << "simulate" << (euclidean ? "" : " (riemannian)") << ": " << names.size()
+            << " closed-loop runs -> " << a.out << "\n";
   return 0;
+}
+
+int run_simulate(const SimArgs& a) {
+  const AnySkill any = read_any_skill(a.skill);
+  return std::visit([&](const auto& skill) { return simulate_skill(a, skill); }, any);
 }
 
 }  // namespace
@@ -132,10 +156,13 @@ Command add_simulate_command(CLI::App& app) {
   add_lqt_options(sim, a->lqt);
   sim->add_option("--push", a->pushes,
                   "T:DY1,...,DYD: add DY to the position at the first sample with t >= T "
-                  "(repeatable)");
+                  "(repeatable); on a riemannian skill DY is a tangent vector at the pose (d "
+                  "values; per quaternion part u, a rotation by 2|u| about u) and the pose moves "
+                  "to Exp(DY)");
   sim->add_option("--moving", a->moves,
                   "J:T:DB1,...,DBD: from the first sample with t >= T, frame J (from 1) has its "
-                  "origin moved by DB; the controller replans (repeatable)");
+                  "origin moved by DB; the controller replans (repeatable; on a riemannian skill "
+                  "DB's quaternion entries must be 0)");
   sim->add_option("-o,--output", a->out, "trajectories file to write (with lqt and executed)")
       ->required();
   return {sim, [a] { return run_simulate(*a); }};

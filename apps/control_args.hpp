@@ -38,7 +38,9 @@ inline void add_lqt_options(CLI::App* app, LqtArgs& a) {
       ->check(one_of({"gmr", "components"}));
   app->add_option("--x0", a.x0,
                   "LQT: start state, D comma-separated positions (derivatives 0) or all order x D "
-                  "values [y; y'; y''] (default [yhat_1; 0])");
+                  "values [y; y'; y''] (default [yhat_1; 0]); on a riemannian skill the pose (D, "
+                  "unit quaternions) or the pose and its derivatives as tangent vectors "
+                  "(D + (order - 1) d)");
 }
 
 inline tpgmm::LqtOptions lqt_options(const LqtArgs& a, int smooth) {
@@ -96,6 +98,26 @@ inline Eigen::VectorXd start_state(const std::string& text, Eigen::Index D, int 
   return x;
 }
 
+// The --x0 start of a riemannian skill: empty = the default start; D values = the pose (unit
+// quaternion parts) with zero derivatives; D + (order - 1) d values = the pose and its derivatives
+// as tangent vectors at it (lqt() on the manifold checks the quaternions).
+inline Eigen::VectorXd manifold_start_state(const std::string& text, const tpgmm::Space& space,
+                                            int order) {
+  if (text.empty()) return {};
+  const auto v = parse_numbers(text, "--x0");
+  const auto n = static_cast<Eigen::Index>(v.size());
+  const Eigen::Index D = space.ambient_dim(), d = space.tangent_dim(), full = D + (order - 1) * d;
+  if (n != D && n != full) {
+    throw tpgmm::InvalidInput("--x0: " + std::to_string(n) + " values, expected " +
+                              std::to_string(D) + " (the pose) or " + std::to_string(full) +
+                              " (the pose and " + std::to_string(order - 1) +
+                              " derivatives of tangent dim " + std::to_string(d) + ")");
+  }
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(full);
+  for (Eigen::Index i = 0; i < n; ++i) x[i] = v[static_cast<std::size_t>(i)];
+  return x;
+}
+
 inline nlohmann::json rows_json(const Eigen::MatrixXd& m) {
   nlohmann::json out = nlohmann::json::array();
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
@@ -119,6 +141,18 @@ inline nlohmann::json lqt_json(const tpgmm::LqtSolution& s, const tpgmm::LqtOpti
           {"u", rows_json(s.u)},
           {"K", std::move(K)},
           {"f", rows_json(s.f)}};
+}
+
+// The same entry for a riemannian skill's controller (docs/FORMATS.md): x [T][nd] the state in the
+// tangent space at each pose (its position block the tracking error -Log_y(yhat)), u [T-1][d] the
+// control applied at the pose, K and f the law solved there; plus "geometry": "riemannian" and
+// "pose" [T][D], the poses the plant visits.
+inline nlohmann::json lqt_json(const tpgmm::ManifoldLqtSolution& s, const tpgmm::LqtOptions& o,
+                               double dt) {
+  nlohmann::json out = lqt_json(s.law, o, dt);
+  out["geometry"] = "riemannian";
+  out["pose"] = rows_json(s.pose);
+  return out;
 }
 
 }  // namespace tpgmm::cli

@@ -717,24 +717,40 @@ Answer Api::reproduce(const std::string& text) const {
   return {200, j.dump()};
 }
 
+namespace {
+
+// The "x0" of a control request: `sizes` the counts it may have (the positions or pose first,
+// then the whole state), each entry finite and within kStateLimit; `expected` says them.
+Eigen::VectorXd start_field(const json& x, Eigen::Index full,
+                            const std::vector<Eigen::Index>& sizes, const std::string& expected) {
+  const bool ok = x.is_array() && std::find(sizes.begin(), sizes.end(),
+                                            static_cast<Eigen::Index>(x.size())) != sizes.end();
+  if (!ok) {
+    throw InvalidInput("request: \"x0\" must be a list of " + expected + ", got " +
+                       (x.is_array() ? std::to_string(x.size()) + " numbers" : x.dump()));
+  }
+  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(full);  // the positions or pose only: derivatives 0
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const std::string where = "x0[" + std::to_string(i + 1) + "]";
+    x0[static_cast<Eigen::Index>(i)] = finite_number(x[i], where);
+    if (std::abs(x0[static_cast<Eigen::Index>(i)]) > kStateLimit) {
+      throw InvalidInput("request: " + where + " is beyond " + cli::fmt(kStateLimit) + ", got " +
+                         x[i].dump());
+    }
+  }
+  return x0;
+}
+
+}  // namespace
+
 Answer Api::control(const std::string& text) const {
   const auto t0 = std::chrono::steady_clock::now();
   const json body = parse_body(text);
-  // Play runs on the plane's uniform grid of "samples" times 0 ... 1 (the controller's A and B
-  // are for that step); a situation's own times are the viewer's, for /api/reproduce.
-  if (const auto t = body.find("t"); t != body.end() && !t->is_null()) {
-    throw InvalidInput(
-        "request: /api/control takes \"samples\", not \"t\" (a situation's own times are for "
-        "POST /api/reproduce)");
-  }
+  // The plane's Play sends "samples" (a uniform grid 0 ... 1); the viewer sends a situation's own
+  // times "t", which the controller needs uniform (its A and B are for one step).
   const SituationRequest s = situation_fields(body, limits_);
   if (!s.skill) return skill_not_held(s);
-  const auto* skill = std::get_if<Skill>(s.skill.get());
-  if (skill == nullptr) {
-    throw InvalidInput(
-        "request: play (the linear quadratic tracking controller) needs a euclidean skill; this "
-        "one is riemannian (POST /api/reproduce reproduces it)");
-  }
+  const double dt = uniform_time_step(s.t, "request: \"t\"");
   const auto T = static_cast<int>(s.t.size());
   LqtOptions o;
   o.smooth = s.smooth;
@@ -754,40 +770,53 @@ Answer Api::control(const std::string& text) const {
   }
   // The plan runs from sample k0 (0-based; the default start is sample 0) in state x0.
   const int k0 = integer_field(body, "k0", 0, 0, T - 2);
-  const Eigen::Index D = skill->model.dim(), N = o.order * D;
-  Eigen::VectorXd x0;
-  if (const auto it = body.find("x0"); it != body.end() && !it->is_null()) {
-    const std::string expected = std::to_string(D) + " (positions) or " + std::to_string(N) +
-                                 " (the state, order " + std::to_string(o.order) + " x dim " +
-                                 std::to_string(D) + ") numbers";
-    if (!it->is_array() ||
-        (it->size() != static_cast<std::size_t>(D) && it->size() != static_cast<std::size_t>(N))) {
-      throw InvalidInput("request: \"x0\" must be a list of " + expected + ", got " +
-                         (it->is_array() ? std::to_string(it->size()) + " numbers" : it->dump()));
-    }
-    x0 = Eigen::VectorXd::Zero(N);  // positions only: derivatives 0, as --x0
-    for (std::size_t i = 0; i < it->size(); ++i) {
-      const std::string where = "x0[" + std::to_string(i + 1) + "]";
-      x0[static_cast<Eigen::Index>(i)] = finite_number((*it)[i], where);
-      if (std::abs(x0[static_cast<Eigen::Index>(i)]) > kStateLimit) {
-        throw InvalidInput("request: " + where + " is beyond " + cli::fmt(kStateLimit) + ", got " +
-                           (*it)[i].dump());
-      }
-    }
-  } else if (k0 > 0) {
+  const auto x0_field = body.find("x0");
+  const bool x0_given = x0_field != body.end() && !x0_field->is_null();
+  if (k0 > 0 && !x0_given)
     throw InvalidInput("request: \"k0\" needs \"x0\", the state at sample k0");
+  json j;
+  if (const auto* skill = std::get_if<Skill>(s.skill.get())) {
+    const Eigen::Index D = skill->model.dim(), N = o.order * D;
+    const Eigen::VectorXd x0 =
+        x0_given ? start_field(*x0_field, N, {D, N},
+                               std::to_string(D) + " (positions) or " + std::to_string(N) +
+                                   " (the state, order " + std::to_string(o.order) + " x dim " +
+                                   std::to_string(D) + ") numbers")
+                 : Eigen::VectorXd();
+    Trajectory reproduction;
+    const LqtTargets targets = lqt_targets(skill->model, s.tracks, s.t, o, &reproduction);
+    const IntegratorChain chain = integrator_chain(D, o.order, dt);
+    const Eigen::VectorXd& x1 = x0.size() != 0 ? x0 : targets.start;
+    // From sample k0 on: the whole plan's gains K_k, f_k for k >= k0 (targets_from).
+    const LqtSolution plan =
+        k0 == 0 ? lqt(chain, targets, o.r, x1) : lqt(chain, targets_from(targets, k0), o.r, x1);
+    j = reproduction_json(skill->model, s.tracks, s.t, reproduction);
+    j["lqt"] = cli::lqt_json(plan, o, chain.dt);
+    j["A"] = matrix_json(chain.A);
+    j["B"] = matrix_json(chain.B);
+  } else {
+    // A riemannian skill: the controller on the manifold (control.hpp), its run from sample 1.
+    const auto& model = std::get<RiemannianSkill>(*s.skill).model;
+    if (k0 > 0) {
+      throw InvalidInput(
+          "request: \"k0\" (a plan from a later sample) is for euclidean skills; a riemannian "
+          "skill's run starts at sample 1 (give its start as \"x0\")");
+    }
+    const Eigen::Index D = model.dim(), d = model.space().tangent_dim();
+    const Eigen::Index full = D + (o.order - 1) * d;
+    const Eigen::VectorXd x0 =
+        x0_given ? start_field(*x0_field, full, {D, full},
+                               std::to_string(D) + " (the pose) or " + std::to_string(full) +
+                                   " (the pose and its derivatives) numbers")
+                 : Eigen::VectorXd();
+    Trajectory reproduction;
+    const ManifoldLqtSolution plan = lqt(model, s.tracks, s.t, o, x0, &reproduction);
+    const IntegratorChain chain = integrator_chain(d, o.order, dt);
+    j = reproduction_json(model, s.tracks, s.t, reproduction);
+    j["lqt"] = cli::lqt_json(plan, o, chain.dt);
+    j["A"] = matrix_json(chain.A);
+    j["B"] = matrix_json(chain.B);
   }
-  Trajectory reproduction;
-  const LqtTargets targets = lqt_targets(skill->model, s.tracks, s.t, o, &reproduction);
-  const IntegratorChain chain = integrator_chain(D, o.order, uniform_time_step(s.t, "request"));
-  const Eigen::VectorXd& x1 = x0.size() != 0 ? x0 : targets.start;
-  // From sample k0 on: the whole plan's gains K_k, f_k for k >= k0 (targets_from).
-  const LqtSolution plan =
-      k0 == 0 ? lqt(chain, targets, o.r, x1) : lqt(chain, targets_from(targets, k0), o.r, x1);
-  json j = reproduction_json(skill->model, s.tracks, s.t, reproduction);
-  j["lqt"] = cli::lqt_json(plan, o, chain.dt);
-  j["A"] = matrix_json(chain.A);
-  j["B"] = matrix_json(chain.B);
   j["k0"] = k0;
   j["skill_key"] = s.skill_key;
   j["ms"] = ms_since(t0);

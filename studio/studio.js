@@ -100,7 +100,9 @@ function snapshot() {
       demos: (state.viewer.demos || []).map((d) => d.name), skill: !!state.viewer.skill,
       reproduction: state.viewer.reproduction ? { situation: state.viewer.reproduction.situation, frames: state.viewer.reproduction.frames,
         t: state.viewer.reproduction.t, mean: state.viewer.reproduction.mean, sigma: state.viewer.reproduction.sigma, geometry: state.viewer.reproduction.geometry,
-        space: state.viewer.reproduction.space, skill_key: state.viewer.reproduction.skill_key } : null,
+        space: state.viewer.reproduction.space, skill_key: state.viewer.reproduction.skill_key,
+        lqt: state.viewer.reproduction.lqt || null } : null,
+      controller: state.viewer.controller,
     } : null,
     idle: state.inflight === 0 && liveIdle() && !gestureActive() && !(state.play && state.play.status === 'planning') && viewerIdle(),
   });

@@ -8,6 +8,8 @@
 // the two shown coordinates and reproduces again (POST /api/reproduce with the situation's own
 // times, the skill by its key: at most one request in flight, the latest frames winning). A frame
 // that moves in time is sent as its track, drawn as the dashed path of its origin, and not dragged.
+// With "controller" checked, the skill's linear quadratic tracking controller on the manifold runs
+// over the situation's times too (POST /api/control) and its path and orientation are drawn.
 // Opening a 2-D file, or Close, returns to the studio.
 import { $ } from './dom.js';
 import { skillPost } from './live.js';
@@ -94,7 +96,7 @@ function viewerWith(obj, source, skill) {
   const kept = v && other ? v : null;  // the other file stays; everything else starts afresh
   const next = { sources: { demos: null, skill: null }, skill: null, demos: null, demosFile: null, task: null,
                  plane: kept ? kept.plane : 'x-z', triads: kept ? kept.triads : 12, showDemoTriads: kept ? kept.showDemoTriads : true,
-                 showEllipses: kept ? kept.showEllipses : true,
+                 showEllipses: kept ? kept.showEllipses : true, controller: kept ? kept.controller : false,
                  selected: kept ? kept.selected : null, frames: [], moved: false, reproduction: null };
   if (kept && skill) Object.assign(next, { demos: kept.demos, demosFile: kept.demosFile, task: kept.task, sources: { demos: kept.sources.demos, skill: null } });
   if (kept && !skill) Object.assign(next, { skill: kept.skill, sources: { demos: null, skill: kept.sources.skill } });
@@ -178,7 +180,10 @@ async function runReproduction() {
     const s = v.situations.find((x) => x.name === v.selected);
     const frames = clone(v.frames), asked = generation;
     try {
-      const a = await skillPost('/api/reproduce', { skill: v.skill, frames, t: s.t, smooth: 1 });
+      // With the controller on, POST /api/control: the same reproduction and, beside it, the run
+      // of the linear quadratic tracking controller on the manifold over the situation's times.
+      const route = v.controller ? '/api/control' : '/api/reproduce';
+      const a = await skillPost(route, { skill: v.skill, frames, t: s.t, smooth: 1 });
       if (state.viewer !== v || asked !== generation) continue;
       v.reproduction = Object.assign(a, { situation: s.name, frames });
       if (!v.demos && !v.fittedWithReproduction) fit();
@@ -206,15 +211,38 @@ export function renderViewerPanel() {
   $('viewer-triads').value = String(v.triads);
   $('viewer-demo-triads').checked = v.showDemoTriads;
   $('viewer-ellipses').checked = v.showEllipses;
+  $('viewer-controller').checked = v.controller;
+  $('viewer-controller').disabled = !v.skill;
   const files = [v.sources.demos, v.sources.skill].filter(Boolean).join(' + ');
   const r = v.reproduction;
   const moving = v.frameNames.filter((_, j) => !constant(v.frames[j]));
   $('viewer-status').textContent = [
     `${files}: ${v.demos ? `${v.demos.length} demonstrations` : 'no demonstrations (open them to see them)'}, ${v.skill ? `a riemannian skill of ${v.skill.model.priors.length} components` : 'no skill (open a riemannian skill of these frames to see its reproduction)'}.`,
     r ? `Reproduction for ${r.situation}'s frames${v.moved ? ' (moved)' : ''}: ${r.mean.length} samples, ${triadSamples(r.mean.length, v.triads).length} triads, ${r.ms.toFixed(2)} ms in the server.` : '',
+    r && r.lqt ? controllerText(r) : '',
     moving.length ? `${moving.join(' and ')} ${moving.length > 1 ? 'move' : 'moves'} in time (the dashed path; the marker at the first time): reproduced with ${moving.length > 1 ? 'their' : 'its'} motion, not dragged.` : '',
   ].filter(Boolean).join(' ');
   $('viewer-reset').disabled = !v.moved;
+}
+
+// How closely the controller's run follows the reproduction: the largest distance of its
+// positions and the largest angle between its orientation and the GMR's, 2 acos |q . p| (the
+// quaternions are unit; the clamp keeps acos in its domain at rounding).
+export function trackingOf(v, r) {
+  let pos = 0, deg = 0;
+  const o = v.parts.orientation, p = v.parts.position;
+  r.lqt.pose.forEach((y, k) => {
+    const m = r.mean[k];
+    pos = Math.max(pos, Math.hypot(y[p] - m[p], y[p + 1] - m[p + 1], y[p + 2] - m[p + 2]));
+    let dot = 0;
+    for (let c = 0; c < 4; c++) dot += y[o + c] * m[o + c];
+    deg = Math.max(deg, 2 * Math.acos(Math.min(1, Math.abs(dot))) * 180 / Math.PI);
+  });
+  return { pos, deg };
+}
+function controllerText(r) {
+  const { pos, deg } = trackingOf(state.viewer, r), l = r.lqt;
+  return `The controller (linear quadratic tracking on the manifold, order ${l.order}, r = ${l.r}; the magenta path): within ${pos.toPrecision(2)} of the reproduction's positions and ${deg.toFixed(1)}° of its orientation, stiff where the covariance is small.`;
 }
 
 function listenToTheCard() {
@@ -228,6 +256,7 @@ function listenToTheCard() {
   });
   $('viewer-demo-triads').addEventListener('change', (e) => { if (state.viewer) { state.viewer.showDemoTriads = e.target.checked; renderViewer(); } });
   $('viewer-ellipses').addEventListener('change', (e) => { if (state.viewer) { state.viewer.showEllipses = e.target.checked; renderViewer(); } });
+  $('viewer-controller').addEventListener('change', (e) => { const v = state.viewer; if (!v) return; v.controller = e.target.checked; requestViewerReproduction(); });
   $('viewer-reset').addEventListener('click', () => { if (!state.viewer) return; selectSituation(state.viewer.selected); renderViewer(); renderViewerPanel(); requestViewerReproduction(); });
   $('viewer-close').addEventListener('click', () => { clearMessage(); closeViewer(); renderViewerPanel(); });
 }

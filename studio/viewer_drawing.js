@@ -1,6 +1,6 @@
 // The viewer's workspace (viewer.js): poses of 3-D positions and an orientation drawn on the chosen
 // plane — a grid in the file's units, the demonstrations, the reproduction for the selected
-// situation, the orientation as small triads (the rotation's x, y, z axes: red, green, blue,
+// situation (and, when asked, the controller's run over it), the orientation as small triads (the rotation's x, y, z axes: red, green, blue,
 // projected) at regular samples along the reproduction and the selected demonstration, the
 // reproduction's position covariance as 1-sigma ellipses at the triads' samples, and the frames'
 // origins as markers that can be dragged. Drawn in the SVG's user units (not in the
@@ -111,6 +111,10 @@ export function renderViewer() {
   if (r) {
     el('path', { d: pathD(v, r.mean), class: 'viewer-repro', 'data-testid': 'viewer-repro' }, g);
     triads(v, el('g', { class: 'viewer-repro-triads' }, g), r.mean, 'repro', 'viewer-triad');
+  }
+  if (r && r.lqt) {  // the controller's run (POST /api/control): its poses, over the reproduction
+    el('path', { d: pathD(v, r.lqt.pose), class: 'viewer-ctl', 'data-testid': 'viewer-ctl' }, g);
+    triads(v, el('g', { class: 'viewer-ctl-triads' }, g), r.lqt.pose, 'ctl', 'viewer-ctl-triad');
   }
   const markers = el('g', { class: 'viewer-frames' }, g);
   v.frames.forEach((f, j) => {

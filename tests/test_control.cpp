@@ -838,6 +838,60 @@ TEST(Tool, SimulateFollowsThePlanAndAnswersAPush) {
   }
 }
 
+// A riemannian skill (the sleeve, R3 x S3): reproduce --controller lqt and simulate write the
+// manifold controller's run (control.hpp, "On the manifold"), the same numbers as the library's
+// (exactly: JSON keeps doubles to the last bit); the entry says its geometry and carries the poses;
+// a push on the orientation (tangent 0.25 about x: 28.6 degrees) moves the executed pose by that
+// rotation at its sample, and every executed quaternion is unit within 1e-12.
+TEST(Tool, RiemannianSkillTracksOnTheManifold) {
+  const std::string sleeve = tmp("r-sleeve.json"), rskill = tmp("r-skill.json"),
+                    out = tmp("r-lqt.json"), sim = tmp("r-sim.json");
+  ASSERT_EQ(run_cli("generate sleeve --group learn -q -o " + sleeve, "rgen").code, 0);
+  ASSERT_EQ(run_cli("fit " + sleeve + " -k 3 --geometry riemannian -q -o " + rskill, "rfit").code,
+            0);
+  auto r = run_cli("reproduce " + rskill + " " + sleeve + " --controller lqt -o " + out, "rl");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_cli("simulate " + rskill + " " + sleeve + " --push 0.8:0,0,0,0.25,0,0 -o " + sim, "rs");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("simulate (riemannian)"), std::string::npos) << r.out;
+  const auto skill = std::get<RiemannianSkill>(read_any_skill(rskill));
+  const auto demos = read_situations(sleeve);
+  const json j = load_json(out), s = load_json(sim);
+  LqtOptions o;
+  for (std::size_t n = 0; n < demos.size(); ++n) {
+    const auto& d = demos[n];
+    const ManifoldLqtSolution lib = lqt(skill.model, d.frames, d.t, o);
+    const json& e = j["trajectories"][n]["lqt"];
+    EXPECT_EQ(e["geometry"], "riemannian");
+    EXPECT_EQ(rows(e["pose"]), lib.pose);
+    EXPECT_EQ(rows(e["x"]), lib.law.x);
+    EXPECT_EQ(rows(e["u"]), lib.law.u);
+    EXPECT_EQ(rows(e["f"]), lib.law.f);
+    EXPECT_EQ(gain(e["K"], 5), lib.law.gain(5));
+    ManifoldController ctl(skill.model, d.t, o);
+    Eigen::VectorXd dy = Eigen::VectorXd::Zero(6);
+    dy[3] = 0.25;
+    const Eigen::MatrixXd ex = simulate(ctl, d.frames, lib.state.row(0).transpose(), {{0.8, dy}});
+    const Eigen::MatrixXd file = rows(s["trajectories"][n]["executed"]);
+    EXPECT_EQ(file, ex);
+    Eigen::Index k1 = 0;
+    while (d.t[k1] < 0.8) ++k1;
+    // The pose at the push's sample: the plant's step from the sample before, then Exp by dy.
+    const Eigen::VectorXd before =
+        manifold_step(skill.model.space(), ctl.chain(), ex.row(k1 - 1).transpose(),
+                      rows(s["trajectories"][n]["lqt"]["u"]).row(k1 - 1).transpose());
+    EXPECT_GT(
+        manifold::rotation_angle_deg(ex.row(k1).segment<4>(3).transpose(), before.segment<4>(3)),
+        28.6);
+    EXPECT_LT(
+        manifold::rotation_angle_deg(ex.row(k1).segment<4>(3).transpose(), before.segment<4>(3)),
+        28.7);
+    for (Eigen::Index k = 0; k < ex.rows(); ++k) {
+      EXPECT_NEAR(ex.row(k).segment<4>(3).norm(), 1.0, 1e-12);
+    }
+  }
+}
+
 // A moving frame: frame 2 (the end) moves by (0.1, -0.1) from t = 1; the controller replans and
 // the executed end point follows the moved frame: it ends nearer to the plan for the moved frames
 // (lqt() with frame 2 moved from the start) than to the original plan. Measured distances printed.
@@ -882,7 +936,7 @@ TEST(Tool, BadInput) {
   const std::string short_file = tmp("short.json");
   write_text(short_file, shorter.dump());
   const std::string s = skill_file(), d = demos_file(), out = tmp("never.json");
-  // A riemannian skill (orientation on S^3): the controller is Euclidean only, said in one line.
+  // A riemannian skill (orientation on S^3): what its controller cannot take, in one line.
   const std::string sleeve = tmp("sleeve.json"), rskill = tmp("sleeve-riemannian.json");
   ASSERT_EQ(run_cli("generate sleeve --group learn -q -o " + sleeve, "sleeve").code, 0);
   ASSERT_EQ(run_cli("fit " + sleeve + " -k 2 --geometry riemannian -q -o " + rskill, "fitr").code,
@@ -917,10 +971,16 @@ TEST(Tool, BadInput) {
       {sim + "--moving 2:1:0,nan", {"--moving", "not a finite number"}},
       {sim + "--x0 1,2,3", {"--x0: 3 values"}},
       {"simulate " + s + " " + bent_file, {bent_file, "demo02", "time grid is not uniform"}},
-      {"reproduce " + rskill + " " + sleeve + " --controller lqt",
-       {rskill, "--controller lqt needs a euclidean skill (this one is riemannian)"}},
-      {"simulate " + rskill + " " + sleeve,
-       {rskill, "simulate needs a euclidean skill (this one is riemannian)"}},
+      {"reproduce " + rskill + " " + sleeve + " --controller lqt --target components",
+       {sleeve, "demo01", "a riemannian skill tracks its GMR (target gmr)"}},
+      {"reproduce " + rskill + " " + sleeve + " --controller lqt --x0 1,2,3,4,5",
+       {"--x0: 5 values, expected 7 (the pose) or 13"}},
+      {"reproduce " + rskill + " " + sleeve + " --controller lqt --x0 0,0,0,0,0,0,1.1",
+       {"demo01", "start state: the quaternion at entries 4..7 has norm 1.1, not 1"}},
+      {"simulate " + rskill + " " + sleeve + " --push 1.0:0.1,0,0",
+       {"--push: 3 offsets, the skill has tangent dim 6"}},
+      {"simulate " + rskill + " " + sleeve + " --moving 1:0.5:0,0,0,0,0.1,0,0",
+       {"demo01", "a frame motion moves Euclidean parts only (entries 4..7"}},
   };
   int n = 0;
   for (const auto& c : cases) {

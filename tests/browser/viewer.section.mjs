@@ -307,6 +307,65 @@ export async function checkTheViewer({ page, url, tool, dir, shot, log, numbers 
   await shot('14d-viewer-moving-frame.png');
   log(`viewer: ${md.name} with its elbow frame moving in time: path worst ${worstTrack}, x apart from the constant frames' up to ${apart}`);
 
+  // the controller: checked, the page asks POST /api/control for the situation's frames and times
+  // and draws the run of the linear quadratic tracking controller on the manifold (its poses'
+  // positions as a path, its orientation as triads) over the reproduction. The page's run is the
+  // server's for the same request bit for bit, its drawn path the poses projected (DRAW_TOL), its
+  // triads R(q) of the poses' quaternions; the card says how closely it tracks, computed here
+  // again from the answer (positions' largest distance, 2 acos |q . p| largest angle).
+  await page.selectOption('[data-testid=viewer-situation]', demos.demos[2].name);
+  await idle();
+  await page.check('[data-testid=viewer-controller]');
+  await page.waitForFunction(() => window.studioState.idle && window.studioState.viewer.reproduction &&
+    window.studioState.viewer.reproduction.lqt, null, { timeout: 20000 });
+  s = await S();
+  const cd = movingDemos.demos[2];
+  assert.equal(s.viewer.controller, true);
+  const ctlRes = await fetch(new URL('/api/control', url), { method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ skill, frames: s.viewer.frames, t: cd.t, smooth: 1 }) });
+  const ctl = await ctlRes.json();
+  assert.equal(ctlRes.status, 200, JSON.stringify(ctl));
+  // as JSON text: the page's copy comes through JSON, where the server's -0 (the first state's
+  // tracking error, -Log of a zero) is 0
+  assert.equal(JSON.stringify(s.viewer.reproduction.lqt), JSON.stringify(ctl.lqt), 'the page\'s controller run is the server\'s');
+  assert.deepEqual(s.viewer.reproduction.mean, ctl.mean, 'and the reproduction beside it');
+  assert.equal(ctl.lqt.geometry, 'riemannian');
+  const [ci, cj] = PLANES[s.viewer.plane];
+  const ctlPath = pathPoints(await page.locator('[data-testid=viewer-ctl]').getAttribute('d'));
+  assert.equal(ctlPath.length, cd.t.length, 'a point per time');
+  let worstCtl = 0;
+  ctl.lqt.pose.forEach((y, k) => { const e = svgPoint(s.viewer.map, y[ci], y[cj]); worstCtl = Math.max(worstCtl, Math.abs(e[0] - ctlPath[k][0]), Math.abs(e[1] - ctlPath[k][1])); });
+  assert.ok(worstCtl <= DRAW_TOL, `the controller's path is its poses projected (worst ${worstCtl})`);
+  const ctlTriads = await page.$$eval('[data-testid^=viewer-ctl-triad-]', (gs) => gs.map((g) => ({ k: Number(g.dataset.sample),
+    axes: [...g.querySelectorAll('line')].map((l) => ['x1', 'y1', 'x2', 'y2'].map((a) => Number(l.getAttribute(a)))) })));
+  assert.equal(ctlTriads.length, s.viewer.triads, 'a triad of the controller\'s orientation at each triad sample');
+  let worstCtlAxis = 0;
+  for (const { k, axes } of ctlTriads) {
+    const y = ctl.lqt.pose[k], R = rotation(y.slice(3, 7)), o = svgPoint(s.viewer.map, y[ci], y[cj]);
+    const L = Math.sqrt(axes.reduce((a, [x1, y1, x2, y2]) => a + (x2 - x1) ** 2 + (y2 - y1) ** 2, 0) / 2);
+    axes.forEach(([x1, y1, x2, y2], c) => {
+      worstCtlAxis = Math.max(worstCtlAxis, Math.abs(x1 - o[0]), Math.abs(y1 - o[1]), Math.abs(x2 - (o[0] + L * R[ci][c])), Math.abs(y2 - (o[1] - L * R[cj][c])));
+    });
+  }
+  assert.ok(worstCtlAxis <= 4 * DRAW_TOL, `the controller's triads are R(q) of its poses (worst ${worstCtlAxis})`);
+  let ctlPos = 0, ctlDeg = 0;
+  ctl.lqt.pose.forEach((y, k) => {
+    const m = ctl.mean[k];
+    ctlPos = Math.max(ctlPos, Math.hypot(y[0] - m[0], y[1] - m[1], y[2] - m[2]));
+    const dot = Math.abs(y[3] * m[3] + y[4] * m[4] + y[5] * m[5] + y[6] * m[6]);
+    ctlDeg = Math.max(ctlDeg, 2 * Math.acos(Math.min(1, dot)) * 180 / Math.PI);
+  });
+  const status = await page.locator('[data-testid=viewer-status]').textContent();
+  assert.ok(status.includes(`within ${ctlPos.toPrecision(2)} of the reproduction's positions and ${ctlDeg.toFixed(1)}° of its orientation`), status);
+  assert.ok(ctlPos < 0.05 && ctlDeg < 10, `it tracks the reproduction (${ctlPos}, ${ctlDeg} deg)`);
+  numbers.viewerController = { worstCtl, worstCtlAxis, ctlPos, ctlDeg };
+  await shot('14e-viewer-controller.png');
+  log(`viewer: the controller on the manifold for ${cd.name}: within ${ctlPos} and ${ctlDeg} deg of the reproduction; drawn worst ${worstCtl}, triads ${worstCtlAxis}`);
+  await page.uncheck('[data-testid=viewer-controller]');
+  await page.waitForFunction(() => window.studioState.idle && window.studioState.viewer.reproduction &&
+    !window.studioState.viewer.reproduction.lqt, null, { timeout: 20000 });
+  assert.equal(await page.locator('[data-testid=viewer-ctl]').count(), 0, 'unchecked: the controller\'s path is gone');
+
   // Close: the studio as it was
   await page.click('[data-testid=viewer-close]');
   await page.waitForFunction(() => window.studioState.viewer === null);

@@ -326,6 +326,26 @@ def test_plot_of_a_riemannian_skill_agrees_with_python_and_numpy(cli, riemannian
         assert np.linalg.eigvalsh(S).min() > 0
 
 
+def test_plot_draws_a_riemannian_run(cli, riemannian_files, tmp_path):
+    """A riemannian skill's closed loop (tpgmm simulate on the manifold, a push on the orientation
+    and one on the position): the plan drawn is the entry's poses and the executed path the
+    executed states' poses, the numbers copied exactly; the figure is drawn."""
+    demos_path, skill_path = riemannian_files
+    run = tmp_path / "run.json"
+    cli("simulate", skill_path, demos_path, "--push", "1:0.03,0,0,0,0.2,0", "-o", run)
+    entry = json.loads(run.read_text())["trajectories"][0]
+    assert entry["lqt"]["geometry"] == "riemannian"
+    data_path, png = tmp_path / "plot.json", tmp_path / "run.png"
+    cli("plot", skill_path, demos_path, "--executed", run, "-o", png, "--json", data_path)
+    assert_picture(png)
+    c = json.loads(data_path.read_text())["controller"]
+    D = 7
+    np.testing.assert_array_equal(c["planned"], np.asarray(entry["lqt"]["pose"]))
+    np.testing.assert_array_equal(c["executed"], np.asarray(entry["executed"])[:, :D])
+    gap = np.abs(np.asarray(c["executed"])[:, :3] - np.asarray(c["planned"])[:, :3]).max()
+    assert 0.01 < gap < 0.04, gap  # the position push of 0.03 is in what is drawn
+
+
 def test_plot_of_a_riemannian_skill_bad_input(cli, riemannian_files, tmp_path):
     demos_path, skill_path = riemannian_files
     r = cli("plot", skill_path, demos_path, "-o", tmp_path / "f.png", "--coords", "1,5",
@@ -333,9 +353,14 @@ def test_plot_of_a_riemannian_skill_bad_input(cli, riemannian_files, tmp_path):
     assert r.returncode == 2
     line = one_line(r)
     assert "--coords 5" in line and "quaternion" in line
+    # A euclidean skill's run is not drawn over a riemannian skill's reproduction.
+    euclidean_skill, euclidean_run = tmp_path / "e.json", tmp_path / "erun.json"
+    cli("fit", demos_path, "-k", "3", "-q", "-o", euclidean_skill)
+    cli("simulate", euclidean_skill, demos_path, "-o", euclidean_run)
     r = cli("plot", skill_path, demos_path, "-o", tmp_path / "f.png", "--executed",
-            tmp_path / "none.json", check=False)
-    assert r.returncode == 2 and "euclidean skill" in one_line(r)
+            euclidean_run, check=False)
+    assert r.returncode == 2 and "is a euclidean skill's run; the skill is riemannian" in \
+        one_line(r), r.stderr
     # Coordinates 1 and 3 (x, z): the tangent rows follow, and the frames' axes are rows 0 and 2.
     data_path = tmp_path / "xz.json"
     cli("plot", skill_path, "-o", tmp_path / "xz.png", "--coords", "3,1", "--json", data_path,

@@ -227,15 +227,56 @@ def test_a_memory_remembering_too_many_samples_is_refused(server, sleeve):
     assert got == 400 and "remember more than" in a["error"], a
 
 
-def test_play_refuses_t(server, sleeve):
-    # /api/control runs on the uniform grid of "samples"; "t" is refused, not ignored.
-    got, a = post(server, "control", {"skill": sleeve["euclidean"], "frames":
-                                      sleeve["demos"]["demos"][0]["frames"], "t": [0.0, 1.0]})
-    assert got == 400 and '/api/control takes "samples", not "t"' in a["error"], a
+def tool_control(sleeve, entry, name):
+    """`tpgmm reproduce --controller lqt` of the riemannian skill for one situation."""
+    d = sleeve["dir"]
+    f = {"format": "tpgmm.demonstrations", "version": 1, "dim": 7, "frames": 3,
+         "space": ["R3", "S3"], "demos": [entry]}
+    (d / f"{name}.json").write_text(json.dumps(f))
+    run_tool("reproduce", str(d / "skill.json"), str(d / f"{name}.json"), "--controller", "lqt",
+             "-o", str(d / f"{name}.c.json"))
+    return json.loads((d / f"{name}.c.json").read_text())["trajectories"][0]
 
 
-def test_play_refuses_a_riemannian_skill(server, sleeve):
+@pytest.mark.parametrize("which", ["own frames", "a frame moving in time"])
+def test_play_of_a_riemannian_skill_equals_the_tool(server, sleeve, which):
+    # POST /api/control with a riemannian skill and the situation's own (uniform) times: the
+    # controller on the manifold, the same numbers as `tpgmm reproduce --controller lqt` (the same
+    # library code: 1e-12 relative), poses with unit quaternions, the GMR beside it.
+    demo = sleeve["demos"]["demos"][2]
+    frames = {"own frames": demo["frames"],
+              "a frame moving in time": moving(demo["frames"], 1, [0.12, -0.05, 0.03])}[which]
+    tool = tool_control(sleeve, situation(demo, frames), "c_" + which.replace(" ", "_"))
+    status, a = post(server, "control", {"skill": sleeve["skill"], "frames": frames,
+                                         "t": demo["t"]})
+    assert status == 200, a
+    lqt = a["lqt"]
+    assert lqt["geometry"] == "riemannian" and lqt["order"] == 2 and lqt["target"] == "gmr"
+    for key in ["pose", "x", "u", "f", "K"]:
+        assert all_close(lqt[key], tool["lqt"][key]), key
+    assert all_close(a["mean"], tool["mean"])
+    assert len(lqt["pose"]) == 50 and len(lqt["x"][0]) == 12 and len(lqt["u"][0]) == 6
+    assert max(abs(n - 1.0) for n in unit_norms(lqt["pose"])) <= UNIT
+    assert len(a["A"]) == 12 and len(a["B"][0]) == 6  # the chain over the tangent dimension
+
+
+def test_play_of_a_riemannian_skill_bad_input(server, sleeve):
     demo = sleeve["demos"]["demos"][0]
-    got, a = post(server, "control", {"skill": sleeve["skill"], "frames": demo["frames"],
-                                      "samples": 50})
-    assert got == 400 and "needs a euclidean skill; this one is riemannian" in a["error"], a
+    base = {"skill": sleeve["skill"], "frames": demo["frames"], "t": demo["t"]}
+    bent = list(demo["t"])
+    bent[20] += 0.003
+    pose = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+    cases = [
+        ({"t": bent}, 'request: "t": the time grid is not uniform'),
+        ({"target": "components"}, "a riemannian skill tracks its GMR"),
+        ({"x0": pose[:5]}, '"x0" must be a list of 7 (the pose) or 13 (the pose and its derivatives)'),
+        ({"x0": pose[:6] + [1.1]}, "the quaternion at entries 4..7 has norm 1.1, not 1"),
+        ({"x0": pose, "k0": 3}, '"k0" (a plan from a later sample) is for euclidean skills'),
+        ({"x0": [1e7] + pose[1:]}, "x0[1] is beyond"),
+    ]
+    for change, words in cases:
+        got, a = post(server, "control", {**base, **change})
+        assert got == 400 and words in a["error"], (change, a)
+    # a start of the pose only: derivatives 0; the run starts there
+    got, a = post(server, "control", {**base, "x0": pose})
+    assert got == 200 and a["lqt"]["pose"][0] == pose, a.get("error")
