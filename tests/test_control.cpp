@@ -971,8 +971,6 @@ TEST(Tool, BadInput) {
       {sim + "--moving 2:1:0,nan", {"--moving", "not a finite number"}},
       {sim + "--x0 1,2,3", {"--x0: 3 values"}},
       {"simulate " + s + " " + bent_file, {bent_file, "demo02", "time grid is not uniform"}},
-      {"reproduce " + rskill + " " + sleeve + " --controller lqt --target components",
-       {sleeve, "demo01", "a riemannian skill tracks its GMR (target gmr)"}},
       {"reproduce " + rskill + " " + sleeve + " --controller lqt --x0 1,2,3,4,5",
        {"--x0: 5 values, expected 7 (the pose) or 13"}},
       {"reproduce " + rskill + " " + sleeve + " --controller lqt --x0 0,0,0,0,0,0,1.1",

@@ -45,11 +45,13 @@ double max_abs(const Eigen::MatrixXd& m) { return m.cwiseAbs().maxCoeff(); }
 TEST(ManifoldLqt, OnAnAllEuclideanSpaceIsTheEuclideanController) {
   // The sweeping task (R2, no quaternion part), the manifold model copied from the Euclidean one.
   // Log, Exp and transport are y - m, m + u and I, so the problem at each sample is the Euclidean
-  // one shifted by yhat_k, and the law from k of the fixed-horizon problem is the whole plan's:
-  // poses = the plan's positions, x = the plan's x - [yhat_k; 0], u and K the plan's,
-  // f = f_plan - K [yhat_k; 0]. Tolerance 1e-9 relative to each quantity's largest entry: the
-  // two GMRs (iterated once in the tangent space against the closed form) agree to ~1e-14, and
-  // the shifts by yhat_k round at 1e-16 of |y| ~ 1, amplified by the gains (|K| up to ~1e3).
+  // one shifted by m_k (the target's position at k), and the law from k of the fixed-horizon
+  // problem is the whole plan's: poses = the plan's positions, x = the plan's x - [m_k; 0], u and K
+  // the plan's, f = f_plan - K [m_k; 0]; for both targets (gmr, and the components' products, which
+  // the manifold's product iterates to the Euclidean closed form). Tolerance 1e-9 relative to each
+  // quantity's largest entry: the two GMRs (iterated once in the tangent space against the closed
+  // form) agree to ~1e-14, and the shifts by m_k round at 1e-16 of |y| ~ 1, amplified by the
+  // gains (|K| up to ~1e3).
   const TaskSet set = make_task("sweeping");
   const auto learn = set.select(set.learn);
   const FitResult e = fit(learn, options(4));
@@ -62,31 +64,37 @@ TEST(ManifoldLqt, OnAnAllEuclideanSpaceIsTheEuclideanController) {
   }
   m.priors() = e.model.priors();
   for (int order : {1, 2, 3}) {
-    LqtOptions o;
-    o.order = order;
-    for (const auto& d : set.demos) {
-      Trajectory rep;
-      const LqtSolution E = lqt(e.model, d.frames, d.t, o, {}, &rep);
-      const ManifoldLqtSolution R = lqt(m, d.frames, d.t, o);
-      const Eigen::Index T = d.t.size(), D = e.model.dim(), N = order * D;
-      ASSERT_EQ(R.pose.rows(), T);
-      ASSERT_EQ(R.pose.cols(), D);
-      ASSERT_EQ(rep.mean.rows(), T);
-      ASSERT_EQ(R.law.K.cols(), E.K.cols());
-      Eigen::MatrixXd shifted = E.x;
-      shifted.leftCols(D) -= rep.mean;
-      Eigen::MatrixXd f = E.f;
-      for (Eigen::Index k = 0; k + 1 < T; ++k) {
-        f.row(k) -= (E.gain(k).leftCols(D) * rep.mean.row(k).transpose()).transpose();
-      }
-      EXPECT_LT(max_abs(R.pose - E.x.leftCols(D)), 1e-9 * max_abs(E.x)) << d.name << " " << order;
-      EXPECT_LT(max_abs(R.law.x - shifted), 1e-9 * max_abs(E.x)) << d.name;
-      EXPECT_LT(max_abs(R.law.u - E.u), 1e-9 * max_abs(E.u)) << d.name;
-      EXPECT_LT(max_abs(R.law.K - E.K), 1e-9 * max_abs(E.K)) << d.name;
-      EXPECT_LT(max_abs(R.law.f - f), 1e-9 * max_abs(E.f)) << d.name;
-      ASSERT_EQ(R.state.cols(), D + (order - 1) * D);
-      if (order > 1) {  // the derivatives as the plant holds them: the plan's
-        EXPECT_LT(max_abs(R.state.rightCols(N - D) - E.x.rightCols(N - D)), 1e-9 * max_abs(E.x));
+    for (const LqtTarget target : {LqtTarget::Gmr, LqtTarget::Components}) {
+      if (order == 1 && target == LqtTarget::Components) continue;  // order 2, 3 cover the target
+      LqtOptions o;
+      o.order = order;
+      o.target = target;
+      for (const auto& d : set.demos) {
+        Trajectory rep;
+        const LqtSolution E = lqt(e.model, d.frames, d.t, o, {}, &rep);
+        const ManifoldLqtSolution R = lqt(m, d.frames, d.t, o);
+        const Eigen::Index T = d.t.size(), D = e.model.dim(), N = order * D;
+        ASSERT_EQ(R.pose.rows(), T);
+        ASSERT_EQ(R.pose.cols(), D);
+        ASSERT_EQ(rep.mean.rows(), T);
+        ASSERT_EQ(R.law.K.cols(), E.K.cols());
+        // The shift: the target's position at each sample (the GMR's or the chosen product's).
+        const Eigen::MatrixXd target = lqt_targets(e.model, d.frames, d.t, o).m.leftCols(D);
+        Eigen::MatrixXd shifted = E.x;
+        shifted.leftCols(D) -= target;
+        Eigen::MatrixXd f = E.f;
+        for (Eigen::Index k = 0; k + 1 < T; ++k) {
+          f.row(k) -= (E.gain(k).leftCols(D) * target.row(k).transpose()).transpose();
+        }
+        EXPECT_LT(max_abs(R.pose - E.x.leftCols(D)), 1e-9 * max_abs(E.x)) << d.name << " " << order;
+        EXPECT_LT(max_abs(R.law.x - shifted), 1e-9 * max_abs(E.x)) << d.name;
+        EXPECT_LT(max_abs(R.law.u - E.u), 1e-9 * max_abs(E.u)) << d.name;
+        EXPECT_LT(max_abs(R.law.K - E.K), 1e-9 * max_abs(E.K)) << d.name;
+        EXPECT_LT(max_abs(R.law.f - f), 1e-9 * max_abs(E.f)) << d.name;
+        ASSERT_EQ(R.state.cols(), D + (order - 1) * D);
+        if (order > 1) {  // the derivatives as the plant holds them: the plan's
+          EXPECT_LT(max_abs(R.state.rightCols(N - D) - E.x.rightCols(N - D)), 1e-9 * max_abs(E.x));
+        }
       }
     }
   }
@@ -226,10 +234,6 @@ TEST(ManifoldLqt, RefusesWhatItCannotDo) {
     }
     return std::string("no error");
   };
-  LqtOptions comp;
-  comp.target = LqtTarget::Components;
-  EXPECT_NE(message([&] { lqt(sleeve_model(), d.frames, d.t, comp); }).find("tracks its GMR"),
-            std::string::npos);
   LqtOptions o;
   EXPECT_NE(message([&] {
               lqt(sleeve_model(), d.frames, d.t, o, Eigen::VectorXd::Zero(12));

@@ -220,26 +220,29 @@ Eigen::MatrixXd simulate(Controller& controller, const TaskParameters& frames,
 // + B u, then y <- Exp_y(x'[position]) and the derivatives transported from y to the new pose. At
 // every sample k the controller solves the tracking problem from k to T again in the tangent space
 // at the current pose y_k (as pbdlib's demo_Riemannian_S2_batchLQR01 recomputes it online): the
-// targets are the GMR's means as Log_{y_k}(yhat_j) and its precisions transported from yhat_j to
-// y_k, and it applies the first control of that plan. On Euclidean parts Log, Exp and the transport
-// are y - m, m + u and the identity, so there this is the Euclidean controller exactly (the problem
-// is the same shifted by a constant, and the law from k of a fixed-horizon problem is the
-// whole-grid plan's).
+// targets are the GMR's means (or the components target's products) as Log_{y_k}(yhat_j) and its
+// precisions transported from yhat_j to y_k, and it applies the first control of that plan. On
+// Euclidean parts Log, Exp and the transport are y - m, m + u and the identity, so there this is
+// the Euclidean controller exactly (the problem is the same shifted by a constant, and the law from
+// k of a fixed-horizon problem is the whole-grid plan's).
 
 /// A run of the manifold controller. In `law`, x (T × nd) is the state at sample k written in the
-/// tangent space at y_k: [-Log_{y_k}(yhat_k); y'_k; y''_k][: nd], so its position block is the
-/// tracking error (y_k - yhat_k on Euclidean parts); u ((T-1) × d) is the control applied at y_k; K
-/// and f are the law solved at k, u_k = -K_k x_k + f_k, in the same tangent space.
+/// tangent space at y_k: [-Log_{y_k}(m_k); y'_k; y''_k][: nd] with m_k the target's pose at k (the
+/// GMR's yhat_k, or the chosen product's mean), so its position block is the tracking error
+/// (y_k - m_k on Euclidean parts); u ((T-1) × d) is the control applied at y_k; K and f are the
+/// law solved at k, u_k = -K_k x_k + f_k, in the same tangent space.
 struct ManifoldLqtSolution {
   Eigen::MatrixXd pose;   ///< T × D: the poses y_k (quaternion parts of unit norm)
   Eigen::MatrixXd state;  ///< T × (D + (n-1) d): [y_k; y'_k; ...] as the plant holds it
   LqtSolution law;
 };
 
-/// The gmr targets only: `components` is refused (InvalidInput) on the manifold.
-/// `start` (D + (n-1) d; empty = [yhat_1; 0]) is checked: finite, quaternion parts of unit norm
-/// within 1e-6 (then normalised). `reproduction`, if not null, receives the GMR the targets come
-/// from. NumericalError if a GMR covariance is not positive definite.
+/// The targets as LqtOptions::target says: the GMR (gmr), or at each sample the most likely
+/// product Gaussian's marginal on y (components: the pose of its mean, the tangent block of its
+/// covariance), transported to the pose each time as above. `start` (D + (n-1) d; empty =
+/// [yhat_1; 0], the GMR's first pose) is checked: finite, quaternion parts of unit norm within
+/// 1e-6 (then normalised). `reproduction`, if not null, receives the GMR. NumericalError if a
+/// target's covariance is not positive definite.
 ManifoldLqtSolution lqt(const ManifoldModel& model, const TaskParameters& frames,
                         const Eigen::Ref<const Eigen::VectorXd>& t, const LqtOptions& options,
                         const Eigen::VectorXd& start = {}, Trajectory* reproduction = nullptr);

@@ -5,6 +5,7 @@
 // LqtSolution (no tail copies), for inputs the caller has validated.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <vector>
 
 #include "../reproduce_detail.hpp"
@@ -24,6 +25,25 @@ Eigen::Matrix2d inverse2(const M& S) {
   out(0, 1) = -S(0, 1) * invdet;
   out(1, 1) = S(0, 0) * invdet;
   return out;
+}
+
+/// q_k = argmax_i log(pi_i N(t | mu_i,t, sigma_i,tt)) of the product Gaussians (the GMR's time
+/// weights h_i(t) before normalisation), the first on ties: the components target's choice for
+/// either geometry (Gaussian or ManifoldGaussian: time is their first, Euclidean, coordinate).
+template <class G>
+Eigen::Index most_likely(const Eigen::VectorXd& priors, const std::vector<G>& g, double t) {
+  Eigen::Index best = 0;
+  double best_score = -INFINITY;
+  for (Eigen::Index i = 0; i < priors.size(); ++i) {
+    const G& c = g[static_cast<std::size_t>(i)];
+    const double var = c.sigma(0, 0), d = t - c.mu[0];
+    const double score = std::log(priors[i]) - 0.5 * std::log(var) - 0.5 * d * d / var;
+    if (score > best_score) {
+      best_score = score;
+      best = i;
+    }
+  }
+  return best;
 }
 
 /// The backward recursion over samples T-1 down to `from` and the forward pass from state x at

@@ -22,19 +22,42 @@ struct Reference {
   Covariances precision;
 };
 
-// Rows from..T-1 of `ref` from a reproduction whose row 0 is grid sample `first` (first <= from).
+// Row k of `ref`: the pose `mean` and the precision of `sigma` (d × d, tangent at the pose).
+template <typename Mean, typename Sigma>
+void reference_row(Eigen::Index k, const Mean& mean, const Sigma& sigma, Reference& ref) {
+  const Eigen::Index d = sigma.rows();
+  ref.mean.row(k) = mean;
+  const Eigen::LLT<Eigen::MatrixXd> llt{Eigen::MatrixXd(sigma)};
+  if (llt.info() != Eigen::Success) {
+    throw NumericalError("lqt: the covariance at sample " + std::to_string(k + 1) +
+                         " is not positive definite");
+  }
+  const Eigen::MatrixXd inv = llt.solve(Eigen::MatrixXd::Identity(d, d));
+  ref.precision[static_cast<std::size_t>(k)] = 0.5 * (inv + inv.transpose());
+}
+
+// Rows from..T-1 of `ref` for the gmr target, from a reproduction whose row 0 is grid sample
+// `first` (first <= from).
 void reference_rows(const Trajectory& rep, Eigen::Index first, Eigen::Index from, Reference& ref) {
-  const Eigen::Index d = rep.sigma.dim();
   for (Eigen::Index k = from; k < ref.mean.rows(); ++k) {
-    const auto j = static_cast<std::size_t>(k - first);
-    ref.mean.row(k) = rep.mean.row(k - first);
-    const Eigen::LLT<Eigen::MatrixXd> llt(Eigen::MatrixXd(rep.sigma[j]));
-    if (llt.info() != Eigen::Success) {
-      throw NumericalError("lqt: the covariance at sample " + std::to_string(k + 1) +
-                           " is not positive definite");
-    }
-    const Eigen::MatrixXd inv = llt.solve(Eigen::MatrixXd::Identity(d, d));
-    ref.precision[static_cast<std::size_t>(k)] = 0.5 * (inv + inv.transpose());
+    reference_row(k, rep.mean.row(k - first), rep.sigma[static_cast<std::size_t>(k - first)], ref);
+  }
+}
+
+// Rows from..T-1 of `ref` for the components target: at each sample the most likely product
+// Gaussian (eq. 2, detail::most_likely) and its marginal on y, the pose of its mean and the
+// tangent block of its covariance (time dropped). `frames(k)` are the frames at grid sample k,
+// the products made once when they are constant.
+template <class FramesAt>
+void component_rows(const ManifoldModel& model, const Eigen::VectorXd& t, Eigen::Index from,
+                    bool constant, FramesAt&& frames, Reference& ref) {
+  const Eigen::Index D = model.dim(), d = model.tangent() - 1;
+  std::vector<ManifoldGaussian> products;
+  for (Eigen::Index k = from; k < ref.mean.rows(); ++k) {
+    if (k == from || !constant) products = product_riemannian(model, frames(k));
+    const ManifoldGaussian& g =
+        products[static_cast<std::size_t>(detail::most_likely(model.priors(), products, t[k]))];
+    reference_row(k, g.mu.tail(D).transpose(), g.sigma.bottomRightCorner(d, d), ref);
   }
 }
 
@@ -151,11 +174,6 @@ IntegratorChain tangent_chain(const manifold::StateSpace& S, const LqtOptions& o
                               const Eigen::Ref<const Eigen::VectorXd>& t,
                               const std::string& where) {
   options.validate();
-  if (options.target != LqtTarget::Gmr) {
-    throw InvalidInput(where +
-                       ": a riemannian skill tracks its GMR (target gmr); the components target "
-                       "is for euclidean skills");
-  }
   return integrator_chain(S.tangent() - 1, options.order, uniform_time_step(t, where));
 }
 
@@ -186,7 +204,20 @@ ManifoldLqtSolution lqt(const ManifoldModel& model, const TaskParameters& frames
   Trajectory rep = reproduce_riemannian(model, frames, t, ro);  // checks the model and frames
   const Eigen::Index T = t.size(), D = model.dim(), d = chain.dim;
   Reference ref = allocate_reference(T, D, d);
-  reference_rows(rep, 0, 0, ref);
+  if (options.target == LqtTarget::Gmr) {
+    reference_rows(rep, 0, 0, ref);
+  } else {
+    bool constant = true;
+    for (const auto& f : frames) constant = constant && f.is_constant();
+    std::vector<Frame> at(frames.size());
+    component_rows(
+        model, t, 0, constant,
+        [&](Eigen::Index k) {
+          for (std::size_t j = 0; j < frames.size(); ++j) at[j] = frames[j].at(k);
+          return at;
+        },
+        ref);
+  }
   Eigen::VectorXd state = start;
   if (start.size() == 0) {
     state = Eigen::VectorXd::Zero(D + (options.order - 1) * d);
@@ -259,16 +290,23 @@ const Eigen::VectorXd& ManifoldController::step(double t,
   const Eigen::Index k =
       pos < 0.0 ? 0 : std::min<Eigen::Index>(T - 1, static_cast<Eigen::Index>(std::floor(pos)));
   if (c.replans == 0 || (k < T - 1 && frames != c.frames)) {
-    // The GMR of these frames over the samples left, from smooth - 1 samples earlier (the moving
-    // average at k reads them); reproduce_riemannian checks the frames.
+    // The targets of these frames over the samples left: the GMR from smooth - 1 samples earlier
+    // (the moving average at k reads them; reproduce_riemannian checks the frames), or the
+    // components' products.
     TaskParameters tracks;
     for (const auto& f : frames) tracks.emplace_back(f);
-    const Eigen::Index first =
-        c.replans == 0 ? 0 : std::max<Eigen::Index>(0, k - (c.options.smooth - 1));
-    ReproduceOptions ro;
-    ro.smooth = c.options.smooth;
-    const Trajectory rep = reproduce_riemannian(c.model, tracks, c.t.tail(T - first), ro);
-    reference_rows(rep, first, c.replans == 0 ? 0 : k, c.ref);
+    const Eigen::Index from = c.replans == 0 ? 0 : k;
+    if (c.options.target == LqtTarget::Gmr) {
+      const Eigen::Index first = std::max<Eigen::Index>(0, from - (c.options.smooth - 1));
+      ReproduceOptions ro;
+      ro.smooth = c.options.smooth;
+      const Trajectory rep = reproduce_riemannian(c.model, tracks, c.t.tail(T - first), ro);
+      reference_rows(rep, first, from, c.ref);
+    } else {
+      validate_task_parameters(tracks, c.model.dim(), c.model.frames(), T, "controller: frames");
+      component_rows(
+          c.model, c.t, from, true, [&](Eigen::Index) { return frames; }, c.ref);
+    }
     c.frames = frames;
     ++c.replans;
   }

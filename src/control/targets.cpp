@@ -108,29 +108,13 @@ void gmr_rows(const Eigen::MatrixXd& mean, const Covariances& sigma, Eigen::Inde
   }
 }
 
-// q_k = argmax_i log(pi_i N(t | mu_i,t, sigma_i,tt)) of the product Gaussians (the GMR's time
-// weights h_i(t) before normalisation); the first on ties.
-Eigen::Index most_likely(const Eigen::VectorXd& priors, const std::vector<Gaussian>& g, double t) {
-  Eigen::Index best = 0;
-  double best_score = -INFINITY;
-  for (Eigen::Index i = 0; i < priors.size(); ++i) {
-    const Gaussian& c = g[static_cast<std::size_t>(i)];
-    const double var = c.sigma(0, 0), d = t - c.mu[0];
-    const double score = std::log(priors[i]) - 0.5 * std::log(var) - 0.5 * d * d / var;
-    if (score > best_score) {
-      best_score = score;
-      best = i;
-    }
-  }
-  return best;
-}
-
 // The components target of row k at time t: the most likely product's marginal on y (time
 // dropped).
 void component_row(const Model& model, const std::vector<Gaussian>& products, double t,
                    Eigen::Index k, LqtTargets& out) {
   const Eigen::Index D = model.dim();
-  const Gaussian& g = products[static_cast<std::size_t>(most_likely(model.priors(), products, t))];
+  const Gaussian& g =
+      products[static_cast<std::size_t>(detail::most_likely(model.priors(), products, t))];
   position_target(g.mu.tail(D).transpose(), g.sigma.bottomRightCorner(D, D), k, out);
 }
 

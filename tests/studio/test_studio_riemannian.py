@@ -227,37 +227,42 @@ def test_a_memory_remembering_too_many_samples_is_refused(server, sleeve):
     assert got == 400 and "remember more than" in a["error"], a
 
 
-def tool_control(sleeve, entry, name):
+def tool_control(sleeve, entry, name, *options):
     """`tpgmm reproduce --controller lqt` of the riemannian skill for one situation."""
     d = sleeve["dir"]
     f = {"format": "tpgmm.demonstrations", "version": 1, "dim": 7, "frames": 3,
          "space": ["R3", "S3"], "demos": [entry]}
     (d / f"{name}.json").write_text(json.dumps(f))
     run_tool("reproduce", str(d / "skill.json"), str(d / f"{name}.json"), "--controller", "lqt",
-             "-o", str(d / f"{name}.c.json"))
+             *options, "-o", str(d / f"{name}.c.json"))
     return json.loads((d / f"{name}.c.json").read_text())["trajectories"][0]
 
 
-@pytest.mark.parametrize("which", ["own frames", "a frame moving in time"])
+@pytest.mark.parametrize("which", ["own frames", "a frame moving in time", "components, order 3"])
 def test_play_of_a_riemannian_skill_equals_the_tool(server, sleeve, which):
     # POST /api/control with a riemannian skill and the situation's own (uniform) times: the
     # controller on the manifold, the same numbers as `tpgmm reproduce --controller lqt` (the same
     # library code: 1e-12 relative), poses with unit quaternions, the GMR beside it.
     demo = sleeve["demos"]["demos"][2]
-    frames = {"own frames": demo["frames"],
-              "a frame moving in time": moving(demo["frames"], 1, [0.12, -0.05, 0.03])}[which]
-    tool = tool_control(sleeve, situation(demo, frames), "c_" + which.replace(" ", "_"))
+    frames = moving(demo["frames"], 1, [0.12, -0.05, 0.03]) if "moving" in which else \
+        demo["frames"]
+    components = which.startswith("components")
+    options = ["--target", "components", "--order", "3"] if components else []
+    tool = tool_control(sleeve, situation(demo, frames), "c_" + which.replace(" ", "_"), *options)
+    extra = {"target": "components", "order": 3} if components else {}
     status, a = post(server, "control", {"skill": sleeve["skill"], "frames": frames,
-                                         "t": demo["t"]})
+                                         "t": demo["t"], **extra})
     assert status == 200, a
     lqt = a["lqt"]
-    assert lqt["geometry"] == "riemannian" and lqt["order"] == 2 and lqt["target"] == "gmr"
+    order = 3 if components else 2
+    assert lqt["geometry"] == "riemannian" and lqt["order"] == order
+    assert lqt["target"] == ("components" if components else "gmr")
     for key in ["pose", "x", "u", "f", "K"]:
         assert all_close(lqt[key], tool["lqt"][key]), key
     assert all_close(a["mean"], tool["mean"])
-    assert len(lqt["pose"]) == 50 and len(lqt["x"][0]) == 12 and len(lqt["u"][0]) == 6
+    assert len(lqt["pose"]) == 50 and len(lqt["x"][0]) == 6 * order and len(lqt["u"][0]) == 6
     assert max(abs(n - 1.0) for n in unit_norms(lqt["pose"])) <= UNIT
-    assert len(a["A"]) == 12 and len(a["B"][0]) == 6  # the chain over the tangent dimension
+    assert len(a["A"]) == 6 * order and len(a["B"][0]) == 6  # the chain over the tangent dim
 
 
 def test_play_of_a_riemannian_skill_bad_input(server, sleeve):
@@ -268,7 +273,6 @@ def test_play_of_a_riemannian_skill_bad_input(server, sleeve):
     pose = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
     cases = [
         ({"t": bent}, 'request: "t": the time grid is not uniform'),
-        ({"target": "components"}, "a riemannian skill tracks its GMR"),
         ({"x0": pose[:5]}, '"x0" must be a list of 7 (the pose) or 13 (the pose and its derivatives)'),
         ({"x0": pose[:6] + [1.1]}, "the quaternion at entries 4..7 has norm 1.1, not 1"),
         ({"x0": pose, "k0": 3}, '"k0" (a plan from a later sample) is for euclidean skills'),
