@@ -7,6 +7,7 @@
 #include "bindings.hpp"
 #include "tpgmm/control.hpp"
 #include "tpgmm/error.hpp"
+#include "tpgmm/riemannian.hpp"
 #include "tpgmm/skill.hpp"
 
 namespace tpgmm::python {
@@ -85,6 +86,8 @@ py::array_t<double> from_stack(const Covariances& s) {
 struct PySolution {
   py::object x, u, K, f, mean = py::none(), sigma = py::none(), x_cov = py::none();
   py::object target = py::none();
+  py::object pose = py::none(), state = py::none();  // a riemannian skill's run
+  std::string geometry = "euclidean";
   double dt = 0.0, r = 0.0;
   int order = 0;
 };
@@ -164,6 +167,13 @@ void init_control(py::module_& m) {
       .def_readonly("mean", &PySolution::mean, "the GMR mean, T x D (or None)")
       .def_readonly("sigma", &PySolution::sigma, "the GMR covariance, T x D x D (or None)")
       .def_readonly("x_cov", &PySolution::x_cov, "the batch form's state covariance (or None)")
+      .def_readonly("geometry", &PySolution::geometry,
+                    "'euclidean', or 'riemannian' for a riemannian skill's run on the manifold")
+      .def_readonly("pose", &PySolution::pose,
+                    "a riemannian run's poses, T x D (unit quaternions); None otherwise")
+      .def_readonly("state", &PySolution::state,
+                    "a riemannian run's states as the plant holds them, T x (D + (n-1) d): the "
+                    "pose and its derivatives as tangent vectors at it; None otherwise")
       .def("__repr__", [](const PySolution& s) {
         const auto shape = [](const py::object& a) {
           return std::string(py::str(a.attr("shape")));
@@ -214,10 +224,41 @@ void init_control(py::module_& m) {
       "lqt",
       [](const py::object& model, const py::object& frames, const py::object& t, int order,
          double r, const std::string& target, int smooth, const py::object& x0) {
-        const Model& mo = euclidean_model(model, "lqt");
         const LqtOptions o = lqt_options(order, r, target, smooth);
         const TaskParameters tp = to_task_parameters(frames, "lqt");
         const Eigen::VectorXd tv = to_vector(t, "lqt: t");
+        if (py::isinstance<RiemannianSkill>(model) || py::isinstance<ManifoldModel>(model)) {
+          // On the manifold (control.hpp, "On the manifold"): x, u, K, f in the tangent space at
+          // each pose, the poses and the plant's states beside them.
+          const ManifoldModel& mm = py::isinstance<RiemannianSkill>(model)
+                                        ? model.cast<const RiemannianSkill&>().model
+                                        : model.cast<const ManifoldModel&>();
+          Eigen::VectorXd x1 =
+              x0.is_none() ? Eigen::VectorXd() : to_vector(x0, "lqt: x0 (the start state)");
+          if (x1.size() == mm.dim() && order > 1) {  // the pose only: derivatives 0, as --x0
+            const Eigen::VectorXd pose = x1;
+            x1 = Eigen::VectorXd::Zero(mm.dim() + (order - 1) * mm.space().tangent_dim());
+            x1.head(pose.size()) = pose;
+          }
+          ManifoldLqtSolution s;
+          Trajectory rep;
+          {
+            py::gil_scoped_release nogil;
+            s = lqt(mm, tp, tv, o, x1, &rep);
+          }
+          const IntegratorChain chain =
+              integrator_chain(mm.space().tangent_dim(), order, tv[1] - tv[0]);
+          PySolution out = to_python(s.law, chain, r);
+          out.target = py::str(to_string(o.target));
+          out.geometry = "riemannian";
+          out.pose = py::cast(s.pose);
+          out.state = py::cast(s.state);
+          const py::tuple gmr = reproduction_tuple(std::move(rep), mm.space().tangent_dim(), true);
+          out.mean = gmr[0];
+          out.sigma = gmr[1];
+          return out;
+        }
+        const Model& mo = euclidean_model(model, "lqt");
         const Eigen::VectorXd x1 = start_from(x0, mo.dim(), order, "lqt");
         LqtSolution s;
         Trajectory rep;
@@ -243,7 +284,11 @@ void init_control(py::module_& m) {
            "2 acceleration, 3 jerk control), minimising\n"
            "  sum_k (x_k - m_k)^T Q_k (x_k - m_k) + r sum_k u_k^T u_k\n"
            "by the backward Riccati recursion (O(T)), as `tpgmm reproduce --controller lqt`.\n\n"
-           "model: a Model or a Skill (geometry euclidean).\n"
+           "model: a Model or a Skill, or a RiemannianSkill or ManifoldModel: then the chain\n"
+           "    acts in the tangent space at the pose, the problem solved again at every sample\n"
+           "    there (x, u, K, f in that tangent space; x's position block the error to the\n"
+           "    target; the solution's pose (T x D) and state the run; x0 the pose, D values, or\n"
+           "    the pose and its derivatives, D + (order - 1) d).\n"
            "frames: as reproduce's (a list of P entries, each a Frame, an (A, b) pair, a list of\n"
            "    T of those or stacked arrays A (T x D x D), b (T x D)).\n"
            "t: T >= 2 uniform time samples (spacing equal within 1e-6 relative); dt = t[1] - "

@@ -475,7 +475,9 @@ class TaskParameterizedGMM:
         ``lqt(...).x[:, :D]`` (T x D, a new C-contiguous array): the integrator chain's
         positions y_1..y_T from x_1 (default ``[mean[0]; 0]``), not the GMR mean; and with
         ``return_cov=True`` the second is still the GMR covariance (T x D x D), exactly what
-        it is without a controller. Euclidean geometry only.
+        it is without a controller. With geometry="riemannian" it is the controller on the
+        manifold (:func:`tpgmm.lqt` of a riemannian skill): the first value is its poses,
+        ``lqt(...).pose`` (T x D, unit quaternions), and cov the GMR's (T x d x d).
         """
         unknown = sorted(set(lqt_options) - set(LQT_OPTIONS))
         if unknown:
@@ -491,13 +493,11 @@ class TaskParameterizedGMM:
             raise InvalidInput(f"predict: controller must be None, 'none' or 'lqt', got "
                                f"{controller!r}")
         self._check_fitted("predict")
-        if self._riemannian():
-            raise InvalidInput("predict: controller='lqt' needs geometry 'euclidean' (linear "
-                               "quadratic tracking over a chain of integrators is Euclidean only)")
         t = _as_times(t, "predict")
         tp = as_frames(frames, where="predict", D=self.n_dims_, P=self.n_frames_, T=t.shape[0])
         solution = _core.lqt(self.skill_.model, tp, t, smooth=smooth, **lqt_options)
-        y = np.array(solution.x[:, :self.n_dims_], order="C")
+        states = solution.pose if self._riemannian() else solution.x
+        y = np.array(states[:, :self.n_dims_], order="C")
         return (y, solution.sigma) if return_cov else y
 
     def _reproduce(self, where: str, frames: Any, t: Any, smooth: int, covariance: bool):

@@ -382,19 +382,23 @@ def test_bad_step_raises(skill, situations):
     assert ctl.step(d.t[0], x, d.frames).shape == (2,)  # and it still works
 
 
-def test_a_riemannian_skill_is_refused(situations):
+def test_a_riemannian_skill_is_controlled_on_the_manifold(situations):
+    """lqt and the estimator's predict(controller='lqt') run the controller on the manifold for a
+    riemannian skill (its poses, test_riemannian.py checks them against the tool); the online
+    Controller and lqt_targets (targets over a Euclidean chain) stay Euclidean and say so."""
     sleeve = tpgmm.make_sleeve(samples=40)
     learn = sleeve.select(sleeve.learn)
     rskill = tpgmm.fit(learn, K=2, geometry="riemannian", max_iter=5)
     d = learn[0]
-    for call in (lambda: tpgmm.lqt(rskill, d.frames, d.t),
-                 lambda: tpgmm.Controller(rskill, d.t),
+    for call in (lambda: tpgmm.Controller(rskill, d.t),
                  lambda: tpgmm.lqt_targets(rskill.model, d.frames, d.t)):
         with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
             call()
+    s = tpgmm.lqt(rskill, d.frames, d.t)
+    assert s.geometry == "riemannian" and s.pose.shape == (40, 7)
     est = tpgmm.TaskParameterizedGMM.from_skill(rskill)
-    with pytest.raises(tpgmm.InvalidInput, match="controller='lqt' needs geometry 'euclidean'"):
-        est.predict(d.frames, d.t, controller="lqt")
+    y, cov = est.predict(d.frames, d.t, controller="lqt", return_cov=True)
+    assert np.array_equal(y, s.pose) and np.array_equal(cov, s.sigma) and cov.shape == (40, 6, 6)
 
 
 # ---- (5) the estimator --------------------------------------------------------------------------

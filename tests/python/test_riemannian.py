@@ -153,6 +153,37 @@ def test_reproduce_and_evaluate_equal_the_tool(cli, skill, sleeve, tmp_path):
         assert abs(p.angle_deg.max() - p.angle_max_deg) <= 1e-12 * p.angle_max_deg
 
 
+def test_lqt_of_a_riemannian_skill_equals_the_tool(cli, skill, sleeve, tmp_path):
+    """tpgmm.lqt on a riemannian skill: the controller on the manifold, as `tpgmm reproduce
+    --controller lqt` writes it (the same library code: equal to the last bit, the text round
+    trip at %.17g being exact), for both targets; poses with unit quaternions (1e-12); a start of
+    the pose only has zero derivatives; a start of the wrong size is the library's refusal."""
+    skill_path, demos_path = tmp_path / "skill.json", tmp_path / "all.json"
+    tpgmm.save_skill(skill_path, skill)
+    tpgmm.save_demonstrations(demos_path, sleeve.demos[:3])
+    for target, order in [("gmr", 2), ("components", 3)]:
+        out = tmp_path / f"{target}.json"
+        cli("reproduce", skill_path, demos_path, "--controller", "lqt", "--target", target,
+            "--order", str(order), "-o", out)
+        entries = json.loads(out.read_text())["trajectories"]
+        for d, ref in zip(sleeve.demos[:3], entries):
+            s = tpgmm.lqt(skill, d.frames, d.t, order=order, target=target)
+            assert s.geometry == "riemannian" and s.target == target and s.order == order
+            for name in ["pose", "x", "u", "f", "K"]:
+                assert np.array_equal(getattr(s, name), np.asarray(ref["lqt"][name])), name
+            assert s.state.shape == (d.T, 7 + (order - 1) * 6)
+            assert np.array_equal(s.state[:, :7], s.pose)
+            assert np.abs(quaternion_norms(s.pose) - 1).max() <= 1e-12
+            assert np.array_equal(s.mean, np.asarray(ref["mean"]))
+    d = sleeve.demos[0]
+    start = tpgmm.lqt(skill, d.frames, d.t).pose[0]
+    s = tpgmm.lqt(skill, d.frames, d.t, x0=start)
+    # the start as given, its quaternion normalised again (a change of at most an ulp or two)
+    assert np.abs(s.state[0] - np.concatenate([start, np.zeros(6)])).max() <= 1e-15
+    with pytest.raises(tpgmm.InvalidInput, match="start state has 5 values, expected 13"):
+        tpgmm.lqt(skill, d.frames, d.t, x0=np.zeros(5))
+
+
 def test_evaluate_pose_of_a_euclidean_skill_equals_the_tool(cli, learn, learn_file, tmp_path):
     out = tmp_path / "e.json"
     cli("fit", learn_file, "-k", K, "-o", out, "-q")
