@@ -5,6 +5,7 @@
 // Model addition on the manifold (demo05 added to the skill of demo01-04, K = 4, the registry's
 // defaults there: lbfgs, ftol_rel 1e-5; and bobyqa at the same tolerance) times eq. 13 on the
 // manifold GMR, its inner loop: per_evaluation is a value and gradient (lbfgs) or a value.
+// The controller each way on one sleeve situation (BM_Sleeve_*Lqt, below).
 // Run:
 //   build/bench/bench_riemannian --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 
@@ -12,6 +13,7 @@
 
 #include <string>
 
+#include "tpgmm/control.hpp"
 #include "tpgmm/fit.hpp"
 #include "tpgmm/riemannian.hpp"
 #include "tpgmm/tasks.hpp"
@@ -98,5 +100,35 @@ BENCHMARK(BM_Sleeve_RiemannianModelAddition)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+// Linear quadratic tracking of the sleeve's demo01 situation (T = 200, order 2, r = 1e-3) from
+// the skill of demo01-04 (K = 4) each way: the Euclidean recursion once over the grid (D = 7), and
+// on the manifold the problem solved again at every sample in the tangent space at the pose
+// (d = 6), O(T^2): `tpgmm reproduce --controller lqt` per situation, the reproduction included.
+template <class M>
+void run_lqt(benchmark::State& state, const M& model) {
+  const auto& d = sleeve().front();
+  tpgmm::LqtOptions o;
+  for (auto _ : state) {
+    auto s = tpgmm::lqt(model, d.frames, d.t, o);
+    benchmark::DoNotOptimize(s);
+  }
+}
+const std::vector<tpgmm::Demonstration>& learned() {
+  static const std::vector<tpgmm::Demonstration> demos(sleeve().begin(), sleeve().begin() + 4);
+  return demos;
+}
+void BM_Sleeve_EuclideanLqt(benchmark::State& state) {
+  tpgmm::FitOptions o;
+  o.K = 4;
+  run_lqt(state, tpgmm::fit(learned(), o).model);
+}
+void BM_Sleeve_ManifoldLqt(benchmark::State& state) {
+  tpgmm::FitOptions o;
+  o.K = 4;
+  run_lqt(state, tpgmm::fit_riemannian(learned(), o).model);
+}
+BENCHMARK(BM_Sleeve_EuclideanLqt)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sleeve_ManifoldLqt)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

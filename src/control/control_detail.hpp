@@ -27,6 +27,35 @@ Eigen::Matrix2d inverse2(const M& S) {
   return out;
 }
 
+/// The inverse of a symmetric positive definite D × D matrix of fixed size (D > 3: the pose's
+/// tangent space, 6) by its Cholesky factor L, S^-1 = L^-T L^-1, with L^-1 by forward
+/// substitution written out: Eigen's LLT solves against a fixed 6 × 12 right-hand side through its
+/// general blocked kernels, ~30 % of the controller on the manifold (perf).
+template <int D>
+Eigen::Matrix<double, D, D> spd_inverse(const Eigen::Matrix<double, D, D>& S) {
+  Eigen::Matrix<double, D, D> L = Eigen::Matrix<double, D, D>::Zero();
+  for (int j = 0; j < D; ++j) {
+    double diag = S(j, j);
+    for (int k = 0; k < j; ++k) diag -= L(j, k) * L(j, k);
+    L(j, j) = std::sqrt(diag);
+    for (int i = j + 1; i < D; ++i) {
+      double v = S(i, j);
+      for (int k = 0; k < j; ++k) v -= L(i, k) * L(j, k);
+      L(i, j) = v / L(j, j);
+    }
+  }
+  Eigen::Matrix<double, D, D> Li = Eigen::Matrix<double, D, D>::Zero();  // L^-1, lower
+  for (int j = 0; j < D; ++j) {
+    Li(j, j) = 1.0 / L(j, j);
+    for (int i = j + 1; i < D; ++i) {
+      double v = 0.0;
+      for (int k = j; k < i; ++k) v -= L(i, k) * Li(k, j);
+      Li(i, j) = v / L(i, i);
+    }
+  }
+  return Li.transpose().lazyProduct(Li);
+}
+
 /// q_k = argmax_i log(pi_i N(t | mu_i,t, sigma_i,tt)) of the product Gaussians (the GMR's time
 /// weights h_i(t) before normalisation), the first on ties: the components target's choice for
 /// either geometry (Gaussian or ManifoldGaussian: time is their first, Euclidean, coordinate).

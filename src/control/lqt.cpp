@@ -203,7 +203,8 @@ struct IntegratorDynamics {
 };
 
 // The backward Riccati recursion and the forward pass, over matrices of N × N (state) and D × D
-// (control) whose sizes are known at compile time for the common chains (D = 2, 3, order <= 3:
+// (control) whose sizes are known at compile time for the common chains (D = 2, 3 and the pose's
+// tangent 6, order <= 3:
 // 4 × 4 and 2 × 2 products are a few nanoseconds fixed, ~100 ns through Eigen's dynamic-size
 // kernels, and the recursion does ~12 of them per sample; perf showed those kernels at > 50 % of
 // the time). Eigen::Dynamic for the others (D = 1 too: GCC 12 warns falsely on 1 × 1 blocks):
@@ -275,7 +276,8 @@ void riccati(const IntegratorChain& chain, const Dynamics& dyn, const LqtTargets
     S.diagonal().array() += r;
     // r I + B^T P B is positive definite (r > 0, P >= 0). Fixed D <= 3: its closed-form inverse
     // (Eigen's cofactors; ~40 % of the recursion's time went to LLT's general triangular solves);
-    // otherwise a Cholesky solve.
+    // fixed D > 3: by its Cholesky factor written out (detail::spd_inverse); otherwise a Cholesky
+    // solve.
     dyn.X_A(PB, Kk);
     dyn.Bt_M(p, fk);
     if constexpr (D == Eigen::Dynamic) {
@@ -286,8 +288,10 @@ void riccati(const IntegratorChain& chain, const Dynamics& dyn, const LqtTargets
       MatDD Sinv;
       if constexpr (D == 2) {
         Sinv = detail::inverse2(S);
-      } else {
+      } else if constexpr (D == 3) {
         Sinv = S.inverse();
+      } else {
+        Sinv = detail::spd_inverse<D>(S);
       }
       Kk = Sinv * Kk;
       fk = Sinv * fk;
@@ -298,7 +302,11 @@ void riccati(const IntegratorChain& chain, const Dynamics& dyn, const LqtTargets
     load(k);
     // p_k = Q_k m_k + Acl^T p_{k+1}, P_k = Q_k + A^T P_{k+1} Acl.
     pn.noalias() = Acl.transpose() * p;
-    PAcl.noalias() = P * Acl;
+    if constexpr (N >= 12) {  // the pose's chains: Eigen's blocked kernels were 18 % (perf)
+      PAcl.noalias() = P.lazyProduct(Acl);
+    } else {
+      PAcl.noalias() = P * Acl;
+    }
     dyn.At_M(PAcl, Pn);
     if constexpr (Positional) {
       pn.head(d).noalias() += Qp * mp;
@@ -358,6 +366,9 @@ void riccati_dim(const IntegratorChain& chain, const LqtTargets& targets, double
       return riccati_order<2, Positional>(chain, targets, r, x1, from, s);
     case 3:
       return riccati_order<3, Positional>(chain, targets, r, x1, from, s);
+    case 6:  // R3 x S3, the pose's tangent space (the controller on the manifold re-solves per
+             // sample: dynamic-size products were ~70 % of its time, perf)
+      return riccati_order<6, Positional>(chain, targets, r, x1, from, s);
     default:
       return riccati<Eigen::Dynamic, Eigen::Dynamic, Positional>(
           chain, DenseDynamics<Eigen::Dynamic, Eigen::Dynamic>(chain), targets, r, x1, from, s);

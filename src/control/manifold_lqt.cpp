@@ -141,10 +141,20 @@ void solve_at(const manifold::StateSpace& S, const IntegratorChain& chain, doubl
     m.tail(D) = ref.mean.row(j).transpose();
     S.log(y, m, u);
     targets.m.row(j).head(d) = (u.tail(d) - c).transpose();
-    // The precision at yhat_j moved to the tangent space at y: G Lambda G^T (G orthonormal).
-    const Eigen::MatrixXd G = S.transport(m, y).bottomRightCorner(d, d);
-    const Eigen::MatrixXd Q = G * ref.precision[static_cast<std::size_t>(j)] * G.transpose();
-    targets.Q[static_cast<std::size_t>(j)].topLeftCorner(d, d) = 0.5 * (Q + Q.transpose());
+    // The precision at m_j moved to the tangent space at y: G Lambda G^T with G the transport,
+    // block-diagonal (I on Euclidean parts, a rotation R on each quaternion part): rows then
+    // columns of each quaternion block turned by R (lazy products: 3 × d blocks, where Eigen's
+    // general product kernels were a fifth of the controller's time, perf).
+    auto Q = targets.Q[static_cast<std::size_t>(j)].topLeftCorner(d, d);
+    Q = ref.precision[static_cast<std::size_t>(j)];
+    for (const auto& part : S.quaternion_parts()) {
+      const Eigen::Matrix3d R =
+          manifold::transport(m.segment<4>(part.ambient), y.segment<4>(part.ambient));
+      const Eigen::Index o = part.tangent - 1;
+      Q.middleRows(o, 3) = R.lazyProduct(Q.middleRows(o, 3)).eval();
+      Q.middleCols(o, 3) = Q.middleCols(o, 3).lazyProduct(R.transpose()).eval();
+    }
+    Q = (0.5 * (Q + Q.transpose())).eval();
   }
   Eigen::VectorXd x(N);
   x.head(d) = -c;
