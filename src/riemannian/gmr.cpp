@@ -216,29 +216,42 @@ void ManifoldGmr::mean_adjoint(double t, const Eigen::Ref<const Eigen::VectorXd>
   using manifold::left_jacobian_inverse;
   const Eigen::Index K = priors_.size(), d = S_.tangent() - 1;
   const auto& quats = S_.quaternion_parts();
-  // The Logs Log_x(mu_i) and the transported gains T_i g_i at the converged mean (spatial).
+  const auto nq = static_cast<Eigen::Index>(quats.size());
+  // The Logs Log_x(mu_i) and the transported gains T_i g_i at the converged mean (spatial), with
+  // each component's transport R and left Jacobian J_l(-u / 2) per quaternion part kept for the
+  // two loops below (both read them; computing them once is the same numbers).
   Eigen::MatrixXd logs(d, K), moved(d, K);
+  std::vector<Eigen::Matrix3d> R(static_cast<std::size_t>(K * nq)), Jh(R.size());
   for (Eigen::Index i = 0; i < K; ++i) {
     const auto& c = comps_[static_cast<std::size_t>(i)];
     S_.log(x_, c.mu, u_);
     logs.col(i) = u_.tail(d);
-    transport_spatial(c.mu, x_, gain_.col(i), moved_);
-    moved.col(i) = moved_;
+    moved.col(i) = gain_.col(i);  // transport_spatial's, R kept
+    for (Eigen::Index p = 0; p < nq; ++p) {
+      const auto& q = quats[static_cast<std::size_t>(p)];
+      const auto ip = static_cast<std::size_t>(i * nq + p);
+      const Eigen::Index o = q.tangent - 1;
+      R[ip] = manifold::transport(c.mu.segment<4>(q.ambient), x_.segment<4>(q.ambient));
+      const auto v = gain_.col(i);
+      moved.col(i).segment<3>(o) =
+          R[ip].col(0) * v[o] + R[ip].col(1) * v[o + 1] + R[ip].col(2) * v[o + 2];
+      Jh[ip] = left_jacobian(-0.5 * Eigen::Vector3d(logs.col(i).segment<3>(o)));
+    }
   }
   // lambda = -(dF/dx)^-T g, dF/dx block-diagonal by part: -I on Euclidean parts; on a quaternion
   // part sum_i h_i (dLog_x(mu_i)/dx + dt_i d(T_i g_i)/dx), with u_i = Log_x(mu_i) and
   // Log_{mu_i}(x) = -u_i: dLog_x(mu)/dx = -J_l^-1(-u), and T_i g_i = R(exp(-u_i / 2)) g_i moves
   // by -[T_i g_i]x J_l(-u_i / 2) J_l^-1(-u_i) (S^3's left Jacobians J_l, manifold.hpp).
   Eigen::VectorXd lambda = g;
-  for (const auto& q : quats) {
-    const Eigen::Index o = q.tangent - 1;
+  for (Eigen::Index p = 0; p < nq; ++p) {
+    const Eigen::Index o = quats[static_cast<std::size_t>(p)].tangent - 1;
     Eigen::Matrix3d Aq = Eigen::Matrix3d::Zero();
     for (Eigen::Index i = 0; i < K; ++i) {
       const Eigen::Vector3d u = logs.col(i).segment<3>(o);
       const double dt = t - comps_[static_cast<std::size_t>(i)].mu[0];
       const Eigen::Matrix3d Jin = left_jacobian_inverse(-u);
       Aq -= h_[i] * (Jin + dt * manifold::cross_matrix(moved.col(i).segment<3>(o)) *
-                               left_jacobian(-0.5 * u) * Jin);
+                               Jh[static_cast<std::size_t>(i * nq + p)] * Jin);
     }
     lambda.segment<3>(o) = -Aq.transpose().partialPivLu().solve(g.segment<3>(o));
   }
@@ -256,15 +269,14 @@ void ManifoldGmr::mean_adjoint(double t, const Eigen::Ref<const Eigen::VectorXd>
     // dLog_x(mu)/dmu = J_l^-1(u), and Log_mu(x) = -u moves by -J_l^-1(u) de, so T_i g_i by
     // [T_i g_i]x J_l(-u / 2) J_l^-1(u).
     Eigen::VectorXd mubar = hi * lambda;
-    for (const auto& q : quats) {
-      const Eigen::Index o = q.tangent - 1;
+    for (Eigen::Index p = 0; p < nq; ++p) {
+      const auto ip = static_cast<std::size_t>(i * nq + p);
+      const Eigen::Index o = quats[static_cast<std::size_t>(p)].tangent - 1;
       const Eigen::Vector3d u = logs.col(i).segment<3>(o);
-      const Eigen::Matrix3d R =
-          manifold::transport(c.mu.segment<4>(q.ambient), x_.segment<4>(q.ambient));
-      gbar.segment<3>(o) = hi * dt * (R.transpose() * lambda.segment<3>(o));
+      gbar.segment<3>(o) = hi * dt * (R[ip].transpose() * lambda.segment<3>(o));
       const Eigen::Matrix3d Jiu = left_jacobian_inverse(u);
       const Eigen::Matrix3d dmove =
-          manifold::cross_matrix(moved.col(i).segment<3>(o)) * left_jacobian(-0.5 * u) * Jiu;
+          manifold::cross_matrix(moved.col(i).segment<3>(o)) * Jh[ip] * Jiu;
       mubar.segment<3>(o) = hi * (Jiu + dt * dmove).transpose() * lambda.segment<3>(o);
     }
     out.mu[ii].tail(d) += mubar;
