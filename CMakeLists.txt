@@ -139,6 +139,7 @@ add_library(tpgmm_experiments
   src/experiments/experiment_chained.cpp
   src/experiments/experiment_orientation.cpp
   src/experiments/experiment_control.cpp
+  src/experiments/experiment_control_orientation.cpp
 )
 add_library(tpgmm::experiments ALIAS tpgmm_experiments)
 target_link_libraries(tpgmm_experiments PUBLIC tpgmm PRIVATE nlohmann_json::nlohmann_json)

@@ -135,7 +135,9 @@ Command add_experiment_command(CLI::App& app) {
                                  "batch; eq. 17 tables and figures");
   exp->add_option("NAME", a->name,
                   "sweeping, grid, sleeve, distant, pbdlib, control (GMR against linear quadratic "
-                  "tracking: eq. 17, a push, a moving object), all (every one of these), or "
+                  "tracking: eq. 17, a push, a moving object; the sleeve's orientation under "
+                  "the controller on the manifold and the Euclidean one), all (every one of "
+                  "these), or "
                   "chained (additions one at a time by every technique, batch at every step; not "
                   "part of all)")
       ->required()

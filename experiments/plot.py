@@ -21,6 +21,10 @@ Reads every DIR/*.json with "format": "tpgmm.experiment" and writes PNG and SVG 
                       smallest and largest trace of Sigmahat (left), and with the object moving
                       during execution, online controller against the plan for the initial frames
                       (right)
+  control_orientation from DIR/control.json's "orientation": on the sleeve, the controller on the
+                      manifold (riemannian skill) against the Euclidean one: the angle of each to
+                      the demonstration over time for one added situation (left), and the angle
+                      of each pushed run to its undisturbed run (right)
 
 Plain matplotlib (Agg backend) and numpy, as Debian's /usr/bin/python3 has them.
 """
@@ -387,6 +391,45 @@ def control_moving_panel(ax, task):
               frameon=False)
 
 
+def plot_control_orientation(doc, outdir):
+    """The sleeve's orientation under the two controllers (control.json "orientation")."""
+    o = doc.get("orientation")
+    if not o:
+        return
+    style = {"riemannian": ("#1f3fbf", "-", 1.8), "euclidean": ("#d6336c", "--", 1.4)}
+    fig, (a, b) = plt.subplots(1, 2, figsize=(13, 4.2))
+    shown = o["shown"]
+    t = np.asarray(shown["t"], dtype=float)
+    for geometry in ("riemannian", "euclidean"):
+        color, ls, lw = style[geometry]
+        a.plot(t, shown[geometry], color=color, ls=ls, lw=lw,
+               label=f"{geometry} skill's controller"
+                     f"{' (on the manifold)' if geometry == 'riemannian' else ' (quaternion as 4 numbers)'}")
+    a.set_xlabel("t")
+    a.set_ylabel("angle to the demonstration (degrees)")
+    a.set_title(f"sleeve, {shown['demo']} (added): the controller's orientation against the "
+                "demonstration's", fontsize=9)
+    a.set_ylim(bottom=0)
+    a.legend(fontsize=8)
+    push = o["push"]
+    t = np.asarray(push["t"], dtype=float)
+    for run in push["runs"]:
+        color, ls, lw = style[run["geometry"]]
+        a_ = np.asarray(run["angle"], dtype=float)
+        b.plot(t, a_, color=color, ls=ls, lw=lw, label=f"{run['geometry']}: within 3 degrees after "
+               f"{run['within3']:.2f}" if run["within3"] is not None else run["geometry"])
+    b.axvline(push["at"], color="0.6", lw=0.8)
+    b.set_xlim(push["at"] - 0.1, push["at"] + 0.4)
+    b.set_xlabel("t")
+    b.set_ylabel("angle to the undisturbed run (degrees)")
+    turn = 2 * np.linalg.norm(push["tangent"]) * 180 / np.pi
+    b.set_title(f"{push['demo']}: the orientation turned by {turn:.1f} degrees about x at "
+                f"t = {push['at']:g}", fontsize=9)
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    save(fig, outdir, "control_orientation")
+
+
 def plot_control(doc, outdir):
     tasks = doc["tasks"]
     fig, axes = plt.subplots(len(tasks), 2, figsize=(13, 6.2 * len(tasks)), squeeze=False)
@@ -430,6 +473,7 @@ def main():
         plot_chained(chained, outdir)
     if control is not None:
         plot_control(control, outdir)
+        plot_control_orientation(control, outdir)
     if exps:
         exps.sort(key=lambda e: order.index(e["experiment"]) if e["experiment"] in order else 99)
         register_methods(exps)

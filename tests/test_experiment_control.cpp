@@ -140,6 +140,38 @@ TEST(ExperimentControl, Deterministic) {
   }
 }
 
+// The sleeve under both controllers (experiment_control_orientation.cpp): on the manifold the
+// states are rotations (|q| - 1 within 1e-12), the Euclidean controller's quaternions leave the
+// unit sphere on the added and distant situations (measured 0.27: more than 0.1); positions track
+// each skill's GMR about equally (within 10 % + 0.001 of each other, measured 0.0073 / 0.0849 /
+// 0.0719 against 0.0073 / 0.0828 / 0.0722); the push of 28.6 degrees is that angle at its sample
+// (28.6-28.7, the rotation's closed form) and both controllers come back within 3 degrees in less
+// than 0.2 (measured 0.06) and end within 0.01 degrees of the undisturbed run.
+TEST(ExperimentControl, OrientationOnTheManifoldStaysARotation) {
+  const tpgmm::OrientationControl& o = result().orientation;
+  ASSERT_EQ(o.rows.size(), 6u);
+  for (std::size_t k = 0; k < 6; k += 2) {
+    const auto &m = o.rows[k], &e = o.rows[k + 1];
+    ASSERT_EQ(m.geometry, "riemannian");
+    ASSERT_EQ(e.geometry, "euclidean");
+    ASSERT_EQ(m.group, e.group);
+    EXPECT_LT(m.norm_deviation, 1e-12) << m.group;
+    if (m.group != "learned") {
+      EXPECT_GT(e.norm_deviation, 0.1) << e.group;
+    }
+    EXPECT_LT(std::abs(m.position_to_gmr - e.position_to_gmr), 0.1 * e.position_to_gmr + 0.001)
+        << m.group;
+  }
+  ASSERT_EQ(o.pushes.size(), 2u);
+  for (const auto& p : o.pushes) {
+    EXPECT_GT(p.at_push, 28.6) << p.geometry;
+    EXPECT_LT(p.at_push, 28.7) << p.geometry;
+    EXPECT_LT(p.within3, 0.2) << p.geometry;
+    EXPECT_LT(p.end, 0.01) << p.geometry;
+  }
+  EXPECT_EQ(o.angle_to_demo_riemannian.size(), o.t_shown.size());
+}
+
 // `tpgmm experiment control --out DIR` writes control.{md,csv,json}; the JSON has every field
 // experiments/plot.py reads, with the library's numbers, and the script draws control.png from it.
 TEST(ExperimentControl, ToolWritesWhatThePlotScriptReads) {
@@ -191,10 +223,18 @@ TEST(ExperimentControl, ToolWritesWhatThePlotScriptReads) {
       EXPECT_EQ(run["distance"].get<double>(), r.tasks[k].moving[m].distance);
     }
   }
+  const json& o = j["orientation"];
+  for (const char* key : {"rows", "push", "shown"}) ASSERT_TRUE(o.contains(key)) << key;
+  ASSERT_EQ(o["rows"].size(), 6u);
+  EXPECT_EQ(o["rows"][1]["norm_deviation"].get<double>(), r.orientation.rows[1].norm_deviation);
+  ASSERT_EQ(o["push"]["runs"].size(), 2u);
+  EXPECT_EQ(o["push"]["runs"][0]["angle"].size(), o["push"]["t"].size());
   if (!plot) GTEST_SKIP() << "no /usr/bin/python3 with matplotlib: the figure is not drawn";
-  const auto png = std::filesystem::path(dir) / "figures" / "control.png";
-  ASSERT_TRUE(std::filesystem::is_regular_file(png));
-  EXPECT_GT(std::filesystem::file_size(png), 20000u);
+  for (const char* name : {"control.png", "control_orientation.png"}) {
+    const auto png = std::filesystem::path(dir) / "figures" / name;
+    ASSERT_TRUE(std::filesystem::is_regular_file(png)) << name;
+    EXPECT_GT(std::filesystem::file_size(png), 20000u) << name;
+  }
 }
 
 TEST(ExperimentControl, MissingDataIsInvalidInput) {

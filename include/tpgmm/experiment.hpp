@@ -270,6 +270,38 @@ struct ControlTask {
   double seconds_taken = 0.0;
 };
 
+/// The controller on the orientation task (sleeve, R3 x S3): the riemannian skill's controller on
+/// the manifold against the Euclidean controller of the Euclidean skill of the same learned
+/// demonstrations (control.hpp), each situation with its own frames and times.
+struct OrientationControlRow {
+  std::string group;             ///< learned, added, distant
+  std::string geometry;          ///< euclidean or riemannian
+  double position_to_gmr = 0.0;  ///< the largest distance of its positions to its GMR's
+  double angle_to_gmr = 0.0;     ///< the largest angle to its GMR's orientation (degrees)
+  double angle_to_demo_mean = 0.0, angle_to_demo_max = 0.0;  ///< against the demonstration
+  double norm_deviation = 0.0;  ///< the largest | |q| - 1 | of its states
+};
+struct OrientationControlPush {
+  std::string geometry;
+  double at_push = 0.0;   ///< the angle to the undisturbed run at the push's sample (degrees)
+  double halved = 0.0;    ///< time until it is below half of that (NaN: never)
+  double within3 = 0.0;   ///< time until it is below 3 degrees (NaN: never)
+  double end = 0.0;       ///< the angle at the last sample
+  Eigen::VectorXd angle;  ///< per sample, to the undisturbed run
+};
+struct OrientationControl {
+  std::string description;
+  std::string situation;  ///< the pushed situation's
+  std::string shown;      ///< the situation whose angles over time are kept (angle_to_demo)
+  Eigen::VectorXd t, t_shown;
+  std::vector<OrientationControlRow> rows;
+  double push_t = 0.0;
+  Eigen::VectorXd push;                        ///< the tangent push (d = 6; the rotation is 2 |u|)
+  std::vector<OrientationControlPush> pushes;  ///< riemannian, euclidean
+  Eigen::VectorXd angle_to_demo_riemannian, angle_to_demo_euclidean;  ///< `shown`, per sample
+  double seconds = 0.0;
+};
+
 struct ControlResult {
   int order = 2;
   double r = 1e-3;
@@ -277,6 +309,7 @@ struct ControlResult {
   double reg = 0.0;
   std::uint64_t seed = 0;
   std::vector<ControlTask> tasks;
+  OrientationControl orientation;
   double seconds = 0.0;
 };
 

@@ -363,6 +363,7 @@ ControlResult run_control(const ExperimentOptions& o) {
   res.seed = o.seed;
   res.tasks.push_back(run_control_task("sweeping", o, say));
   if (!o.control_demos.empty()) res.tasks.push_back(run_control_task("pbdlib", o, say));
+  res.orientation = detail::run_orientation_control(o, say);
   res.seconds = seconds_since(t0);
   say("done in " + fmt(res.seconds, 3) + " s");
   return res;
@@ -436,6 +437,7 @@ std::string control_markdown(const ControlResult& r) {
     }
     out << "\nRun time of this task " << fmt(t.seconds_taken, 3) << " s.\n";
   }
+  out << detail::orientation_control_markdown(r.orientation);
   return out.str();
 }
 
@@ -460,6 +462,7 @@ std::string control_csv(const ControlResult& r) {
     for (const auto& m : t.moving)
       out << t.task << ",moving," << m.method << ",distance," << m.distance << "\n";
   }
+  detail::orientation_control_csv(r.orientation, out);
   return out.str();
 }
 
@@ -553,6 +556,8 @@ std::string control_json(const ControlResult& r) {
     tasks.push_back(std::move(task));
   }
   root["tasks"] = std::move(tasks);
+  if (!r.orientation.rows.empty())
+    root["orientation"] = detail::orientation_control_json(r.orientation);
   return root.dump(1) + "\n";
 }
 

@@ -47,4 +47,12 @@ std::string pose_markdown(const ExperimentResult& r);
 /// runs that add all candidates together, for the figure of orientation error over time).
 void pose_json(const ExperimentResult& r, nlohmann::ordered_json& root);
 
+// The orientation part of `tpgmm experiment control` (experiment_control_orientation.cpp): the
+// sleeve's controller on the manifold against the Euclidean one, its table, CSV rows and JSON.
+OrientationControl run_orientation_control(const ExperimentOptions& options,
+                                           const std::function<void(const std::string&)>& say);
+std::string orientation_control_markdown(const OrientationControl& control);
+void orientation_control_csv(const OrientationControl& control, std::ostream& out);
+nlohmann::ordered_json orientation_control_json(const OrientationControl& control);
+
 }  // namespace tpgmm::detail
