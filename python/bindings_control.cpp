@@ -21,7 +21,9 @@ const Model& euclidean_model(py::handle h, const std::string& where) {
   if (py::isinstance<Skill>(h)) return h.cast<const Skill&>().model;
   if (py::isinstance<Model>(h)) return h.cast<const Model&>();
   throw InvalidInput(where + ": model must be a Model or a Skill (geometry euclidean), got " +
-                     type_name(h) + "; linear quadratic tracking is Euclidean only");
+                     type_name(h) +
+                     "; this form is Euclidean only (a riemannian skill: lqt() or "
+                     "ManifoldController)");
 }
 
 LqtOptions lqt_options(int order, double r, const std::string& target, int smooth) {
@@ -124,6 +126,23 @@ struct PyController {
   LqtOptions options;
   std::mutex mutex;
 };
+
+// ManifoldController with a lock, as PyController.
+struct PyManifoldController {
+  PyManifoldController(ManifoldModel model, Eigen::VectorXd t, const LqtOptions& o)
+      : ctl(std::move(model), std::move(t), o), options(o) {}
+  ManifoldController ctl;
+  LqtOptions options;
+  std::mutex mutex;
+};
+
+// The model of a RiemannianSkill or a ManifoldModel; the object `h` keeps it alive.
+const ManifoldModel& manifold_model(py::handle h, const std::string& where) {
+  if (py::isinstance<RiemannianSkill>(h)) return h.cast<const RiemannianSkill&>().model;
+  if (py::isinstance<ManifoldModel>(h)) return h.cast<const ManifoldModel&>();
+  throw InvalidInput(where + ": model must be a RiemannianSkill or a ManifoldModel, got " +
+                     type_name(h) + "; a euclidean skill's online controller is Controller");
+}
 
 std::vector<Frame> constant_frames(const py::object& frames, const std::string& where) {
   const TaskParameters tracks = to_task_parameters(frames, where);
@@ -413,6 +432,73 @@ void init_control(py::module_& m) {
       .def_property_readonly(
           "order", [](const PyController& c) { return c.ctl.chain().order; },
           "integrators per dimension");
+
+  py::class_<PyManifoldController>(
+      m, "ManifoldController",
+      "The online controller of a riemannian skill (control.hpp, 'On the manifold'):\n"
+      "u = controller.step(t, state, frames) at each control tick, the law lqt() of a\n"
+      "riemannian skill applies: the tracking problem from the tick's sample to the end solved\n"
+      "again in the tangent space at the state's pose. A state is the pose (D, unit\n"
+      "quaternions) and its order - 1 derivatives as tangent vectors at it: D + (order-1) d\n"
+      "values. plant_step(state, u) is the geodesic integrator the controller is made for.")
+      .def(py::init([](const py::object& model, const py::object& t, int order, double r,
+                       const std::string& target, int smooth) {
+             const ManifoldModel& mo = manifold_model(model, "ManifoldController");
+             return std::make_unique<PyManifoldController>(
+                 mo, to_vector(t, "ManifoldController: t"), lqt_options(order, r, target, smooth));
+           }),
+           py::arg("model"), py::arg("t"), py::kw_only(), py::arg("order") = d.order,
+           py::arg("r") = d.r, py::arg("target") = to_string(d.target),
+           py::arg("smooth") = d.smooth,
+           "ManifoldController(model, t, *, order=2, r=1e-3, target='gmr', smooth=1)\n\n"
+           "model: a RiemannianSkill or a ManifoldModel (copied); t: T >= 2 uniform samples.")
+      .def(
+          "step",
+          [](PyManifoldController& c, double t, const py::object& state, const py::object& frames) {
+            const Eigen::VectorXd sv = to_vector(state, "ManifoldController.step: state");
+            const std::vector<Frame> fr =
+                constant_frames(frames, "ManifoldController.step: frames");
+            Eigen::VectorXd u;
+            {
+              py::gil_scoped_release nogil;
+              const std::lock_guard<std::mutex> lock(c.mutex);
+              u = c.ctl.step(t, sv, fr);
+            }
+            return u;
+          },
+          py::arg("t"), py::arg("state"), py::arg("frames"),
+          "The control u (d, a tangent vector at the state's pose) for time t in `state` under\n"
+          "`frames` (P frames as they are now). Zero after the last control sample. InvalidInput\n"
+          "for a state of the wrong size, not finite or with a quaternion not of unit norm\n"
+          "(1e-6), t not finite, bad frames.")
+      .def(
+          "plant_step",
+          [](PyManifoldController& c, const py::object& state, const py::object& u) {
+            const Eigen::VectorXd sv = to_vector(state, "ManifoldController.plant_step: state");
+            const Eigen::VectorXd uv = to_vector(u, "ManifoldController.plant_step: u");
+            return manifold_step(c.ctl.model().space(), c.ctl.chain(), sv, uv);
+          },
+          py::arg("state"), py::arg("u"),
+          "The geodesic integrator's next state from `state` under control u: in the tangent\n"
+          "space at the pose x' = A [0; y'; y''] + B u, the pose moved to Exp(x' position) and\n"
+          "the derivatives transported there. A loop of step and plant_step from lqt()'s first\n"
+          "state is lqt()'s run, bit for bit.")
+      .def_property_readonly(
+          "replans",
+          [](PyManifoldController& c) {
+            const std::lock_guard<std::mutex> lock(c.mutex);
+            return c.ctl.replans();
+          },
+          "how many times the targets were computed (the first step and each change of frames)")
+      .def_property_readonly(
+          "dt", [](const PyManifoldController& c) { return c.ctl.chain().dt; },
+          "the grid's time step")
+      .def_property_readonly(
+          "order", [](const PyManifoldController& c) { return c.ctl.chain().order; },
+          "integrators per tangent dimension")
+      .def_property_readonly(
+          "tangent_dim", [](const PyManifoldController& c) { return c.ctl.chain().dim; },
+          "d, the size of a control");
 }
 
 }  // namespace tpgmm::python

@@ -275,7 +275,9 @@ class ManifoldController {
 };
 
 /// The plant's step: from `state` (D + (n-1) d) with control u (d, tangent at the pose) on
-/// `chain` (tangent dimension d), the next state, as above.
+/// `chain` (tangent dimension d), the next state, as above. The state is checked as
+/// ManifoldController::step checks it and stepped as given, so a loop of step() and
+/// manifold_step() is simulate() without disturbances bit for bit.
 Eigen::VectorXd manifold_step(const Space& space, const IntegratorChain& chain,
                               const Eigen::Ref<const Eigen::VectorXd>& state,
                               const Eigen::Ref<const Eigen::VectorXd>& u);

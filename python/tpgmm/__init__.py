@@ -224,6 +224,7 @@ __all__ += ["add", "techniques"]
 # (`tpgmm reproduce --controller lqt`, `tpgmm simulate`; docs/PYTHON.md)
 from ._tpgmm import (  # noqa: E402
     Controller,
+    ManifoldController,
     LqtSolution,
     integrator_chain,
     lqt,
@@ -231,4 +232,5 @@ from ._tpgmm import (  # noqa: E402
     lqt_targets,
 )
 
-__all__ += ["Controller", "LqtSolution", "integrator_chain", "lqt", "lqt_solve", "lqt_targets"]
+__all__ += ["Controller", "LqtSolution", "ManifoldController", "integrator_chain", "lqt",
+            "lqt_solve", "lqt_targets"]

@@ -201,7 +201,10 @@ Eigen::VectorXd manifold_step(const Space& space, const IntegratorChain& chain,
     throw InvalidInput("manifold_step: the control must be " + std::to_string(chain.dim) +
                        " finite values");
   }
-  return geodesic_step(S, chain, checked_state(S, chain.order, state, "manifold_step: state"), u);
+  // Checked, but stepped as given (not normalised again): a loop of ManifoldController::step and
+  // manifold_step is simulate()'s, bit for bit.
+  checked_state(S, chain.order, state, "manifold_step: state");
+  return geodesic_step(S, chain, state, u);
 }
 
 ManifoldLqtSolution lqt(const ManifoldModel& model, const TaskParameters& frames,

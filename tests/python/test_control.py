@@ -392,13 +392,65 @@ def test_a_riemannian_skill_is_controlled_on_the_manifold(situations):
     d = learn[0]
     for call in (lambda: tpgmm.Controller(rskill, d.t),
                  lambda: tpgmm.lqt_targets(rskill.model, d.frames, d.t)):
-        with pytest.raises(tpgmm.InvalidInput, match="Euclidean only"):
+        with pytest.raises(tpgmm.InvalidInput, match="Euclidean only .a riemannian skill: lqt"):
             call()
+    with pytest.raises(tpgmm.InvalidInput, match="a euclidean skill's online controller is"):
+        tpgmm.ManifoldController(tpgmm.fit(learn, K=2, max_iter=5), d.t)
     s = tpgmm.lqt(rskill, d.frames, d.t)
     assert s.geometry == "riemannian" and s.pose.shape == (40, 7)
     est = tpgmm.TaskParameterizedGMM.from_skill(rskill)
     y, cov = est.predict(d.frames, d.t, controller="lqt", return_cov=True)
     assert np.array_equal(y, s.pose) and np.array_equal(cov, s.sigma) and cov.shape == (40, 6, 6)
+
+
+def test_manifold_controller_online_is_lqt():
+    """tpgmm.ManifoldController stepped in a Python loop with its plant_step (the geodesic
+    integrator) from lqt()'s first state is lqt()'s run of a riemannian skill, bit for bit (the
+    same law at the same states); a push on the orientation (tangent 0.2 about z at sample 15, a
+    rotation of 22.9 degrees, 1e-9 of its closed form) is answered: from 0.1 later on the pose is
+    within 3 degrees of the undisturbed run's, its quaternions unit within 1e-12."""
+    sleeve = tpgmm.make_sleeve(samples=40)
+    learn = sleeve.select(sleeve.learn)
+    rskill = tpgmm.fit(learn, K=2, geometry="riemannian", max_iter=5)
+    d = learn[1]
+    s = tpgmm.lqt(rskill, d.frames, d.t)
+    ctl = tpgmm.ManifoldController(rskill, d.t)
+    assert ctl.tangent_dim == 6 and ctl.order == 2 and ctl.dt == pytest.approx(d.t[1] - d.t[0])
+    state = s.state[0].copy()
+    run = [state]
+    for k in range(d.T - 1):
+        state = ctl.plant_step(state, ctl.step(d.t[k], state, d.frames))
+        run.append(state)
+    assert np.array_equal(np.asarray(run), s.state)
+    assert ctl.replans == 1
+
+    def angle(q, p):
+        return np.degrees(2 * np.arccos(min(1.0, abs(float(np.dot(q, p))))))
+
+    pushed = tpgmm.ManifoldController(rskill, d.t)
+    state = s.state[0].copy()
+    angles = []
+    for k in range(d.T - 1):
+        if k == 15:  # the pose turned about z: q <- exp(u) q, the tangent convention's push
+            u = np.array([0.0, 0.0, 0.2])
+            th = np.linalg.norm(u)
+            e = np.concatenate([np.sin(th) * u / th, [np.cos(th)]])
+            x, y, z, w = state[3:7]
+            ex, ey, ez, ew = e
+            state = state.copy()
+            state[3:7] = [ew * x + w * ex + (ey * z - ez * y), ew * y + w * ey + (ez * x - ex * z),
+                          ew * z + w * ez + (ex * y - ey * x), ew * w - (ex * x + ey * y + ez * z)]
+            at_push = angle(state[3:7], s.state[k][3:7])
+        state = pushed.plant_step(state, pushed.step(d.t[k], state, d.frames))
+        angles.append(angle(state[3:7], s.state[k + 1][3:7]))
+        assert abs(np.linalg.norm(state[3:7]) - 1) <= 1e-12
+    assert at_push == pytest.approx(np.degrees(0.4), abs=1e-9)  # 2 |u| = 22.9 degrees
+    # angles[k] is at sample k + 1: the push acts at sample 15 and is answered at once
+    assert 0 < angles[15] < at_push, angles[15]
+    dt = d.t[1] - d.t[0]
+    assert max(angles[15 + int(round(0.1 / dt)):]) < 3.0, angles
+    with pytest.raises(tpgmm.InvalidInput, match="state has 12 values, expected 13"):
+        ctl.step(d.t[0], np.zeros(12), d.frames)
 
 
 # ---- (5) the estimator --------------------------------------------------------------------------
