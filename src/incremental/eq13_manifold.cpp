@@ -2,6 +2,7 @@
 
 #include "eq13_manifold.hpp"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <optional>
 
@@ -116,46 +117,82 @@ bool ManifoldEq13Gradient::operator()(const double* w, ManifoldModel& model, dou
     return false;
   }
 
-  // Eq. 8-9 (the Karcher means and the merged covariances): component l's local Gaussians for
-  // w(i, l) moved by +-h (central differences; forward ones within h of the bound 0, where a
-  // negative weight would leave the Karcher mean), contracted with their adjoints.
-  Eigen::VectorXd al(K12), v(S_.tangent());
-  auto moved = [&](Eigen::Index i, Eigen::Index l, double wil, std::vector<Eigen::VectorXd>& mu_l,
-                   std::vector<Eigen::MatrixXd>& sigma_l) {
-    al = W.col(l).cwiseProduct(beta);
-    al[i] = wil * beta[i];
-    al /= al.sum();
-    for (Eigen::Index j = 0; j < P; ++j)
-      s_.merge(j, al, mu_l[static_cast<std::size_t>(j)], sigma_l[static_cast<std::size_t>(j)]);
-  };
-  std::vector<Eigen::VectorXd> mu_p(uP), mu_m(uP);
-  std::vector<Eigen::MatrixXd> sigma_p(uP), sigma_m(uP);
+  // Eq. 8-9 (the Karcher means and the merged covariances) in reverse: per component l and frame
+  // j the merge's adjoint gives the gradient in its weights a = (w_l o beta) / (w_l . beta), and
+  // a's normalisation takes it to w: da_k / dw_il = beta_i (delta_ki - a_k) / (w_l . beta).
+  Eigen::VectorXd al(K12), abar(K12);
   for (Eigen::Index l = 0; l < K; ++l) {
     const auto ul = static_cast<std::size_t>(l);
-    for (Eigen::Index i = 0; i < K12; ++i) {
-      const double wil = W(i, l);
-      const bool central = wil >= 1e-5;
-      const double h = central ? 1e-5 : 1e-7;
-      moved(i, l, wil + h, mu_p, sigma_p);
-      if (central) moved(i, l, wil - h, mu_m, sigma_m);
-      double sum = 0.0;
-      for (Eigen::Index j = 0; j < P; ++j) {
-        const auto uj = static_cast<std::size_t>(j);
-        S_.log(model.mu(j, l), mu_p[uj], u);
-        Eigen::MatrixXd dsigma = sigma_p[uj];
-        if (central) {
-          S_.log(model.mu(j, l), mu_m[uj], v);
-          u -= v;
-          dsigma -= sigma_m[uj];
-        } else {
-          dsigma -= model.sigma(j, l);
-        }
-        sum += lmu[ul][uj].dot(u) + (lsigma[ul][uj].array() * dsigma.array()).sum();
-      }
-      G(i, l) += sum / (central ? 2.0 * h : h);
+    al = W.col(l).cwiseProduct(beta);
+    const double sl = al.sum();
+    al /= sl;
+    abar.setZero();
+    for (Eigen::Index j = 0; j < P; ++j) {
+      const auto uj = static_cast<std::size_t>(j);
+      s_.merge_adjoint(j, al, model.mu(j, l), lmu[ul][uj], lsigma[ul][uj], abar);
     }
+    const double mean_bar = abar.dot(al);
+    for (Eigen::Index i = 0; i < K12; ++i) G(i, l) += beta[i] * (abar[i] - mean_bar) / sl;
   }
   return true;
+}
+
+// The merged Gaussian of ManifoldSimplifier::merge: mu the weighted Karcher mean of the means
+// theta_i, the zero of F(mu, a) = sum_i a_i L_i with L_i = Log_mu(theta_i); sigma =
+// sym(sum_i a_i (Y_i + L_i L_i^T)) with Y_i = T_i Xi_i T_i^T, T_i the transport from theta_i to mu.
+// With mu moved to Exp_mu(e):
+// - L_i moves by D_i e: -I on Euclidean parts, -J_l^-1(-L_i) on a quaternion part (manifold.hpp);
+// - T_i's quaternion block turns, dT_i = [omega]x T_i with omega = J_l(v/2) J_l^-1(v) e,
+//   v = Log_theta_i(mu) = -L_i (as in product_adjoint), so Y_i moves by E Y_i - Y_i E with E the
+//   [omega]x block.
+// By the implicit function theorem e = -M^-1 sum_i L_i da_i, M = sum_i a_i D_i; so with
+// Sbar = sym(sigma_bar) and e's total adjoint ebar = mu_bar + sum_i a_i (2 D_i^T Sbar L_i +
+// (the turn's) Dx_i^T g_i), lambda = -M^-T ebar and a_bar_i = <Sbar, Y_i + L_i L_i^T> +
+// lambda . L_i.
+void ManifoldSimplifier::merge_adjoint(Eigen::Index j, const Eigen::VectorXd& a,
+                                       const Eigen::VectorXd& mu, const Eigen::VectorXd& mu_bar,
+                                       const Eigen::MatrixXd& sigma_bar,
+                                       Eigen::VectorXd& a_bar) const {
+  using manifold::cross_matrix;
+  using manifold::left_jacobian;
+  using manifold::left_jacobian_inverse;
+  const Eigen::MatrixXd& theta = theta_[static_cast<std::size_t>(j)];
+  const Eigen::Index n = S_.tangent();
+  const auto& quats = S_.quaternion_parts();
+  const Eigen::MatrixXd Sbar = 0.5 * (sigma_bar + sigma_bar.transpose());
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n), L(n, K12_);
+  Eigen::VectorXd ebar = mu_bar, u(n);
+  std::vector<Eigen::MatrixXd> Y(static_cast<std::size_t>(K12_));
+  for (Eigen::Index i = 0; i < K12_; ++i) {
+    S_.log(mu, theta.col(i), u);
+    L.col(i) = u;
+    Y[static_cast<std::size_t>(i)] =
+        riemannian_detail::transported(S_, theta.col(i), mu, xi_[idx(j, i)]);
+    Eigen::MatrixXd Di = -Eigen::MatrixXd::Identity(n, n);
+    for (const auto& q : quats) {
+      Di.block<3, 3>(q.tangent, q.tangent) = -left_jacobian_inverse(-u.segment<3>(q.tangent));
+    }
+    if (a[i] == 0.0) continue;  // merge() skips it: no term of sigma, none of F
+    M += a[i] * Di;
+    ebar += a[i] * 2.0 * Di.transpose() * (Sbar * u);
+    for (const auto& q : quats) {
+      const Eigen::Vector3d v = -u.segment<3>(q.tangent);
+      const Eigen::Matrix3d Dx = left_jacobian(0.5 * v) * left_jacobian_inverse(v);
+      const Eigen::MatrixXd& Yi = Y[static_cast<std::size_t>(i)];
+      Eigen::Vector3d g;
+      for (int c = 0; c < 3; ++c) {
+        Eigen::MatrixXd E = Eigen::MatrixXd::Zero(n, n);
+        E.block<3, 3>(q.tangent, q.tangent) = cross_matrix(Eigen::Vector3d::Unit(c));
+        g[c] = (Sbar.array() * (E * Yi - Yi * E).array()).sum();
+      }
+      ebar.segment<3>(q.tangent) += a[i] * Dx.transpose() * g;
+    }
+  }
+  const Eigen::VectorXd lambda = -M.transpose().partialPivLu().solve(ebar);
+  for (Eigen::Index i = 0; i < K12_; ++i) {
+    const Eigen::MatrixXd C = Y[static_cast<std::size_t>(i)] + L.col(i) * L.col(i).transpose();
+    a_bar[i] += (Sbar.array() * C.array()).sum() + lambda.dot(L.col(i));
+  }
 }
 
 }  // namespace tpgmm::detail

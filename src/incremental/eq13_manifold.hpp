@@ -83,6 +83,15 @@ class ManifoldSimplifier {
     sigma = 0.5 * (sigma + sigma.transpose()).eval();
   }
 
+  // The adjoint of merge() (reverse mode, its implicit function): for the merged Gaussian of
+  // frame j with weights a (mean mu, covariance sigma as merge() gave them) and the adjoints of a
+  // function of them, mu_bar (tangent at mu: the function's gradient along Exp_mu) and sigma_bar
+  // (its gradient in sigma's entries), adds to a_bar (K12) the function's gradient in a, the
+  // weights taken as independent. Eq13_manifold.cpp gives the derivation.
+  void merge_adjoint(Eigen::Index j, const Eigen::VectorXd& a, const Eigen::VectorXd& mu,
+                     const Eigen::VectorXd& mu_bar, const Eigen::MatrixXd& sigma_bar,
+                     Eigen::VectorXd& a_bar) const;
+
  private:
   std::size_t idx(Eigen::Index j, Eigen::Index i) const {
     return static_cast<std::size_t>(j * K12_ + i);
@@ -134,10 +143,9 @@ class ManifoldEq13Targets {
 // Gauss-Newton fixed point at every sample) to the K products of every target's frames, through
 // the products (product_adjoint: the adjoint of their fixed point) to the merged components' local
 // Gaussians, exactly through the priors (eq. 7), and to w through eq. 8-9 (the weighted Karcher
-// means and merged covariances) by central differences of each merge (two merges of K1 + K2
-// Gaussians per weight and frame, no product and no reproduction). The value is
-// ManifoldEq13Targets' to the last bit (the same products and GMR in the same order). On an
-// all-Euclidean space it is Eq13Gradient's gradient (to the differences' ~1e-11).
+// means and merged covariances) by the merges' implicit-function adjoint
+// (ManifoldSimplifier::merge_adjoint). The value is ManifoldEq13Targets' to the last bit (the same
+// products and GMR in the same order). On an all-Euclidean space it is Eq13Gradient's gradient.
 class ManifoldEq13Gradient {
  public:
   ManifoldEq13Gradient(const ManifoldSimplifier& simplifier,

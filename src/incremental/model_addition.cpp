@@ -67,8 +67,8 @@ namespace {
 
 // What eq. 13 is made of in each geometry: the simplification (eq. 7-9), the objective over
 // the targets and its gradient with respect to the mixing matrix (reverse mode: Eq13Gradient
-// exactly; ManifoldEq13Gradient through the manifold GMR's adjoint and the merged products'
-// central differences).
+// exactly; ManifoldEq13Gradient exactly too, through the adjoints of the manifold GMR, of the
+// products and of the merges' Karcher means).
 template <class M>
 struct Eq13Of;
 template <>
