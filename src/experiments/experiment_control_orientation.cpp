@@ -27,29 +27,23 @@ Quat quat_of(const Eigen::Ref<const Eigen::RowVectorXd>& row) {
   return row.segment<4>(kQuat).transpose();
 }
 
-// The largest and mean angles of each run to a reference, and the per-sample angles.
-struct Angles {
-  double max = 0.0, mean = 0.0;
-  Eigen::VectorXd per_sample;
-};
-Angles angles(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  Angles out;
-  out.per_sample.resize(a.rows());
-  for (Eigen::Index k = 0; k < a.rows(); ++k) {
-    out.per_sample[k] = manifold::rotation_angle_deg(quat_of(a.row(k)), quat_of(b.row(k)));
-  }
-  out.max = out.per_sample.maxCoeff();
-  out.mean = out.per_sample.mean();
-  return out;
+// The pose parts (the first D columns) of the states compared by pose_error (riemannian.hpp): the
+// geodesic angle per sample, its mean and largest, the first run's largest | |q| - 1 |.
+PoseError pose_error_of(const Space& space, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  const Eigen::Index D = space.ambient_dim();
+  return pose_error(space, a.leftCols(D), b.leftCols(D));
 }
 
 // The push's answer: the angle to the undisturbed run from the push's sample on.
-OrientationControlPush push_answer(const std::string& geometry, const Eigen::MatrixXd& pushed,
+OrientationControlPush push_answer(const Space& space, const std::string& geometry,
+                                   const Eigen::MatrixXd& pushed,
                                    const Eigen::MatrixXd& undisturbed, const Eigen::VectorXd& t,
                                    Eigen::Index k0) {
   OrientationControlPush p;
   p.geometry = geometry;
-  p.angle = angles(pushed, undisturbed).per_sample;
+  const std::vector<double> angle = pose_error_of(space, pushed, undisturbed).angle_deg;
+  p.angle =
+      Eigen::Map<const Eigen::VectorXd>(angle.data(), static_cast<Eigen::Index>(angle.size()));
   p.at_push = p.angle[k0];
   p.halved = p.within3 = std::numeric_limits<double>::quiet_NaN();
   for (Eigen::Index k = k0; k < t.size(); ++k) {
@@ -73,6 +67,7 @@ OrientationControl run_orientation_control(const ExperimentOptions& o,
   fo.K = o.K > 0 ? o.K : 4;
   fo.reg = o.reg;
   const auto learn = set.select(set.learn);
+  const Space& space = learn.front().space;  // R3 x S3
   const Model euclidean = fit(learn, fo).model;
   const ManifoldModel riemannian = fit_riemannian(learn, fo).model;
   say("sleeve: both skills fitted, K = " + std::to_string(fo.K));
@@ -105,16 +100,16 @@ OrientationControl run_orientation_control(const ExperimentOptions& o,
         for (Eigen::Index k = 0; k < d.t.size(); ++k) {
           row.position_to_gmr = std::max(row.position_to_gmr,
                                          (pose[g]->row(k).head(3) - gmr[g]->row(k).head(3)).norm());
-          row.norm_deviation =
-              std::max(row.norm_deviation, std::abs(pose[g]->row(k).segment<4>(kQuat).norm() - 1));
         }
-        row.angle_to_gmr = std::max(row.angle_to_gmr, angles(*pose[g], *gmr[g]).max);
-        const Angles to_demo = angles(*pose[g], d.y);
-        row.angle_to_demo_max = std::max(row.angle_to_demo_max, to_demo.max);
-        mean[g] += to_demo.mean / static_cast<double>(names.size());
+        const PoseError to_gmr = pose_error_of(space, *pose[g], *gmr[g]);
+        const PoseError to_demo = pose_error_of(space, *pose[g], d.y);
+        row.norm_deviation = std::max(row.norm_deviation, to_demo.norm_deviation);
+        row.angle_to_gmr = std::max(row.angle_to_gmr, to_gmr.angle_max_deg);
+        row.angle_to_demo_max = std::max(row.angle_to_demo_max, to_demo.angle_max_deg);
+        mean[g] += to_demo.angle_mean_deg / static_cast<double>(names.size());
         if (d.name == out.shown) {
           (g == 0 ? out.angle_to_demo_riemannian : out.angle_to_demo_euclidean) =
-              to_demo.per_sample;
+              Eigen::Map<const Eigen::VectorXd>(to_demo.angle_deg.data(), d.t.size());
           out.t_shown = d.t;
         }
       }
@@ -143,7 +138,7 @@ OrientationControl run_orientation_control(const ExperimentOptions& o,
     ManifoldController ctl(riemannian, d.t, lo);
     const Eigen::MatrixXd run =
         simulate(ctl, d.frames, plan.state.row(0).transpose(), {Push{kPushT, out.push}});
-    out.pushes.push_back(push_answer("riemannian", run, plan.state, d.t, k0));
+    out.pushes.push_back(push_answer(space, "riemannian", run, plan.state, d.t, k0));
   }
   {
     const LqtSolution plan = lqt(euclidean, d.frames, d.t, lo);
@@ -154,7 +149,7 @@ OrientationControl run_orientation_control(const ExperimentOptions& o,
     Controller ctl(euclidean, d.t, lo);
     const Eigen::MatrixXd run =
         simulate(ctl, d.frames, plan.x.row(0).transpose(), {Push{kPushT, dy}});
-    out.pushes.push_back(push_answer("euclidean", run, plan.x, d.t, k0));
+    out.pushes.push_back(push_answer(space, "euclidean", run, plan.x, d.t, k0));
   }
   out.seconds = seconds_since(t0);
   say("sleeve: pushes, " + fmt(out.seconds, 3) + " s");
